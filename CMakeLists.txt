@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.21)
+
+# The version lives in one place, include/subslam/version.hpp.
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/subslam/version.hpp" _subslam_version_lines
+     REGEX "#define SUBSLAM_VERSION_(MAJOR|MINOR|PATCH) ")
+foreach(_line IN LISTS _subslam_version_lines)
+  if(_line MATCHES "#define SUBSLAM_VERSION_(MAJOR|MINOR|PATCH) ([0-9]+)")
+    set(_subslam_version_${CMAKE_MATCH_1} ${CMAKE_MATCH_2})
+  endif()
+endforeach()
+
+project(subslam
+  VERSION ${_subslam_version_MAJOR}.${_subslam_version_MINOR}.${_subslam_version_PATCH}
+  DESCRIPTION "Header-only monocular visual SLAM on a submap pose graph"
+  LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(SUBSLAM_BUILD_TESTS "Build subslam's tests" ${PROJECT_IS_TOP_LEVEL})
+option(SUBSLAM_BUILD_EXAMPLES "Build subslam's examples and tools" ${PROJECT_IS_TOP_LEVEL})
+option(SUBSLAM_BUILD_BENCHMARKS "Build subslam's benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(SUBSLAM_WARNINGS_AS_ERRORS "Treat warnings in subslam's own targets as errors" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(SubslamDependencies)
+
+add_library(subslam INTERFACE)
+add_library(subslam::subslam ALIAS subslam)
+target_compile_features(subslam INTERFACE cxx_std_20)
+target_include_directories(subslam INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(subslam INTERFACE ${SUBSLAM_DEPENDENCY_TARGETS})
+
+if(PROJECT_IS_TOP_LEVEL)
+  # Executables under their subslam_ names in build/bin, so the README and docs can name them.
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
+endif()
+
+# Warning flags for our own targets only (never on the interface target users link).
+add_library(subslam_warnings INTERFACE)
+target_compile_options(subslam_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${SUBSLAM_WARNINGS_AS_ERRORS}>:-Werror>)
+
+set(SUBSLAM_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder of the shared datasets (tests and benchmarks skip what needs it when it is absent)")
+
+if(SUBSLAM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SUBSLAM_BUILD_EXAMPLES AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt")
+  add_subdirectory(examples)
+endif()
+if(SUBSLAM_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()
+
+# Installation: headers, the exported interface target, and a relocatable package config.
+set(SUBSLAM_CONFIG_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/cmake/subslam")
+install(DIRECTORY include/ DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+install(TARGETS subslam EXPORT subslamTargets)
+install(EXPORT subslamTargets NAMESPACE subslam:: DESTINATION "${SUBSLAM_CONFIG_INSTALL_DIR}")
+configure_package_config_file(cmake/subslamConfig.cmake.in
+  "${PROJECT_BINARY_DIR}/subslamConfig.cmake"
+  INSTALL_DESTINATION "${SUBSLAM_CONFIG_INSTALL_DIR}")
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/subslamConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES
+  "${PROJECT_BINARY_DIR}/subslamConfig.cmake"
+  "${PROJECT_BINARY_DIR}/subslamConfigVersion.cmake"
+  cmake/FindCHOLMOD.cmake
+  DESTINATION "${SUBSLAM_CONFIG_INSTALL_DIR}")

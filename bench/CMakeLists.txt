@@ -1,0 +1,17 @@
+# Every bench/<name>.cpp becomes build/bin/subslam_<name>. Benchmarks print JSON lines and are
+# not part of the test suite; per-benchmark extras (optional peers) live in bench/cmake/*.cmake.
+file(GLOB bench_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+foreach(source IN LISTS bench_sources)
+  get_filename_component(stem "${source}" NAME_WE)
+  add_executable(subslam_${stem} "${source}")
+  target_link_libraries(subslam_${stem} PRIVATE subslam::subslam subslam_warnings)
+  target_include_directories(subslam_${stem} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(subslam_${stem} PRIVATE
+    SUBSLAM_SHARED_DATA_DIR="${SUBSLAM_SHARED_DATA_DIR}"
+    SUBSLAM_REPO_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endforeach()
+
+file(GLOB bench_extra_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/cmake/*.cmake")
+foreach(file IN LISTS bench_extra_files)
+  include("${file}")
+endforeach()

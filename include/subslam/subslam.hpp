@@ -1,0 +1,5 @@
+#pragma once
+// subslam: header-only monocular visual SLAM on a submap pose graph.
+// Including this header brings in every module; each module header also stands alone.
+
+#include "subslam/core.hpp"

@@ -1,0 +1,46 @@
+#pragma once
+// Where the tests find their data. The shared datasets are absent on users' machines: a test
+// that needs them calls `shared_data(...)` and returns early, with a message, when it is empty.
+
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace subslam::test {
+
+/// The shared data folder: $SUBSLAM_SHARED_DATA if set, else the path configured at build time.
+inline std::filesystem::path shared_data_root() {
+  if (const char* env = std::getenv("SUBSLAM_SHARED_DATA"); env != nullptr && *env != '\0')
+    return env;
+  return SUBSLAM_SHARED_DATA_DIR;
+}
+
+/// `relative` inside the shared data folder, or nothing (after a "skipped" message) when absent.
+inline std::optional<std::filesystem::path> shared_data(const std::string& relative) {
+  const std::filesystem::path path = shared_data_root() / relative;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    MESSAGE("skipped: shared data not found at " << path.string()
+                                                 << " (set SUBSLAM_SHARED_DATA to run this test)");
+    return std::nullopt;
+  }
+  return path;
+}
+
+/// The repository's own data folder (always present).
+inline std::filesystem::path repo_data(const std::string& relative) {
+  return std::filesystem::path(SUBSLAM_REPO_DATA_DIR) / relative;
+}
+
+/// A fresh scratch folder for one test, under the build tree.
+inline std::filesystem::path scratch_dir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(SUBSLAM_TEST_TMP_DIR) / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace subslam::test

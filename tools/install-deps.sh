@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs subslam's build and test dependencies from Debian's archive, skipping what is present.
+set -euo pipefail
+packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+fi
