@@ -831,4 +831,1463 @@ inline constexpr const char* version_string = "0.1.0";
 }  // namespace subslam
 // ---- end subslam/version.hpp ----
 // ---- end subslam/core.hpp ----
+
+// ---- begin subslam/graph.hpp ----
+// graph/: the submap pose graph.
+
+
+// ---- begin subslam/graph/pose_graph.hpp ----
+// The global pose graph of the paper (section IV): one SE(3) vertex per keyframe, grouped into
+// submaps; tracking edges inside a submap, loop-closure edges (usually between submaps) that may
+// carry a switchable constraint (Sünderhauf & Protzel, IROS 2012).
+//
+// Conventions (core/types.hpp): a vertex pose is camera-to-world, X = T_world_cam. An edge from i
+// to j measures Z = X_i⁻¹·X_j; its residual is e = Log(Z⁻¹·X_i⁻¹·X_j) in the tangent order
+// [υ; ω] and its 6×6 information weighs e in that order (translation first).
+//
+// Ids are dense and stable: the n-th vertex (edge) added has id n, and nothing is ever erased,
+// only marked inactive, so ids index straight into `vertices()` / `edges()`. Insertion is
+// amortized O(1); `edges_of(v)` lists a vertex's edges without a search.
+//
+// Not thread-safe: a graph shared between threads needs the caller's lock or a copy.
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <numeric>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+
+namespace subslam {
+
+enum class EdgeKind { tracking, loop };
+
+/// A switch variable s of a switchable loop edge: the edge's residual is scaled by ψ(s) =
+/// clamp(s, 0, 1), and a prior (1 − s) with weight `prior_information` keeps s near 1 unless the
+/// loop disagrees with the rest of the graph. The solver writes the optimized s back here.
+struct Switch {
+  double value = 1.0;
+  double prior_information = 1.0;
+};
+
+struct Vertex {
+  VertexId id = invalid_id<VertexId>;
+  SE3 pose;
+  SubmapId submap = invalid_id<SubmapId>;
+  /// A fixed vertex is not moved by the solver (it also fixes the gauge of its component).
+  bool fixed = false;
+  /// Inactive vertices (and every edge that touches one) leave the optimization; see
+  /// `PoseGraph::discard_inactive`.
+  bool active = true;
+};
+
+struct Edge {
+  EdgeId id = invalid_id<EdgeId>;
+  EdgeKind kind = EdgeKind::tracking;
+  VertexId from = invalid_id<VertexId>;
+  VertexId to = invalid_id<VertexId>;
+  /// Z = X_from⁻¹·X_to.
+  SE3 measurement;
+  /// Weighs e = Log(Z⁻¹·X_from⁻¹·X_to), order [υ; ω]; symmetric positive definite.
+  Matrix6 information = Matrix6::Identity();
+  /// Present on switchable loop edges only.
+  std::optional<Switch> switch_;
+
+  /// ψ(s) of the switch, 1 without one.
+  double weight() const { return switch_ ? std::clamp(switch_->value, 0.0, 1.0) : 1.0; }
+  /// An edge is "on" unless its switch is below `threshold`.
+  bool is_on(double threshold = 0.5) const { return !switch_ || switch_->value >= threshold; }
+};
+
+class PoseGraph {
+ public:
+  PoseGraph() : instance_(next_instance()) {}
+  // A copy is a different graph as far as the solvers' caches are concerned.
+  PoseGraph(const PoseGraph& other)
+      : vertices_(other.vertices_),
+        edges_(other.edges_),
+        adjacency_(other.adjacency_),
+        submap_first_(other.submap_first_),
+        topology_version_(other.topology_version_),
+        instance_(next_instance()) {}
+  PoseGraph& operator=(const PoseGraph& other) {
+    if (this != &other) {
+      vertices_ = other.vertices_;
+      edges_ = other.edges_;
+      adjacency_ = other.adjacency_;
+      submap_first_ = other.submap_first_;
+      topology_version_ = other.topology_version_;
+      instance_ = next_instance();
+    }
+    return *this;
+  }
+  PoseGraph(PoseGraph&&) noexcept = default;
+  PoseGraph& operator=(PoseGraph&&) noexcept = default;
+
+  /// Opens a new, empty submap and returns its id (0, 1, 2, ...).
+  SubmapId new_submap() {
+    submap_first_.push_back(invalid_id<VertexId>);
+    return static_cast<SubmapId>(submap_first_.size() - 1);
+  }
+
+  /// Adds a vertex to an existing submap. Throws `Error(invalid_argument)` for an unknown submap
+  /// or a non-finite pose.
+  VertexId add_vertex(const SE3& pose, SubmapId submap, bool fixed = false) {
+    if (submap >= submap_first_.size())
+      throw Error(ErrorKind::invalid_argument,
+                  "PoseGraph::add_vertex: unknown submap " + std::to_string(submap));
+    if (!pose.is_finite())
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::add_vertex: pose is not finite");
+    const auto id = static_cast<VertexId>(vertices_.size());
+    Vertex v;
+    v.id = id;
+    v.pose = pose;
+    v.submap = submap;
+    v.fixed = fixed;
+    vertices_.push_back(v);
+    adjacency_.emplace_back();
+    if (submap_first_[submap] == invalid_id<VertexId>) submap_first_[submap] = id;
+    ++topology_version_;
+    return id;
+  }
+
+  /// Adds an edge. Throws `Error(invalid_argument)` when a vertex does not exist, from == to, the
+  /// measurement or information is not finite, the information is not symmetric positive
+  /// definite, or the switch is out of range.
+  EdgeId add_edge(EdgeKind kind, VertexId from, VertexId to, const SE3& measurement,
+                  const Matrix6& information, std::optional<Switch> switch_ = {}) {
+    const auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::add_edge: " + what);
+    };
+    if (from >= vertices_.size()) fail("vertex " + std::to_string(from) + " does not exist");
+    if (to >= vertices_.size()) fail("vertex " + std::to_string(to) + " does not exist");
+    if (from == to) fail("an edge needs two different vertices (got " + std::to_string(from) + ")");
+    if (!measurement.is_finite()) fail("measurement is not finite");
+    if (const char* why = information_problem(information)) fail(why);
+    if (switch_) {
+      if (!std::isfinite(switch_->value)) fail("switch value is not finite");
+      if (!(switch_->prior_information > 0.0) || !std::isfinite(switch_->prior_information))
+        fail("switch prior information must be positive and finite");
+    }
+    const auto id = static_cast<EdgeId>(edges_.size());
+    Edge e;
+    e.id = id;
+    e.kind = kind;
+    e.from = from;
+    e.to = to;
+    e.measurement = measurement;
+    e.information = information;
+    e.switch_ = switch_;
+    edges_.push_back(e);
+    adjacency_[from].push_back(id);
+    adjacency_[to].push_back(id);
+    ++topology_version_;
+    return id;
+  }
+
+  /// Why `information` cannot weigh an edge (a static string), or nullptr when it can.
+  static const char* information_problem(const Matrix6& information) {
+    if (!information.allFinite()) return "information is not finite";
+    const double scale = std::max(information.cwiseAbs().maxCoeff(), 1e-300);
+    if ((information - information.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+      return "information is not symmetric";
+    Eigen::LLT<Matrix6> llt(information);
+    if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
+      return "information is not positive definite";
+    return nullptr;
+  }
+
+  const Vertex& vertex(VertexId id) const { return vertices_.at(id); }
+  const Edge& edge(EdgeId id) const { return edges_.at(id); }
+  std::span<const Vertex> vertices() const { return vertices_; }
+  std::span<const Edge> edges() const { return edges_; }
+  /// The ids of every edge that starts or ends at `id`, in insertion order.
+  std::span<const EdgeId> edges_of(VertexId id) const { return adjacency_.at(id); }
+
+  SubmapId submap_of(VertexId id) const { return vertices_.at(id).submap; }
+  /// The first vertex added to `submap`, or invalid_id when it has none yet.
+  VertexId first_vertex(SubmapId submap) const { return submap_first_.at(submap); }
+
+  std::size_t vertex_count() const { return vertices_.size(); }
+  std::size_t edge_count() const { return edges_.size(); }
+  std::size_t submap_count() const { return submap_first_.size(); }
+  std::size_t active_vertex_count() const {
+    return static_cast<std::size_t>(std::count_if(vertices_.begin(), vertices_.end(),
+                                                  [](const Vertex& v) { return v.active; }));
+  }
+  std::size_t fixed_vertex_count() const {
+    return static_cast<std::size_t>(std::count_if(vertices_.begin(), vertices_.end(),
+                                                  [](const Vertex& v) { return v.fixed; }));
+  }
+  bool empty() const { return vertices_.empty(); }
+
+  // Changes that keep the topology (what the solvers cache) as it is.
+  void set_pose(VertexId id, const SE3& pose) {
+    if (!pose.is_finite())
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::set_pose: pose is not finite");
+    vertices_.at(id).pose = pose;
+  }
+  /// Sets the value of an edge's switch; throws when the edge has none.
+  void set_switch_value(EdgeId id, double value) {
+    Edge& e = edges_.at(id);
+    if (!e.switch_)
+      throw Error(ErrorKind::invalid_argument,
+                  "PoseGraph::set_switch_value: edge " + std::to_string(id) + " has no switch");
+    if (!std::isfinite(value))
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::set_switch_value: value not finite");
+    e.switch_->value = value;
+  }
+
+  // Changes of the topology.
+  void set_fixed(VertexId id, bool fixed) {
+    Vertex& v = vertices_.at(id);
+    if (v.fixed != fixed) {
+      v.fixed = fixed;
+      ++topology_version_;
+    }
+  }
+  void set_active(VertexId id, bool active) {
+    Vertex& v = vertices_.at(id);
+    if (v.active != active) {
+      v.active = active;
+      ++topology_version_;
+    }
+  }
+
+  /// The paper's discard rule: an active vertex none of whose edges is on (no edge at all, or
+  /// every edge switched below `threshold`, or every neighbour already inactive) becomes
+  /// inactive. One pass, no cascade. Returns how many vertices became inactive.
+  std::size_t discard_inactive(double threshold = 0.5) {
+    std::vector<VertexId> newly;
+    for (const Vertex& v : vertices_) {
+      if (!v.active) continue;
+      const bool has_on_edge =
+          std::any_of(adjacency_[v.id].begin(), adjacency_[v.id].end(), [&](EdgeId eid) {
+            const Edge& e = edges_[eid];
+            const VertexId other = e.from == v.id ? e.to : e.from;
+            return e.is_on(threshold) && vertices_[other].active;
+          });
+      if (!has_on_edge) newly.push_back(v.id);
+    }
+    for (VertexId id : newly) set_active(id, false);
+    return newly.size();
+  }
+
+  /// For every submap, the smallest submap id it is merged with: union-find over the edges that
+  /// are on (tracking edges, loop edges without a switch, and switched loops with value ≥
+  /// `threshold`) between active vertices. Submaps A and B are merged iff labels agree.
+  std::vector<SubmapId> component_labels(double threshold = 0.5) const {
+    std::vector<SubmapId> parent(submap_first_.size());
+    std::iota(parent.begin(), parent.end(), SubmapId{0});
+    const auto find = [&](SubmapId s) {
+      while (parent[s] != s) s = parent[s] = parent[parent[s]];
+      return s;
+    };
+    for (const Edge& e : edges_) {
+      if (!e.is_on(threshold) || !vertices_[e.from].active || !vertices_[e.to].active) continue;
+      const SubmapId a = find(vertices_[e.from].submap);
+      const SubmapId b = find(vertices_[e.to].submap);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    std::vector<SubmapId> label(parent.size());
+    for (SubmapId s = 0; s < parent.size(); ++s) label[s] = find(s);
+    return label;
+  }
+
+  /// The merged components as lists of submap ids, each list ascending, the lists ordered by
+  /// their first element (see `component_labels`).
+  std::vector<std::vector<SubmapId>> merged_components(double threshold = 0.5) const {
+    const std::vector<SubmapId> label = component_labels(threshold);
+    std::vector<std::vector<SubmapId>> by_root(label.size());
+    for (SubmapId s = 0; s < label.size(); ++s) by_root[label[s]].push_back(s);
+    std::vector<std::vector<SubmapId>> out;
+    for (auto& c : by_root)
+      if (!c.empty()) out.push_back(std::move(c));
+    return out;
+  }
+
+  /// Incremented by every change of the topology (vertices, edges, fixed or active flags); a
+  /// solver may keep its symbolic analysis while (instance_id, topology_version) is unchanged.
+  std::uint64_t topology_version() const { return topology_version_; }
+  /// Unique per graph object (a copy gets a new one).
+  std::uint64_t instance_id() const { return instance_; }
+
+ private:
+  static std::uint64_t next_instance() {
+    static std::atomic<std::uint64_t> counter{1};
+    return counter.fetch_add(1);
+  }
+
+  std::vector<Vertex> vertices_;
+  std::vector<Edge> edges_;
+  std::vector<std::vector<EdgeId>> adjacency_;
+  std::vector<VertexId> submap_first_;
+  std::uint64_t topology_version_ = 0;
+  std::uint64_t instance_ = 0;
+};
+
+}  // namespace subslam
+// ---- end subslam/graph/pose_graph.hpp ----
+// ---- end subslam/graph.hpp ----
+
+// ---- begin subslam/solver.hpp ----
+// solver/: the PoseGraphSolver concept, Gauss–Newton / Levenberg–Marquardt with switchable
+// constraints, linear-solver policies, chordal initialization.
+
+
+// ---- begin subslam/solver/chordal_initialization.hpp ----
+// Chordal-relaxation initialization (Carlone, Tron, Daniilidis & Dellaert, ICRA 2015): first the
+// rotations, by linear least squares on ‖R_j − R_i·Z_R‖²_F without the orthogonality
+// constraint, then projected onto SO(3); then the translations, by linear least squares on
+// t_j − t_i − R_i·t_Z with the rotations held. Gauss–Newton from there avoids the local minima
+// it falls into from odometry (torus3D, sphere_bignoise, cubicle).
+//
+// The rows of the rotations decouple (row k of R_j equals row k of R_i times Z_R), so the
+// rotation problem is one 3n×3n system with three right-hand sides, and the translation problem
+// one n×n Laplacian with three. Weights: the mean diagonal of the rotation (translation) block
+// of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
+// without one keeps the pose of its lowest-id vertex.
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <chrono>
+#include <cstddef>
+#include <numeric>
+#include <vector>
+
+
+namespace subslam {
+
+struct ChordalOptions {
+  /// Also re-estimate translations (false: keep them, set rotations only).
+  bool translations = true;
+  void validate() const {}
+};
+
+struct ChordalReport {
+  std::size_t vertices = 0;  // vertices that were re-estimated
+  double seconds = 0.0;
+};
+
+/// Replaces the poses of the graph's free vertices by the chordal estimate. Throws
+/// Error(numeric) when a linear system cannot be solved.
+inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto vertices = graph.vertices();
+  const auto edges = graph.edges();
+  const std::size_t n_all = vertices.size();
+
+  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
+  std::vector<VertexId> parent(n_all);
+  std::iota(parent.begin(), parent.end(), VertexId{0});
+  const auto find = [&](VertexId v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::vector<char> used(n_all, 0);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    used[e.from] = used[e.to] = 1;
+    const VertexId a = find(e.from), b = find(e.to);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<char> anchored(n_all, 0), known(n_all, 0);
+  for (const Vertex& v : vertices)
+    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
+  std::vector<int> index(n_all, -1);
+  int n = 0;
+  for (const Vertex& v : vertices) {
+    if (!used[v.id] || known[v.id]) continue;
+    const VertexId root = find(v.id);
+    if (!anchored[root]) {
+      anchored[root] = known[v.id] = 1;
+      continue;
+    }
+    index[v.id] = n++;
+  }
+  ChordalReport report;
+  report.vertices = static_cast<std::size_t>(n);
+  if (n == 0) return report;
+
+  using Sparse = Eigen::SparseMatrix<double>;
+  using Triplet = Eigen::Triplet<double>;
+  std::vector<Triplet> triplets;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
+  const auto weights = [](const Edge& e, double& rotation, double& translation) {
+    const double psi = e.weight();
+    rotation = psi * psi * e.information.bottomRightCorner<3, 3>().trace() / 3.0;
+    translation = psi * psi * e.information.topLeftCorner<3, 3>().trace() / 3.0;
+  };
+
+  // Rotations: unknown u_i = (row k of R_i)ᵀ, residual u_j − Zᵀ·u_i, for k = 0, 1, 2 at once.
+  triplets.reserve(edges.size() * 24);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    double kr, kt;
+    weights(e, kr, kt);
+    if (kr <= 0.0) continue;
+    const Matrix3 z = e.measurement.rotation_matrix();
+    const int i = index[e.from], j = index[e.to];
+    if (i >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * i + a, 3 * i + a, kr);
+    if (j >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * j + a, 3 * j + a, kr);
+    if (i >= 0 && j >= 0) {
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          triplets.emplace_back(3 * i + a, 3 * j + b, -kr * z(a, b));
+          triplets.emplace_back(3 * j + b, 3 * i + a, -kr * z(a, b));
+        }
+    } else if (i < 0 && j >= 0) {
+      const Matrix3 ri = vertices[e.from].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * j) += kr * z.transpose() * ri.transpose();
+    } else if (i >= 0 && j < 0) {
+      const Matrix3 rj = vertices[e.to].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
+    }
+  }
+  Sparse a(3 * n, 3 * n);
+  a.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(a);
+  if (ldlt.info() != Eigen::Success)
+    throw Error(ErrorKind::numeric, "chordal_initialization: rotation system is singular");
+  const Eigen::MatrixXd u = ldlt.solve(rhs);
+  std::vector<SO3> rotations(n_all);
+  for (const Vertex& v : vertices) {
+    rotations[v.id] = v.pose.so3();
+    if (index[v.id] >= 0)
+      rotations[v.id] = SO3::from_matrix(u.middleRows<3>(3 * index[v.id]).transpose());
+  }
+
+  std::vector<Vector3> translations(n_all);
+  for (const Vertex& v : vertices) translations[v.id] = v.pose.translation();
+  if (options.translations) {
+    triplets.clear();
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      double kr, kt;
+      weights(e, kr, kt);
+      if (kt <= 0.0) continue;
+      const Vector3 d = rotations[e.from] * e.measurement.translation();
+      const int i = index[e.from], j = index[e.to];
+      if (i >= 0) triplets.emplace_back(i, i, kt);
+      if (j >= 0) triplets.emplace_back(j, j, kt);
+      if (i >= 0 && j >= 0) {
+        triplets.emplace_back(i, j, -kt);
+        triplets.emplace_back(j, i, -kt);
+        b.row(i) -= kt * d.transpose();
+        b.row(j) += kt * d.transpose();
+      } else if (j >= 0) {
+        b.row(j) += kt * (translations[e.from] + d).transpose();
+      } else if (i >= 0) {
+        b.row(i) += kt * (translations[e.to] - d).transpose();
+      }
+    }
+    Sparse l(n, n);
+    l.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> lap(l);
+    if (lap.info() != Eigen::Success)
+      throw Error(ErrorKind::numeric, "chordal_initialization: translation system is singular");
+    const Eigen::MatrixXd t = lap.solve(b);
+    for (const Vertex& v : vertices)
+      if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
+  }
+  for (const Vertex& v : vertices)
+    if (index[v.id] >= 0) graph.set_pose(v.id, SE3(rotations[v.id], translations[v.id]));
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/chordal_initialization.hpp ----
+
+// ---- begin subslam/solver/cholmod_supernodal.hpp ----
+// CHOLMOD's supernodal Cholesky factorization as a `LinearSolver` (the default policy): AMD
+// ordering and symbolic analysis once per pattern, numeric refactorization per call, solves with
+// reused workspace. Owns its cholmod_common; movable, not copyable.
+
+#include <cholmod.h>
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <memory>
+
+
+// ---- begin subslam/solver/linear_solver.hpp ----
+// The linear-solver policy of the pose-graph solvers: factorizes the symmetric positive definite
+// normal matrix H (sparse, fixed pattern) and solves H·x = b.
+//
+// ```cpp
+// template <class L> concept LinearSolver = requires(L l, const SparseSymmetric& a,
+//                                                    const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+//   l.analyze(a);                 // new pattern: symbolic analysis (ordering, elimination tree)
+//   { l.factorize(a) } -> bool;   // same pattern, new values: numeric factorization;
+//                                 // false when `a` is not positive definite
+//   l.solve(b, x);                // after a successful factorize
+//   { L::name } -> const char*;   // for reports
+// };
+// ```
+// `analyze` is called once per topology, `factorize` once per iteration (or per damping trial),
+// so a policy keeps its symbolic factor between calls. Defaults: `CholmodSupernodal`
+// (solver/cholmod_supernodal.hpp); fallback `EigenLDLT` (solver/eigen_ldlt.hpp).
+
+#include <Eigen/Core>
+#include <concepts>
+#include <cstddef>
+#include <vector>
+
+namespace subslam {
+
+/// A symmetric matrix in compressed sparse columns, upper part significant: every column holds
+/// its rows in ascending order; entries below the diagonal may be present (the solvers store
+/// whole diagonal blocks) and are ignored.
+struct SparseSymmetric {
+  int n = 0;
+  std::vector<int> col_ptr;  // n + 1 entries
+  std::vector<int> row_index;
+  std::vector<double> values;
+
+  std::size_t nonzeros() const { return row_index.size(); }
+};
+
+template <class L>
+concept LinearSolver = requires(L l, const SparseSymmetric& a, const Eigen::VectorXd& b,
+                                Eigen::VectorXd& x) {
+  l.analyze(a);
+  { l.factorize(a) } -> std::same_as<bool>;
+  l.solve(b, x);
+  { L::name } -> std::convertible_to<const char*>;
+};
+
+}  // namespace subslam
+// ---- end subslam/solver/linear_solver.hpp ----
+
+namespace subslam {
+
+class CholmodSupernodal {
+ public:
+  static constexpr const char* name = "cholmod_supernodal";
+
+  CholmodSupernodal() : state_(std::make_unique<State>()) {}
+
+  void analyze(const SparseSymmetric& a) {
+    state_->free_factor();
+    cholmod_sparse view = state_->view(a);
+    state_->factor = cholmod_analyze(&view, &state_->common);
+  }
+
+  bool factorize(const SparseSymmetric& a) {
+    if (state_->factor == nullptr) return false;
+    cholmod_sparse view = state_->view(a);
+    const int ok = cholmod_factorize(&view, state_->factor, &state_->common);
+    return ok != 0 && state_->common.status == CHOLMOD_OK &&
+           state_->factor->minor == state_->factor->n;
+  }
+
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+    State& s = *state_;
+    cholmod_dense rhs{};
+    rhs.nrow = static_cast<std::size_t>(b.size());
+    rhs.ncol = 1;
+    rhs.nzmax = rhs.nrow;
+    rhs.d = rhs.nrow;
+    rhs.x = const_cast<double*>(b.data());  // read only: cholmod_solve2 does not write B
+    rhs.xtype = CHOLMOD_REAL;
+    rhs.dtype = CHOLMOD_DOUBLE;
+    cholmod_solve2(CHOLMOD_A, s.factor, &rhs, nullptr, &s.x, nullptr, &s.y, &s.e, &s.common);
+    x = Eigen::Map<const Eigen::VectorXd>(static_cast<const double*>(s.x->x), b.size());
+  }
+
+  /// Nonzeros of the factor L after the last analyze (0 before).
+  std::size_t factor_nonzeros() const {
+    const cholmod_factor* f = state_->factor;
+    if (f == nullptr) return 0;
+    if (f->is_super) return f->xsize;
+    return f->nzmax;
+  }
+
+ private:
+  struct State {
+    cholmod_common common{};
+    cholmod_factor* factor = nullptr;
+    cholmod_dense* x = nullptr;
+    cholmod_dense* y = nullptr;
+    cholmod_dense* e = nullptr;
+
+    State() {
+      cholmod_start(&common);
+      common.supernodal = CHOLMOD_SUPERNODAL;
+      // AMD alone: METIS and trying several orderings changed nnz(L) by a few percent on pose
+      // graphs but cost several analyses.
+      common.nmethods = 1;
+      common.method[0].ordering = CHOLMOD_AMD;
+      common.postorder = 1;
+      common.quick_return_if_not_posdef = 1;
+      common.print = 0;  // failures are reported through factorize()'s result
+    }
+    ~State() {
+      free_factor();
+      cholmod_free_dense(&x, &common);
+      cholmod_free_dense(&y, &common);
+      cholmod_free_dense(&e, &common);
+      cholmod_finish(&common);
+    }
+    State(const State&) = delete;
+    State& operator=(const State&) = delete;
+
+    void free_factor() {
+      if (factor != nullptr) cholmod_free_factor(&factor, &common);
+    }
+
+    static cholmod_sparse view(const SparseSymmetric& a) {
+      cholmod_sparse v{};
+      v.nrow = v.ncol = static_cast<std::size_t>(a.n);
+      v.nzmax = a.nonzeros();
+      v.p = const_cast<int*>(a.col_ptr.data());  // CHOLMOD reads A, never writes it
+      v.i = const_cast<int*>(a.row_index.data());
+      v.x = const_cast<double*>(a.values.data());
+      v.stype = 1;  // upper triangle significant, lower ignored
+      v.itype = CHOLMOD_INT;
+      v.xtype = CHOLMOD_REAL;
+      v.dtype = CHOLMOD_DOUBLE;
+      v.sorted = 1;
+      v.packed = 1;
+      return v;
+    }
+  };
+
+  std::unique_ptr<State> state_;
+};
+
+static_assert(LinearSolver<CholmodSupernodal>);
+
+}  // namespace subslam
+// ---- end subslam/solver/cholmod_supernodal.hpp ----
+
+// ---- begin subslam/solver/edge_error.hpp ----
+// The error of a pose-graph edge and its Jacobians with respect to right perturbations of the two
+// poses, X·Exp(δ).
+//
+// E = Z⁻¹·Xi⁻¹·Xj. Perturbing Xj gives E·Exp(δ); perturbing Xi gives E·Exp(−Ad(T⁻¹)·δ) with
+// T = Xi⁻¹·Xj, because Exp(−δ)·T = T·Exp(−Ad(T⁻¹)·δ). So with D = ∂e/∂(right perturbation of E):
+//   ∂e/∂δj = D,   ∂e/∂δi = −D·Ad(T⁻¹).
+// Two error models:
+// - `log` (the library's): e = Log(E), D = J_r⁻¹(e), exact (no identity approximation);
+// - `quaternion` (g2o's EDGE_SE3:QUAT): e = [t_E; q_E.vec] with q_E.w ≥ 0, so that χ² agrees
+//   with g2o's. D = [[R_E, 0], [0, ½·(w·I + [v]×)]]. Its information is the graph's (Log units)
+//   converted with S = diag(1, 1, 1, 2, 2, 2): ω ≈ 2·q.vec, so eᵀ·S·Ω·S·e ≈ Log(E)ᵀ·Ω·Log(E).
+
+
+namespace subslam {
+
+enum class ErrorModel { log, quaternion };
+
+/// Information in the error model's units from information in Log units (the graph's).
+inline Matrix6 model_information(const Matrix6& log_information, ErrorModel model) {
+  if (model == ErrorModel::log) return log_information;
+  Matrix6 w = log_information;
+  w.topRightCorner<3, 3>() *= 2.0;
+  w.bottomLeftCorner<3, 3>() *= 2.0;
+  w.bottomRightCorner<3, 3>() *= 4.0;
+  return w;
+}
+
+/// e of the edge with inverse measurement `z_inv` between poses `xi`, `xj`; the Jacobians are
+/// filled when non-null.
+inline Vector6 edge_error(const SE3& z_inv, const SE3& xi, const SE3& xj, ErrorModel model,
+                          Matrix6* j_i = nullptr, Matrix6* j_j = nullptr) {
+  const SE3 t = xi.between(xj);
+  const SE3 e_pose = z_inv * t;
+  Vector6 e;
+  Matrix6 d;
+  const bool jacobians = j_i != nullptr || j_j != nullptr;
+  if (model == ErrorModel::log) {
+    e = e_pose.log();
+    if (jacobians) d = SE3::right_jacobian_inverse(e);
+  } else {
+    const Eigen::Quaterniond& q = e_pose.quaternion();
+    const double sign = q.w() < 0.0 ? -1.0 : 1.0;
+    e.head<3>() = e_pose.translation();
+    e.tail<3>() = sign * q.vec();
+    if (jacobians) {
+      d.setZero();
+      d.topLeftCorner<3, 3>() = e_pose.rotation_matrix();
+      d.bottomRightCorner<3, 3>() =
+          (0.5 * sign) * (q.w() * Matrix3::Identity() + SO3::hat(q.vec()));
+    }
+  }
+  if (j_j != nullptr) *j_j = d;
+  if (j_i != nullptr) *j_i = -d * t.inverse().adjoint();
+  return e;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/edge_error.hpp ----
+
+// ---- begin subslam/solver/eigen_ldlt.hpp ----
+// Eigen's SimplicialLDLT (AMD ordering) as a `LinearSolver`: no BLAS, no SuiteSparse, slower
+// than CHOLMOD's supernodal factorization on large graphs. A fallback and a cross-check.
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+
+
+namespace subslam {
+
+class EigenLDLT {
+ public:
+  static constexpr const char* name = "eigen_ldlt";
+
+  void analyze(const SparseSymmetric& a) {
+    copy(a, true);
+    ldlt_.analyzePattern(matrix_);
+  }
+
+  bool factorize(const SparseSymmetric& a) {
+    copy(a, false);
+    ldlt_.factorize(matrix_);
+    if (ldlt_.info() != Eigen::Success) return false;
+    // LDLᵀ of an indefinite matrix succeeds; a normal matrix must have a positive D.
+    return ldlt_.vectorD().size() == 0 || ldlt_.vectorD().minCoeff() > 0.0;
+  }
+
+  void solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) { x = ldlt_.solve(b); }
+
+ private:
+  using Matrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+  void copy(const SparseSymmetric& a, bool pattern) {
+    if (pattern) {
+      matrix_ = Matrix(a.n, a.n);
+      matrix_.resizeNonZeros(static_cast<Eigen::Index>(a.nonzeros()));
+      std::copy(a.col_ptr.begin(), a.col_ptr.end(), matrix_.outerIndexPtr());
+      std::copy(a.row_index.begin(), a.row_index.end(), matrix_.innerIndexPtr());
+    }
+    std::copy(a.values.begin(), a.values.end(), matrix_.valuePtr());
+  }
+
+  Matrix matrix_;
+  Eigen::SimplicialLDLT<Matrix, Eigen::Upper, Eigen::AMDOrdering<int>> ldlt_;
+};
+
+static_assert(LinearSolver<EigenLDLT>);
+
+}  // namespace subslam
+// ---- end subslam/solver/eigen_ldlt.hpp ----
+
+// ---- begin subslam/solver/gauss_newton_solver.hpp ----
+// The default PoseGraphSolver: sparse Gauss–Newton / Levenberg–Marquardt on SE(3) with
+// switchable constraints (Sünderhauf & Protzel, IROS 2012), over a LinearSolver policy.
+//
+// Unknowns: a right perturbation δ (6) per free vertex (active, not fixed, in some edge), and one
+// scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
+// clamped range [0, 1] (values are projected back into it after every step), and a switch prior
+// r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
+// (6×6 / 6×1 / 1×1 blocks) that is built, with the symbolic factorization, once per topology
+// (PoseGraph::topology_version); every iteration only refills the values and refactorizes.
+//
+// Gauge: fixed vertices are not unknowns. Each component of the graph (over the edges without
+// a switch) with no fixed vertex gets a weak prior on its lowest-id vertex, pulling it to its
+// pose at the start of the solve; with one prior per component the optimum is unaffected.
+//
+// Not thread-safe: one solver object per thread; the graph must not change during `solve`.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include <Eigen/Core>
+
+
+// ---- begin subslam/solver/pose_graph_solver.hpp ----
+// The pose-graph solver policy: moves the poses (and switch values) of a PoseGraph to a minimum
+// of χ² = Σ ψ(s)²·eᵀΩe + Σ λ_s·(1 − s)² (+ the weak gauge priors, see SolveOptions).
+//
+// ```cpp
+// template <class S> concept PoseGraphSolver = requires(S s, PoseGraph& g, const SolveOptions& o) {
+//   { s.solve(g, o) } -> std::same_as<SolveReport>;
+// };
+// ```
+// Contract: `solve` writes the optimized poses and switch values back into the graph (only
+// active, non-fixed vertices move), never changes its topology, and may be called again and
+// again on a growing graph; it throws `Error(invalid_argument)` for invalid options. Numerical
+// trouble is reported in the SolveReport (`converged == false`, `stop_reason`), the graph then
+// holds the best state reached. Default: `GaussNewtonSolver<CholmodSupernodal>`
+// (solver/gauss_newton_solver.hpp).
+
+#include <concepts>
+#include <cstddef>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+
+namespace subslam {
+
+enum class SolveMethod { gauss_newton, levenberg_marquardt };
+
+enum class StopReason {
+  function_tolerance,  // relative χ² decrease below tolerance (converged)
+  gradient_tolerance,  // max |gradient| below tolerance (converged)
+  step_tolerance,      // max |step| below tolerance (converged)
+  max_iterations,
+  callback,            // the iteration callback asked to stop
+  no_progress,         // no damped step decreased χ² (LM's λ hit its bound)
+  nothing_to_solve,    // no free variable
+};
+
+constexpr const char* to_string(StopReason r) {
+  switch (r) {
+    case StopReason::function_tolerance: return "function_tolerance";
+    case StopReason::gradient_tolerance: return "gradient_tolerance";
+    case StopReason::step_tolerance: return "step_tolerance";
+    case StopReason::max_iterations: return "max_iterations";
+    case StopReason::callback: return "callback";
+    case StopReason::no_progress: return "no_progress";
+    case StopReason::nothing_to_solve: return "nothing_to_solve";
+  }
+  return "unknown";
+}
+
+/// One row per iteration (a failed damping trial counts within its iteration).
+struct IterationRow {
+  int iteration = 0;
+  double chi2 = 0.0;           // after the iteration
+  double relative_decrease = 0.0;
+  double gradient_max = 0.0;   // max |g| at the linearization point
+  double step_max = 0.0;       // max |Δx| of the accepted step
+  double lambda = 0.0;         // damping used by the accepted step (0: pure Gauss–Newton)
+  int trials = 1;              // factorizations in this iteration
+  double linearize_seconds = 0.0;
+  double assemble_seconds = 0.0;
+  double factorize_seconds = 0.0;
+  double solve_seconds = 0.0;  // back-substitution plus χ² evaluation of the trial
+  double seconds = 0.0;        // the whole iteration
+};
+
+struct SolveOptions {
+  /// Gauss–Newton takes the undamped step while it decreases χ², and only damps (as LM would)
+  /// the iterations where it would not; Levenberg–Marquardt damps throughout.
+  SolveMethod method = SolveMethod::gauss_newton;
+  int max_iterations = 50;
+  /// Converged when (χ²_prev − χ²)/χ²_prev < this.
+  double function_tolerance = 1e-6;
+  /// Converged when max |gradient| < this.
+  double gradient_tolerance = 1e-10;
+  /// Converged when max |Δx| < this.
+  double step_tolerance = 1e-10;
+  /// Initial Marquardt damping λ (relative to diag(H)) of LM, and of GN's fallback.
+  double initial_lambda = 1e-5;
+  double max_lambda = 1e10;
+  /// Optimize the switch variables (false: hold them at their current values).
+  bool optimize_switches = true;
+  /// Information (times I₆) of the weak prior that pins a component without a fixed vertex to
+  /// its first vertex's pose at the start of the solve. Components are taken over the edges
+  /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
+  double gauge_prior_information = 1e-6;
+  ErrorModel error_model = ErrorModel::log;
+  /// Called after every iteration; return false to stop the solve.
+  std::function<bool(const IterationRow&)> callback;
+
+  void validate() const {
+    const auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "SolveOptions: " + what);
+    };
+    if (max_iterations < 0) fail("max_iterations must be >= 0");
+    if (!(function_tolerance >= 0.0)) fail("function_tolerance must be >= 0");
+    if (!(gradient_tolerance >= 0.0)) fail("gradient_tolerance must be >= 0");
+    if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
+    if (!(initial_lambda > 0.0) || !(max_lambda >= initial_lambda))
+      fail("need 0 < initial_lambda <= max_lambda");
+    if (!(gauge_prior_information > 0.0) || gauge_prior_information > 1e300)
+      fail("gauge_prior_information must be positive and finite");
+  }
+};
+
+struct SolveReport {
+  const char* solver = "";
+  const char* linear_solver = "";
+  SolveMethod method = SolveMethod::gauss_newton;
+  std::size_t vertices = 0;     // free vertices in the system
+  std::size_t edges = 0;        // edges in the objective
+  std::size_t switches = 0;     // switch variables in the system
+  std::size_t unknowns = 0;
+  std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks)
+  std::size_t gauge_priors = 0;
+  bool symbolic_reused = false;  // the topology was unchanged since the last solve
+  double initial_chi2 = 0.0;
+  double final_chi2 = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  StopReason stop_reason = StopReason::max_iterations;
+  double setup_seconds = 0.0;  // structure and symbolic analysis
+  double total_seconds = 0.0;
+  std::vector<IterationRow> rows;
+
+  /// One line: "GN/cholmod: 2500 v, 4949 e, 0 s: chi2 2.55e+06 -> 727.15, 6 it, converged
+  /// (function_tolerance), 0.31 s".
+  std::string brief_report() const {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "%s/%s: %zu vertices, %zu edges, %zu switches: chi2 %.6g -> %.10g in %d "
+                  "iterations, %s (%s), %.3f s",
+                  method == SolveMethod::gauss_newton ? "GN" : "LM", linear_solver, vertices,
+                  edges, switches, initial_chi2, final_chi2, iterations,
+                  converged ? "converged" : "not converged", to_string(stop_reason),
+                  total_seconds);
+    return buf;
+  }
+
+  /// The brief report, the problem size, and a table of the iterations.
+  std::string full_report() const {
+    std::string out = brief_report();
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "\nunknowns %zu, nnz(H) %zu, gauge priors %zu, symbolic analysis %s, setup "
+                  "%.4f s\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
+                  unknowns, hessian_nonzeros, gauge_priors, symbolic_reused ? "reused" : "new",
+                  setup_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
+                  "lin s", "asm s", "fact s", "solve s");
+    out += buf;
+    for (const IterationRow& r : rows) {
+      std::snprintf(buf, sizeof buf,
+                    "%4d %16.10g %10.3e %10.3e %10.3e %9.2e %3d %9.5f %9.5f %9.5f %9.5f\n",
+                    r.iteration, r.chi2, r.relative_decrease, r.gradient_max, r.step_max,
+                    r.lambda, r.trials, r.linearize_seconds, r.assemble_seconds,
+                    r.factorize_seconds, r.solve_seconds);
+      out += buf;
+    }
+    return out;
+  }
+};
+
+template <class S>
+concept PoseGraphSolver = requires(S s, PoseGraph& graph, const SolveOptions& options) {
+  { s.solve(graph, options) } -> std::same_as<SolveReport>;
+};
+
+}  // namespace subslam
+// ---- end subslam/solver/pose_graph_solver.hpp ----
+
+namespace subslam {
+
+template <LinearSolver Linear = CholmodSupernodal>
+class GaussNewtonSolver {
+ public:
+  using LinearSolverType = Linear;
+
+  GaussNewtonSolver() = default;
+  explicit GaussNewtonSolver(Linear linear) : linear_(std::move(linear)) {}
+
+  SolveReport solve(PoseGraph& graph, const SolveOptions& options = {}) {
+    options.validate();
+    const auto t_start = Clock::now();
+    SolveReport report;
+    report.solver = "GaussNewtonSolver";
+    report.linear_solver = Linear::name;
+    report.method = options.method;
+
+    const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
+                  options.error_model};
+    report.symbolic_reused = have_structure_ && key == key_;
+    if (!report.symbolic_reused) {
+      build_structure(graph, options);
+      if (unknowns_ > 0) linear_.analyze(h_);
+      key_ = key;
+      have_structure_ = true;
+    }
+    load_state(graph, options);
+    report.setup_seconds = seconds_since(t_start);
+    report.vertices = free_vertices_.size();
+    report.edges = terms_.size();
+    report.switches = switch_terms_.size();
+    report.unknowns = static_cast<std::size_t>(unknowns_);
+    report.hessian_nonzeros = h_.nonzeros();
+    report.gauge_priors = priors_.size();
+
+    double chi2 = evaluate(poses_, switches_);
+    report.initial_chi2 = chi2;
+    if (unknowns_ == 0) {
+      report.final_chi2 = chi2;
+      report.converged = true;
+      report.stop_reason = StopReason::nothing_to_solve;
+      report.total_seconds = seconds_since(t_start);
+      return report;
+    }
+
+    const bool lm = options.method == SolveMethod::levenberg_marquardt;
+    double lambda = lm ? options.initial_lambda : 0.0;
+    report.stop_reason = StopReason::max_iterations;
+    for (int it = 1; it <= options.max_iterations; ++it) {
+      IterationRow row;
+      row.iteration = it;
+      const auto t_iter = Clock::now();
+      auto t = Clock::now();
+      linearize();
+      row.linearize_seconds = seconds_since(t);
+      t = Clock::now();
+      assemble();
+      row.assemble_seconds = seconds_since(t);
+      row.gradient_max = rhs_.size() > 0 ? rhs_.cwiseAbs().maxCoeff() : 0.0;
+      if (row.gradient_max < options.gradient_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::gradient_tolerance;
+        break;
+      }
+      bool accepted = false;
+      bool stop = false;
+      double trial_chi2 = chi2;
+      row.trials = 0;
+      for (;;) {
+        ++row.trials;
+        set_damping(lambda);
+        t = Clock::now();
+        const bool factored = linear_.factorize(h_);
+        row.factorize_seconds += seconds_since(t);
+        if (factored) {
+          t = Clock::now();
+          linear_.solve(rhs_, step_);
+          apply_step(step_);
+          trial_chi2 = evaluate(trial_poses_, trial_switches_);
+          row.solve_seconds += seconds_since(t);
+          if (std::isfinite(trial_chi2)) {
+            const double rel = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
+            if (rel >= 0.0) {
+              accepted = true;
+              break;
+            }
+            if (-rel < options.function_tolerance) {
+              // A rounding-level increase: the current state is the optimum.
+              stop = true;
+              break;
+            }
+          }
+        }
+        lambda = lambda == 0.0 ? options.initial_lambda : lambda * 10.0;
+        if (lambda > options.max_lambda) {
+          report.stop_reason = StopReason::no_progress;
+          stop = true;
+          break;
+        }
+      }
+      if (stop && !accepted) {
+        if (report.stop_reason != StopReason::no_progress) {
+          report.converged = true;
+          report.stop_reason = StopReason::function_tolerance;
+        }
+        break;
+      }
+      row.lambda = lambda;
+      row.step_max = step_.size() > 0 ? step_.cwiseAbs().maxCoeff() : 0.0;
+      row.relative_decrease = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
+      std::swap(poses_, trial_poses_);
+      std::swap(switches_, trial_switches_);
+      chi2 = trial_chi2;
+      lambda = lm ? std::max(lambda / 10.0, 1e-15) : 0.0;
+      row.chi2 = chi2;
+      row.seconds = seconds_since(t_iter);
+      report.rows.push_back(row);
+      report.iterations = it;
+      if (options.callback && !options.callback(row)) {
+        report.stop_reason = StopReason::callback;
+        break;
+      }
+      if (row.relative_decrease < options.function_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::function_tolerance;
+        break;
+      }
+      if (row.step_max < options.step_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::step_tolerance;
+        break;
+      }
+    }
+    store_state(graph);
+    report.final_chi2 = chi2;
+    report.total_seconds = seconds_since(t_start);
+    return report;
+  }
+
+  const Linear& linear_solver() const { return linear_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  }
+
+  struct Key {
+    std::uint64_t instance = 0;
+    std::uint64_t version = 0;
+    bool switches = true;
+    ErrorModel model = ErrorModel::log;
+    bool operator==(const Key&) const = default;
+  };
+
+  // Where a block pair of H lives in the CSC values: entry (a, k) of the stored block is at
+  // base + k·stride + a. `transposed`: the pair is stored as its transpose (upper part).
+  struct Slot {
+    int base = -1;
+    int stride = 0;
+    bool transposed = false;
+  };
+
+  struct Term {
+    EdgeId edge = 0;
+    VertexId from = 0, to = 0;
+    int bi = -1, bj = -1;  // vertex blocks (-1: fixed)
+    int sw = -1;           // index into switches_ (-1: no switch variable)
+    double fixed_weight = 1.0;  // ψ of a switch that is held constant
+    double prior_information = 0.0;
+    SE3 z_inv;
+    Matrix6 w;
+    Slot ii, jj, ij, ss, is, js;
+  };
+
+  struct Linearization {
+    Vector6 e;
+    Matrix6 ji, jj;
+  };
+
+  struct Prior {
+    VertexId vertex = 0;
+    int block = -1;
+    SE3 anchor_inverse;
+    Slot slot;
+  };
+
+  static int block_size(int b, int vertex_blocks) { return b < vertex_blocks ? 6 : 1; }
+
+  void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+    const auto vertices = graph.vertices();
+    const auto edges = graph.edges();
+    terms_.clear();
+    free_vertices_.clear();
+    switch_terms_.clear();
+    priors_.clear();
+    vertex_block_.assign(vertices.size(), -1);
+
+    std::vector<char> used(vertices.size(), 0);
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      used[e.from] = used[e.to] = 1;
+    }
+    for (const Vertex& v : vertices) {
+      if (used[v.id] && !v.fixed) {
+        vertex_block_[v.id] = static_cast<int>(free_vertices_.size());
+        free_vertices_.push_back(v.id);
+      }
+    }
+    const int nv = static_cast<int>(free_vertices_.size());
+
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      Term term;
+      term.edge = e.id;
+      term.from = e.from;
+      term.to = e.to;
+      term.bi = vertex_block_[e.from];
+      term.bj = vertex_block_[e.to];
+      term.z_inv = e.measurement.inverse();
+      term.w = model_information(e.information, options.error_model);
+      if (e.switch_) {
+        term.prior_information = e.switch_->prior_information;
+        if (options.optimize_switches) {
+          term.sw = static_cast<int>(switch_terms_.size());
+          switch_terms_.push_back(terms_.size());
+        }
+      }
+      terms_.push_back(term);
+    }
+    const int nblocks = nv + static_cast<int>(switch_terms_.size());
+    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+
+    // Gauge: components over the edges without a switch.
+    std::vector<VertexId> parent(vertices.size());
+    std::iota(parent.begin(), parent.end(), VertexId{0});
+    const auto find = [&](VertexId v) {
+      while (parent[v] != v) v = parent[v] = parent[parent[v]];
+      return v;
+    };
+    for (const Term& t : terms_) {
+      if (edges[t.edge].switch_) continue;
+      const VertexId a = find(t.from), b = find(t.to);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    std::vector<char> anchored(vertices.size(), 0);
+    for (const Vertex& v : vertices)
+      if (used[v.id] && v.fixed) anchored[find(v.id)] = 1;
+    for (VertexId v : free_vertices_) {
+      const VertexId root = find(v);
+      if (!anchored[root]) {
+        anchored[root] = 1;  // the root is the lowest id of its component, met first here
+        Prior p;
+        p.vertex = v;
+        p.block = vertex_block_[v];
+        priors_.push_back(p);
+      }
+    }
+
+    // Block pattern of the upper triangle: for each block column, its row blocks above it.
+    std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
+    const auto couple = [&](int a, int b) {
+      if (a < 0 || b < 0) return;
+      rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
+    };
+    for (const Term& t : terms_) {
+      const int s = switch_block(t);
+      if (t.bi != t.bj) couple(t.bi, t.bj);
+      couple(t.bi, s);
+      couple(t.bj, s);
+    }
+    column_start_.assign(static_cast<std::size_t>(nblocks) + 1, 0);
+    column_length_.assign(static_cast<std::size_t>(nblocks), 0);
+    row_offsets_.assign(static_cast<std::size_t>(nblocks), {});
+    int total = 0;
+    for (int c = 0; c < nblocks; ++c) {
+      auto& r = rows[static_cast<std::size_t>(c)];
+      std::sort(r.begin(), r.end());
+      r.erase(std::unique(r.begin(), r.end()), r.end());
+      r.push_back(c);
+      auto& off = row_offsets_[static_cast<std::size_t>(c)];
+      off.resize(r.size());
+      int len = 0;
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        off[k] = len;
+        len += block_size(r[k], nv);
+      }
+      column_length_[static_cast<std::size_t>(c)] = len;
+      column_start_[static_cast<std::size_t>(c)] = total;
+      total += len * block_size(c, nv);
+    }
+    column_start_[static_cast<std::size_t>(nblocks)] = total;
+    row_blocks_ = std::move(rows);
+
+    unknowns_ = 6 * nv + static_cast<int>(switch_terms_.size());
+    h_.n = unknowns_;
+    h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
+    h_.row_index.resize(static_cast<std::size_t>(total));
+    h_.values.assign(static_cast<std::size_t>(total), 0.0);
+    const auto offset = [&](int b) { return b < nv ? 6 * b : 6 * nv + (b - nv); };
+    diagonal_index_.clear();
+    for (int c = 0; c < nblocks; ++c) {
+      const int size = block_size(c, nv);
+      const int len = column_length_[static_cast<std::size_t>(c)];
+      const int start = column_start_[static_cast<std::size_t>(c)];
+      for (int k = 0; k < size; ++k) {
+        h_.col_ptr[static_cast<std::size_t>(offset(c) + k)] = start + k * len;
+        int pos = start + k * len;
+        for (int r : row_blocks_[static_cast<std::size_t>(c)])
+          for (int a = 0; a < block_size(r, nv); ++a) h_.row_index[static_cast<std::size_t>(pos++)] = offset(r) + a;
+        diagonal_index_.push_back(start + k * len + (len - size) + k);
+      }
+    }
+    h_.col_ptr[static_cast<std::size_t>(unknowns_)] = total;
+
+    const auto slot = [&](int a, int b) {
+      Slot s;
+      if (a < 0 || b < 0) return s;
+      const int r = std::min(a, b), c = std::max(a, b);
+      const auto& list = row_blocks_[static_cast<std::size_t>(c)];
+      const auto pos = static_cast<std::size_t>(std::lower_bound(list.begin(), list.end(), r) - list.begin());
+      s.base = column_start_[static_cast<std::size_t>(c)] + row_offsets_[static_cast<std::size_t>(c)][pos];
+      s.stride = column_length_[static_cast<std::size_t>(c)];
+      s.transposed = a > b;
+      return s;
+    };
+    for (Term& t : terms_) {
+      const int s = switch_block(t);
+      t.ii = slot(t.bi, t.bi);
+      t.jj = slot(t.bj, t.bj);
+      t.ij = t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
+      t.ss = slot(s, s);
+      t.is = slot(t.bi, s);
+      t.js = slot(t.bj, s);
+    }
+    for (Prior& p : priors_) p.slot = slot(p.block, p.block);
+
+    rhs_.resize(unknowns_);
+    step_.resize(unknowns_);
+    linearization_.resize(terms_.size());
+    saved_diagonal_.resize(diagonal_index_.size());
+    vertex_count_ = nv;
+  }
+
+  void load_state(const PoseGraph& graph, const SolveOptions& options) {
+    const auto vertices = graph.vertices();
+    poses_.resize(vertices.size());
+    for (const Vertex& v : vertices) poses_[v.id] = v.pose;
+    trial_poses_ = poses_;
+    switches_.resize(switch_terms_.size());
+    for (std::size_t k = 0; k < switch_terms_.size(); ++k) {
+      const Edge& e = graph.edge(terms_[switch_terms_[k]].edge);
+      switches_[k] = std::clamp(e.switch_->value, 0.0, 1.0);
+    }
+    trial_switches_ = switches_;
+    for (Term& t : terms_) {
+      const Edge& e = graph.edge(t.edge);
+      t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
+    }
+    model_ = options.error_model;
+    prior_information_ = options.gauge_prior_information;
+    for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
+  }
+
+  void store_state(PoseGraph& graph) const {
+    for (VertexId v : free_vertices_) graph.set_pose(v, poses_[v]);
+    for (std::size_t k = 0; k < switch_terms_.size(); ++k)
+      graph.set_switch_value(terms_[switch_terms_[k]].edge, switches_[k]);
+  }
+
+  double weight(const Term& t, const std::vector<double>& switches) const {
+    return t.sw >= 0 ? switches[static_cast<std::size_t>(t.sw)] : t.fixed_weight;
+  }
+
+  double evaluate(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
+    double chi2 = 0.0;
+    for (const Term& t : terms_) {
+      const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+      const double psi = weight(t, switches);
+      chi2 += psi * psi * e.dot(t.w * e);
+      if (t.sw >= 0) chi2 += t.prior_information * (1.0 - psi) * (1.0 - psi);
+    }
+    for (const Prior& p : priors_) {
+      const Vector6 e = (p.anchor_inverse * poses[p.vertex]).log();
+      chi2 += prior_information_ * e.squaredNorm();
+    }
+    return chi2;
+  }
+
+  void linearize() {
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const Term& t = terms_[k];
+      Linearization& l = linearization_[k];
+      l.e = edge_error(t.z_inv, poses_[t.from], poses_[t.to], model_, &l.ji, &l.jj);
+    }
+  }
+
+  template <int R, int C>
+  void add(const Slot& s, const Eigen::Matrix<double, R, C>& m) {
+    double* v = h_.values.data();
+    if (!s.transposed) {
+      for (int k = 0; k < C; ++k)
+        for (int a = 0; a < R; ++a) v[s.base + k * s.stride + a] += m(a, k);
+    } else {
+      for (int k = 0; k < R; ++k)
+        for (int a = 0; a < C; ++a) v[s.base + k * s.stride + a] += m(k, a);
+    }
+  }
+
+  void assemble() {
+    std::fill(h_.values.begin(), h_.values.end(), 0.0);
+    Eigen::VectorXd& g = rhs_;
+    g.setZero();
+    const int nv = vertex_count_;
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const Term& t = terms_[k];
+      const Linearization& l = linearization_[k];
+      const double psi = weight(t, switches_);
+      const double psi2 = psi * psi;
+      const Vector6 we = t.w * l.e;
+      Matrix6 ai, aj;
+      if (t.bi >= 0) {
+        ai.noalias() = l.ji.transpose() * t.w;
+        add<6, 6>(t.ii, Matrix6(psi2 * ai * l.ji));
+        g.segment<6>(6 * t.bi) += psi2 * (l.ji.transpose() * we);
+      }
+      if (t.bj >= 0) {
+        aj.noalias() = l.jj.transpose() * t.w;
+        add<6, 6>(t.jj, Matrix6(psi2 * aj * l.jj));
+        g.segment<6>(6 * t.bj) += psi2 * (l.jj.transpose() * we);
+      }
+      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<6, 6>(t.ij, Matrix6(psi2 * ai * l.jj));
+      if (t.sw >= 0) {
+        const double q = l.e.dot(we);
+        const int s = 6 * nv + t.sw;
+        add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
+        g[s] += psi * q - t.prior_information * (1.0 - psi);
+        if (t.bi >= 0) add<6, 1>(t.is, Vector6(psi * (l.ji.transpose() * we)));
+        if (t.bj >= 0) add<6, 1>(t.js, Vector6(psi * (l.jj.transpose() * we)));
+      }
+    }
+    for (const Prior& p : priors_) {
+      Matrix6 j;
+      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j);
+      add<6, 6>(p.slot, Matrix6(prior_information_ * j.transpose() * j));
+      g.segment<6>(6 * p.block) += prior_information_ * (j.transpose() * e);
+    }
+    g = -g;
+    for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
+      saved_diagonal_[k] = h_.values[static_cast<std::size_t>(diagonal_index_[k])];
+  }
+
+  void set_damping(double lambda) {
+    for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
+      const double d = saved_diagonal_[k];
+      h_.values[static_cast<std::size_t>(diagonal_index_[k])] =
+          lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+    }
+  }
+
+  void apply_step(const Eigen::VectorXd& dx) {
+    trial_poses_ = poses_;
+    for (VertexId v : free_vertices_)
+      trial_poses_[v] = poses_[v] * SE3::exp(dx.segment<6>(6 * vertex_block_[v]));
+    for (std::size_t k = 0; k < switches_.size(); ++k)
+      trial_switches_[k] = std::clamp(
+          switches_[k] + dx[static_cast<Eigen::Index>(6 * vertex_count_ + static_cast<int>(k))],
+          0.0, 1.0);
+  }
+
+  Linear linear_;
+  bool have_structure_ = false;
+  Key key_;
+  ErrorModel model_ = ErrorModel::log;
+  double prior_information_ = 1e-6;
+  int vertex_count_ = 0;
+  int unknowns_ = 0;
+  std::vector<Term> terms_;
+  std::vector<VertexId> free_vertices_;
+  std::vector<int> vertex_block_;
+  std::vector<std::size_t> switch_terms_;
+  std::vector<Prior> priors_;
+  std::vector<std::vector<int>> row_blocks_;
+  std::vector<std::vector<int>> row_offsets_;
+  std::vector<int> column_start_;
+  std::vector<int> column_length_;
+  std::vector<int> diagonal_index_;
+  std::vector<double> saved_diagonal_;
+  SparseSymmetric h_;
+  Eigen::VectorXd rhs_;
+  Eigen::VectorXd step_;
+  std::vector<Linearization> linearization_;
+  std::vector<SE3> poses_, trial_poses_;
+  std::vector<double> switches_, trial_switches_;
+};
+
+static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
+
+}  // namespace subslam
+// ---- end subslam/solver/gauss_newton_solver.hpp ----
+// ---- end subslam/solver.hpp ----
 // ---- end subslam/subslam.hpp ----

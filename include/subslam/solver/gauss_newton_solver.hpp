@@ -1,0 +1,535 @@
+#pragma once
+// The default PoseGraphSolver: sparse Gauss–Newton / Levenberg–Marquardt on SE(3) with
+// switchable constraints (Sünderhauf & Protzel, IROS 2012), over a LinearSolver policy.
+//
+// Unknowns: a right perturbation δ (6) per free vertex (active, not fixed, in some edge), and one
+// scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
+// clamped range [0, 1] (values are projected back into it after every step), and a switch prior
+// r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
+// (6×6 / 6×1 / 1×1 blocks) that is built, with the symbolic factorization, once per topology
+// (PoseGraph::topology_version); every iteration only refills the values and refactorizes.
+//
+// Gauge: fixed vertices are not unknowns. Each component of the graph (over the edges without
+// a switch) with no fixed vertex gets a weak prior on its lowest-id vertex, pulling it to its
+// pose at the start of the solve; with one prior per component the optimum is unaffected.
+//
+// Not thread-safe: one solver object per thread; the graph must not change during `solve`.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "subslam/core/se3.hpp"
+#include "subslam/graph/pose_graph.hpp"
+#include "subslam/solver/cholmod_supernodal.hpp"
+#include "subslam/solver/edge_error.hpp"
+#include "subslam/solver/linear_solver.hpp"
+#include "subslam/solver/pose_graph_solver.hpp"
+
+namespace subslam {
+
+template <LinearSolver Linear = CholmodSupernodal>
+class GaussNewtonSolver {
+ public:
+  using LinearSolverType = Linear;
+
+  GaussNewtonSolver() = default;
+  explicit GaussNewtonSolver(Linear linear) : linear_(std::move(linear)) {}
+
+  SolveReport solve(PoseGraph& graph, const SolveOptions& options = {}) {
+    options.validate();
+    const auto t_start = Clock::now();
+    SolveReport report;
+    report.solver = "GaussNewtonSolver";
+    report.linear_solver = Linear::name;
+    report.method = options.method;
+
+    const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
+                  options.error_model};
+    report.symbolic_reused = have_structure_ && key == key_;
+    if (!report.symbolic_reused) {
+      build_structure(graph, options);
+      if (unknowns_ > 0) linear_.analyze(h_);
+      key_ = key;
+      have_structure_ = true;
+    }
+    load_state(graph, options);
+    report.setup_seconds = seconds_since(t_start);
+    report.vertices = free_vertices_.size();
+    report.edges = terms_.size();
+    report.switches = switch_terms_.size();
+    report.unknowns = static_cast<std::size_t>(unknowns_);
+    report.hessian_nonzeros = h_.nonzeros();
+    report.gauge_priors = priors_.size();
+
+    double chi2 = evaluate(poses_, switches_);
+    report.initial_chi2 = chi2;
+    if (unknowns_ == 0) {
+      report.final_chi2 = chi2;
+      report.converged = true;
+      report.stop_reason = StopReason::nothing_to_solve;
+      report.total_seconds = seconds_since(t_start);
+      return report;
+    }
+
+    const bool lm = options.method == SolveMethod::levenberg_marquardt;
+    double lambda = lm ? options.initial_lambda : 0.0;
+    report.stop_reason = StopReason::max_iterations;
+    for (int it = 1; it <= options.max_iterations; ++it) {
+      IterationRow row;
+      row.iteration = it;
+      const auto t_iter = Clock::now();
+      auto t = Clock::now();
+      linearize();
+      row.linearize_seconds = seconds_since(t);
+      t = Clock::now();
+      assemble();
+      row.assemble_seconds = seconds_since(t);
+      row.gradient_max = rhs_.size() > 0 ? rhs_.cwiseAbs().maxCoeff() : 0.0;
+      if (row.gradient_max < options.gradient_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::gradient_tolerance;
+        break;
+      }
+      bool accepted = false;
+      bool stop = false;
+      double trial_chi2 = chi2;
+      row.trials = 0;
+      for (;;) {
+        ++row.trials;
+        set_damping(lambda);
+        t = Clock::now();
+        const bool factored = linear_.factorize(h_);
+        row.factorize_seconds += seconds_since(t);
+        if (factored) {
+          t = Clock::now();
+          linear_.solve(rhs_, step_);
+          apply_step(step_);
+          trial_chi2 = evaluate(trial_poses_, trial_switches_);
+          row.solve_seconds += seconds_since(t);
+          if (std::isfinite(trial_chi2)) {
+            const double rel = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
+            if (rel >= 0.0) {
+              accepted = true;
+              break;
+            }
+            if (-rel < options.function_tolerance) {
+              // A rounding-level increase: the current state is the optimum.
+              stop = true;
+              break;
+            }
+          }
+        }
+        lambda = lambda == 0.0 ? options.initial_lambda : lambda * 10.0;
+        if (lambda > options.max_lambda) {
+          report.stop_reason = StopReason::no_progress;
+          stop = true;
+          break;
+        }
+      }
+      if (stop && !accepted) {
+        if (report.stop_reason != StopReason::no_progress) {
+          report.converged = true;
+          report.stop_reason = StopReason::function_tolerance;
+        }
+        break;
+      }
+      row.lambda = lambda;
+      row.step_max = step_.size() > 0 ? step_.cwiseAbs().maxCoeff() : 0.0;
+      row.relative_decrease = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
+      std::swap(poses_, trial_poses_);
+      std::swap(switches_, trial_switches_);
+      chi2 = trial_chi2;
+      lambda = lm ? std::max(lambda / 10.0, 1e-15) : 0.0;
+      row.chi2 = chi2;
+      row.seconds = seconds_since(t_iter);
+      report.rows.push_back(row);
+      report.iterations = it;
+      if (options.callback && !options.callback(row)) {
+        report.stop_reason = StopReason::callback;
+        break;
+      }
+      if (row.relative_decrease < options.function_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::function_tolerance;
+        break;
+      }
+      if (row.step_max < options.step_tolerance) {
+        report.converged = true;
+        report.stop_reason = StopReason::step_tolerance;
+        break;
+      }
+    }
+    store_state(graph);
+    report.final_chi2 = chi2;
+    report.total_seconds = seconds_since(t_start);
+    return report;
+  }
+
+  const Linear& linear_solver() const { return linear_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  static double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  }
+
+  struct Key {
+    std::uint64_t instance = 0;
+    std::uint64_t version = 0;
+    bool switches = true;
+    ErrorModel model = ErrorModel::log;
+    bool operator==(const Key&) const = default;
+  };
+
+  // Where a block pair of H lives in the CSC values: entry (a, k) of the stored block is at
+  // base + k·stride + a. `transposed`: the pair is stored as its transpose (upper part).
+  struct Slot {
+    int base = -1;
+    int stride = 0;
+    bool transposed = false;
+  };
+
+  struct Term {
+    EdgeId edge = 0;
+    VertexId from = 0, to = 0;
+    int bi = -1, bj = -1;  // vertex blocks (-1: fixed)
+    int sw = -1;           // index into switches_ (-1: no switch variable)
+    double fixed_weight = 1.0;  // ψ of a switch that is held constant
+    double prior_information = 0.0;
+    SE3 z_inv;
+    Matrix6 w;
+    Slot ii, jj, ij, ss, is, js;
+  };
+
+  struct Linearization {
+    Vector6 e;
+    Matrix6 ji, jj;
+  };
+
+  struct Prior {
+    VertexId vertex = 0;
+    int block = -1;
+    SE3 anchor_inverse;
+    Slot slot;
+  };
+
+  static int block_size(int b, int vertex_blocks) { return b < vertex_blocks ? 6 : 1; }
+
+  void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+    const auto vertices = graph.vertices();
+    const auto edges = graph.edges();
+    terms_.clear();
+    free_vertices_.clear();
+    switch_terms_.clear();
+    priors_.clear();
+    vertex_block_.assign(vertices.size(), -1);
+
+    std::vector<char> used(vertices.size(), 0);
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      used[e.from] = used[e.to] = 1;
+    }
+    for (const Vertex& v : vertices) {
+      if (used[v.id] && !v.fixed) {
+        vertex_block_[v.id] = static_cast<int>(free_vertices_.size());
+        free_vertices_.push_back(v.id);
+      }
+    }
+    const int nv = static_cast<int>(free_vertices_.size());
+
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      Term term;
+      term.edge = e.id;
+      term.from = e.from;
+      term.to = e.to;
+      term.bi = vertex_block_[e.from];
+      term.bj = vertex_block_[e.to];
+      term.z_inv = e.measurement.inverse();
+      term.w = model_information(e.information, options.error_model);
+      if (e.switch_) {
+        term.prior_information = e.switch_->prior_information;
+        if (options.optimize_switches) {
+          term.sw = static_cast<int>(switch_terms_.size());
+          switch_terms_.push_back(terms_.size());
+        }
+      }
+      terms_.push_back(term);
+    }
+    const int nblocks = nv + static_cast<int>(switch_terms_.size());
+    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+
+    // Gauge: components over the edges without a switch.
+    std::vector<VertexId> parent(vertices.size());
+    std::iota(parent.begin(), parent.end(), VertexId{0});
+    const auto find = [&](VertexId v) {
+      while (parent[v] != v) v = parent[v] = parent[parent[v]];
+      return v;
+    };
+    for (const Term& t : terms_) {
+      if (edges[t.edge].switch_) continue;
+      const VertexId a = find(t.from), b = find(t.to);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    std::vector<char> anchored(vertices.size(), 0);
+    for (const Vertex& v : vertices)
+      if (used[v.id] && v.fixed) anchored[find(v.id)] = 1;
+    for (VertexId v : free_vertices_) {
+      const VertexId root = find(v);
+      if (!anchored[root]) {
+        anchored[root] = 1;  // the root is the lowest id of its component, met first here
+        Prior p;
+        p.vertex = v;
+        p.block = vertex_block_[v];
+        priors_.push_back(p);
+      }
+    }
+
+    // Block pattern of the upper triangle: for each block column, its row blocks above it.
+    std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
+    const auto couple = [&](int a, int b) {
+      if (a < 0 || b < 0) return;
+      rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
+    };
+    for (const Term& t : terms_) {
+      const int s = switch_block(t);
+      if (t.bi != t.bj) couple(t.bi, t.bj);
+      couple(t.bi, s);
+      couple(t.bj, s);
+    }
+    column_start_.assign(static_cast<std::size_t>(nblocks) + 1, 0);
+    column_length_.assign(static_cast<std::size_t>(nblocks), 0);
+    row_offsets_.assign(static_cast<std::size_t>(nblocks), {});
+    int total = 0;
+    for (int c = 0; c < nblocks; ++c) {
+      auto& r = rows[static_cast<std::size_t>(c)];
+      std::sort(r.begin(), r.end());
+      r.erase(std::unique(r.begin(), r.end()), r.end());
+      r.push_back(c);
+      auto& off = row_offsets_[static_cast<std::size_t>(c)];
+      off.resize(r.size());
+      int len = 0;
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        off[k] = len;
+        len += block_size(r[k], nv);
+      }
+      column_length_[static_cast<std::size_t>(c)] = len;
+      column_start_[static_cast<std::size_t>(c)] = total;
+      total += len * block_size(c, nv);
+    }
+    column_start_[static_cast<std::size_t>(nblocks)] = total;
+    row_blocks_ = std::move(rows);
+
+    unknowns_ = 6 * nv + static_cast<int>(switch_terms_.size());
+    h_.n = unknowns_;
+    h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
+    h_.row_index.resize(static_cast<std::size_t>(total));
+    h_.values.assign(static_cast<std::size_t>(total), 0.0);
+    const auto offset = [&](int b) { return b < nv ? 6 * b : 6 * nv + (b - nv); };
+    diagonal_index_.clear();
+    for (int c = 0; c < nblocks; ++c) {
+      const int size = block_size(c, nv);
+      const int len = column_length_[static_cast<std::size_t>(c)];
+      const int start = column_start_[static_cast<std::size_t>(c)];
+      for (int k = 0; k < size; ++k) {
+        h_.col_ptr[static_cast<std::size_t>(offset(c) + k)] = start + k * len;
+        int pos = start + k * len;
+        for (int r : row_blocks_[static_cast<std::size_t>(c)])
+          for (int a = 0; a < block_size(r, nv); ++a) h_.row_index[static_cast<std::size_t>(pos++)] = offset(r) + a;
+        diagonal_index_.push_back(start + k * len + (len - size) + k);
+      }
+    }
+    h_.col_ptr[static_cast<std::size_t>(unknowns_)] = total;
+
+    const auto slot = [&](int a, int b) {
+      Slot s;
+      if (a < 0 || b < 0) return s;
+      const int r = std::min(a, b), c = std::max(a, b);
+      const auto& list = row_blocks_[static_cast<std::size_t>(c)];
+      const auto pos = static_cast<std::size_t>(std::lower_bound(list.begin(), list.end(), r) - list.begin());
+      s.base = column_start_[static_cast<std::size_t>(c)] + row_offsets_[static_cast<std::size_t>(c)][pos];
+      s.stride = column_length_[static_cast<std::size_t>(c)];
+      s.transposed = a > b;
+      return s;
+    };
+    for (Term& t : terms_) {
+      const int s = switch_block(t);
+      t.ii = slot(t.bi, t.bi);
+      t.jj = slot(t.bj, t.bj);
+      t.ij = t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
+      t.ss = slot(s, s);
+      t.is = slot(t.bi, s);
+      t.js = slot(t.bj, s);
+    }
+    for (Prior& p : priors_) p.slot = slot(p.block, p.block);
+
+    rhs_.resize(unknowns_);
+    step_.resize(unknowns_);
+    linearization_.resize(terms_.size());
+    saved_diagonal_.resize(diagonal_index_.size());
+    vertex_count_ = nv;
+  }
+
+  void load_state(const PoseGraph& graph, const SolveOptions& options) {
+    const auto vertices = graph.vertices();
+    poses_.resize(vertices.size());
+    for (const Vertex& v : vertices) poses_[v.id] = v.pose;
+    trial_poses_ = poses_;
+    switches_.resize(switch_terms_.size());
+    for (std::size_t k = 0; k < switch_terms_.size(); ++k) {
+      const Edge& e = graph.edge(terms_[switch_terms_[k]].edge);
+      switches_[k] = std::clamp(e.switch_->value, 0.0, 1.0);
+    }
+    trial_switches_ = switches_;
+    for (Term& t : terms_) {
+      const Edge& e = graph.edge(t.edge);
+      t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
+    }
+    model_ = options.error_model;
+    prior_information_ = options.gauge_prior_information;
+    for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
+  }
+
+  void store_state(PoseGraph& graph) const {
+    for (VertexId v : free_vertices_) graph.set_pose(v, poses_[v]);
+    for (std::size_t k = 0; k < switch_terms_.size(); ++k)
+      graph.set_switch_value(terms_[switch_terms_[k]].edge, switches_[k]);
+  }
+
+  double weight(const Term& t, const std::vector<double>& switches) const {
+    return t.sw >= 0 ? switches[static_cast<std::size_t>(t.sw)] : t.fixed_weight;
+  }
+
+  double evaluate(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
+    double chi2 = 0.0;
+    for (const Term& t : terms_) {
+      const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+      const double psi = weight(t, switches);
+      chi2 += psi * psi * e.dot(t.w * e);
+      if (t.sw >= 0) chi2 += t.prior_information * (1.0 - psi) * (1.0 - psi);
+    }
+    for (const Prior& p : priors_) {
+      const Vector6 e = (p.anchor_inverse * poses[p.vertex]).log();
+      chi2 += prior_information_ * e.squaredNorm();
+    }
+    return chi2;
+  }
+
+  void linearize() {
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const Term& t = terms_[k];
+      Linearization& l = linearization_[k];
+      l.e = edge_error(t.z_inv, poses_[t.from], poses_[t.to], model_, &l.ji, &l.jj);
+    }
+  }
+
+  template <int R, int C>
+  void add(const Slot& s, const Eigen::Matrix<double, R, C>& m) {
+    double* v = h_.values.data();
+    if (!s.transposed) {
+      for (int k = 0; k < C; ++k)
+        for (int a = 0; a < R; ++a) v[s.base + k * s.stride + a] += m(a, k);
+    } else {
+      for (int k = 0; k < R; ++k)
+        for (int a = 0; a < C; ++a) v[s.base + k * s.stride + a] += m(k, a);
+    }
+  }
+
+  void assemble() {
+    std::fill(h_.values.begin(), h_.values.end(), 0.0);
+    Eigen::VectorXd& g = rhs_;
+    g.setZero();
+    const int nv = vertex_count_;
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const Term& t = terms_[k];
+      const Linearization& l = linearization_[k];
+      const double psi = weight(t, switches_);
+      const double psi2 = psi * psi;
+      const Vector6 we = t.w * l.e;
+      Matrix6 ai, aj;
+      if (t.bi >= 0) {
+        ai.noalias() = l.ji.transpose() * t.w;
+        add<6, 6>(t.ii, Matrix6(psi2 * ai * l.ji));
+        g.segment<6>(6 * t.bi) += psi2 * (l.ji.transpose() * we);
+      }
+      if (t.bj >= 0) {
+        aj.noalias() = l.jj.transpose() * t.w;
+        add<6, 6>(t.jj, Matrix6(psi2 * aj * l.jj));
+        g.segment<6>(6 * t.bj) += psi2 * (l.jj.transpose() * we);
+      }
+      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<6, 6>(t.ij, Matrix6(psi2 * ai * l.jj));
+      if (t.sw >= 0) {
+        const double q = l.e.dot(we);
+        const int s = 6 * nv + t.sw;
+        add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
+        g[s] += psi * q - t.prior_information * (1.0 - psi);
+        if (t.bi >= 0) add<6, 1>(t.is, Vector6(psi * (l.ji.transpose() * we)));
+        if (t.bj >= 0) add<6, 1>(t.js, Vector6(psi * (l.jj.transpose() * we)));
+      }
+    }
+    for (const Prior& p : priors_) {
+      Matrix6 j;
+      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j);
+      add<6, 6>(p.slot, Matrix6(prior_information_ * j.transpose() * j));
+      g.segment<6>(6 * p.block) += prior_information_ * (j.transpose() * e);
+    }
+    g = -g;
+    for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
+      saved_diagonal_[k] = h_.values[static_cast<std::size_t>(diagonal_index_[k])];
+  }
+
+  void set_damping(double lambda) {
+    for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
+      const double d = saved_diagonal_[k];
+      h_.values[static_cast<std::size_t>(diagonal_index_[k])] =
+          lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+    }
+  }
+
+  void apply_step(const Eigen::VectorXd& dx) {
+    trial_poses_ = poses_;
+    for (VertexId v : free_vertices_)
+      trial_poses_[v] = poses_[v] * SE3::exp(dx.segment<6>(6 * vertex_block_[v]));
+    for (std::size_t k = 0; k < switches_.size(); ++k)
+      trial_switches_[k] = std::clamp(
+          switches_[k] + dx[static_cast<Eigen::Index>(6 * vertex_count_ + static_cast<int>(k))],
+          0.0, 1.0);
+  }
+
+  Linear linear_;
+  bool have_structure_ = false;
+  Key key_;
+  ErrorModel model_ = ErrorModel::log;
+  double prior_information_ = 1e-6;
+  int vertex_count_ = 0;
+  int unknowns_ = 0;
+  std::vector<Term> terms_;
+  std::vector<VertexId> free_vertices_;
+  std::vector<int> vertex_block_;
+  std::vector<std::size_t> switch_terms_;
+  std::vector<Prior> priors_;
+  std::vector<std::vector<int>> row_blocks_;
+  std::vector<std::vector<int>> row_offsets_;
+  std::vector<int> column_start_;
+  std::vector<int> column_length_;
+  std::vector<int> diagonal_index_;
+  std::vector<double> saved_diagonal_;
+  SparseSymmetric h_;
+  Eigen::VectorXd rhs_;
+  Eigen::VectorXd step_;
+  std::vector<Linearization> linearization_;
+  std::vector<SE3> poses_, trial_poses_;
+  std::vector<double> switches_, trial_switches_;
+};
+
+static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
+
+}  // namespace subslam
