@@ -1046,6 +1046,15 @@ class PoseGraph {
   }
 
   // Changes of the topology.
+  /// Gives an edge a switch, replaces its switch, or (nullopt) removes it.
+  void set_switch(EdgeId id, std::optional<Switch> sw) {
+    Edge& e = edges_.at(id);
+    if (sw && (!std::isfinite(sw->value) || !(sw->prior_information > 0.0) ||
+               !std::isfinite(sw->prior_information)))
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::set_switch: invalid switch");
+    e.switch_ = sw;
+    ++topology_version_;
+  }
   void set_fixed(VertexId id, bool fixed) {
     Vertex& v = vertices_.at(id);
     if (v.fixed != fixed) {
