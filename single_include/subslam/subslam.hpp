@@ -831,4 +831,1438 @@ inline constexpr const char* version_string = "0.1.0";
 }  // namespace subslam
 // ---- end subslam/version.hpp ----
 // ---- end subslam/core.hpp ----
+
+// ---- begin subslam/place.hpp ----
+// place/: vocabulary tree, bag-of-words database, place recognizer.
+
+
+// ---- begin subslam/place/bow_database.hpp ----
+// Inverted-index database of bag-of-words vectors: for every word, the keyframes containing it
+// with their weights. A query visits only the posting lists of its own words and accumulates
+// the L1 score as a sum of min(q_i, d_i) (see l1_score), so its cost grows with the number of
+// shared entries, not with the number of keyframes.
+//
+// Thread safety: none; queries reuse internal buffers (one database per thread, or a lock).
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+
+// ---- begin subslam/place/bow_vector.hpp ----
+// The two outputs of Vocabulary::transform: a sparse bag-of-words vector (TF-IDF weights of the
+// words an image's descriptors fall into, L1-normalized) and a direct index (for every feature,
+// the vocabulary node it passes through at a chosen level, grouped by node so that a matcher
+// compares only features under the same node).
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace subslam {
+
+/// Index of a leaf (word) of a vocabulary, 0 .. num_words - 1.
+using WordId = std::uint32_t;
+/// Index of a node of a vocabulary tree, 0 (root) .. num_nodes - 1.
+using NodeId = std::uint32_t;
+
+struct BowEntry {
+  WordId word = 0;
+  float weight = 0.0F;  // > 0: words with zero weight are not stored
+  friend bool operator==(const BowEntry&, const BowEntry&) = default;
+};
+
+/// Sparse vector sorted by word, weights summing to 1 (empty for an image without descriptors).
+struct BowVector {
+  std::vector<BowEntry> entries;
+
+  std::size_t size() const { return entries.size(); }
+  bool empty() const { return entries.empty(); }
+  void clear() { entries.clear(); }
+  friend bool operator==(const BowVector&, const BowVector&) = default;
+};
+
+/// L1 similarity of DBoW2 (Gálvez-López & Tardós 2012), s = 1 - |v - w|_1 / 2 for L1-normalized
+/// v, w, in [0, 1] (1 = same distribution over words). For non-negative vectors of unit L1 norm it
+/// equals the sum over shared words of min(v_i, w_i), which is how it is computed (one merge pass).
+inline double l1_score(const BowVector& a, const BowVector& b) {
+  double sum = 0.0;
+  auto ia = a.entries.begin();
+  auto ib = b.entries.begin();
+  while (ia != a.entries.end() && ib != b.entries.end()) {
+    if (ia->word < ib->word) {
+      ++ia;
+    } else if (ib->word < ia->word) {
+      ++ib;
+    } else {
+      sum += std::min(ia->weight, ib->weight);
+      ++ia;
+      ++ib;
+    }
+  }
+  return std::clamp(sum, 0.0, 1.0);
+}
+
+/// Direct index: per feature the node at `level` (depth below the root; a leaf above that depth
+/// stands for itself), and the features grouped by node in CSR form (`nodes` ascending, the
+/// features of nodes[i] are features[offsets[i] .. offsets[i+1]), ascending).
+struct FeatureVector {
+  int level = 0;
+  std::vector<NodeId> node_of_feature;
+  std::vector<NodeId> nodes;
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> features;
+
+  std::size_t num_nodes() const { return nodes.size(); }
+  std::span<const std::uint32_t> features_at(std::size_t i) const {
+    return {features.data() + offsets[i], features.data() + offsets[i + 1]};
+  }
+  /// The features under `node` (empty when none).
+  std::span<const std::uint32_t> features_of(NodeId node) const {
+    const auto it = std::lower_bound(nodes.begin(), nodes.end(), node);
+    if (it == nodes.end() || *it != node) return {};
+    return features_at(static_cast<std::size_t>(it - nodes.begin()));
+  }
+  void clear() {
+    node_of_feature.clear();
+    nodes.clear();
+    offsets.clear();
+    features.clear();
+  }
+  /// Builds the grouping from `node_of_feature` (counting placement; buffers are reused).
+  void group() {
+    nodes.assign(node_of_feature.begin(), node_of_feature.end());
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    offsets.assign(nodes.size() + 1, 0);
+    for (const NodeId n : node_of_feature) {
+      const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), n) -
+                                              nodes.begin());
+      ++offsets[i + 1];
+    }
+    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    features.resize(node_of_feature.size());
+    // A second pass places features in ascending order within each node, using the tail of
+    // `offsets` shifted by one as running cursors.
+    std::vector<std::uint32_t>& cursor = scratch_;
+    cursor.assign(offsets.begin(), offsets.end() - 1);
+    for (std::uint32_t f = 0; f < node_of_feature.size(); ++f) {
+      const auto i = static_cast<std::size_t>(
+          std::lower_bound(nodes.begin(), nodes.end(), node_of_feature[f]) - nodes.begin());
+      features[cursor[i]++] = f;
+    }
+  }
+
+  friend bool operator==(const FeatureVector& a, const FeatureVector& b) {
+    return a.level == b.level && a.node_of_feature == b.node_of_feature && a.nodes == b.nodes &&
+           a.offsets == b.offsets && a.features == b.features;
+  }
+
+ private:
+  std::vector<std::uint32_t> scratch_;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/bow_vector.hpp ----
+
+// ---- begin subslam/place/place_recognizer.hpp ----
+// PlaceRecognizer: the policy that finds earlier keyframes looking like the current frame
+// (paper, section III "Place Recognition") and measures appearance distance (keyframe
+// condition (2)). Contract, for a type P, a `Features f`, ids and a count k:
+//
+//   p.add(id, f);                        // store a keyframe (ids unique; any order)
+//   p.query(f, k, newest_allowed)        // -> std::vector<PlaceCandidate>: at most k stored
+//                                        //    keyframes with id <= newest_allowed, best first
+//                                        //    (higher score = more similar; ties by lower id)
+//   p.distance(f, id)                    // -> double in [0, 1]: 0 = same appearance,
+//                                        //    1 = nothing in common; throws for an unknown id
+//   p.remove(id);                        // forget a keyframe (unknown ids are ignored)
+//   p.size()                             // -> number of stored keyframes
+//
+// The index gap of the paper ("far enough from the current frame") is the caller's choice of
+// newest_allowed, e.g. current id - gap. Default implementation: BowPlaceRecognizer.
+
+#include <concepts>
+#include <cstddef>
+#include <vector>
+
+
+// ---- begin subslam/features/features.hpp ----
+// The features of one image, as every front-end policy hands them on: keypoints in the image,
+// one descriptor row per keypoint, and the keypoints' undistorted coordinates.
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+
+namespace subslam {
+
+struct Features {
+  /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
+  /// orientation in degrees, `response` the detector score.
+  std::vector<cv::KeyPoint> keypoints;
+  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
+  cv::Mat descriptors;
+  /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
+  std::vector<Vector2> undistorted;
+  /// Undistorted normalized coordinates (z = 1 plane of the camera), one per keypoint.
+  std::vector<Vector2> normalized;
+  int image_width = 0;
+  int image_height = 0;
+
+  std::size_t size() const { return keypoints.size(); }
+  bool empty() const { return keypoints.empty(); }
+  void clear() {
+    keypoints.clear();
+    descriptors.release();
+    undistorted.clear();
+    normalized.clear();
+    image_width = image_height = 0;
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/features/features.hpp ----
+
+namespace subslam {
+
+struct PlaceCandidate {
+  KeyframeId id = invalid_id<KeyframeId>;
+  double score = 0.0;
+  friend bool operator==(const PlaceCandidate&, const PlaceCandidate&) = default;
+};
+
+template <typename P>
+concept PlaceRecognizer = requires(P p, const P cp, const Features& f, KeyframeId id,
+                                   std::size_t k) {
+  p.add(id, f);
+  { p.query(f, k, id) } -> std::same_as<std::vector<PlaceCandidate>>;
+  { p.distance(f, id) } -> std::convertible_to<double>;
+  p.remove(id);
+  { cp.size() } -> std::convertible_to<std::size_t>;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/place_recognizer.hpp ----
+
+namespace subslam {
+
+class BowDatabase {
+ public:
+  struct Options {
+    /// Divide scores by the best score among stored keyframes newer than `newest_allowed` (the
+    /// recent neighbours the index gap excludes), as DBoW2 normalizes by the previous frame's
+    /// score; left raw when there is no such neighbour. Makes thresholds independent of how
+    /// distinctive a scene is.
+    bool normalize_by_best_neighbour = false;
+    /// Candidates scoring below this (after normalization) are not returned.
+    double min_score = 0.0;
+
+    void validate() const {
+      if (!std::isfinite(min_score) || min_score < 0.0)
+        throw Error(ErrorKind::invalid_argument,
+                    "BowDatabase::Options::min_score must be finite and non-negative");
+    }
+  };
+
+  BowDatabase() = default;
+  explicit BowDatabase(const Options& options) : options_(options) { options_.validate(); }
+
+  /// Stores `bow` under `id`; throws invalid_argument for a duplicate or invalid id or a vector
+  /// that is not sorted by word with positive weights.
+  void add(KeyframeId id, const BowVector& bow) {
+    if (id == invalid_id<KeyframeId>)
+      throw Error(ErrorKind::invalid_argument, "BowDatabase::add: invalid keyframe id");
+    if (slot_of_.count(id) != 0)
+      throw Error(ErrorKind::invalid_argument,
+                  "BowDatabase::add: keyframe " + std::to_string(id) + " is already stored");
+    for (std::size_t i = 0; i < bow.entries.size(); ++i) {
+      const BowEntry& e = bow.entries[i];
+      if (!(e.weight > 0.0F) || !std::isfinite(e.weight) ||
+          (i > 0 && bow.entries[i - 1].word >= e.word))
+        throw Error(ErrorKind::invalid_argument,
+                    "BowDatabase::add: the vector must be sorted by word with positive weights");
+    }
+    std::uint32_t slot = 0;
+    if (!free_slots_.empty()) {
+      slot = free_slots_.back();
+      free_slots_.pop_back();
+      slot_id_[slot] = id;
+      slot_bow_[slot] = bow;
+    } else {
+      slot = static_cast<std::uint32_t>(slot_id_.size());
+      slot_id_.push_back(id);
+      slot_bow_.push_back(bow);
+      accumulator_.push_back(0.0);
+    }
+    slot_of_.emplace(id, slot);
+    if (!bow.entries.empty() && bow.entries.back().word >= postings_.size())
+      postings_.resize(bow.entries.back().word + std::size_t{1});
+    for (const BowEntry& e : bow.entries) postings_[e.word].push_back({slot, e.weight});
+  }
+
+  /// Forgets `id`; returns false when it was not stored.
+  bool remove(KeyframeId id) {
+    const auto it = slot_of_.find(id);
+    if (it == slot_of_.end()) return false;
+    const std::uint32_t slot = it->second;
+    for (const BowEntry& e : slot_bow_[slot].entries) {
+      auto& list = postings_[e.word];
+      const auto p = std::find_if(list.begin(), list.end(),
+                                  [slot](const Posting& q) { return q.slot == slot; });
+      *p = list.back();
+      list.pop_back();
+    }
+    slot_bow_[slot].entries.clear();
+    slot_id_[slot] = invalid_id<KeyframeId>;
+    free_slots_.push_back(slot);
+    slot_of_.erase(it);
+    return true;
+  }
+
+  /// At most k stored keyframes with id <= newest_allowed sharing a word with `bow`, best first
+  /// (ties: lower id first). `out` is overwritten.
+  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
+             std::vector<PlaceCandidate>& out) {
+    out.clear();
+    touched_.clear();
+    for (const BowEntry& e : bow.entries) {
+      if (e.word >= postings_.size()) break;  // entries are sorted: later words are larger
+      const double q = e.weight;
+      for (const Posting& p : postings_[e.word]) {
+        double& a = accumulator_[p.slot];
+        if (a == 0.0) touched_.push_back(p.slot);
+        a += std::min(q, static_cast<double>(p.weight));
+      }
+    }
+    double best_neighbour = 0.0;
+    for (const std::uint32_t slot : touched_) {
+      const double s = accumulator_[slot];
+      accumulator_[slot] = 0.0;
+      if (slot_id_[slot] <= newest_allowed) {
+        out.push_back({slot_id_[slot], s});
+      } else {
+        best_neighbour = std::max(best_neighbour, s);
+      }
+    }
+    const auto better = [](const PlaceCandidate& a, const PlaceCandidate& b) {
+      return a.score > b.score || (a.score == b.score && a.id < b.id);
+    };
+    const std::size_t n = std::min(k, out.size());
+    std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n), out.end(), better);
+    out.resize(n);
+    if (options_.normalize_by_best_neighbour && best_neighbour > 0.0)
+      for (auto& c : out) c.score /= best_neighbour;
+    while (!out.empty() && out.back().score < options_.min_score) out.pop_back();
+  }
+
+  std::vector<PlaceCandidate> query(const BowVector& bow, std::size_t k,
+                                    KeyframeId newest_allowed) {
+    std::vector<PlaceCandidate> out;
+    query(bow, k, newest_allowed, out);
+    return out;
+  }
+
+  /// L1 score of `bow` against stored keyframe `id` (throws for an unknown id).
+  double score(const BowVector& bow, KeyframeId id) const { return l1_score(bow, bow_vector(id)); }
+
+  bool contains(KeyframeId id) const { return slot_of_.count(id) != 0; }
+  const BowVector& bow_vector(KeyframeId id) const {
+    const auto it = slot_of_.find(id);
+    if (it == slot_of_.end())
+      throw Error(ErrorKind::invalid_argument,
+                  "BowDatabase: keyframe " + std::to_string(id) + " is not stored");
+    return slot_bow_[it->second];
+  }
+  std::size_t size() const { return slot_of_.size(); }
+  bool empty() const { return slot_of_.empty(); }
+  const Options& options() const { return options_; }
+
+  void clear() {
+    postings_.clear();
+    slot_id_.clear();
+    slot_bow_.clear();
+    free_slots_.clear();
+    slot_of_.clear();
+    accumulator_.clear();
+    touched_.clear();
+  }
+
+ private:
+  struct Posting {
+    std::uint32_t slot;
+    float weight;
+  };
+
+  Options options_;
+  std::vector<std::vector<Posting>> postings_;  // by word
+  std::vector<KeyframeId> slot_id_;             // invalid_id for a free slot
+  std::vector<BowVector> slot_bow_;
+  std::vector<std::uint32_t> free_slots_;
+  std::unordered_map<KeyframeId, std::uint32_t> slot_of_;
+  std::vector<double> accumulator_;  // by slot, all zero between queries
+  std::vector<std::uint32_t> touched_;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/bow_database.hpp ----
+
+// ---- begin subslam/place/bow_place_recognizer.hpp ----
+// BowPlaceRecognizer: the default PlaceRecognizer. It turns a keyframe's descriptors into a
+// TF-IDF bag-of-words vector with a shared Vocabulary, ranks stored keyframes through a
+// BowDatabase (inverted index) and keeps, per keyframe, the direct index (features grouped by
+// vocabulary node) for guided matching: compare only features under the same node.
+//
+// Scores are DBoW2's L1 score in [0, 1] (or normalized, see Options); distance = 1 - score.
+// Thread safety: none (queries reuse buffers); the vocabulary itself may be shared freely.
+
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+
+// ---- begin subslam/place/vocabulary.hpp ----
+// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
+// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
+// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
+// their inverse document frequency over the training images.
+//
+// Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
+// concurrently from several threads on one instance.
+//
+// File format (little endian), version 1:
+//   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
+//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
+//   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
+//   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
+//   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
+//   | u64 content hash of all preceding bytes (= checksum()).
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <system_error>
+#include <vector>
+
+
+// ---- begin subslam/place/detail/hamming.hpp ----
+// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
+// content hash for files, and a small deterministic random generator for training.
+//
+// The build must not assume a CPU (no -march=native), yet a software popcount is three times
+// slower than the instruction. The tree descent is therefore compiled twice, once for the
+// baseline target and once with the `popcnt` target attribute, and chosen at run time.
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 1
+#define SUBSLAM_PLACE_TARGET_POPCNT __attribute__((target("popcnt")))
+#define SUBSLAM_PLACE_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 0
+#define SUBSLAM_PLACE_TARGET_POPCNT
+#define SUBSLAM_PLACE_ALWAYS_INLINE inline
+#endif
+
+namespace subslam::detail {
+
+/// Longest descriptor the vocabulary handles, in bytes (1024 bits).
+inline constexpr int max_descriptor_bytes = 128;
+inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
+
+constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
+
+SUBSLAM_PLACE_ALWAYS_INLINE int popcount64(std::uint64_t x) {
+#if defined(__GNUC__)
+  // The builtin, not std::popcount: it must expand inside the caller so that a caller compiled
+  // for `popcnt` gets the instruction.
+  return __builtin_popcountll(x);
+#else
+  return std::popcount(x);
+#endif
+}
+
+/// Hamming distance of two descriptors of `Words` 64-bit words (`Words` = 0: `words` at run time).
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint64_t* b,
+                                        int words) {
+  if constexpr (Words > 0) {
+    int d = 0;
+    for (int i = 0; i < Words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  } else {
+    int d = 0;
+    for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  }
+}
+
+inline bool cpu_has_popcnt() {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  static const bool has = __builtin_cpu_supports("popcnt") != 0;
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// Copies a descriptor row of `bytes` bytes into zero-padded 64-bit words.
+inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* out) {
+  const int words = descriptor_words(bytes);
+  out[words - 1] = 0;
+  std::memcpy(out, row, static_cast<std::size_t>(bytes));
+}
+
+/// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
+/// vocabulary and detects corrupt files, it is not cryptographic.
+inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
+  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
+  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
+  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
+  std::size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, data + i, 8);
+    h = std::rotl(h ^ (w * m1), 29) * m2;
+  }
+  std::uint64_t tail = 0;
+  std::memcpy(&tail, data + i, bytes - i);
+  h = std::rotl(h ^ (tail * m1), 29) * m2;
+  h ^= h >> 32;
+  h *= m1;
+  h ^= h >> 29;
+  return h;
+}
+
+/// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
+/// distributions are not), so that training is reproducible from its seed.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  /// Uniform in [0, 1).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  /// Uniform in [0, n), n > 0.
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)); }
+
+ private:
+  std::uint64_t state_;
+};
+
+}  // namespace subslam::detail
+// ---- end subslam/place/detail/hamming.hpp ----
+
+namespace subslam {
+
+struct TrainOptions {
+  /// k: children per node.
+  int branching = 10;
+  /// L: levels below the root; at most branching^depth words.
+  int depth = 5;
+  /// Cap on k-majority iterations per node (it usually converges earlier).
+  int max_iterations = 20;
+  std::uint64_t seed = 1;
+  /// Called after each subtree of the root is built with (descriptors clustered, total).
+  std::function<void(std::size_t, std::size_t)> progress;
+
+  void validate() const {
+    if (branching < 2 || branching > 4096)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::branching must be in [2, 4096], got " + std::to_string(branching));
+    if (depth < 1 || depth > 16)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::depth must be in [1, 16], got " + std::to_string(depth));
+    if (std::pow(static_cast<double>(branching), depth) > 2.0e9)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions: branching^depth exceeds 2e9 words");
+    if (max_iterations < 1)
+      throw Error(ErrorKind::invalid_argument, "TrainOptions::max_iterations must be at least 1");
+  }
+};
+
+class Vocabulary {
+ public:
+  static constexpr std::uint32_t file_version = 1;
+  /// Direct-index level (depth below the root) when none is given: with k = 10 it groups an
+  /// image's ~500 features into ≤ 100 nodes, a few features each.
+  static constexpr int default_direct_index_level = 2;
+
+  /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
+  Vocabulary() = default;
+
+  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
+  /// Deterministic for a given input and seed.
+  static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
+
+  /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
+  /// file name when it cannot be used.
+  static Vocabulary load(const std::filesystem::path& path);
+  /// Writes atomically: a temporary file next to `path`, then a rename.
+  void save(const std::filesystem::path& path) const;
+
+  /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
+  /// and, when given, `direct_index` the node of every feature at `direct_index_level`
+  /// (0 = root; clamped to the depth). Reuses the buffers of `out` and `direct_index`.
+  void transform(const cv::Mat& descriptors, BowVector& out, FeatureVector* direct_index = nullptr,
+                 int direct_index_level = default_direct_index_level) const;
+  BowVector transform(const cv::Mat& descriptors) const {
+    BowVector out;
+    transform(descriptors, out);
+    return out;
+  }
+  /// The word of one descriptor of `descriptor_bytes()` bytes.
+  WordId quantize(const std::uint8_t* descriptor) const;
+
+  /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
+  static double score(const BowVector& a, const BowVector& b) { return l1_score(a, b); }
+
+  /// 64-bit value identifying this vocabulary (the hash its file ends with), for map files.
+  std::uint64_t checksum() const { return checksum_; }
+
+  bool empty() const { return links_.empty(); }
+  int branching() const { return branching_; }
+  int depth() const { return depth_; }
+  int descriptor_bytes() const { return descriptor_bytes_; }
+  std::size_t num_nodes() const { return links_.size(); }
+  std::size_t num_words() const { return node_of_word_.size(); }
+  float word_weight(WordId word) const { return word_weight_.at(word); }
+  NodeId node_of_word(WordId word) const { return node_of_word_.at(word); }
+  /// Children of `node` are first_child(node) .. first_child(node) + child_count(node) - 1.
+  NodeId first_child(NodeId node) const { return links_.at(node).first_child; }
+  std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
+  /// The node's centre, `descriptor_bytes()` bytes.
+  const std::uint8_t* node_descriptor(NodeId node) const {
+    return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
+                                                 static_cast<std::size_t>(node) * words_);
+  }
+
+ private:
+  struct Links {
+    std::uint32_t first_child = 0;
+    std::uint32_t child_count = 0;
+  };
+  static constexpr char magic_[8] = {'S', 'U', 'B', 'S', 'L', 'V', 'O', 'C'};
+  static constexpr std::size_t header_bytes_ = 40;
+
+  template <int Words>
+  SUBSLAM_PLACE_ALWAYS_INLINE void descend_rows(const cv::Mat& descriptors, BowEntry* words,
+                                                NodeId* level_nodes, int level) const;
+  void descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes, int level) const;
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  SUBSLAM_PLACE_TARGET_POPCNT void descend_popcnt(const cv::Mat& descriptors, BowEntry* words,
+                                                  NodeId* level_nodes, int level) const;
+#endif
+  void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                       int level) const;
+
+  std::vector<std::uint8_t> serialize() const;
+  void finish();  // derives the words from the leaves
+  void check_structure(const std::string& file);  // also derives the words
+
+  int branching_ = 0;
+  int depth_ = 0;
+  int descriptor_bytes_ = 0;
+  int words_ = 0;  // 64-bit words per packed descriptor
+  std::vector<Links> links_;
+  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
+  std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
+  std::vector<NodeId> node_of_word_;
+  std::vector<float> word_weight_;
+  std::uint64_t checksum_ = 0;
+
+  static constexpr WordId invalid_word = std::numeric_limits<WordId>::max();
+};
+
+// ---------------------------------------------------------------------------------------------
+// Transform
+
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE void Vocabulary::descend_rows(const cv::Mat& descriptors,
+                                                          BowEntry* words, NodeId* level_nodes,
+                                                          int level) const {
+  const int w = Words > 0 ? Words : words_;
+  std::uint64_t q[detail::max_descriptor_words];
+  const Links* links = links_.data();
+  const std::uint64_t* centres = node_descriptors_.data();
+  for (int r = 0; r < descriptors.rows; ++r) {
+    detail::pack_descriptor(descriptors.ptr<std::uint8_t>(r), descriptor_bytes_, q);
+    NodeId node = 0;
+    NodeId at_level = 0;
+    int depth = 0;
+    for (Links l = links[0]; l.child_count != 0; l = links[node]) {
+      const std::uint64_t* c = centres + static_cast<std::size_t>(l.first_child) * w;
+      std::uint32_t best = 0;
+      int best_distance = std::numeric_limits<int>::max();
+      for (std::uint32_t i = 0; i < l.child_count; ++i, c += w) {
+        const int d = detail::hamming<Words>(q, c, w);
+        if (d < best_distance) {
+          best_distance = d;
+          best = i;
+        }
+      }
+      node = l.first_child + best;
+      if (++depth == level) at_level = node;
+    }
+    if (depth < level) at_level = node;  // a leaf above the level stands for itself
+    words[r].word = word_of_node_[node];
+    if (level_nodes != nullptr) level_nodes[r] = at_level;
+  }
+}
+
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+SUBSLAM_PLACE_TARGET_POPCNT inline void Vocabulary::descend_popcnt(const cv::Mat& descriptors,
+                                                                   BowEntry* words,
+                                                                   NodeId* level_nodes,
+                                                                   int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+#endif
+
+inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* words,
+                                        NodeId* level_nodes, int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+
+inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                                int level) const {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  if (detail::cpu_has_popcnt()) {
+    descend_popcnt(descriptors, words, level_nodes, level);
+    return;
+  }
+#endif
+  descend_generic(descriptors, words, level_nodes, level);
+}
+
+inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
+                                  FeatureVector* direct_index, int direct_index_level) const {
+  out.clear();
+  if (direct_index != nullptr) direct_index->clear();
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::transform on an empty vocabulary");
+  if (direct_index_level < 0)
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::transform: negative direct-index level");
+  const int level = std::min(direct_index_level, depth_);
+  if (direct_index != nullptr) direct_index->level = level;
+  if (descriptors.empty()) return;
+  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
+                    std::to_string(descriptor_bytes_) + " columns, got type " +
+                    std::to_string(descriptors.type()) + " with " +
+                    std::to_string(descriptors.cols) + " columns");
+  const auto rows = static_cast<std::size_t>(descriptors.rows);
+  out.entries.resize(rows);
+  NodeId* level_nodes = nullptr;
+  if (direct_index != nullptr) {
+    direct_index->node_of_feature.resize(rows);
+    level_nodes = direct_index->node_of_feature.data();
+  }
+  descend(descriptors, out.entries.data(), level_nodes, level);
+
+  // Term frequency × IDF, then L1 normalization (the 1/n of the term frequency cancels).
+  auto& e = out.entries;
+  std::sort(e.begin(), e.end(), [](const BowEntry& a, const BowEntry& b) { return a.word < b.word; });
+  std::size_t kept = 0;
+  double total = 0.0;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i + 1;
+    while (j < e.size() && e[j].word == e[i].word) ++j;
+    const double weight = static_cast<double>(j - i) * word_weight_[e[i].word];
+    if (weight > 0.0) {
+      e[kept].word = e[i].word;
+      e[kept].weight = static_cast<float>(weight);
+      total += weight;
+      ++kept;
+    }
+    i = j;
+  }
+  e.resize(kept);
+  if (total > 0.0) {
+    const double inv = 1.0 / total;
+    for (auto& entry : e) entry.weight = static_cast<float>(entry.weight * inv);
+  }
+  if (direct_index != nullptr) direct_index->group();
+}
+
+inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
+  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
+  BowEntry entry;
+  descend(row, &entry, nullptr, 0);
+  return entry.word;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training
+
+namespace detail {
+
+/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
+/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
+class KMajorityTree {
+ public:
+  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
+      : data_(data), words_(words), options_(options), rng_(options.seed) {}
+
+  struct Result {
+    std::vector<std::uint32_t> first_child;
+    std::vector<std::uint32_t> child_count;
+    std::vector<std::uint64_t> centres;
+  };
+
+  Result build() {
+    const std::size_t n = data_.size() / static_cast<std::size_t>(words_);
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0U);
+    add_node(nullptr);
+    split(0, 0, n, 0);
+    return std::move(result_);
+  }
+
+ private:
+  const std::uint64_t* row(std::uint32_t i) const {
+    return data_.data() + static_cast<std::size_t>(i) * words_;
+  }
+  std::uint32_t add_node(const std::uint64_t* centre) {
+    result_.first_child.push_back(0);
+    result_.child_count.push_back(0);
+    const auto old = result_.centres.size();
+    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
+    if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
+    return static_cast<std::uint32_t>(result_.first_child.size() - 1);
+  }
+
+  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
+    return hamming<0>(a, b, words_);
+  }
+
+  // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
+  // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
+  void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
+               std::vector<std::uint64_t>& centres) {
+    const std::size_t n = end - begin;
+    const std::size_t w = static_cast<std::size_t>(words_);
+    const auto k = static_cast<std::size_t>(options_.branching);
+
+    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
+    centres.clear();
+    std::vector<double>& d2 = d2_;
+    d2.assign(n, std::numeric_limits<double>::max());
+    std::size_t pick = begin + rng_.below(n);
+    for (;;) {
+      const std::uint64_t* c = row(order_[pick]);
+      centres.insert(centres.end(), c, c + w);
+      if (centres.size() / w == k) break;
+      double total = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = distance(row(order_[begin + i]), c);
+        d2[i] = std::min(d2[i], d * d);
+        total += d2[i];
+      }
+      if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
+      double target = rng_.uniform() * total;
+      std::size_t i = 0;
+      for (; i + 1 < n; ++i) {
+        target -= d2[i];
+        if (target < 0.0) break;
+      }
+      while (d2[i] <= 0.0 && i > 0) --i;  // rounding at the end must not pick a centre twice
+      pick = begin + i;
+    }
+    const std::size_t m = centres.size() / w;
+
+    // Lloyd iterations with bitwise-majority centres.
+    std::vector<std::uint32_t>& label = label_;
+    label.assign(n, std::numeric_limits<std::uint32_t>::max());
+    auto assign = [&] {
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t best = 0;
+        int best_d = std::numeric_limits<int>::max();
+        for (std::size_t c = 0; c < m; ++c) {
+          const int d = distance(x, centres.data() + c * w);
+          if (d < best_d) {
+            best_d = d;
+            best = static_cast<std::uint32_t>(c);
+          }
+        }
+        changed = changed || best != label[i];
+        label[i] = best;
+      }
+      return changed;
+    };
+    assign();
+    const std::size_t bits = w * 64;
+    std::vector<std::uint32_t>& votes = votes_;
+    std::vector<std::uint32_t>& size = size_;
+    for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
+      votes.assign(m * bits, 0);
+      size.assign(m, 0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t* v = votes.data() + label[i] * bits;
+        ++size[label[i]];
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = x[j];
+          std::uint32_t* vj = v + j * 64;
+          while (word != 0) {
+            ++vj[std::countr_zero(word)];
+            word &= word - 1;
+          }
+        }
+      }
+      for (std::size_t c = 0; c < m; ++c) {
+        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = 0;
+          for (std::size_t b = 0; b < 64; ++b)
+            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
+          centres[c * w + j] = word;
+        }
+      }
+      if (!assign()) break;
+    }
+
+    // Group the range by label (stable), dropping empty clusters.
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) ++size[label[i]];
+    std::vector<std::size_t> start(m + 1, 0);
+    for (std::size_t c = 0; c < m; ++c) start[c + 1] = start[c] + size[c];
+    std::vector<std::uint32_t>& sorted = sorted_;
+    sorted.resize(n);
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
+    std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
+    bounds.clear();
+    std::vector<std::uint64_t> kept;
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;
+      bounds.push_back(begin + start[c + 1]);
+      kept.insert(kept.end(), centres.begin() + static_cast<std::ptrdiff_t>(c * w),
+                  centres.begin() + static_cast<std::ptrdiff_t>((c + 1) * w));
+    }
+    centres.swap(kept);
+  }
+
+  bool all_equal(std::size_t begin, std::size_t end) const {
+    const std::uint64_t* first = row(order_[begin]);
+    for (std::size_t i = begin + 1; i < end; ++i)
+      if (!std::equal(first, first + words_, row(order_[i]))) return false;
+    return true;
+  }
+
+  void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
+    if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
+    std::vector<std::size_t> bounds;
+    std::vector<std::uint64_t> centres;
+    cluster(begin, end, bounds, centres);
+    if (bounds.size() < 2) return;  // no split found: the node stays a leaf
+    const std::uint32_t first = add_node(centres.data());
+    for (std::size_t c = 1; c < bounds.size(); ++c)
+      add_node(centres.data() + c * static_cast<std::size_t>(words_));
+    result_.first_child[node] = first;
+    result_.child_count[node] = static_cast<std::uint32_t>(bounds.size());
+    std::size_t b = begin;
+    for (std::size_t c = 0; c < bounds.size(); ++c) {
+      split(first + static_cast<std::uint32_t>(c), b, bounds[c], level + 1);
+      b = bounds[c];
+      if (level == 0 && options_.progress) options_.progress(b, order_.size());
+    }
+  }
+
+  const std::vector<std::uint64_t>& data_;
+  int words_;
+  const TrainOptions& options_;
+  SplitMix64 rng_;
+  std::vector<std::uint32_t> order_;
+  Result result_;
+  std::vector<double> d2_;
+  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
+};
+
+inline void put_u32(std::uint8_t* out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+inline std::uint32_t get_u32(const std::uint8_t* p) {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+inline std::uint64_t get_u64(const std::uint8_t* p) {
+  return static_cast<std::uint64_t>(get_u32(p)) | static_cast<std::uint64_t>(get_u32(p + 4)) << 32;
+}
+inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
+
+}  // namespace detail
+
+inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
+                                    const TrainOptions& options) {
+  options.validate();
+  int bytes = 0;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < descriptors.size(); ++i) {
+    const cv::Mat& d = descriptors[i];
+    if (d.empty()) continue;
+    if (d.type() != CV_8UC1)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
+                      " are not CV_8UC1 (binary descriptors)");
+    if (bytes == 0) bytes = d.cols;
+    if (d.cols != bytes)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
+                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
+    total += static_cast<std::size_t>(d.rows);
+  }
+  if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
+  if (bytes > detail::max_descriptor_bytes)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
+                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
+
+  Vocabulary v;
+  v.branching_ = options.branching;
+  v.depth_ = options.depth;
+  v.descriptor_bytes_ = bytes;
+  v.words_ = detail::descriptor_words(bytes);
+  const auto w = static_cast<std::size_t>(v.words_);
+  std::vector<std::uint64_t> data(total * w);
+  std::size_t r = 0;
+  for (const cv::Mat& d : descriptors)
+    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
+
+  auto tree = detail::KMajorityTree(data, v.words_, options).build();
+  v.links_.resize(tree.first_child.size());
+  for (std::size_t i = 0; i < v.links_.size(); ++i)
+    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
+  v.node_descriptors_ = std::move(tree.centres);
+  v.word_weight_.clear();
+  v.finish();  // words from leaves, provisional weights
+
+  // IDF over the training images: log(N / n_i), n_i = images in which word i occurs (at least
+  // one, so that a word no training image reaches gets the largest weight, not infinity).
+  std::vector<std::uint32_t> images_with(v.num_words(), 0);
+  std::vector<std::uint32_t> last_image(v.num_words(), std::numeric_limits<std::uint32_t>::max());
+  std::uint32_t images = 0;
+  std::vector<BowEntry> words;
+  for (const cv::Mat& d : descriptors) {
+    if (d.empty()) continue;
+    words.resize(static_cast<std::size_t>(d.rows));
+    v.descend(d, words.data(), nullptr, 0);
+    for (const BowEntry& e : words) {
+      if (last_image[e.word] == images) continue;
+      last_image[e.word] = images;
+      ++images_with[e.word];
+    }
+    ++images;
+  }
+  v.word_weight_.resize(v.num_words());
+  for (std::size_t i = 0; i < v.num_words(); ++i)
+    v.word_weight_[i] = static_cast<float>(
+        std::log(static_cast<double>(images) / std::max<std::uint32_t>(1, images_with[i])));
+  const std::vector<std::uint8_t> file = v.serialize();
+  v.checksum_ = detail::get_u64(file.data() + file.size() - 8);
+  return v;
+}
+
+inline void Vocabulary::finish() {
+  word_of_node_.assign(links_.size(), invalid_word);
+  node_of_word_.clear();
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    if (links_[i].child_count != 0) continue;
+    word_of_node_[i] = static_cast<WordId>(node_of_word_.size());
+    node_of_word_.push_back(static_cast<NodeId>(i));
+  }
+  if (word_weight_.size() != node_of_word_.size()) word_weight_.assign(node_of_word_.size(), 1.0F);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+
+inline std::vector<std::uint8_t> Vocabulary::serialize() const {
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, "vocabulary files are written on little-endian hosts only");
+  const auto nodes = links_.size();
+  const auto bytes = static_cast<std::size_t>(descriptor_bytes_);
+  const std::size_t centres_at = header_bytes_ + nodes * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(nodes * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(num_words() * 4);
+  // Sized once and filled by offset (also keeps GCC 12's -Wstringop-overflow quiet).
+  std::vector<std::uint8_t> out(hash_at + 8, 0);
+  std::memcpy(out.data(), magic_, sizeof(magic_));
+  std::size_t at = sizeof(magic_);
+  for (const std::uint32_t v :
+       {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
+        static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
+        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
+    detail::put_u32(out.data() + at, v);
+    at += 4;
+  }
+  for (const Links& l : links_) {
+    detail::put_u32(out.data() + at, l.first_child);
+    detail::put_u32(out.data() + at + 4, l.child_count);
+    at += 8;
+  }
+  for (std::size_t i = 0; i < nodes; ++i)
+    std::memcpy(out.data() + centres_at + i * bytes, node_descriptor(static_cast<NodeId>(i)), bytes);
+  std::memcpy(out.data() + weights_at, word_weight_.data(), word_weight_.size() * 4);
+  const std::uint64_t hash = detail::content_hash(out.data(), hash_at);
+  detail::put_u32(out.data() + hash_at, static_cast<std::uint32_t>(hash));
+  detail::put_u32(out.data() + hash_at + 4, static_cast<std::uint32_t>(hash >> 32));
+  return out;
+}
+
+inline void Vocabulary::save(const std::filesystem::path& path) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
+  const std::vector<std::uint8_t> bytes = serialize();
+  std::filesystem::path temp = path;
+  temp += ".tmp";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(temp, ignored);
+      throw Error(ErrorKind::io, temp.string(), "write failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
+  }
+}
+
+inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, name, "vocabulary files are read on little-endian hosts only");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::io, name, "cannot open the vocabulary file");
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  if (end < 0) throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+  const auto size = static_cast<std::size_t>(end);
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> buf(size);
+  if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
+    throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+
+  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), buf.begin()))
+    throw Error(ErrorKind::corrupt_data, name, "not a subslam vocabulary (no SUBSLVOC signature)");
+  if (size < header_bytes_)
+    throw Error(ErrorKind::corrupt_data, name,
+                "truncated: " + std::to_string(size) + " bytes, the header alone has " +
+                    std::to_string(header_bytes_));
+  const std::uint32_t version = detail::get_u32(buf.data() + 8);
+  if (version != file_version)
+    throw Error(ErrorKind::version_mismatch, name,
+                "vocabulary format version " + std::to_string(version) + ", this build reads " +
+                    std::to_string(file_version));
+  Vocabulary v;
+  const std::uint32_t k = detail::get_u32(buf.data() + 12);
+  const std::uint32_t depth = detail::get_u32(buf.data() + 16);
+  const std::uint32_t bytes = detail::get_u32(buf.data() + 20);
+  const std::uint32_t nodes = detail::get_u32(buf.data() + 24);
+  const std::uint32_t words = detail::get_u32(buf.data() + 28);
+  const std::uint32_t weighting = detail::get_u32(buf.data() + 32);
+  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
+      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
+      words > nodes)
+    throw Error(ErrorKind::corrupt_data, name,
+                "implausible parameters: branching " + std::to_string(k) + ", depth " +
+                    std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
+                    ", nodes " + std::to_string(nodes) + ", words " + std::to_string(words));
+  if (weighting != 0)
+    throw Error(ErrorKind::unsupported, name, "unknown word weighting " + std::to_string(weighting));
+  const std::size_t links_at = header_bytes_;
+  const std::size_t centres_at = links_at + std::size_t{nodes} * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(std::size_t{nodes} * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(std::size_t{words} * 4);
+  if (size != hash_at + 8)
+    throw Error(ErrorKind::corrupt_data, name,
+                (size < hash_at + 8 ? "truncated: " : "trailing data: ") + std::to_string(size) +
+                    " bytes, expected " + std::to_string(hash_at + 8) + " for " +
+                    std::to_string(nodes) + " nodes");
+  const std::uint64_t stored = detail::get_u64(buf.data() + hash_at);
+  const std::uint64_t actual = detail::content_hash(buf.data(), hash_at);
+  if (stored != actual)
+    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
+
+  v.branching_ = static_cast<int>(k);
+  v.depth_ = static_cast<int>(depth);
+  v.descriptor_bytes_ = static_cast<int>(bytes);
+  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
+  v.links_.resize(nodes);
+  std::memcpy(v.links_.data(), buf.data() + links_at, std::size_t{nodes} * 8);
+  v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
+  if (bytes % 8 == 0) {
+    std::memcpy(v.node_descriptors_.data(), buf.data() + centres_at, std::size_t{nodes} * bytes);
+  } else {
+    for (std::size_t i = 0; i < nodes; ++i)
+      detail::pack_descriptor(buf.data() + centres_at + i * bytes, v.descriptor_bytes_,
+                              v.node_descriptors_.data() + i * static_cast<std::size_t>(v.words_));
+  }
+  v.word_weight_.resize(words);
+  std::memcpy(v.word_weight_.data(), buf.data() + weights_at, std::size_t{words} * 4);
+  v.check_structure(name);
+  v.checksum_ = stored;
+  return v;
+}
+
+// A file that passed its checksum can still be one written by a faulty tool; these checks make
+// sure the descent cannot leave the arrays or loop.
+inline void Vocabulary::check_structure(const std::string& file) {
+  const auto nodes = links_.size();
+  std::size_t leaves = 0;
+  std::vector<std::uint8_t> level(nodes, 0);
+  std::vector<std::uint8_t> seen(nodes, 0);
+  seen[0] = 1;
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const Links l = links_[i];
+    if (l.child_count == 0) {
+      ++leaves;
+      continue;
+    }
+    if (l.child_count > static_cast<std::uint32_t>(branching_) || l.first_child <= i ||
+        l.first_child > nodes || l.child_count > nodes - l.first_child ||
+        level[i] >= static_cast<std::uint32_t>(depth_))
+      throw Error(ErrorKind::corrupt_data, file,
+                  "inconsistent tree at node " + std::to_string(i));
+    for (std::size_t c = l.first_child; c < l.first_child + l.child_count; ++c) {
+      if (seen[c]) throw Error(ErrorKind::corrupt_data, file, "node " + std::to_string(c) + " has two parents");
+      seen[c] = 1;
+      level[c] = static_cast<std::uint8_t>(level[i] + 1);
+    }
+  }
+  if (std::find(seen.begin(), seen.end(), 0) != seen.end())
+    throw Error(ErrorKind::corrupt_data, file, "tree has unreachable nodes");
+  if (leaves != word_weight_.size())
+    throw Error(ErrorKind::corrupt_data, file,
+                "tree has " + std::to_string(leaves) + " leaves but the header says " +
+                    std::to_string(word_weight_.size()) + " words");
+  for (const float w : word_weight_)
+    if (!std::isfinite(w) || w < 0.0F)
+      throw Error(ErrorKind::corrupt_data, file, "a word weight is negative or not finite");
+  finish();
+}
+
+}  // namespace subslam
+// ---- end subslam/place/vocabulary.hpp ----
+
+namespace subslam {
+
+class BowPlaceRecognizer {
+ public:
+  struct Options {
+    /// Depth below the root of the direct-index nodes (clamped to the vocabulary's depth).
+    int direct_index_level = Vocabulary::default_direct_index_level;
+    /// See BowDatabase::Options.
+    bool normalize_by_best_neighbour = false;
+    double min_score = 0.0;
+
+    void validate() const {
+      if (direct_index_level < 0)
+        throw Error(ErrorKind::invalid_argument,
+                    "BowPlaceRecognizer::Options::direct_index_level must be non-negative");
+      database().validate();
+    }
+    BowDatabase::Options database() const { return {normalize_by_best_neighbour, min_score}; }
+  };
+
+  explicit BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary)
+      : BowPlaceRecognizer(std::move(vocabulary), Options()) {}
+  BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary, const Options& options)
+      : vocabulary_(std::move(vocabulary)), options_(options) {
+    if (!vocabulary_ || vocabulary_->empty())
+      throw Error(ErrorKind::invalid_argument, "BowPlaceRecognizer needs a non-empty vocabulary");
+    options_.validate();
+    database_ = BowDatabase(options_.database());
+  }
+
+  /// Bag-of-words vector (and direct index) of `features` with this recognizer's vocabulary.
+  void transform(const Features& features, BowVector& bow,
+                 FeatureVector* direct_index = nullptr) const {
+    vocabulary_->transform(features.descriptors, bow, direct_index, options_.direct_index_level);
+  }
+
+  /// Stores a keyframe; throws invalid_argument for an id already stored.
+  void add(KeyframeId id, const Features& features) {
+    BowVector bow;
+    FeatureVector direct_index;
+    transform(features, bow, &direct_index);
+    add(id, std::move(bow), std::move(direct_index));
+  }
+  /// Stores a keyframe whose vector was computed already (by `transform`).
+  void add(KeyframeId id, BowVector bow, FeatureVector direct_index) {
+    database_.add(id, bow);
+    direct_index_.insert_or_assign(id, std::move(direct_index));
+  }
+
+  std::vector<PlaceCandidate> query(const Features& features, std::size_t k,
+                                    KeyframeId newest_allowed) {
+    transform(features, query_bow_);
+    std::vector<PlaceCandidate> out;
+    database_.query(query_bow_, k, newest_allowed, out);
+    return out;
+  }
+  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
+             std::vector<PlaceCandidate>& out) {
+    database_.query(bow, k, newest_allowed, out);
+  }
+
+  /// Appearance distance 1 - L1 score in [0, 1] (0 = same word distribution); throws for an
+  /// unknown id.
+  double distance(const Features& features, KeyframeId id) {
+    transform(features, query_bow_);
+    return distance(query_bow_, id);
+  }
+  double distance(const BowVector& bow, KeyframeId id) const {
+    return 1.0 - database_.score(bow, id);
+  }
+
+  /// Forgets a keyframe; returns false when it was not stored.
+  bool remove(KeyframeId id) {
+    direct_index_.erase(id);
+    return database_.remove(id);
+  }
+
+  std::size_t size() const { return database_.size(); }
+  bool contains(KeyframeId id) const { return database_.contains(id); }
+  const BowVector& bow_vector(KeyframeId id) const { return database_.bow_vector(id); }
+  /// The stored keyframe's features grouped by vocabulary node (throws for an unknown id).
+  const FeatureVector& direct_index(KeyframeId id) const {
+    const auto it = direct_index_.find(id);
+    if (it == direct_index_.end())
+      throw Error(ErrorKind::invalid_argument,
+                  "BowPlaceRecognizer: keyframe " + std::to_string(id) + " is not stored");
+    return it->second;
+  }
+  const Vocabulary& vocabulary() const { return *vocabulary_; }
+  const std::shared_ptr<const Vocabulary>& shared_vocabulary() const { return vocabulary_; }
+  const Options& options() const { return options_; }
+  const BowDatabase& database() const { return database_; }
+
+ private:
+  std::shared_ptr<const Vocabulary> vocabulary_;
+  Options options_;
+  BowDatabase database_;
+  std::unordered_map<KeyframeId, FeatureVector> direct_index_;
+  BowVector query_bow_;
+};
+
+static_assert(PlaceRecognizer<BowPlaceRecognizer>);
+
+}  // namespace subslam
+// ---- end subslam/place/bow_place_recognizer.hpp ----
+
+// ---- begin subslam/place/default_vocabulary.hpp ----
+// Where to find the vocabulary the repository ships (data/vocabulary/), for examples and tools
+// that were given no --vocabulary. The candidates, in order:
+//   1. $SUBSLAM_VOCABULARY, if set (a file);
+//   2. <SUBSLAM_REPO_DATA_DIR>/vocabulary/<file>, when that macro is defined (tests, benches);
+//   3. data/vocabulary/<file> in the source tree this header sits in (include/subslam/place/ or,
+//      amalgamated, single_include/subslam/), for programs compiled against the repository;
+//   4. ../../data/vocabulary/<file> and ../share/subslam/vocabulary/<file> next to the running
+//      executable (build/bin inside the repository; an installed prefix);
+//   5. data/vocabulary/<file> below the current directory.
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
+#include <vector>
+
+
+namespace subslam {
+
+/// File name of the default vocabulary inside data/vocabulary/.
+inline constexpr const char* default_vocabulary_file = "orb_k10_l5.ssvoc";
+
+/// Every place looked at, in order (see the header comment).
+inline std::vector<std::filesystem::path> default_vocabulary_candidates() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> out;
+  if (const char* env = std::getenv("SUBSLAM_VOCABULARY"); env != nullptr && *env != '\0')
+    out.emplace_back(env);
+#ifdef SUBSLAM_REPO_DATA_DIR
+  out.push_back(fs::path(SUBSLAM_REPO_DATA_DIR) / "vocabulary" / default_vocabulary_file);
+#endif
+  const fs::path header(__FILE__);
+  if (header.is_absolute()) {
+    const fs::path up2 = header.parent_path().parent_path();
+    out.push_back(up2.parent_path().parent_path() / "data" / "vocabulary" / default_vocabulary_file);
+    out.push_back(up2.parent_path() / "data" / "vocabulary" / default_vocabulary_file);
+  }
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    out.push_back(exe.parent_path() / ".." / ".." / "data" / "vocabulary" / default_vocabulary_file);
+    out.push_back(exe.parent_path() / ".." / "share" / "subslam" / "vocabulary" /
+                  default_vocabulary_file);
+  }
+  out.push_back(fs::path("data") / "vocabulary" / default_vocabulary_file);
+  return out;
+}
+
+/// The first candidate that exists; throws Error(io) listing all of them when none does.
+inline std::filesystem::path default_vocabulary_path() {
+  std::string tried;
+  for (const auto& p : default_vocabulary_candidates()) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(p, ec)) return p.lexically_normal();
+    tried += "\n  " + p.string();
+  }
+  throw Error(ErrorKind::io,
+              std::string("default vocabulary not found (pass --vocabulary or set "
+                          "SUBSLAM_VOCABULARY); looked at:") +
+                  tried);
+}
+
+}  // namespace subslam
+// ---- end subslam/place/default_vocabulary.hpp ----
+// ---- end subslam/place.hpp ----
 // ---- end subslam/subslam.hpp ----

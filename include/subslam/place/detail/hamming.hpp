@@ -1,0 +1,114 @@
+#pragma once
+// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
+// content hash for files, and a small deterministic random generator for training.
+//
+// The build must not assume a CPU (no -march=native), yet a software popcount is three times
+// slower than the instruction. The tree descent is therefore compiled twice, once for the
+// baseline target and once with the `popcnt` target attribute, and chosen at run time.
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 1
+#define SUBSLAM_PLACE_TARGET_POPCNT __attribute__((target("popcnt")))
+#define SUBSLAM_PLACE_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 0
+#define SUBSLAM_PLACE_TARGET_POPCNT
+#define SUBSLAM_PLACE_ALWAYS_INLINE inline
+#endif
+
+namespace subslam::detail {
+
+/// Longest descriptor the vocabulary handles, in bytes (1024 bits).
+inline constexpr int max_descriptor_bytes = 128;
+inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
+
+constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
+
+SUBSLAM_PLACE_ALWAYS_INLINE int popcount64(std::uint64_t x) {
+#if defined(__GNUC__)
+  // The builtin, not std::popcount: it must expand inside the caller so that a caller compiled
+  // for `popcnt` gets the instruction.
+  return __builtin_popcountll(x);
+#else
+  return std::popcount(x);
+#endif
+}
+
+/// Hamming distance of two descriptors of `Words` 64-bit words (`Words` = 0: `words` at run time).
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint64_t* b,
+                                        int words) {
+  if constexpr (Words > 0) {
+    int d = 0;
+    for (int i = 0; i < Words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  } else {
+    int d = 0;
+    for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  }
+}
+
+inline bool cpu_has_popcnt() {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  static const bool has = __builtin_cpu_supports("popcnt") != 0;
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// Copies a descriptor row of `bytes` bytes into zero-padded 64-bit words.
+inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* out) {
+  const int words = descriptor_words(bytes);
+  out[words - 1] = 0;
+  std::memcpy(out, row, static_cast<std::size_t>(bytes));
+}
+
+/// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
+/// vocabulary and detects corrupt files, it is not cryptographic.
+inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
+  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
+  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
+  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
+  std::size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, data + i, 8);
+    h = std::rotl(h ^ (w * m1), 29) * m2;
+  }
+  std::uint64_t tail = 0;
+  std::memcpy(&tail, data + i, bytes - i);
+  h = std::rotl(h ^ (tail * m1), 29) * m2;
+  h ^= h >> 32;
+  h *= m1;
+  h ^= h >> 29;
+  return h;
+}
+
+/// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
+/// distributions are not), so that training is reproducible from its seed.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  /// Uniform in [0, 1).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  /// Uniform in [0, n), n > 0.
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)); }
+
+ private:
+  std::uint64_t state_;
+};
+
+}  // namespace subslam::detail

@@ -1,0 +1,747 @@
+#pragma once
+// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
+// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
+// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
+// their inverse document frequency over the training images.
+//
+// Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
+// concurrently from several threads on one instance.
+//
+// File format (little endian), version 1:
+//   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
+//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
+//   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
+//   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
+//   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
+//   | u64 content hash of all preceding bytes (= checksum()).
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "subslam/core/error.hpp"
+#include "subslam/place/bow_vector.hpp"
+#include "subslam/place/detail/hamming.hpp"
+
+namespace subslam {
+
+struct TrainOptions {
+  /// k: children per node.
+  int branching = 10;
+  /// L: levels below the root; at most branching^depth words.
+  int depth = 5;
+  /// Cap on k-majority iterations per node (it usually converges earlier).
+  int max_iterations = 20;
+  std::uint64_t seed = 1;
+  /// Called after each subtree of the root is built with (descriptors clustered, total).
+  std::function<void(std::size_t, std::size_t)> progress;
+
+  void validate() const {
+    if (branching < 2 || branching > 4096)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::branching must be in [2, 4096], got " + std::to_string(branching));
+    if (depth < 1 || depth > 16)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::depth must be in [1, 16], got " + std::to_string(depth));
+    if (std::pow(static_cast<double>(branching), depth) > 2.0e9)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions: branching^depth exceeds 2e9 words");
+    if (max_iterations < 1)
+      throw Error(ErrorKind::invalid_argument, "TrainOptions::max_iterations must be at least 1");
+  }
+};
+
+class Vocabulary {
+ public:
+  static constexpr std::uint32_t file_version = 1;
+  /// Direct-index level (depth below the root) when none is given: with k = 10 it groups an
+  /// image's ~500 features into ≤ 100 nodes, a few features each.
+  static constexpr int default_direct_index_level = 2;
+
+  /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
+  Vocabulary() = default;
+
+  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
+  /// Deterministic for a given input and seed.
+  static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
+
+  /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
+  /// file name when it cannot be used.
+  static Vocabulary load(const std::filesystem::path& path);
+  /// Writes atomically: a temporary file next to `path`, then a rename.
+  void save(const std::filesystem::path& path) const;
+
+  /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
+  /// and, when given, `direct_index` the node of every feature at `direct_index_level`
+  /// (0 = root; clamped to the depth). Reuses the buffers of `out` and `direct_index`.
+  void transform(const cv::Mat& descriptors, BowVector& out, FeatureVector* direct_index = nullptr,
+                 int direct_index_level = default_direct_index_level) const;
+  BowVector transform(const cv::Mat& descriptors) const {
+    BowVector out;
+    transform(descriptors, out);
+    return out;
+  }
+  /// The word of one descriptor of `descriptor_bytes()` bytes.
+  WordId quantize(const std::uint8_t* descriptor) const;
+
+  /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
+  static double score(const BowVector& a, const BowVector& b) { return l1_score(a, b); }
+
+  /// 64-bit value identifying this vocabulary (the hash its file ends with), for map files.
+  std::uint64_t checksum() const { return checksum_; }
+
+  bool empty() const { return links_.empty(); }
+  int branching() const { return branching_; }
+  int depth() const { return depth_; }
+  int descriptor_bytes() const { return descriptor_bytes_; }
+  std::size_t num_nodes() const { return links_.size(); }
+  std::size_t num_words() const { return node_of_word_.size(); }
+  float word_weight(WordId word) const { return word_weight_.at(word); }
+  NodeId node_of_word(WordId word) const { return node_of_word_.at(word); }
+  /// Children of `node` are first_child(node) .. first_child(node) + child_count(node) - 1.
+  NodeId first_child(NodeId node) const { return links_.at(node).first_child; }
+  std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
+  /// The node's centre, `descriptor_bytes()` bytes.
+  const std::uint8_t* node_descriptor(NodeId node) const {
+    return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
+                                                 static_cast<std::size_t>(node) * words_);
+  }
+
+ private:
+  struct Links {
+    std::uint32_t first_child = 0;
+    std::uint32_t child_count = 0;
+  };
+  static constexpr char magic_[8] = {'S', 'U', 'B', 'S', 'L', 'V', 'O', 'C'};
+  static constexpr std::size_t header_bytes_ = 40;
+
+  template <int Words>
+  SUBSLAM_PLACE_ALWAYS_INLINE void descend_rows(const cv::Mat& descriptors, BowEntry* words,
+                                                NodeId* level_nodes, int level) const;
+  void descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes, int level) const;
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  SUBSLAM_PLACE_TARGET_POPCNT void descend_popcnt(const cv::Mat& descriptors, BowEntry* words,
+                                                  NodeId* level_nodes, int level) const;
+#endif
+  void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                       int level) const;
+
+  std::vector<std::uint8_t> serialize() const;
+  void finish();  // derives the words from the leaves
+  void check_structure(const std::string& file);  // also derives the words
+
+  int branching_ = 0;
+  int depth_ = 0;
+  int descriptor_bytes_ = 0;
+  int words_ = 0;  // 64-bit words per packed descriptor
+  std::vector<Links> links_;
+  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
+  std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
+  std::vector<NodeId> node_of_word_;
+  std::vector<float> word_weight_;
+  std::uint64_t checksum_ = 0;
+
+  static constexpr WordId invalid_word = std::numeric_limits<WordId>::max();
+};
+
+// ---------------------------------------------------------------------------------------------
+// Transform
+
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE void Vocabulary::descend_rows(const cv::Mat& descriptors,
+                                                          BowEntry* words, NodeId* level_nodes,
+                                                          int level) const {
+  const int w = Words > 0 ? Words : words_;
+  std::uint64_t q[detail::max_descriptor_words];
+  const Links* links = links_.data();
+  const std::uint64_t* centres = node_descriptors_.data();
+  for (int r = 0; r < descriptors.rows; ++r) {
+    detail::pack_descriptor(descriptors.ptr<std::uint8_t>(r), descriptor_bytes_, q);
+    NodeId node = 0;
+    NodeId at_level = 0;
+    int depth = 0;
+    for (Links l = links[0]; l.child_count != 0; l = links[node]) {
+      const std::uint64_t* c = centres + static_cast<std::size_t>(l.first_child) * w;
+      std::uint32_t best = 0;
+      int best_distance = std::numeric_limits<int>::max();
+      for (std::uint32_t i = 0; i < l.child_count; ++i, c += w) {
+        const int d = detail::hamming<Words>(q, c, w);
+        if (d < best_distance) {
+          best_distance = d;
+          best = i;
+        }
+      }
+      node = l.first_child + best;
+      if (++depth == level) at_level = node;
+    }
+    if (depth < level) at_level = node;  // a leaf above the level stands for itself
+    words[r].word = word_of_node_[node];
+    if (level_nodes != nullptr) level_nodes[r] = at_level;
+  }
+}
+
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+SUBSLAM_PLACE_TARGET_POPCNT inline void Vocabulary::descend_popcnt(const cv::Mat& descriptors,
+                                                                   BowEntry* words,
+                                                                   NodeId* level_nodes,
+                                                                   int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+#endif
+
+inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* words,
+                                        NodeId* level_nodes, int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+
+inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                                int level) const {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  if (detail::cpu_has_popcnt()) {
+    descend_popcnt(descriptors, words, level_nodes, level);
+    return;
+  }
+#endif
+  descend_generic(descriptors, words, level_nodes, level);
+}
+
+inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
+                                  FeatureVector* direct_index, int direct_index_level) const {
+  out.clear();
+  if (direct_index != nullptr) direct_index->clear();
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::transform on an empty vocabulary");
+  if (direct_index_level < 0)
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::transform: negative direct-index level");
+  const int level = std::min(direct_index_level, depth_);
+  if (direct_index != nullptr) direct_index->level = level;
+  if (descriptors.empty()) return;
+  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
+                    std::to_string(descriptor_bytes_) + " columns, got type " +
+                    std::to_string(descriptors.type()) + " with " +
+                    std::to_string(descriptors.cols) + " columns");
+  const auto rows = static_cast<std::size_t>(descriptors.rows);
+  out.entries.resize(rows);
+  NodeId* level_nodes = nullptr;
+  if (direct_index != nullptr) {
+    direct_index->node_of_feature.resize(rows);
+    level_nodes = direct_index->node_of_feature.data();
+  }
+  descend(descriptors, out.entries.data(), level_nodes, level);
+
+  // Term frequency × IDF, then L1 normalization (the 1/n of the term frequency cancels).
+  auto& e = out.entries;
+  std::sort(e.begin(), e.end(), [](const BowEntry& a, const BowEntry& b) { return a.word < b.word; });
+  std::size_t kept = 0;
+  double total = 0.0;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i + 1;
+    while (j < e.size() && e[j].word == e[i].word) ++j;
+    const double weight = static_cast<double>(j - i) * word_weight_[e[i].word];
+    if (weight > 0.0) {
+      e[kept].word = e[i].word;
+      e[kept].weight = static_cast<float>(weight);
+      total += weight;
+      ++kept;
+    }
+    i = j;
+  }
+  e.resize(kept);
+  if (total > 0.0) {
+    const double inv = 1.0 / total;
+    for (auto& entry : e) entry.weight = static_cast<float>(entry.weight * inv);
+  }
+  if (direct_index != nullptr) direct_index->group();
+}
+
+inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
+  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
+  BowEntry entry;
+  descend(row, &entry, nullptr, 0);
+  return entry.word;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training
+
+namespace detail {
+
+/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
+/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
+class KMajorityTree {
+ public:
+  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
+      : data_(data), words_(words), options_(options), rng_(options.seed) {}
+
+  struct Result {
+    std::vector<std::uint32_t> first_child;
+    std::vector<std::uint32_t> child_count;
+    std::vector<std::uint64_t> centres;
+  };
+
+  Result build() {
+    const std::size_t n = data_.size() / static_cast<std::size_t>(words_);
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0U);
+    add_node(nullptr);
+    split(0, 0, n, 0);
+    return std::move(result_);
+  }
+
+ private:
+  const std::uint64_t* row(std::uint32_t i) const {
+    return data_.data() + static_cast<std::size_t>(i) * words_;
+  }
+  std::uint32_t add_node(const std::uint64_t* centre) {
+    result_.first_child.push_back(0);
+    result_.child_count.push_back(0);
+    const auto old = result_.centres.size();
+    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
+    if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
+    return static_cast<std::uint32_t>(result_.first_child.size() - 1);
+  }
+
+  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
+    return hamming<0>(a, b, words_);
+  }
+
+  // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
+  // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
+  void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
+               std::vector<std::uint64_t>& centres) {
+    const std::size_t n = end - begin;
+    const std::size_t w = static_cast<std::size_t>(words_);
+    const auto k = static_cast<std::size_t>(options_.branching);
+
+    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
+    centres.clear();
+    std::vector<double>& d2 = d2_;
+    d2.assign(n, std::numeric_limits<double>::max());
+    std::size_t pick = begin + rng_.below(n);
+    for (;;) {
+      const std::uint64_t* c = row(order_[pick]);
+      centres.insert(centres.end(), c, c + w);
+      if (centres.size() / w == k) break;
+      double total = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = distance(row(order_[begin + i]), c);
+        d2[i] = std::min(d2[i], d * d);
+        total += d2[i];
+      }
+      if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
+      double target = rng_.uniform() * total;
+      std::size_t i = 0;
+      for (; i + 1 < n; ++i) {
+        target -= d2[i];
+        if (target < 0.0) break;
+      }
+      while (d2[i] <= 0.0 && i > 0) --i;  // rounding at the end must not pick a centre twice
+      pick = begin + i;
+    }
+    const std::size_t m = centres.size() / w;
+
+    // Lloyd iterations with bitwise-majority centres.
+    std::vector<std::uint32_t>& label = label_;
+    label.assign(n, std::numeric_limits<std::uint32_t>::max());
+    auto assign = [&] {
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t best = 0;
+        int best_d = std::numeric_limits<int>::max();
+        for (std::size_t c = 0; c < m; ++c) {
+          const int d = distance(x, centres.data() + c * w);
+          if (d < best_d) {
+            best_d = d;
+            best = static_cast<std::uint32_t>(c);
+          }
+        }
+        changed = changed || best != label[i];
+        label[i] = best;
+      }
+      return changed;
+    };
+    assign();
+    const std::size_t bits = w * 64;
+    std::vector<std::uint32_t>& votes = votes_;
+    std::vector<std::uint32_t>& size = size_;
+    for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
+      votes.assign(m * bits, 0);
+      size.assign(m, 0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t* v = votes.data() + label[i] * bits;
+        ++size[label[i]];
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = x[j];
+          std::uint32_t* vj = v + j * 64;
+          while (word != 0) {
+            ++vj[std::countr_zero(word)];
+            word &= word - 1;
+          }
+        }
+      }
+      for (std::size_t c = 0; c < m; ++c) {
+        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = 0;
+          for (std::size_t b = 0; b < 64; ++b)
+            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
+          centres[c * w + j] = word;
+        }
+      }
+      if (!assign()) break;
+    }
+
+    // Group the range by label (stable), dropping empty clusters.
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) ++size[label[i]];
+    std::vector<std::size_t> start(m + 1, 0);
+    for (std::size_t c = 0; c < m; ++c) start[c + 1] = start[c] + size[c];
+    std::vector<std::uint32_t>& sorted = sorted_;
+    sorted.resize(n);
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
+    std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
+    bounds.clear();
+    std::vector<std::uint64_t> kept;
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;
+      bounds.push_back(begin + start[c + 1]);
+      kept.insert(kept.end(), centres.begin() + static_cast<std::ptrdiff_t>(c * w),
+                  centres.begin() + static_cast<std::ptrdiff_t>((c + 1) * w));
+    }
+    centres.swap(kept);
+  }
+
+  bool all_equal(std::size_t begin, std::size_t end) const {
+    const std::uint64_t* first = row(order_[begin]);
+    for (std::size_t i = begin + 1; i < end; ++i)
+      if (!std::equal(first, first + words_, row(order_[i]))) return false;
+    return true;
+  }
+
+  void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
+    if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
+    std::vector<std::size_t> bounds;
+    std::vector<std::uint64_t> centres;
+    cluster(begin, end, bounds, centres);
+    if (bounds.size() < 2) return;  // no split found: the node stays a leaf
+    const std::uint32_t first = add_node(centres.data());
+    for (std::size_t c = 1; c < bounds.size(); ++c)
+      add_node(centres.data() + c * static_cast<std::size_t>(words_));
+    result_.first_child[node] = first;
+    result_.child_count[node] = static_cast<std::uint32_t>(bounds.size());
+    std::size_t b = begin;
+    for (std::size_t c = 0; c < bounds.size(); ++c) {
+      split(first + static_cast<std::uint32_t>(c), b, bounds[c], level + 1);
+      b = bounds[c];
+      if (level == 0 && options_.progress) options_.progress(b, order_.size());
+    }
+  }
+
+  const std::vector<std::uint64_t>& data_;
+  int words_;
+  const TrainOptions& options_;
+  SplitMix64 rng_;
+  std::vector<std::uint32_t> order_;
+  Result result_;
+  std::vector<double> d2_;
+  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
+};
+
+inline void put_u32(std::uint8_t* out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+inline std::uint32_t get_u32(const std::uint8_t* p) {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+inline std::uint64_t get_u64(const std::uint8_t* p) {
+  return static_cast<std::uint64_t>(get_u32(p)) | static_cast<std::uint64_t>(get_u32(p + 4)) << 32;
+}
+inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
+
+}  // namespace detail
+
+inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
+                                    const TrainOptions& options) {
+  options.validate();
+  int bytes = 0;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < descriptors.size(); ++i) {
+    const cv::Mat& d = descriptors[i];
+    if (d.empty()) continue;
+    if (d.type() != CV_8UC1)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
+                      " are not CV_8UC1 (binary descriptors)");
+    if (bytes == 0) bytes = d.cols;
+    if (d.cols != bytes)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
+                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
+    total += static_cast<std::size_t>(d.rows);
+  }
+  if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
+  if (bytes > detail::max_descriptor_bytes)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
+                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
+
+  Vocabulary v;
+  v.branching_ = options.branching;
+  v.depth_ = options.depth;
+  v.descriptor_bytes_ = bytes;
+  v.words_ = detail::descriptor_words(bytes);
+  const auto w = static_cast<std::size_t>(v.words_);
+  std::vector<std::uint64_t> data(total * w);
+  std::size_t r = 0;
+  for (const cv::Mat& d : descriptors)
+    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
+
+  auto tree = detail::KMajorityTree(data, v.words_, options).build();
+  v.links_.resize(tree.first_child.size());
+  for (std::size_t i = 0; i < v.links_.size(); ++i)
+    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
+  v.node_descriptors_ = std::move(tree.centres);
+  v.word_weight_.clear();
+  v.finish();  // words from leaves, provisional weights
+
+  // IDF over the training images: log(N / n_i), n_i = images in which word i occurs (at least
+  // one, so that a word no training image reaches gets the largest weight, not infinity).
+  std::vector<std::uint32_t> images_with(v.num_words(), 0);
+  std::vector<std::uint32_t> last_image(v.num_words(), std::numeric_limits<std::uint32_t>::max());
+  std::uint32_t images = 0;
+  std::vector<BowEntry> words;
+  for (const cv::Mat& d : descriptors) {
+    if (d.empty()) continue;
+    words.resize(static_cast<std::size_t>(d.rows));
+    v.descend(d, words.data(), nullptr, 0);
+    for (const BowEntry& e : words) {
+      if (last_image[e.word] == images) continue;
+      last_image[e.word] = images;
+      ++images_with[e.word];
+    }
+    ++images;
+  }
+  v.word_weight_.resize(v.num_words());
+  for (std::size_t i = 0; i < v.num_words(); ++i)
+    v.word_weight_[i] = static_cast<float>(
+        std::log(static_cast<double>(images) / std::max<std::uint32_t>(1, images_with[i])));
+  const std::vector<std::uint8_t> file = v.serialize();
+  v.checksum_ = detail::get_u64(file.data() + file.size() - 8);
+  return v;
+}
+
+inline void Vocabulary::finish() {
+  word_of_node_.assign(links_.size(), invalid_word);
+  node_of_word_.clear();
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    if (links_[i].child_count != 0) continue;
+    word_of_node_[i] = static_cast<WordId>(node_of_word_.size());
+    node_of_word_.push_back(static_cast<NodeId>(i));
+  }
+  if (word_weight_.size() != node_of_word_.size()) word_weight_.assign(node_of_word_.size(), 1.0F);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+
+inline std::vector<std::uint8_t> Vocabulary::serialize() const {
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, "vocabulary files are written on little-endian hosts only");
+  const auto nodes = links_.size();
+  const auto bytes = static_cast<std::size_t>(descriptor_bytes_);
+  const std::size_t centres_at = header_bytes_ + nodes * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(nodes * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(num_words() * 4);
+  // Sized once and filled by offset (also keeps GCC 12's -Wstringop-overflow quiet).
+  std::vector<std::uint8_t> out(hash_at + 8, 0);
+  std::memcpy(out.data(), magic_, sizeof(magic_));
+  std::size_t at = sizeof(magic_);
+  for (const std::uint32_t v :
+       {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
+        static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
+        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
+    detail::put_u32(out.data() + at, v);
+    at += 4;
+  }
+  for (const Links& l : links_) {
+    detail::put_u32(out.data() + at, l.first_child);
+    detail::put_u32(out.data() + at + 4, l.child_count);
+    at += 8;
+  }
+  for (std::size_t i = 0; i < nodes; ++i)
+    std::memcpy(out.data() + centres_at + i * bytes, node_descriptor(static_cast<NodeId>(i)), bytes);
+  std::memcpy(out.data() + weights_at, word_weight_.data(), word_weight_.size() * 4);
+  const std::uint64_t hash = detail::content_hash(out.data(), hash_at);
+  detail::put_u32(out.data() + hash_at, static_cast<std::uint32_t>(hash));
+  detail::put_u32(out.data() + hash_at + 4, static_cast<std::uint32_t>(hash >> 32));
+  return out;
+}
+
+inline void Vocabulary::save(const std::filesystem::path& path) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
+  const std::vector<std::uint8_t> bytes = serialize();
+  std::filesystem::path temp = path;
+  temp += ".tmp";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(temp, ignored);
+      throw Error(ErrorKind::io, temp.string(), "write failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
+  }
+}
+
+inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, name, "vocabulary files are read on little-endian hosts only");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::io, name, "cannot open the vocabulary file");
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  if (end < 0) throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+  const auto size = static_cast<std::size_t>(end);
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> buf(size);
+  if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
+    throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+
+  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), buf.begin()))
+    throw Error(ErrorKind::corrupt_data, name, "not a subslam vocabulary (no SUBSLVOC signature)");
+  if (size < header_bytes_)
+    throw Error(ErrorKind::corrupt_data, name,
+                "truncated: " + std::to_string(size) + " bytes, the header alone has " +
+                    std::to_string(header_bytes_));
+  const std::uint32_t version = detail::get_u32(buf.data() + 8);
+  if (version != file_version)
+    throw Error(ErrorKind::version_mismatch, name,
+                "vocabulary format version " + std::to_string(version) + ", this build reads " +
+                    std::to_string(file_version));
+  Vocabulary v;
+  const std::uint32_t k = detail::get_u32(buf.data() + 12);
+  const std::uint32_t depth = detail::get_u32(buf.data() + 16);
+  const std::uint32_t bytes = detail::get_u32(buf.data() + 20);
+  const std::uint32_t nodes = detail::get_u32(buf.data() + 24);
+  const std::uint32_t words = detail::get_u32(buf.data() + 28);
+  const std::uint32_t weighting = detail::get_u32(buf.data() + 32);
+  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
+      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
+      words > nodes)
+    throw Error(ErrorKind::corrupt_data, name,
+                "implausible parameters: branching " + std::to_string(k) + ", depth " +
+                    std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
+                    ", nodes " + std::to_string(nodes) + ", words " + std::to_string(words));
+  if (weighting != 0)
+    throw Error(ErrorKind::unsupported, name, "unknown word weighting " + std::to_string(weighting));
+  const std::size_t links_at = header_bytes_;
+  const std::size_t centres_at = links_at + std::size_t{nodes} * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(std::size_t{nodes} * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(std::size_t{words} * 4);
+  if (size != hash_at + 8)
+    throw Error(ErrorKind::corrupt_data, name,
+                (size < hash_at + 8 ? "truncated: " : "trailing data: ") + std::to_string(size) +
+                    " bytes, expected " + std::to_string(hash_at + 8) + " for " +
+                    std::to_string(nodes) + " nodes");
+  const std::uint64_t stored = detail::get_u64(buf.data() + hash_at);
+  const std::uint64_t actual = detail::content_hash(buf.data(), hash_at);
+  if (stored != actual)
+    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
+
+  v.branching_ = static_cast<int>(k);
+  v.depth_ = static_cast<int>(depth);
+  v.descriptor_bytes_ = static_cast<int>(bytes);
+  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
+  v.links_.resize(nodes);
+  std::memcpy(v.links_.data(), buf.data() + links_at, std::size_t{nodes} * 8);
+  v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
+  if (bytes % 8 == 0) {
+    std::memcpy(v.node_descriptors_.data(), buf.data() + centres_at, std::size_t{nodes} * bytes);
+  } else {
+    for (std::size_t i = 0; i < nodes; ++i)
+      detail::pack_descriptor(buf.data() + centres_at + i * bytes, v.descriptor_bytes_,
+                              v.node_descriptors_.data() + i * static_cast<std::size_t>(v.words_));
+  }
+  v.word_weight_.resize(words);
+  std::memcpy(v.word_weight_.data(), buf.data() + weights_at, std::size_t{words} * 4);
+  v.check_structure(name);
+  v.checksum_ = stored;
+  return v;
+}
+
+// A file that passed its checksum can still be one written by a faulty tool; these checks make
+// sure the descent cannot leave the arrays or loop.
+inline void Vocabulary::check_structure(const std::string& file) {
+  const auto nodes = links_.size();
+  std::size_t leaves = 0;
+  std::vector<std::uint8_t> level(nodes, 0);
+  std::vector<std::uint8_t> seen(nodes, 0);
+  seen[0] = 1;
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const Links l = links_[i];
+    if (l.child_count == 0) {
+      ++leaves;
+      continue;
+    }
+    if (l.child_count > static_cast<std::uint32_t>(branching_) || l.first_child <= i ||
+        l.first_child > nodes || l.child_count > nodes - l.first_child ||
+        level[i] >= static_cast<std::uint32_t>(depth_))
+      throw Error(ErrorKind::corrupt_data, file,
+                  "inconsistent tree at node " + std::to_string(i));
+    for (std::size_t c = l.first_child; c < l.first_child + l.child_count; ++c) {
+      if (seen[c]) throw Error(ErrorKind::corrupt_data, file, "node " + std::to_string(c) + " has two parents");
+      seen[c] = 1;
+      level[c] = static_cast<std::uint8_t>(level[i] + 1);
+    }
+  }
+  if (std::find(seen.begin(), seen.end(), 0) != seen.end())
+    throw Error(ErrorKind::corrupt_data, file, "tree has unreachable nodes");
+  if (leaves != word_weight_.size())
+    throw Error(ErrorKind::corrupt_data, file,
+                "tree has " + std::to_string(leaves) + " leaves but the header says " +
+                    std::to_string(word_weight_.size()) + " words");
+  for (const float w : word_weight_)
+    if (!std::isfinite(w) || w < 0.0F)
+      throw Error(ErrorKind::corrupt_data, file, "a word weight is negative or not finite");
+  finish();
+}
+
+}  // namespace subslam
