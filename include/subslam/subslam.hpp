@@ -5,3 +5,5 @@
 #include "subslam/core.hpp"
 #include "subslam/graph.hpp"
 #include "subslam/solver.hpp"
+#include "subslam/io/g2o.hpp"
+#include "subslam/place.hpp"
