@@ -6,6 +6,8 @@ foreach(source IN LISTS example_sources)
   add_executable(subslam_${stem} "${source}")
   target_link_libraries(subslam_${stem} PRIVATE subslam::subslam subslam_warnings)
   target_include_directories(subslam_${stem} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  # Examples run from a build of this tree find the bundled data (vocabulary, demo sequence).
+  target_compile_definitions(subslam_${stem} PRIVATE SUBSLAM_REPO_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endforeach()
 
 if(SUBSLAM_BUILD_TESTS)
