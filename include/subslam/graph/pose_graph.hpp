@@ -200,6 +200,12 @@ class PoseGraph {
       throw Error(ErrorKind::invalid_argument, "PoseGraph::set_pose: pose is not finite");
     vertices_.at(id).pose = pose;
   }
+  /// Replaces an edge's measurement (e.g. when the system rescales a submap).
+  void set_measurement(EdgeId id, const SE3& measurement) {
+    if (!measurement.is_finite())
+      throw Error(ErrorKind::invalid_argument, "PoseGraph::set_measurement: measurement is not finite");
+    edges_.at(id).measurement = measurement;
+  }
   /// Sets the value of an edge's switch; throws when the edge has none.
   void set_switch_value(EdgeId id, double value) {
     Edge& e = edges_.at(id);
