@@ -3,3 +3,5 @@
 // Including this header brings in every module; each module header also stands alone.
 
 #include "subslam/core.hpp"
+#include "subslam/io.hpp"
+#include "subslam/eval.hpp"

@@ -831,4 +831,1824 @@ inline constexpr const char* version_string = "0.1.0";
 }  // namespace subslam
 // ---- end subslam/version.hpp ----
 // ---- end subslam/core.hpp ----
+
+// ---- begin subslam/io.hpp ----
+// io/: datasets (TUM RGB-D, EuRoC, KITTI odometry, image folders), trajectories (TUM, KITTI,
+// EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images.
+
+
+// ---- begin subslam/io/camera_yaml.hpp ----
+// Camera files with ORB-SLAM's key names, read and written through OpenCV FileStorage:
+//
+//   %YAML:1.0
+//   Camera.fx: 535.4        # required: fx fy cx cy (pixels), width height (pixels)
+//   Camera.fy: 539.2
+//   Camera.cx: 320.1
+//   Camera.cy: 247.6
+//   Camera.k1: 0.0          # required: k1 k2 p1 p2 (radial-tangential); k3 optional (0)
+//   Camera.k2: 0.0
+//   Camera.p1: 0.0
+//   Camera.p2: 0.0
+//   Camera.k3: 0.0
+//   Camera.width: 640
+//   Camera.height: 480
+//   Camera.fps: 30.0        # optional, frames per second
+//
+// Any other keys (the system's parameters) may share the file. A missing required key, a value
+// that is not a number, or a value the camera model rejects (fx ≤ 0, width ≤ 0, fps ≤ 0) is an
+// Error(parse) naming the file and the key.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+
+// ---- begin subslam/io/text.hpp ----
+// Shared plumbing of the text readers and writers: line iteration that skips comments, number
+// parsing that names the file and line of a bad value, shortest round-trip number formatting
+// and atomic file replacement. Internals (subslam::detail); the public readers build on them.
+
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+
+namespace subslam::detail {
+
+/// Reads a text file line by line, skipping empty lines and lines whose first non-blank
+/// character is '#', and keeps the 1-based number of the line last returned for messages.
+class LineReader {
+ public:
+  explicit LineReader(const std::filesystem::path& file) : file_(file.string()), in_(file) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec))
+      throw Error(ErrorKind::io, file_, "is a directory, expected a file");
+    if (!in_) throw Error(ErrorKind::io, file_, "cannot open for reading");
+  }
+
+  /// The next line with content (trailing '\r' removed); false at the end of the file.
+  bool next(std::string_view& line) {
+    while (std::getline(in_, buffer_)) {
+      ++line_number_;
+      if (!buffer_.empty() && buffer_.back() == '\r') buffer_.pop_back();
+      const auto first = buffer_.find_first_not_of(" \t");
+      if (first == std::string::npos || buffer_[first] == '#') continue;
+      line = std::string_view(buffer_).substr(first);
+      return true;
+    }
+    if (in_.bad()) throw Error(ErrorKind::io, file_, "read error");
+    return false;
+  }
+
+  std::size_t line_number() const { return line_number_; }
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void fail(const std::string& message) const {
+    throw Error(ErrorKind::parse, file_, line_number_, message);
+  }
+
+ private:
+  std::string file_;
+  std::ifstream in_;
+  std::string buffer_;
+  std::size_t line_number_ = 0;
+};
+
+/// Splits at any of `separators`, dropping empty fields (so runs of blanks count once) and
+/// trimming blanks around each field (so "1, 2" splits like "1,2").
+inline void split_fields(std::string_view line, std::string_view separators,
+                         std::vector<std::string_view>& fields) {
+  fields.clear();
+  std::size_t start = 0;
+  while (start <= line.size()) {
+    std::size_t end = line.find_first_of(separators, start);
+    if (end == std::string_view::npos) end = line.size();
+    std::string_view field = line.substr(start, end - start);
+    const auto first = field.find_first_not_of(" \t");
+    if (first != std::string_view::npos) {
+      const auto last = field.find_last_not_of(" \t");
+      fields.push_back(field.substr(first, last - first + 1));
+    }
+    start = end + 1;
+  }
+}
+
+/// A finite double, or nothing when `text` is not one number (trailing junk, NaN, inf).
+inline std::optional<double> to_finite_double(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+    return std::nullopt;
+  return value;
+}
+
+inline double parse_double(const LineReader& reader, std::string_view text, std::string_view what) {
+  if (const auto value = to_finite_double(text)) return *value;
+  reader.fail(std::string(what) + " is not a finite number: '" + std::string(text) + "'");
+}
+
+inline std::int64_t parse_int64(const LineReader& reader, std::string_view text,
+                                std::string_view what) {
+  std::int64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size())
+    reader.fail(std::string(what) + " is not an integer: '" + std::string(text) + "'");
+  return value;
+}
+
+/// Shortest text that reads back to exactly `value`.
+inline void append_double(std::string& out, double value) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  (void)ec;  // 32 characters hold any double's shortest form
+  out.append(buffer, end);
+}
+
+/// Writes through `write` into a temporary file next to `path`, then renames it over `path`, so
+/// a reader never sees half a file and a failed write leaves the old file in place.
+inline void write_file_atomically(const std::filesystem::path& path,
+                                  const std::function<void(std::ostream&)>& write) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.has_parent_path() && !fs::exists(path.parent_path(), ec))
+    throw Error(ErrorKind::io, path.string(), "the folder does not exist");
+  fs::path temporary = path;
+  temporary += ".tmp~";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(ErrorKind::io, path.string(), "cannot open for writing");
+    write(out);
+    out.flush();
+    if (!out) {
+      out.close();
+      fs::remove(temporary, ec);
+      throw Error(ErrorKind::io, path.string(), "write failed");
+    }
+  }
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), "cannot replace the file: " + ec.message());
+  }
+}
+
+}  // namespace subslam::detail
+// ---- end subslam/io/text.hpp ----
+
+// ---- begin subslam/io/yaml_config.hpp ----
+// A YAML (or XML/JSON) parameter file read through OpenCV's FileStorage, with typed getters
+// whose errors name the file and the key: a missing required key, a value of the wrong type, a
+// NaN or a fractional integer is an Error(parse), never a silent zero. Keys are top-level names
+// as ORB-SLAM writes them ("Camera.fx" is one key, the dot is part of the name).
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+class YamlConfig {
+ public:
+  /// Opens `file`; Error(io) when it does not exist, Error(parse) when OpenCV cannot parse it.
+  explicit YamlConfig(const std::filesystem::path& file) : file_(file) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+      throw Error(ErrorKind::io, file.string(), "configuration file not found");
+    try {
+      storage_ = std::make_shared<cv::FileStorage>(file.string(), cv::FileStorage::READ);
+    } catch (const cv::Exception& e) {
+      throw Error(ErrorKind::parse, file.string(), "cannot parse: " + e.msg);
+    }
+    if (!storage_->isOpened()) throw Error(ErrorKind::parse, file.string(), "cannot parse");
+  }
+
+  const std::filesystem::path& file() const { return file_; }
+
+  bool has(std::string_view key) const { return !node(key).empty(); }
+
+  /// The raw node (empty when absent), for nested structures.
+  cv::FileNode node(std::string_view key) const { return (*storage_)[std::string(key)]; }
+
+  double get_double(std::string_view key) const { return to_double(required(key), key); }
+  double get_double(std::string_view key, double fallback) const {
+    return has(key) ? get_double(key) : fallback;
+  }
+  std::optional<double> find_double(std::string_view key) const {
+    if (!has(key)) return std::nullopt;
+    return get_double(key);
+  }
+
+  int get_int(std::string_view key) const { return to_int(required(key), key); }
+  int get_int(std::string_view key, int fallback) const {
+    return has(key) ? get_int(key) : fallback;
+  }
+
+  /// true/false, or 0/1 as ORB-SLAM writes flags.
+  bool get_bool(std::string_view key) const {
+    const cv::FileNode n = required(key);
+    if (n.isString()) {
+      const std::string s = n.string();
+      if (s == "true" || s == "True" || s == "TRUE") return true;
+      if (s == "false" || s == "False" || s == "FALSE") return false;
+    } else if (n.isInt() || n.isReal()) {
+      const int v = to_int(n, key);
+      if (v == 0 || v == 1) return v == 1;
+    }
+    fail(key, "expected true/false or 0/1");
+  }
+  bool get_bool(std::string_view key, bool fallback) const {
+    return has(key) ? get_bool(key) : fallback;
+  }
+
+  std::string get_string(std::string_view key) const {
+    const cv::FileNode n = required(key);
+    if (!n.isString()) fail(key, "expected a string");
+    return n.string();
+  }
+  std::string get_string(std::string_view key, const std::string& fallback) const {
+    return has(key) ? get_string(key) : fallback;
+  }
+
+  /// A sequence of numbers (`key: [1, 2, 3]`), optionally of a required length.
+  std::vector<double> get_doubles(std::string_view key, std::optional<std::size_t> size = {}) const {
+    return to_doubles(required(key), key, size);
+  }
+
+  /// The numbers of a sequence node (for nested nodes such as EuRoC's `T_BS: {data: [...]}`).
+  std::vector<double> to_doubles(const cv::FileNode& n, std::string_view key,
+                                 std::optional<std::size_t> size = {}) const {
+    if (!n.isSeq()) fail(key, "expected a sequence of numbers");
+    std::vector<double> values;
+    values.reserve(n.size());
+    for (const cv::FileNode& item : n) values.push_back(to_double(item, key));
+    if (size && values.size() != *size)
+      fail(key, "expected " + std::to_string(*size) + " numbers, found " +
+                    std::to_string(values.size()));
+    return values;
+  }
+
+  [[noreturn]] void fail(std::string_view key, const std::string& message) const {
+    throw Error(ErrorKind::parse, file_.string(), "key '" + std::string(key) + "': " + message);
+  }
+
+ private:
+  cv::FileNode required(std::string_view key) const {
+    cv::FileNode n = node(key);
+    if (n.empty()) fail(key, "missing");
+    return n;
+  }
+
+  double to_double(const cv::FileNode& n, std::string_view key) const {
+    if (!n.isInt() && !n.isReal()) fail(key, "expected a number");
+    const double v = n.isInt() ? static_cast<double>(static_cast<int>(n)) : static_cast<double>(n);
+    if (!std::isfinite(v)) fail(key, "expected a finite number");
+    return v;
+  }
+
+  int to_int(const cv::FileNode& n, std::string_view key) const {
+    if (n.isInt()) return static_cast<int>(n);
+    const double v = to_double(n, key);
+    if (v != std::floor(v) || std::abs(v) > 2e9) fail(key, "expected an integer");
+    return static_cast<int>(v);
+  }
+
+  std::filesystem::path file_;
+  std::shared_ptr<cv::FileStorage> storage_;
+};
+
+}  // namespace subslam
+// ---- end subslam/io/yaml_config.hpp ----
+
+namespace subslam {
+
+struct CameraSettings {
+  Camera camera;
+  std::optional<double> fps;  ///< Camera.fps when the file gives it
+};
+
+/// Camera and frame rate from the ORB-SLAM keys of `config`.
+inline CameraSettings camera_settings_from(const YamlConfig& config) {
+  const auto positive = [&](std::string_view key) {
+    const double v = config.get_double(key);
+    if (!(v > 0.0)) config.fail(key, "must be positive, got " + std::to_string(v));
+    return v;
+  };
+  const auto positive_int = [&](std::string_view key) {
+    const int v = config.get_int(key);
+    if (v <= 0) config.fail(key, "must be positive, got " + std::to_string(v));
+    return v;
+  };
+  const double fx = positive("Camera.fx");
+  const double fy = positive("Camera.fy");
+  const double cx = config.get_double("Camera.cx");
+  const double cy = config.get_double("Camera.cy");
+  Distortion d;
+  d.k1 = config.get_double("Camera.k1");
+  d.k2 = config.get_double("Camera.k2");
+  d.p1 = config.get_double("Camera.p1");
+  d.p2 = config.get_double("Camera.p2");
+  d.k3 = config.get_double("Camera.k3", 0.0);
+  const int width = positive_int("Camera.width");
+  const int height = positive_int("Camera.height");
+  std::optional<double> fps;
+  if (config.has("Camera.fps")) fps = positive("Camera.fps");
+  return {Camera(fx, fy, cx, cy, width, height, d), fps};
+}
+
+inline CameraSettings load_camera_settings(const std::filesystem::path& file) {
+  return camera_settings_from(YamlConfig(file));
+}
+
+/// The camera of an ORB-SLAM-style YAML file (see the top of this header for the keys).
+inline Camera load_camera_yaml(const std::filesystem::path& file) {
+  return load_camera_settings(file).camera;
+}
+
+/// Writes `camera` (and `fps`) with the ORB-SLAM keys, atomically.
+inline void write_camera_yaml(const std::filesystem::path& file, const Camera& camera,
+                              std::optional<double> fps = {}) {
+  detail::write_file_atomically(file, [&](std::ostream& out) {
+    std::string text = "%YAML:1.0\n";
+    const auto put = [&](const char* key, double value) {
+      text.append(key).append(": ");
+      detail::append_double(text, value);
+      // FileStorage reads "500" as an int; keep reals real so the file round-trips by type.
+      if (text.find_first_of(".eE", text.rfind(' ') + 1) == std::string::npos) text.append(".0");
+      text.push_back('\n');
+    };
+    put("Camera.fx", camera.fx());
+    put("Camera.fy", camera.fy());
+    put("Camera.cx", camera.cx());
+    put("Camera.cy", camera.cy());
+    const Distortion& d = camera.distortion();
+    put("Camera.k1", d.k1);
+    put("Camera.k2", d.k2);
+    put("Camera.p1", d.p1);
+    put("Camera.p2", d.p2);
+    put("Camera.k3", d.k3);
+    text.append("Camera.width: ").append(std::to_string(camera.width())).push_back('\n');
+    text.append("Camera.height: ").append(std::to_string(camera.height())).push_back('\n');
+    if (fps) put("Camera.fps", *fps);
+    out << text;
+  });
+}
+
+}  // namespace subslam
+// ---- end subslam/io/camera_yaml.hpp ----
+
+// ---- begin subslam/io/euroc_dataset.hpp ----
+// EuRoC MAV / ASL layout (Burri et al., IJRR 2016): `mav0/cam0/data.csv` lists `ns,filename`
+// (images in `mav0/cam0/data/`), `mav0/cam0/sensor.yaml` holds the intrinsics, the
+// radial-tangential distortion and T_BS (cam0 in the body frame), and
+// `mav0/state_groundtruth_estimate0/data.csv` the body (IMU) poses at 200 Hz. The ground truth
+// is returned for the camera: T_world_cam = T_world_body · T_BS.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+
+// ---- begin subslam/io/sequence_data.hpp ----
+// What a dataset reader hands to `Sequence`: the frames in time order, the camera and frame rate
+// when the dataset states them, and the ground truth (camera-to-world, possibly at another rate
+// than the images; empty when the dataset has none).
+
+#include <algorithm>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+
+// ---- begin subslam/io/trajectory.hpp ----
+// Trajectory files: TUM (`timestamp tx ty tz qx qy qz qw`), KITTI odometry poses (12 numbers, the
+// row-major 3×4 [R|t] per line) and EuRoC/ASL ground-truth csv (`ns, px, py, pz, qw, qx, qy, qz,
+// ...`). Every pose is camera-to-world (X = T_world_cam); for EuRoC it is the body (IMU) frame,
+// see `EurocCamera::body_to_camera` for the step to cam0.
+//
+// Readers check every line: a short line, a non-number, NaN/inf, a quaternion far from unit
+// length, a rotation block that is not a rotation or a timestamp not greater than the previous
+// one is an Error(parse) naming the file and line. Writers replace the file atomically and write
+// every number in its shortest round-trip form (no precision is lost).
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+
+namespace subslam {
+
+struct StampedPose {
+  double timestamp = 0.0;  ///< seconds
+  SE3 pose;                ///< camera-to-world, X = T_world_cam
+};
+
+enum class TrajectoryFormat { tum, kitti, euroc };
+
+namespace detail {
+
+inline SE3 pose_from_quaternion(const LineReader& reader, const Vector3& t, double qw, double qx,
+                                double qy, double qz) {
+  const Eigen::Quaterniond q(qw, qx, qy, qz);
+  const double norm = q.norm();
+  // Files round to a few digits, so the norm is near but not at 1; far from 1 means a wrong
+  // column order or garbage.
+  if (!(std::abs(norm - 1.0) < 0.1))
+    reader.fail("quaternion norm " + std::to_string(norm) + " is far from 1");
+  return SE3(q.normalized(), t);
+}
+
+inline SE3 pose_from_rows(const LineReader& reader, const double* m) {
+  Matrix3 r;
+  r << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  const Vector3 t(m[3], m[7], m[11]);
+  if (!((r.transpose() * r - Matrix3::Identity()).norm() < 1e-2) || !(r.determinant() > 0.0))
+    reader.fail("the 3x3 block is not a rotation matrix");
+  return SE3(r, t);  // projected onto SO(3): files keep only a few digits
+}
+
+inline void check_increasing(const LineReader& reader, double previous, double current,
+                             bool first) {
+  if (!first && !(current > previous))
+    reader.fail("timestamp " + std::to_string(current) +
+                " is not greater than the previous one (" + std::to_string(previous) + ")");
+}
+
+/// Seconds from EuRoC's integer nanoseconds, split so that the integer part stays exact.
+inline double seconds_from_nanoseconds(std::int64_t ns) {
+  return static_cast<double>(ns / 1000000000) + static_cast<double>(ns % 1000000000) * 1e-9;
+}
+
+}  // namespace detail
+
+/// Reads a TUM trajectory file (comments '#' and blank lines skipped).
+inline std::vector<StampedPose> read_tum_trajectory(const std::filesystem::path& file) {
+  detail::LineReader reader(file);
+  std::vector<StampedPose> poses;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, " \t", fields);
+    if (fields.size() != 8)
+      reader.fail("expected 8 numbers (timestamp tx ty tz qx qy qz qw), found " +
+                  std::to_string(fields.size()));
+    double v[8];
+    for (int i = 0; i < 8; ++i)
+      v[i] = detail::parse_double(reader, fields[static_cast<std::size_t>(i)],
+                                  i == 0 ? "timestamp" : "pose value");
+    detail::check_increasing(reader, poses.empty() ? 0.0 : poses.back().timestamp, v[0],
+                             poses.empty());
+    poses.push_back({v[0], detail::pose_from_quaternion(reader, Vector3(v[1], v[2], v[3]), v[7],
+                                                        v[4], v[5], v[6])});
+  }
+  return poses;
+}
+
+/// Writes `timestamp tx ty tz qx qy qz qw` per pose, atomically, with a header comment.
+inline void write_tum_trajectory(const std::filesystem::path& file,
+                                 std::span<const StampedPose> poses) {
+  detail::write_file_atomically(file, [&](std::ostream& out) {
+    out << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+    std::string line;
+    for (const StampedPose& p : poses) {
+      const Eigen::Quaterniond& q = p.pose.so3().quaternion();
+      const Vector3& t = p.pose.translation();
+      line.clear();
+      for (const double value : {p.timestamp, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()}) {
+        if (!line.empty()) line.push_back(' ');
+        detail::append_double(line, value);
+      }
+      line.push_back('\n');
+      out << line;
+    }
+  });
+}
+
+/// Reads a KITTI odometry pose file: one row-major 3×4 [R|t] per line (T_world_cam).
+inline std::vector<SE3> read_kitti_poses(const std::filesystem::path& file) {
+  detail::LineReader reader(file);
+  std::vector<SE3> poses;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, " \t", fields);
+    if (fields.size() != 12)
+      reader.fail("expected 12 numbers (a row-major 3x4 pose), found " +
+                  std::to_string(fields.size()));
+    double m[12];
+    for (std::size_t i = 0; i < 12; ++i) m[i] = detail::parse_double(reader, fields[i], "pose value");
+    poses.push_back(detail::pose_from_rows(reader, m));
+  }
+  return poses;
+}
+
+/// Writes one row-major 3×4 [R|t] per pose (timestamps are not part of the format).
+inline void write_kitti_poses(const std::filesystem::path& file, std::span<const StampedPose> poses) {
+  detail::write_file_atomically(file, [&](std::ostream& out) {
+    std::string line;
+    for (const StampedPose& p : poses) {
+      const Matrix3 r = p.pose.rotation_matrix();
+      const Vector3& t = p.pose.translation();
+      line.clear();
+      for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 4; ++col) {
+          if (!line.empty()) line.push_back(' ');
+          detail::append_double(line, col < 3 ? r(row, col) : t(row));
+        }
+      }
+      line.push_back('\n');
+      out << line;
+    }
+  });
+}
+
+/// Reads one number per line (KITTI `times.txt`), which must increase.
+inline std::vector<double> read_timestamps(const std::filesystem::path& file) {
+  detail::LineReader reader(file);
+  std::vector<double> times;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, " \t", fields);
+    if (fields.size() != 1)
+      reader.fail("expected one timestamp per line, found " + std::to_string(fields.size()) +
+                  " fields");
+    const double t = detail::parse_double(reader, fields[0], "timestamp");
+    detail::check_increasing(reader, times.empty() ? 0.0 : times.back(), t, times.empty());
+    times.push_back(t);
+  }
+  return times;
+}
+
+/// KITTI poses stamped with `timestamps` (one per pose, else an Error), or with the pose index
+/// (0, 1, 2, ...) when `timestamps` is empty.
+inline std::vector<StampedPose> read_kitti_trajectory(const std::filesystem::path& file,
+                                                      std::span<const double> timestamps = {}) {
+  const std::vector<SE3> poses = read_kitti_poses(file);
+  if (!timestamps.empty() && timestamps.size() != poses.size())
+    throw Error(ErrorKind::parse, file.string(),
+                "has " + std::to_string(poses.size()) + " poses but " +
+                    std::to_string(timestamps.size()) + " timestamps were given");
+  std::vector<StampedPose> out(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    out[i] = {timestamps.empty() ? static_cast<double>(i) : timestamps[i], poses[i]};
+  return out;
+}
+
+/// Reads an EuRoC/ASL ground-truth csv (`#timestamp [ns], px, py, pz, qw, qx, qy, qz, ...`):
+/// T_world_body, seconds.
+inline std::vector<StampedPose> read_euroc_trajectory(const std::filesystem::path& file) {
+  detail::LineReader reader(file);
+  std::vector<StampedPose> poses;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, ",", fields);
+    if (fields.size() < 8)
+      reader.fail("expected at least 8 fields (ns, px, py, pz, qw, qx, qy, qz), found " +
+                  std::to_string(fields.size()));
+    const double t =
+        detail::seconds_from_nanoseconds(detail::parse_int64(reader, fields[0], "timestamp [ns]"));
+    double v[7];
+    for (std::size_t i = 0; i < 7; ++i) v[i] = detail::parse_double(reader, fields[i + 1], "pose value");
+    detail::check_increasing(reader, poses.empty() ? 0.0 : poses.back().timestamp, t, poses.empty());
+    poses.push_back(
+        {t, detail::pose_from_quaternion(reader, Vector3(v[0], v[1], v[2]), v[3], v[4], v[5], v[6])});
+  }
+  return poses;
+}
+
+/// Guesses the format from the first line with content: commas → EuRoC csv, 8 numbers → TUM,
+/// 12 numbers → KITTI.
+inline TrajectoryFormat detect_trajectory_format(const std::filesystem::path& file) {
+  detail::LineReader reader(file);
+  std::string_view line;
+  if (!reader.next(line)) throw Error(ErrorKind::parse, file.string(), "holds no poses");
+  if (line.find(',') != std::string_view::npos) return TrajectoryFormat::euroc;
+  std::vector<std::string_view> fields;
+  detail::split_fields(line, " \t", fields);
+  if (fields.size() == 8) return TrajectoryFormat::tum;
+  if (fields.size() == 12) return TrajectoryFormat::kitti;
+  reader.fail("unknown trajectory format: " + std::to_string(fields.size()) +
+              " fields (TUM has 8, KITTI 12, EuRoC csv uses commas)");
+}
+
+/// Any of the three formats (detected); KITTI poses are stamped with their index.
+inline std::vector<StampedPose> read_trajectory(const std::filesystem::path& file) {
+  switch (detect_trajectory_format(file)) {
+    case TrajectoryFormat::tum: return read_tum_trajectory(file);
+    case TrajectoryFormat::kitti: return read_kitti_trajectory(file);
+    case TrajectoryFormat::euroc: return read_euroc_trajectory(file);
+  }
+  return {};
+}
+
+}  // namespace subslam
+// ---- end subslam/io/trajectory.hpp ----
+
+namespace subslam {
+
+struct SequenceFrame {
+  double timestamp = 0.0;         ///< seconds, strictly increasing along the sequence
+  std::filesystem::path image;    ///< absolute or relative to the working folder
+};
+
+struct SequenceData {
+  std::string name;                       ///< the sequence folder's name
+  std::filesystem::path root;             ///< the folder the reader resolved
+  std::vector<SequenceFrame> frames;
+  std::optional<Camera> camera;           ///< from the dataset's own calibration file
+  std::optional<double> fps;              ///< the dataset's nominal frame rate
+  std::vector<StampedPose> ground_truth;  ///< T_world_cam, increasing timestamps
+};
+
+namespace detail {
+
+/// The folder's own name, also for paths given with a trailing slash.
+inline std::string folder_name(const std::filesystem::path& folder) {
+  std::filesystem::path p = folder.lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  if (p.filename() == "." || p.filename().empty())
+    p = std::filesystem::absolute(folder).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p.filename().string();
+}
+
+inline void require_folder(const std::filesystem::path& folder, const char* what) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(folder, ec))
+    throw Error(ErrorKind::io, folder.string(), std::string(what) + " folder not found");
+}
+
+inline bool is_file(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(p, ec);
+}
+
+/// Median spacing of the frames' timestamps as a rate; nothing for fewer than two frames.
+inline std::optional<double> rate_from_timestamps(const std::vector<SequenceFrame>& frames) {
+  if (frames.size() < 2) return std::nullopt;
+  std::vector<double> dt(frames.size() - 1);
+  for (std::size_t i = 1; i < frames.size(); ++i) dt[i - 1] = frames[i].timestamp - frames[i - 1].timestamp;
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  const double median = dt[dt.size() / 2];
+  if (!(median > 0.0)) return std::nullopt;
+  return 1.0 / median;
+}
+
+}  // namespace detail
+}  // namespace subslam
+// ---- end subslam/io/sequence_data.hpp ----
+
+namespace subslam {
+
+struct EurocCamera {
+  Camera camera;
+  SE3 body_to_camera;  ///< T_BS: the camera's pose in the body frame (p_B = T_BS·p_S)
+  std::optional<double> fps;
+};
+
+/// Reads an ASL `sensor.yaml` of a pinhole, radial-tangential camera.
+inline EurocCamera read_euroc_sensor_yaml(const std::filesystem::path& file) {
+  const YamlConfig yaml(file);
+  const std::string model = yaml.get_string("camera_model", "pinhole");
+  if (model != "pinhole") yaml.fail("camera_model", "only 'pinhole' is supported, got '" + model + "'");
+  const std::string distortion = yaml.get_string("distortion_model", "radial-tangential");
+  if (distortion != "radial-tangential" && distortion != "radtan")
+    yaml.fail("distortion_model", "only 'radial-tangential' is supported, got '" + distortion + "'");
+  const std::vector<double> k = yaml.get_doubles("intrinsics", 4);
+  const std::vector<double> size = yaml.get_doubles("resolution", 2);
+  const std::vector<double> dc = yaml.get_doubles("distortion_coefficients");
+  if (dc.size() != 4 && dc.size() != 5)
+    yaml.fail("distortion_coefficients", "expected 4 or 5 numbers (k1 k2 p1 p2 [k3])");
+  Distortion d{dc[0], dc[1], dc[2], dc[3], dc.size() == 5 ? dc[4] : 0.0};
+
+  const cv::FileNode t_bs = yaml.node("T_BS");
+  if (t_bs.empty()) yaml.fail("T_BS", "missing");
+  const std::vector<double> m = yaml.to_doubles(t_bs["data"], "T_BS.data", 16);
+  Matrix4 t;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t(r, c) = m[static_cast<std::size_t>(4 * r + c)];
+  const Matrix3 rot = t.topLeftCorner<3, 3>();
+  if (!((rot.transpose() * rot - Matrix3::Identity()).norm() < 1e-2) || !(rot.determinant() > 0.0))
+    yaml.fail("T_BS", "the rotation block is not a rotation matrix");
+
+  try {
+    EurocCamera out{Camera(k[0], k[1], k[2], k[3], static_cast<int>(size[0]),
+                           static_cast<int>(size[1]), d),
+                    SE3::from_matrix(t), std::nullopt};
+    if (yaml.has("rate_hz")) out.fps = yaml.get_double("rate_hz");
+    return out;
+  } catch (const Error& e) {
+    throw Error(ErrorKind::parse, file.string(), e.message());
+  }
+}
+
+namespace detail {
+
+/// The `mav0` folder of an EuRoC sequence given as the sequence folder or as `mav0` itself.
+inline std::filesystem::path find_euroc_mav0(const std::filesystem::path& folder) {
+  require_folder(folder, "EuRoC sequence");
+  std::error_code ec;
+  if (std::filesystem::is_directory(folder / "mav0" / "cam0", ec)) return folder / "mav0";
+  if (std::filesystem::is_directory(folder / "cam0", ec)) return folder;
+  throw Error(ErrorKind::io, folder.string(), "no mav0/cam0 folder: not an EuRoC/ASL sequence");
+}
+
+}  // namespace detail
+
+/// The frames of an ASL camera csv (`#timestamp [ns],filename`), images in `data_folder`.
+inline std::vector<SequenceFrame> read_euroc_image_list(const std::filesystem::path& csv,
+                                                        const std::filesystem::path& data_folder) {
+  detail::LineReader reader(csv);
+  std::vector<SequenceFrame> frames;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, ",", fields);
+    if (fields.size() < 2)
+      reader.fail("expected 'timestamp [ns],filename', found " + std::to_string(fields.size()) + " field(s)");
+    const double t =
+        detail::seconds_from_nanoseconds(detail::parse_int64(reader, fields[0], "timestamp [ns]"));
+    detail::check_increasing(reader, frames.empty() ? 0.0 : frames.back().timestamp, t, frames.empty());
+    const std::filesystem::path image = data_folder / std::string(fields[1]);
+    if (!detail::is_file(image)) reader.fail("image " + image.string() + " not found");
+    frames.push_back({t, image});
+  }
+  if (frames.empty()) throw Error(ErrorKind::parse, csv.string(), "lists no images");
+  return frames;
+}
+
+/// An EuRoC/ASL sequence (the folder holding `mav0`, or `mav0` itself), camera cam0.
+inline SequenceData read_euroc_sequence(const std::filesystem::path& folder) {
+  const std::filesystem::path mav0 = detail::find_euroc_mav0(folder);
+  const std::filesystem::path cam0 = mav0 / "cam0";
+  SequenceData data;
+  data.root = mav0.parent_path();
+  data.name = detail::folder_name(folder.filename() == "mav0" ? mav0.parent_path() : folder);
+  const auto csv = cam0 / "data.csv";
+  if (!detail::is_file(csv)) throw Error(ErrorKind::io, csv.string(), "EuRoC image list not found");
+  data.frames = read_euroc_image_list(csv, cam0 / "data");
+
+  std::optional<SE3> body_to_camera;
+  if (const auto sensor = cam0 / "sensor.yaml"; detail::is_file(sensor)) {
+    const EurocCamera cam = read_euroc_sensor_yaml(sensor);
+    data.camera = cam.camera;
+    data.fps = cam.fps;
+    body_to_camera = cam.body_to_camera;
+  }
+  if (const auto gt = mav0 / "state_groundtruth_estimate0" / "data.csv"; detail::is_file(gt)) {
+    data.ground_truth = read_euroc_trajectory(gt);
+    if (body_to_camera) {
+      for (StampedPose& p : data.ground_truth) p.pose = p.pose * *body_to_camera;
+    } else {
+      log_message(LogLevel::warning, gt.string(),
+                  ": no cam0/sensor.yaml, so the ground truth stays in the body frame");
+    }
+  }
+  return data;
+}
+
+}  // namespace subslam
+// ---- end subslam/io/euroc_dataset.hpp ----
+
+// ---- begin subslam/io/image.hpp ----
+// Loading a frame as the front-end wants it: 8-bit, one channel. Color (BGR, BGRA) is converted
+// to gray; a file that is missing or not a decodable image, an image of another depth (16-bit,
+// float) or of another size than the camera expects is an Error naming the file.
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+namespace subslam {
+
+namespace detail {
+
+inline bool has_image_extension(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".pgm" ||
+         ext == ".ppm" || ext == ".tif" || ext == ".tiff";
+}
+
+/// The image files of `folder`, sorted by name.
+inline std::vector<std::filesystem::path> list_images(const std::filesystem::path& folder) {
+  std::vector<std::filesystem::path> images;
+  for (const auto& entry : std::filesystem::directory_iterator(folder))
+    if (entry.is_regular_file() && has_image_extension(entry.path())) images.push_back(entry.path());
+  std::sort(images.begin(), images.end(),
+            [](const auto& a, const auto& b) { return a.filename().string() < b.filename().string(); });
+  return images;
+}
+
+}  // namespace detail
+
+/// Reads `file` as 8-bit gray; `expected_size` (when given) must match.
+inline cv::Mat load_gray_image(const std::filesystem::path& file,
+                               std::optional<cv::Size> expected_size = {}) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw Error(ErrorKind::io, file.string(), "image file not found");
+  cv::Mat raw;
+  try {
+    raw = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+  } catch (const cv::Exception& e) {
+    throw Error(ErrorKind::corrupt_data, file.string(), "cannot decode the image: " + e.msg);
+  }
+  if (raw.empty())
+    throw Error(ErrorKind::corrupt_data, file.string(), "cannot decode the image (corrupt or not an image)");
+  if (raw.depth() != CV_8U)
+    throw Error(ErrorKind::unsupported, file.string(),
+                "expected an 8-bit image, got depth " + std::to_string(raw.elemSize1() * 8) +
+                    " bits per channel");
+  cv::Mat gray;
+  switch (raw.channels()) {
+    case 1: gray = raw; break;
+    case 3: cv::cvtColor(raw, gray, cv::COLOR_BGR2GRAY); break;
+    case 4: cv::cvtColor(raw, gray, cv::COLOR_BGRA2GRAY); break;
+    default:
+      throw Error(ErrorKind::unsupported, file.string(),
+                  "expected 1, 3 or 4 channels, got " + std::to_string(raw.channels()));
+  }
+  if (expected_size && gray.size() != *expected_size)
+    throw Error(ErrorKind::invalid_argument, file.string(),
+                "image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
+                    " but the camera expects " + std::to_string(expected_size->width) + "x" +
+                    std::to_string(expected_size->height));
+  return gray;
+}
+
+}  // namespace subslam
+// ---- end subslam/io/image.hpp ----
+
+// ---- begin subslam/io/image_folder.hpp ----
+// A plain folder of images (png, jpg, jpeg, bmp, pgm, ppm, tif, tiff; other files are ignored),
+// taken in the order of their file names, stamped i / fps. An optional `camera.yaml` (ORB-SLAM
+// keys) gives the camera and an optional `groundtruth.txt` (TUM format, same time base) the
+// ground truth.
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+
+namespace subslam {
+
+inline SequenceData read_image_folder(const std::filesystem::path& folder, double fps) {
+  if (!(fps > 0.0) || !std::isfinite(fps))
+    throw Error(ErrorKind::invalid_argument, "image folder: fps must be positive, got " + std::to_string(fps));
+  detail::require_folder(folder, "image");
+  SequenceData data;
+  data.root = folder;
+  data.name = detail::folder_name(folder);
+  const std::vector<std::filesystem::path> images = detail::list_images(folder);
+  if (images.empty()) throw Error(ErrorKind::io, folder.string(), "holds no image files");
+  data.frames.reserve(images.size());
+  for (std::size_t i = 0; i < images.size(); ++i)
+    data.frames.push_back({static_cast<double>(i) / fps, images[i]});
+  data.fps = fps;
+  if (const auto yaml = folder / "camera.yaml"; detail::is_file(yaml))
+    data.camera = load_camera_yaml(yaml);
+  if (const auto gt = folder / "groundtruth.txt"; detail::is_file(gt))
+    data.ground_truth = read_tum_trajectory(gt);
+  return data;
+}
+
+}  // namespace subslam
+// ---- end subslam/io/image_folder.hpp ----
+
+// ---- begin subslam/io/kitti_dataset.hpp ----
+// KITTI odometry layout (Geiger et al., CVPR 2012): `sequences/XX/image_0/*.png` (left gray
+// camera), `sequences/XX/times.txt` (seconds, one per image), `sequences/XX/calib.txt` (P0 is
+// the rectified 3×4 projection of image_0) and the ground truth `poses/XX.txt` (T_world_cam0,
+// one per image). The poses file is looked for where the official archives put it
+// (`dataset/poses/XX.txt` next to `dataset/sequences/`), and next to the sequence.
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+
+namespace subslam {
+
+/// fx, fy, cx, cy of projection matrix `name` (default P0) of a KITTI `calib.txt`, for images of
+/// `width`×`height` (the file does not state the size).
+inline Camera read_kitti_calibration(const std::filesystem::path& file, int width, int height,
+                                     std::string_view name = "P0") {
+  detail::LineReader reader(file);
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  const std::string label = std::string(name) + ":";
+  while (reader.next(line)) {
+    detail::split_fields(line, " \t", fields);
+    if (fields.empty() || fields[0] != label) continue;
+    if (fields.size() != 13)
+      reader.fail(std::string(name) + " needs 12 numbers, found " + std::to_string(fields.size() - 1));
+    double p[12];
+    for (std::size_t i = 0; i < 12; ++i) p[i] = detail::parse_double(reader, fields[i + 1], std::string(name) + " value");
+    try {
+      return Camera(p[0], p[5], p[2], p[6], width, height);
+    } catch (const Error& e) {
+      reader.fail(e.message());
+    }
+  }
+  throw Error(ErrorKind::parse, file.string(), "no " + std::string(name) + " line");
+}
+
+namespace detail {
+
+inline bool is_kitti_sequence_folder(const std::filesystem::path& p) {
+  std::error_code ec;
+  return std::filesystem::is_directory(p / "image_0", ec) && is_file(p / "times.txt");
+}
+
+/// The sequence folder (holding image_0/ and times.txt): `folder` itself, or the only sequence
+/// under `folder/sequences` or `folder/dataset/sequences`.
+inline std::filesystem::path find_kitti_sequence(const std::filesystem::path& folder) {
+  require_folder(folder, "KITTI sequence");
+  if (is_kitti_sequence_folder(folder)) return folder;
+  for (const auto& parent : {folder / "sequences", folder / "dataset" / "sequences"}) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(parent, ec)) continue;
+    std::vector<std::filesystem::path> found;
+    for (const auto& entry : std::filesystem::directory_iterator(parent))
+      if (is_kitti_sequence_folder(entry.path())) found.push_back(entry.path());
+    if (found.size() == 1) return found.front();
+    if (found.size() > 1)
+      throw Error(ErrorKind::invalid_argument, parent.string(),
+                  "holds " + std::to_string(found.size()) +
+                      " sequences: give the sequence folder (e.g. " + found.front().string() + ")");
+  }
+  throw Error(ErrorKind::io, folder.string(),
+              "no image_0/ and times.txt here or under sequences/: not a KITTI odometry sequence");
+}
+
+inline std::optional<std::filesystem::path> find_kitti_poses(const std::filesystem::path& sequence,
+                                                             const std::filesystem::path& given) {
+  const std::string id = folder_name(sequence);
+  const std::filesystem::path candidates[] = {
+      sequence.parent_path().parent_path() / "poses" / (id + ".txt"),  // dataset/poses/XX.txt
+      given / "poses" / (id + ".txt"),
+      sequence / "poses" / (id + ".txt"),
+      sequence / "poses.txt",
+  };
+  for (const auto& c : candidates)
+    if (is_file(c)) return c;
+  return std::nullopt;
+}
+
+}  // namespace detail
+
+/// A KITTI odometry sequence: the sequence folder (`.../sequences/07`) or a folder holding
+/// exactly one under `sequences/`.
+inline SequenceData read_kitti_sequence(const std::filesystem::path& folder) {
+  const std::filesystem::path sequence = detail::find_kitti_sequence(folder);
+  SequenceData data;
+  data.root = sequence;
+  data.name = detail::folder_name(sequence);
+  const auto times_file = sequence / "times.txt";
+  const std::vector<double> times = read_timestamps(times_file);
+  const std::vector<std::filesystem::path> images = detail::list_images(sequence / "image_0");
+  if (images.size() != times.size())
+    throw Error(ErrorKind::parse, times_file.string(),
+                "lists " + std::to_string(times.size()) + " timestamps but image_0/ holds " +
+                    std::to_string(images.size()) + " images");
+  if (images.empty()) throw Error(ErrorKind::parse, times_file.string(), "lists no images");
+  data.frames.reserve(images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) data.frames.push_back({times[i], images[i]});
+  data.fps = detail::rate_from_timestamps(data.frames);
+
+  if (const auto calib = sequence / "calib.txt"; detail::is_file(calib)) {
+    const cv::Mat first = load_gray_image(images.front());
+    data.camera = read_kitti_calibration(calib, first.cols, first.rows);
+  }
+  if (const auto poses = detail::find_kitti_poses(sequence, folder))
+    data.ground_truth = read_kitti_trajectory(*poses, times);
+  return data;
+}
+
+}  // namespace subslam
+// ---- end subslam/io/kitti_dataset.hpp ----
+
+// ---- begin subslam/io/sequence.hpp ----
+// One image sequence of any supported dataset, as the runners and tests consume it:
+//
+//   auto seq = subslam::Sequence::open(subslam::DatasetKind::tum, "data/tum_fr3_cabinet_sub58");
+//   const subslam::Camera camera = seq.camera().value();   // config YAML, else the dataset's
+//   for (std::size_t i = 0; i < seq.size(); ++i)
+//     system.process(seq.load_gray(i), seq.frames()[i].timestamp);
+//   subslam::compute_ate(estimate, seq.ground_truth(), subslam::AlignmentKind::sim3);
+//
+// Opening checks the layout, that every listed image exists and that timestamps increase; any
+// problem is an Error naming the file (and line). Images are decoded lazily by `load_gray`.
+// Camera: the `config` YAML (ORB-SLAM keys) when given, else the dataset's own calibration
+// (KITTI calib.txt P0, EuRoC cam0/sensor.yaml, camera.yaml in a TUM or image folder), else none.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+
+// ---- begin subslam/io/tum_dataset.hpp ----
+// TUM RGB-D layout (Sturm et al., IROS 2012): `rgb.txt` lists `timestamp filename` per image
+// (filenames relative to the folder), `groundtruth.txt` holds the TUM trajectory (at its own
+// rate, associate by timestamp), and an optional `camera.yaml` with ORB-SLAM keys gives the
+// camera (the dataset itself ships no calibration file). The rendered and subsampled sequences
+// of subslam use the same layout.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+
+namespace subslam {
+
+/// Reads the image list `list` (`timestamp filename [...]` per line); filenames are resolved
+/// against `base`. Every image must exist and timestamps must increase.
+inline std::vector<SequenceFrame> read_image_list(const std::filesystem::path& list,
+                                                  const std::filesystem::path& base) {
+  detail::LineReader reader(list);
+  std::vector<SequenceFrame> frames;
+  std::vector<std::string_view> fields;
+  std::string_view line;
+  while (reader.next(line)) {
+    detail::split_fields(line, " \t", fields);
+    if (fields.size() < 2)
+      reader.fail("expected 'timestamp filename', found " + std::to_string(fields.size()) + " field(s)");
+    const double t = detail::parse_double(reader, fields[0], "timestamp");
+    detail::check_increasing(reader, frames.empty() ? 0.0 : frames.back().timestamp, t, frames.empty());
+    const std::filesystem::path image = base / std::filesystem::path(std::string(fields[1]));
+    if (!detail::is_file(image)) reader.fail("image " + image.string() + " not found");
+    frames.push_back({t, image});
+  }
+  if (frames.empty()) throw Error(ErrorKind::parse, list.string(), "lists no images");
+  return frames;
+}
+
+/// A TUM RGB-D folder (the one holding `rgb.txt`).
+inline SequenceData read_tum_sequence(const std::filesystem::path& folder) {
+  detail::require_folder(folder, "TUM sequence");
+  const std::filesystem::path list = folder / "rgb.txt";
+  if (!detail::is_file(list)) throw Error(ErrorKind::io, list.string(), "TUM image list not found");
+  SequenceData data;
+  data.name = detail::folder_name(folder);
+  data.root = folder;
+  data.frames = read_image_list(list, folder);
+  if (const auto yaml = folder / "camera.yaml"; detail::is_file(yaml)) {
+    CameraSettings settings = load_camera_settings(yaml);
+    data.camera = settings.camera;
+    data.fps = settings.fps;
+  }
+  if (const auto gt = folder / "groundtruth.txt"; detail::is_file(gt))
+    data.ground_truth = read_tum_trajectory(gt);
+  return data;
+}
+
+}  // namespace subslam
+// ---- end subslam/io/tum_dataset.hpp ----
+
+namespace subslam {
+
+enum class DatasetKind { tum, euroc, kitti, folder };
+
+constexpr std::string_view to_string(DatasetKind kind) noexcept {
+  switch (kind) {
+    case DatasetKind::tum: return "tum";
+    case DatasetKind::euroc: return "euroc";
+    case DatasetKind::kitti: return "kitti";
+    case DatasetKind::folder: return "folder";
+  }
+  return "unknown";
+}
+
+/// "tum", "euroc", "kitti" or "folder"; anything else is an Error(invalid_argument).
+inline DatasetKind parse_dataset_kind(std::string_view text) {
+  for (const DatasetKind kind : {DatasetKind::tum, DatasetKind::euroc, DatasetKind::kitti, DatasetKind::folder})
+    if (text == to_string(kind)) return kind;
+  throw Error(ErrorKind::invalid_argument,
+              "unknown dataset kind '" + std::string(text) + "' (expected tum, euroc, kitti or folder)");
+}
+
+/// The layout `folder` looks like: rgb.txt → tum, mav0/ → euroc, image_0/ + times.txt (or
+/// sequences/) → kitti, else folder.
+inline DatasetKind detect_dataset_kind(const std::filesystem::path& folder) {
+  std::error_code ec;
+  if (detail::is_file(folder / "rgb.txt")) return DatasetKind::tum;
+  if (std::filesystem::is_directory(folder / "mav0", ec) || std::filesystem::is_directory(folder / "cam0", ec))
+    return DatasetKind::euroc;
+  if (detail::is_kitti_sequence_folder(folder) || std::filesystem::is_directory(folder / "sequences", ec))
+    return DatasetKind::kitti;
+  return DatasetKind::folder;
+}
+
+class Sequence {
+ public:
+  Sequence(DatasetKind kind, SequenceData data) : kind_(kind), data_(std::move(data)) {}
+
+  /// Reads the layout of `folder` (see the top of this header). `folder_fps` stamps the images
+  /// of a plain folder (i / fps); the other layouts carry their own timestamps.
+  static Sequence open(DatasetKind kind, const std::filesystem::path& folder,
+                       const std::optional<std::filesystem::path>& config = {},
+                       double folder_fps = 30.0) {
+    SequenceData data;
+    switch (kind) {
+      case DatasetKind::tum: data = read_tum_sequence(folder); break;
+      case DatasetKind::euroc: data = read_euroc_sequence(folder); break;
+      case DatasetKind::kitti: data = read_kitti_sequence(folder); break;
+      case DatasetKind::folder: data = read_image_folder(folder, folder_fps); break;
+    }
+    if (config) {
+      CameraSettings settings = load_camera_settings(*config);
+      data.camera = settings.camera;
+      if (settings.fps) data.fps = settings.fps;
+    }
+    if (!data.fps) data.fps = detail::rate_from_timestamps(data.frames);
+    return Sequence(kind, std::move(data));
+  }
+
+  DatasetKind kind() const { return kind_; }
+  const std::string& name() const { return data_.name; }
+  const std::filesystem::path& root() const { return data_.root; }
+  const std::vector<SequenceFrame>& frames() const { return data_.frames; }
+  std::size_t size() const { return data_.frames.size(); }
+  bool empty() const { return data_.frames.empty(); }
+
+  /// The frame's image as 8-bit gray (color converted). Error when the file is missing, cannot
+  /// be decoded, is not 8-bit, or differs in size from the camera.
+  cv::Mat load_gray(std::size_t index) const {
+    if (index >= size())
+      throw Error(ErrorKind::invalid_argument, "Sequence::load_gray: frame " + std::to_string(index) +
+                                                   " of a sequence of " + std::to_string(size()));
+    std::optional<cv::Size> expected;
+    if (data_.camera) expected = cv::Size(data_.camera->width(), data_.camera->height());
+    return load_gray_image(data_.frames[index].image, expected);
+  }
+
+  std::optional<Camera> camera() const { return data_.camera; }
+  /// The nominal frame rate: the config's or dataset's Camera.fps / rate, else the median
+  /// spacing of the timestamps; nothing for a single frame.
+  std::optional<double> fps() const { return data_.fps; }
+  /// T_world_cam at the dataset's ground-truth rate; empty when the dataset has none.
+  const std::vector<StampedPose>& ground_truth() const { return data_.ground_truth; }
+  bool has_ground_truth() const { return !data_.ground_truth.empty(); }
+
+ private:
+  DatasetKind kind_;
+  SequenceData data_;
+};
+
+}  // namespace subslam
+// ---- end subslam/io/sequence.hpp ----
+// ---- end subslam/io.hpp ----
+
+// ---- begin subslam/eval.hpp ----
+// eval/: timestamp association, Umeyama alignment, ATE, run statistics, trajectory plots,
+// Graphviz export.
+
+
+// ---- begin subslam/eval/associate.hpp ----
+// Timestamp association of two trajectories (an estimate and a ground truth at other rates):
+// every pair closer than `max_dt` in time is a candidate, and the closest pairs are taken first,
+// each pose used at most once — the rule of the TUM RGB-D benchmark's tools (Sturm et al.,
+// IROS 2012), here in O(n log n) on sorted input.
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <string>
+#include <vector>
+
+
+namespace subslam {
+
+struct TimestampMatch {
+  std::size_t estimate = 0;      ///< index into the first sequence
+  std::size_t ground_truth = 0;  ///< index into the second sequence
+  double dt = 0.0;               ///< |t_estimate − t_ground_truth|, seconds
+};
+
+namespace detail {
+
+inline void require_increasing(std::span<const double> times, const char* what) {
+  for (std::size_t i = 1; i < times.size(); ++i)
+    if (!(times[i] > times[i - 1]) || !std::isfinite(times[i]))
+      throw Error(ErrorKind::invalid_argument,
+                  std::string(what) + " timestamps must be finite and increasing (index " +
+                      std::to_string(i) + ")");
+  if (!times.empty() && !std::isfinite(times.front()))
+    throw Error(ErrorKind::invalid_argument, std::string(what) + " timestamps must be finite");
+}
+
+}  // namespace detail
+
+/// Matches of `a` to `b` (both strictly increasing), sorted by index into `a`.
+inline std::vector<TimestampMatch> associate_timestamps(std::span<const double> a,
+                                                        std::span<const double> b, double max_dt) {
+  if (!(max_dt >= 0.0) || !std::isfinite(max_dt))
+    throw Error(ErrorKind::invalid_argument, "associate: max_dt must be finite and >= 0");
+  detail::require_increasing(a, "estimate");
+  detail::require_increasing(b, "ground truth");
+  std::vector<TimestampMatch> candidates;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    auto j = static_cast<std::size_t>(std::lower_bound(b.begin(), b.end(), a[i] - max_dt) - b.begin());
+    for (; j < b.size() && b[j] <= a[i] + max_dt; ++j)
+      candidates.push_back({i, j, std::abs(a[i] - b[j])});
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const TimestampMatch& x, const TimestampMatch& y) { return x.dt < y.dt; });
+  std::vector<char> used_a(a.size(), 0), used_b(b.size(), 0);
+  std::vector<TimestampMatch> matches;
+  for (const TimestampMatch& c : candidates) {
+    if (used_a[c.estimate] || used_b[c.ground_truth]) continue;
+    used_a[c.estimate] = used_b[c.ground_truth] = 1;
+    matches.push_back(c);
+  }
+  std::sort(matches.begin(), matches.end(),
+            [](const TimestampMatch& x, const TimestampMatch& y) { return x.estimate < y.estimate; });
+  return matches;
+}
+
+inline std::vector<TimestampMatch> associate(std::span<const StampedPose> estimate,
+                                             std::span<const StampedPose> ground_truth, double max_dt) {
+  std::vector<double> a(estimate.size()), b(ground_truth.size());
+  std::transform(estimate.begin(), estimate.end(), a.begin(), [](const StampedPose& p) { return p.timestamp; });
+  std::transform(ground_truth.begin(), ground_truth.end(), b.begin(), [](const StampedPose& p) { return p.timestamp; });
+  return associate_timestamps(a, b, max_dt);
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/associate.hpp ----
+
+// ---- begin subslam/eval/ate.hpp ----
+// Absolute trajectory error (Sturm et al., IROS 2012): associate estimate and ground truth by
+// timestamp, align the estimate's positions onto the ground truth's (Umeyama Sim(3) for a
+// monocular estimate, whose scale is arbitrary; SE(3) when the scale is metric; none when both
+// share a frame), and take statistics of the remaining position differences, in the ground
+// truth's units.
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+
+// ---- begin subslam/eval/umeyama.hpp ----
+// Least-squares similarity (or rigid) alignment of two point sets, Umeyama, "Least-squares
+// estimation of transformation parameters between two point patterns", IEEE PAMI 13(4), 1991:
+// the s, R, t minimizing Σ |dst_i − (s·R·src_i + t)|², from the SVD of the cross-covariance,
+// with the reflection fix of eq. (39)–(40) and the scale of eq. (42).
+
+#include <span>
+#include <string>
+
+#include <Eigen/SVD>
+
+
+namespace subslam {
+
+/// p ↦ scale·R·p + t, with transform = (R, t).
+struct Alignment {
+  double scale = 1.0;
+  SE3 transform;
+
+  Vector3 apply(const Vector3& p) const {
+    return scale * (transform.so3() * p) + transform.translation();
+  }
+  /// The camera-to-world pose `pose` moved by the alignment (its orientation rotated, its
+  /// position mapped; the scale does not apply to an orientation).
+  SE3 apply(const SE3& pose) const {
+    return SE3(transform.so3() * pose.so3(), apply(pose.translation()));
+  }
+};
+
+/// Needs at least 3 point pairs of equal count and finite coordinates; `with_scale` also needs
+/// source points that do not all coincide. Otherwise an Error(invalid_argument / numeric).
+inline Alignment align_umeyama(std::span<const Vector3> src, std::span<const Vector3> dst,
+                               bool with_scale) {
+  if (src.size() != dst.size())
+    throw Error(ErrorKind::invalid_argument, "align_umeyama: " + std::to_string(src.size()) +
+                                                 " source but " + std::to_string(dst.size()) +
+                                                 " destination points");
+  if (src.size() < 3)
+    throw Error(ErrorKind::invalid_argument, "align_umeyama: needs at least 3 point pairs, got " +
+                                                 std::to_string(src.size()));
+  const double n = static_cast<double>(src.size());
+  Vector3 mean_src = Vector3::Zero(), mean_dst = Vector3::Zero();
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    if (!src[i].allFinite() || !dst[i].allFinite())
+      throw Error(ErrorKind::invalid_argument,
+                  "align_umeyama: point " + std::to_string(i) + " is not finite");
+    mean_src += src[i];
+    mean_dst += dst[i];
+  }
+  mean_src /= n;
+  mean_dst /= n;
+  Matrix3 covariance = Matrix3::Zero();
+  double variance_src = 0.0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const Vector3 a = src[i] - mean_src;
+    covariance += (dst[i] - mean_dst) * a.transpose();
+    variance_src += a.squaredNorm();
+  }
+  covariance /= n;
+  variance_src /= n;
+
+  const Eigen::JacobiSVD<Matrix3> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Vector3 s = Vector3::Ones();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) s(2) = -1.0;
+  const Matrix3 r = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+
+  double scale = 1.0;
+  if (with_scale) {
+    if (!(variance_src > 1e-300))
+      throw Error(ErrorKind::numeric, "align_umeyama: the source points coincide, scale is undefined");
+    scale = svd.singularValues().dot(s) / variance_src;
+  }
+  Alignment out;
+  out.scale = scale;
+  out.transform = SE3(r, mean_dst - scale * r * mean_src);
+  return out;
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/umeyama.hpp ----
+
+namespace subslam {
+
+enum class AlignmentKind { sim3, se3, none };
+
+constexpr std::string_view to_string(AlignmentKind kind) noexcept {
+  switch (kind) {
+    case AlignmentKind::sim3: return "sim3";
+    case AlignmentKind::se3: return "se3";
+    case AlignmentKind::none: return "none";
+  }
+  return "unknown";
+}
+
+/// "sim3", "se3" or "none"; anything else is an Error(invalid_argument).
+inline AlignmentKind parse_alignment_kind(std::string_view text) {
+  for (const AlignmentKind kind : {AlignmentKind::sim3, AlignmentKind::se3, AlignmentKind::none})
+    if (text == to_string(kind)) return kind;
+  throw Error(ErrorKind::invalid_argument,
+              "unknown alignment '" + std::string(text) + "' (expected sim3, se3 or none)");
+}
+
+struct AteResult {
+  double rmse = 0.0, mean = 0.0, median = 0.0, max = 0.0;
+  std::size_t count = 0;  ///< associated pose pairs
+  Alignment alignment;    ///< maps the estimate onto the ground truth
+  double ground_truth_length = 0.0;  ///< path length through the associated ground-truth poses
+  std::vector<TimestampMatch> matches;
+  std::vector<double> errors;  ///< per match, after alignment
+
+  /// rmse as a fraction of the ground-truth path length (0 for a path of length 0).
+  double relative_rmse() const { return ground_truth_length > 0.0 ? rmse / ground_truth_length : 0.0; }
+};
+
+/// Error(invalid_argument) when fewer than 3 poses associate within `max_dt` seconds.
+inline AteResult compute_ate(std::span<const StampedPose> estimate,
+                             std::span<const StampedPose> ground_truth, AlignmentKind kind,
+                             double max_dt = 0.02) {
+  AteResult result;
+  result.matches = associate(estimate, ground_truth, max_dt);
+  result.count = result.matches.size();
+  if (result.count < 3)
+    throw Error(ErrorKind::invalid_argument,
+                "compute_ate: only " + std::to_string(result.count) + " of " +
+                    std::to_string(estimate.size()) +
+                    " estimated poses have a ground-truth pose within max_dt = " +
+                    std::to_string(max_dt) + " s (need 3)");
+  std::vector<Vector3> src(result.count), dst(result.count);
+  for (std::size_t k = 0; k < result.count; ++k) {
+    src[k] = estimate[result.matches[k].estimate].pose.translation();
+    dst[k] = ground_truth[result.matches[k].ground_truth].pose.translation();
+    if (k > 0) result.ground_truth_length += (dst[k] - dst[k - 1]).norm();
+  }
+  if (kind != AlignmentKind::none) result.alignment = align_umeyama(src, dst, kind == AlignmentKind::sim3);
+
+  result.errors.resize(result.count);
+  double sum = 0.0, sum_sq = 0.0;
+  for (std::size_t k = 0; k < result.count; ++k) {
+    const double e = (result.alignment.apply(src[k]) - dst[k]).norm();
+    result.errors[k] = e;
+    sum += e;
+    sum_sq += e * e;
+    result.max = std::max(result.max, e);
+  }
+  const double n = static_cast<double>(result.count);
+  result.mean = sum / n;
+  result.rmse = std::sqrt(sum_sq / n);
+  std::vector<double> sorted = result.errors;
+  std::sort(sorted.begin(), sorted.end());
+  result.median = result.count % 2 == 1
+                      ? sorted[result.count / 2]
+                      : 0.5 * (sorted[result.count / 2 - 1] + sorted[result.count / 2]);
+  return result;
+}
+
+/// `trajectory` with every pose moved by `alignment` (for plotting an estimate over the ground
+/// truth, or writing it in the ground truth's frame).
+inline std::vector<StampedPose> apply_alignment(std::span<const StampedPose> trajectory,
+                                                const Alignment& alignment) {
+  std::vector<StampedPose> out(trajectory.begin(), trajectory.end());
+  for (StampedPose& p : out) p.pose = alignment.apply(p.pose);
+  return out;
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/ate.hpp ----
+
+// ---- begin subslam/eval/graph_dot.hpp ----
+// Pose-graph export as Graphviz `.dot` (render with `dot -Tsvg` or `neato -n`): one cluster per
+// submap, tracking edges solid, loop edges bold and colored, switched-off loop edges dashed and
+// gray, fixed vertices boxed. Takes a plain description so that it does not depend on graph/;
+// the system fills it from its PoseGraph.
+
+#include <filesystem>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+
+namespace subslam {
+
+struct DotVertex {
+  std::size_t id = 0;
+  int submap = 0;
+  bool fixed = false;
+};
+
+struct DotEdge {
+  std::size_t from = 0;
+  std::size_t to = 0;
+  bool loop = false;  ///< false: a tracking edge
+  bool on = true;     ///< a loop edge's switch state
+};
+
+/// Writes the graph atomically; Error(io) when the file cannot be written.
+inline void write_graph_dot(const std::filesystem::path& file, std::span<const DotVertex> vertices,
+                            std::span<const DotEdge> edges, const std::string& name = "pose_graph") {
+  std::map<int, std::vector<const DotVertex*>> by_submap;
+  for (const DotVertex& v : vertices) by_submap[v.submap].push_back(&v);
+  std::string text = "graph \"" + name + "\" {\n  node [shape=circle, width=0.3, fontsize=8];\n";
+  for (const auto& [submap, members] : by_submap) {
+    text += "  subgraph cluster_" + std::to_string(submap < 0 ? 1000000 - submap : submap) +
+            " {\n    label=\"submap " + std::to_string(submap) + "\";\n";
+    for (const DotVertex* v : members) {
+      text += "    " + std::to_string(v->id);
+      if (v->fixed) text += " [shape=box]";
+      text += ";\n";
+    }
+    text += "  }\n";
+  }
+  for (const DotEdge& e : edges) {
+    text += "  " + std::to_string(e.from) + " -- " + std::to_string(e.to);
+    if (e.loop) text += e.on ? " [color=\"#2ca02c\", penwidth=2]" : " [color=gray, style=dashed]";
+    text += ";\n";
+  }
+  text += "}\n";
+  detail::write_file_atomically(file, [&](std::ostream& out) { out << text; });
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/graph_dot.hpp ----
+
+// ---- begin subslam/eval/plot.hpp ----
+// Top-view trajectory plot through OpenCV: the two world axes of largest extent, equal scale on
+// both, a grid labelled in meters, the ground truth in gray, the estimate colored by submap
+// (consecutive poses of one submap joined; a change of submap breaks the line), loop edges as
+// segments (solid when on, dashed when switched off), a legend and a title.
+//
+//   subslam::PlotInput plot;
+//   plot.estimate = aligned_positions;   plot.submap = submap_of_each_position;
+//   plot.ground_truth = gt_positions;    plot.loops.push_back({p_a, p_b, /*on=*/true});
+//   plot.title = "TUM fr3 cabinet, ATE 3.1 cm";
+//   subslam::plot_trajectories("traj.png", plot);
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+namespace subslam {
+
+struct PlotLoop {
+  Vector3 from = Vector3::Zero();
+  Vector3 to = Vector3::Zero();
+  bool on = true;  ///< false: the switchable constraint turned it off (drawn dashed)
+};
+
+struct PlotInput {
+  std::vector<Vector3> estimate;      ///< positions, already in the ground truth's frame
+  std::vector<int> submap;            ///< submap id per estimate position; empty: one color
+  std::vector<Vector3> ground_truth;  ///< positions; may be empty
+  std::vector<PlotLoop> loops;
+  std::string title;
+  std::string estimate_label = "estimate";
+  int width = 1000;
+  int height = 800;
+};
+
+namespace detail {
+
+// Colors (BGR) that stay apart from each other and from the gray of the ground truth.
+inline constexpr std::array<std::array<unsigned char, 3>, 9> plot_palette{{
+    {{180, 119, 31}}, {{14, 127, 255}}, {{44, 160, 44}}, {{40, 39, 214}}, {{189, 103, 148}},
+    {{75, 86, 140}}, {{194, 119, 227}}, {{34, 189, 188}}, {{207, 190, 23}}}};
+
+inline cv::Scalar palette_color(std::size_t i) {
+  const auto& c = plot_palette[i % plot_palette.size()];
+  return cv::Scalar(c[0], c[1], c[2]);
+}
+
+/// 1, 2 or 5 times a power of ten, near range / target_ticks.
+inline double nice_step(double range, int target_ticks) {
+  const double raw = range / target_ticks;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (const double m : {1.0, 2.0, 5.0})
+    if (m * power >= raw) return m * power;
+  return 10.0 * power;
+}
+
+inline std::string format_tick(double value, double step) {
+  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, std::abs(value) < step * 1e-6 ? 0.0 : value);
+  return buffer;
+}
+
+inline void dashed_line(cv::Mat& image, cv::Point2d a, cv::Point2d b, const cv::Scalar& color,
+                        int thickness, double dash = 9.0, double gap = 6.0) {
+  const cv::Point2d d = b - a;
+  const double length = std::hypot(d.x, d.y);
+  if (length < 1e-9) return;
+  const cv::Point2d u = d / length;
+  for (double s = 0.0; s < length; s += dash + gap) {
+    const double e = std::min(length, s + dash);
+    cv::line(image, a + u * s, a + u * e, color, thickness, cv::LINE_AA);
+  }
+}
+
+}  // namespace detail
+
+/// The plot as a BGR image of `input.width`×`input.height`. Error(invalid_argument) when there
+/// is nothing to draw, a position is not finite, the submap ids do not match the estimate, or
+/// the image is smaller than 320×240.
+inline cv::Mat render_trajectories(const PlotInput& input) {
+  if (input.width < 320 || input.height < 240)
+    throw Error(ErrorKind::invalid_argument, "plot_trajectories: image must be at least 320x240");
+  if (!input.submap.empty() && input.submap.size() != input.estimate.size())
+    throw Error(ErrorKind::invalid_argument,
+                "plot_trajectories: " + std::to_string(input.submap.size()) + " submap ids for " +
+                    std::to_string(input.estimate.size()) + " estimate positions");
+  std::vector<Vector3> all(input.estimate);
+  all.insert(all.end(), input.ground_truth.begin(), input.ground_truth.end());
+  for (const PlotLoop& l : input.loops) {
+    all.push_back(l.from);
+    all.push_back(l.to);
+  }
+  if (all.empty()) throw Error(ErrorKind::invalid_argument, "plot_trajectories: nothing to plot");
+  Vector3 lo = all.front(), hi = all.front();
+  for (const Vector3& p : all) {
+    if (!p.allFinite()) throw Error(ErrorKind::invalid_argument, "plot_trajectories: a position is not finite");
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  // The two axes of largest extent, drawn in index order (lower index horizontal).
+  const Vector3 extent = hi - lo;
+  int drop = 0;
+  for (int k = 1; k < 3; ++k)
+    if (extent(k) < extent(drop)) drop = k;
+  const int ax = drop == 0 ? 1 : 0;
+  const int ay = drop == 2 ? 1 : 2;
+
+  const int left = 75, right = 190, top = 45, bottom = 55;
+  const double pw = input.width - left - right, ph = input.height - top - bottom;
+  const double range_x = std::max(extent(ax), 1e-6) * 1.06, range_y = std::max(extent(ay), 1e-6) * 1.06;
+  const double scale = std::min(pw / range_x, ph / range_y);
+  const double cx = 0.5 * (lo(ax) + hi(ax)), cy = 0.5 * (lo(ay) + hi(ay));
+  const auto pixel = [&](const Vector3& p) {
+    return cv::Point2d(left + 0.5 * pw + (p(ax) - cx) * scale, top + 0.5 * ph - (p(ay) - cy) * scale);
+  };
+
+  cv::Mat image(input.height, input.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  const cv::Scalar black(0, 0, 0), grid(228, 228, 228), gray(150, 150, 150);
+
+  // Grid and tick labels in meters over the visible data range.
+  const double vis_x = pw / scale, vis_y = ph / scale;
+  const double step = detail::nice_step(std::max(vis_x, vis_y), 8);
+  for (double v = std::ceil((cx - 0.5 * vis_x) / step) * step; v <= cx + 0.5 * vis_x; v += step) {
+    const double x = left + 0.5 * pw + (v - cx) * scale;
+    cv::line(image, cv::Point2d(x, top), cv::Point2d(x, top + ph), grid, 1);
+    const std::string label = detail::format_tick(v, step);
+    int base = 0;
+    const cv::Size size = cv::getTextSize(label, font, 0.4, 1, &base);
+    cv::putText(image, label, cv::Point2d(x - size.width / 2.0, top + ph + 16), font, 0.4, black, 1, cv::LINE_AA);
+  }
+  for (double v = std::ceil((cy - 0.5 * vis_y) / step) * step; v <= cy + 0.5 * vis_y; v += step) {
+    const double y = top + 0.5 * ph - (v - cy) * scale;
+    cv::line(image, cv::Point2d(left, y), cv::Point2d(left + pw, y), grid, 1);
+    const std::string label = detail::format_tick(v, step);
+    int base = 0;
+    const cv::Size size = cv::getTextSize(label, font, 0.4, 1, &base);
+    cv::putText(image, label, cv::Point2d(left - 6 - size.width, y + 4), font, 0.4, black, 1, cv::LINE_AA);
+  }
+  cv::rectangle(image, cv::Point(left, top), cv::Point(left + static_cast<int>(pw), top + static_cast<int>(ph)), black, 1);
+  const char* axis_names[] = {"x [m]", "y [m]", "z [m]"};
+  cv::putText(image, axis_names[ax], cv::Point2d(left + 0.5 * pw - 20, top + ph + 40), font, 0.5, black, 1, cv::LINE_AA);
+  cv::putText(image, axis_names[ay], cv::Point2d(8, top - 8), font, 0.5, black, 1, cv::LINE_AA);
+  cv::putText(image, input.title, cv::Point(left, 28), font, 0.6, black, 1, cv::LINE_AA);
+
+  for (std::size_t i = 1; i < input.ground_truth.size(); ++i)
+    cv::line(image, pixel(input.ground_truth[i - 1]), pixel(input.ground_truth[i]), gray, 2, cv::LINE_AA);
+
+  // Submap ids in order of first appearance get the palette in that order.
+  std::map<int, std::size_t> color_of;
+  std::vector<int> submap_order;
+  const auto submap_at = [&](std::size_t i) { return input.submap.empty() ? 0 : input.submap[i]; };
+  for (std::size_t i = 0; i < input.estimate.size(); ++i)
+    if (color_of.emplace(submap_at(i), color_of.size()).second) submap_order.push_back(submap_at(i));
+  for (std::size_t i = 0; i < input.estimate.size(); ++i) {
+    const cv::Scalar color = detail::palette_color(color_of[submap_at(i)]);
+    const bool joins = i > 0 && submap_at(i - 1) == submap_at(i);
+    if (joins) cv::line(image, pixel(input.estimate[i - 1]), pixel(input.estimate[i]), color, 2, cv::LINE_AA);
+    const bool isolated = !joins && (i + 1 >= input.estimate.size() || submap_at(i + 1) != submap_at(i));
+    if (isolated) cv::circle(image, pixel(input.estimate[i]), 2, color, cv::FILLED, cv::LINE_AA);
+  }
+  const cv::Scalar loop_on(40, 40, 40), loop_off(255, 0, 255);  // off the palette
+  bool any_on = false, any_off = false;
+  for (const PlotLoop& l : input.loops) {
+    if (l.on) {
+      cv::line(image, pixel(l.from), pixel(l.to), loop_on, 1, cv::LINE_AA);
+      any_on = true;
+    } else {
+      detail::dashed_line(image, pixel(l.from), pixel(l.to), loop_off, 1);
+      any_off = true;
+    }
+  }
+
+  // Legend.
+  int y = top + 14;
+  const int lx = input.width - right + 14;
+  const auto entry = [&](const std::string& text, const cv::Scalar& color, bool dashed, int thickness) {
+    if (dashed) {
+      detail::dashed_line(image, cv::Point2d(lx, y - 4), cv::Point2d(lx + 28, y - 4), color, thickness, 6.0, 4.0);
+    } else {
+      cv::line(image, cv::Point(lx, y - 4), cv::Point(lx + 28, y - 4), color, thickness, cv::LINE_AA);
+    }
+    cv::putText(image, text, cv::Point(lx + 36, y), font, 0.42, black, 1, cv::LINE_AA);
+    y += 20;
+  };
+  if (!input.ground_truth.empty()) entry("ground truth", gray, false, 2);
+  const std::size_t shown = submap_order.size() > 10 ? 9 : submap_order.size();
+  for (std::size_t k = 0; k < shown; ++k) {
+    const std::string label = input.submap.empty() || submap_order.size() == 1
+                                  ? input.estimate_label
+                                  : "submap " + std::to_string(submap_order[k]);
+    entry(label, detail::palette_color(k), false, 2);
+  }
+  if (shown < submap_order.size())
+    entry("+" + std::to_string(submap_order.size() - shown) + " more submaps", detail::palette_color(shown), false, 2);
+  if (any_on) entry("loop edge", loop_on, false, 1);
+  if (any_off) entry("loop edge (off)", loop_off, true, 1);
+  return image;
+}
+
+/// Renders the plot and writes it (PNG, or any format OpenCV knows by the extension),
+/// atomically. Error(io) when the file cannot be written.
+inline void plot_trajectories(const std::filesystem::path& png, const PlotInput& input) {
+  const cv::Mat image = render_trajectories(input);
+  std::filesystem::path temporary = png;
+  // Keeps the extension last: imwrite picks the encoder by it.
+  std::string name(1, '.');
+  name.append(png.stem().string()).append(".tmp~").append(png.extension().string());
+  temporary.replace_filename(name);
+  bool written = false;
+  try {
+    written = cv::imwrite(temporary.string(), image);
+  } catch (const cv::Exception& e) {
+    throw Error(ErrorKind::io, png.string(), "cannot write the plot: " + e.msg);
+  }
+  std::error_code ec;
+  if (!written) {
+    std::filesystem::remove(temporary, ec);
+    throw Error(ErrorKind::io, png.string(), "cannot write the plot");
+  }
+  std::filesystem::rename(temporary, png, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw Error(ErrorKind::io, png.string(), "cannot replace the file: " + ec.message());
+  }
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/plot.hpp ----
+
+// ---- begin subslam/eval/statistics.hpp ----
+// Run statistics of the paper's evaluation: the share of frames the system tracked, the number
+// of submaps, and the share of frames in the largest merged component (how much of the run ended
+// up in one consistent map).
+
+#include <algorithm>
+#include <concepts>
+#include <ranges>
+#include <map>
+#include <span>
+
+namespace subslam {
+
+/// 100·tracked/total, in percent; 0 for an empty run.
+inline double tracking_percentage(std::size_t tracked, std::size_t total) {
+  return total == 0 ? 0.0 : 100.0 * static_cast<double>(tracked) / static_cast<double>(total);
+}
+
+/// Percentage of `frames` for which `is_tracked(frame)` holds.
+template <std::ranges::input_range Range, typename Predicate>
+  requires std::predicate<Predicate&, std::ranges::range_reference_t<const Range>>
+double tracking_percentage(const Range& frames, Predicate is_tracked) {
+  std::size_t tracked = 0, total = 0;
+  for (const auto& frame : frames) {
+    ++total;
+    if (is_tracked(frame)) ++tracked;
+  }
+  return tracking_percentage(tracked, total);
+}
+
+/// Number of distinct non-negative ids (submaps, components); negative ids mean "none".
+inline std::size_t distinct_count(std::span<const int> ids) {
+  std::map<int, std::size_t> seen;
+  for (const int id : ids)
+    if (id >= 0) ++seen[id];
+  return seen.size();
+}
+
+/// Fraction (0..1) of all entries whose id is the most frequent non-negative id; entries with a
+/// negative id (frames in no component) count in the denominator only. 0 when empty.
+inline double largest_group_fraction(std::span<const int> ids) {
+  if (ids.empty()) return 0.0;
+  std::map<int, std::size_t> counts;
+  for (const int id : ids)
+    if (id >= 0) ++counts[id];
+  std::size_t largest = 0;
+  for (const auto& [id, count] : counts) largest = std::max(largest, count);
+  return static_cast<double>(largest) / static_cast<double>(ids.size());
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/statistics.hpp ----
+// ---- end subslam/eval.hpp ----
 // ---- end subslam/subslam.hpp ----

@@ -1,0 +1,117 @@
+// subslam_evaluate: absolute trajectory error of an estimate against a ground truth.
+//
+//   subslam_evaluate --gt groundtruth.txt --est trajectory.txt [--align sim3|se3|none]
+//                    [--max-dt 0.02] [--plot traj.png] [--title TEXT]
+//
+// Both files may be TUM (`timestamp tx ty tz qx qy qz qw`), KITTI (12 numbers per line, stamped
+// with the line index) or EuRoC csv; the format is detected. Prints one JSON line:
+//   {"ate_rmse":..,"ate_mean":..,"ate_median":..,"ate_max":..,"count":..,"estimate_poses":..,
+//    "ground_truth_poses":..,"align":"sim3","scale":..,"ground_truth_length":..,"relative_rmse":..}
+// Exit status 0 on success, 1 on an error (message on stderr), 2 on a usage error.
+
+#include <cstdlib>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "subslam/eval.hpp"
+#include "subslam/io.hpp"
+
+namespace {
+
+constexpr const char* usage =
+    "usage: subslam_evaluate --gt FILE --est FILE [--align sim3|se3|none] [--max-dt SECONDS]\n"
+    "                        [--plot PNG] [--title TEXT]\n"
+    "  --gt, --est  trajectories: TUM, KITTI (index-stamped) or EuRoC csv, detected\n"
+    "  --align      alignment of the estimate onto the ground truth (default sim3: monocular)\n"
+    "  --max-dt     largest timestamp difference of an associated pair (default 0.02 s)\n"
+    "  --plot       write a top-view plot of both trajectories (estimate aligned)\n";
+
+struct Arguments {
+  std::string gt, est, plot, title;
+  subslam::AlignmentKind align = subslam::AlignmentKind::sim3;
+  double max_dt = 0.02;
+};
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::cerr << "subslam_evaluate: " << message << "\n" << usage;
+  std::exit(2);
+}
+
+Arguments parse(int argc, char** argv) {
+  Arguments a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::cout << usage;
+      std::exit(0);
+    }
+    if (i + 1 >= argc) usage_error("missing value after " + std::string(arg));
+    const std::string value = argv[++i];
+    if (arg == "--gt") {
+      a.gt = value;
+    } else if (arg == "--est") {
+      a.est = value;
+    } else if (arg == "--plot") {
+      a.plot = value;
+    } else if (arg == "--title") {
+      a.title = value;
+    } else if (arg == "--align") {
+      try {
+        a.align = subslam::parse_alignment_kind(value);
+      } catch (const subslam::Error& e) {
+        usage_error(e.what());
+      }
+    } else if (arg == "--max-dt") {
+      const auto v = subslam::detail::to_finite_double(value);
+      if (!v || *v < 0.0) usage_error("--max-dt needs a number >= 0, got '" + value + "'");
+      a.max_dt = *v;
+    } else {
+      usage_error("unknown option " + std::string(arg));
+    }
+  }
+  if (a.gt.empty() || a.est.empty()) usage_error("--gt and --est are required");
+  return a;
+}
+
+std::string number(double v) {
+  std::string s;
+  subslam::detail::append_double(s, v);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Arguments args = parse(argc, argv);
+  try {
+    const auto gt = subslam::read_trajectory(args.gt);
+    const auto est = subslam::read_trajectory(args.est);
+    const subslam::AteResult ate = subslam::compute_ate(est, gt, args.align, args.max_dt);
+
+    std::cout << "{\"ate_rmse\":" << number(ate.rmse) << ",\"ate_mean\":" << number(ate.mean)
+              << ",\"ate_median\":" << number(ate.median) << ",\"ate_max\":" << number(ate.max)
+              << ",\"count\":" << ate.count << ",\"estimate_poses\":" << est.size()
+              << ",\"ground_truth_poses\":" << gt.size() << ",\"align\":\""
+              << subslam::to_string(args.align) << "\",\"scale\":" << number(ate.alignment.scale)
+              << ",\"ground_truth_length\":" << number(ate.ground_truth_length)
+              << ",\"relative_rmse\":" << number(ate.relative_rmse()) << "}\n";
+
+    if (!args.plot.empty()) {
+      subslam::PlotInput plot;
+      for (const auto& p : subslam::apply_alignment(est, ate.alignment))
+        plot.estimate.push_back(p.pose.translation());
+      for (const auto& p : gt) plot.ground_truth.push_back(p.pose.translation());
+      plot.title = args.title.empty() ? "ATE RMSE " + std::to_string(ate.rmse) + " (" +
+                                            std::string(subslam::to_string(args.align)) + ", " +
+                                            std::to_string(ate.count) + " poses)"
+                                      : args.title;
+      subslam::plot_trajectories(args.plot, plot);
+    }
+  } catch (const subslam::Error& e) {
+    std::cerr << "subslam_evaluate: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
