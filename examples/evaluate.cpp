@@ -2,18 +2,24 @@
 //
 //   subslam_evaluate --gt groundtruth.txt --est trajectory.txt [--align sim3|se3|none]
 //                    [--max-dt 0.02] [--plot traj.png] [--title TEXT]
+//   subslam_evaluate --dataset kitti PATH --est trajectory.txt ...
 //
 // Both files may be TUM (`timestamp tx ty tz qx qy qz qw`), KITTI (12 numbers per line, stamped
-// with the line index) or EuRoC csv; the format is detected. Prints one JSON line:
+// with the line index, or with `--gt-times times.txt`) or EuRoC csv; the format is detected.
+// `--dataset KIND PATH` takes the ground truth from a dataset folder instead, as `Sequence`
+// reads it (KITTI poses stamped by times.txt, EuRoC moved from the body to cam0 by T_BS).
+// Prints one JSON line:
 //   {"ate_rmse":..,"ate_mean":..,"ate_median":..,"ate_max":..,"count":..,"estimate_poses":..,
 //    "ground_truth_poses":..,"align":"sim3","scale":..,"ground_truth_length":..,"relative_rmse":..}
 // Exit status 0 on success, 1 on an error (message on stderr), 2 on a usage error.
 
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "subslam/eval.hpp"
 #include "subslam/io.hpp"
@@ -21,15 +27,19 @@
 namespace {
 
 constexpr const char* usage =
-    "usage: subslam_evaluate --gt FILE --est FILE [--align sim3|se3|none] [--max-dt SECONDS]\n"
+    "usage: subslam_evaluate (--gt FILE [--gt-times FILE] | --dataset tum|euroc|kitti|folder PATH)\n"
+    "                        --est FILE [--align sim3|se3|none] [--max-dt SECONDS]\n"
     "                        [--plot PNG] [--title TEXT]\n"
     "  --gt, --est  trajectories: TUM, KITTI (index-stamped) or EuRoC csv, detected\n"
+    "  --gt-times   timestamps (one per line, KITTI times.txt) for a KITTI-format --gt\n"
+    "  --dataset    the ground truth of a dataset folder (EuRoC: of cam0, not the body)\n"
     "  --align      alignment of the estimate onto the ground truth (default sim3: monocular)\n"
     "  --max-dt     largest timestamp difference of an associated pair (default 0.02 s)\n"
     "  --plot       write a top-view plot of both trajectories (estimate aligned)\n";
 
 struct Arguments {
-  std::string gt, est, plot, title;
+  std::string gt, gt_times, dataset_path, est, plot, title;
+  std::optional<subslam::DatasetKind> dataset;
   subslam::AlignmentKind align = subslam::AlignmentKind::sim3;
   double max_dt = 0.02;
 };
@@ -47,10 +57,20 @@ Arguments parse(int argc, char** argv) {
       std::cout << usage;
       std::exit(0);
     }
-    if (i + 1 >= argc) usage_error("missing value after " + std::string(arg));
+    if (i + 1 >= argc) usage_error(std::string("missing value after ").append(arg));
     const std::string value = argv[++i];
     if (arg == "--gt") {
       a.gt = value;
+    } else if (arg == "--gt-times") {
+      a.gt_times = value;
+    } else if (arg == "--dataset") {
+      try {
+        a.dataset = subslam::parse_dataset_kind(value);
+      } catch (const subslam::Error& e) {
+        usage_error(e.what());
+      }
+      if (i + 1 >= argc) usage_error("--dataset needs a kind and a folder");
+      a.dataset_path = argv[++i];
     } else if (arg == "--est") {
       a.est = value;
     } else if (arg == "--plot") {
@@ -68,10 +88,12 @@ Arguments parse(int argc, char** argv) {
       if (!v || *v < 0.0) usage_error("--max-dt needs a number >= 0, got '" + value + "'");
       a.max_dt = *v;
     } else {
-      usage_error("unknown option " + std::string(arg));
+      usage_error(std::string("unknown option ").append(arg));
     }
   }
-  if (a.gt.empty() || a.est.empty()) usage_error("--gt and --est are required");
+  if (a.est.empty()) usage_error("--est is required");
+  if (a.gt.empty() == !a.dataset) usage_error("give one of --gt and --dataset");
+  if (!a.gt_times.empty() && a.gt.empty()) usage_error("--gt-times goes with --gt");
   return a;
 }
 
@@ -86,9 +108,23 @@ std::string number(double v) {
 int main(int argc, char** argv) {
   const Arguments args = parse(argc, argv);
   try {
-    const auto gt = subslam::read_trajectory(args.gt);
+    std::vector<subslam::StampedPose> gt;
+    if (args.dataset) {
+      gt = subslam::Sequence::open(*args.dataset, args.dataset_path).ground_truth();
+      if (gt.empty())
+        throw subslam::Error(subslam::ErrorKind::io, args.dataset_path, "no ground truth found");
+    } else if (!args.gt_times.empty()) {
+      gt = subslam::read_kitti_trajectory(args.gt, subslam::read_timestamps(args.gt_times));
+    } else {
+      gt = subslam::read_trajectory(args.gt);
+    }
     const auto est = subslam::read_trajectory(args.est);
     const subslam::AteResult ate = subslam::compute_ate(est, gt, args.align, args.max_dt);
+    if (2 * ate.count < est.size())
+      std::cerr << "subslam_evaluate: warning: only " << ate.count << " of " << est.size()
+                << " estimated poses have a ground-truth pose within " << args.max_dt
+                << " s: do the two files share a time base? (KITTI-format files are stamped "
+                   "0, 1, 2, ... unless --gt-times is given)\n";
 
     std::cout << "{\"ate_rmse\":" << number(ate.rmse) << ",\"ate_mean\":" << number(ate.mean)
               << ",\"ate_median\":" << number(ate.median) << ",\"ate_max\":" << number(ate.max)
@@ -103,10 +139,10 @@ int main(int argc, char** argv) {
       for (const auto& p : subslam::apply_alignment(est, ate.alignment))
         plot.estimate.push_back(p.pose.translation());
       for (const auto& p : gt) plot.ground_truth.push_back(p.pose.translation());
-      plot.title = args.title.empty() ? "ATE RMSE " + std::to_string(ate.rmse) + " (" +
-                                            std::string(subslam::to_string(args.align)) + ", " +
-                                            std::to_string(ate.count) + " poses)"
-                                      : args.title;
+      char title[96];
+      std::snprintf(title, sizeof(title), "ATE RMSE %.4g (%s alignment, %zu poses)", ate.rmse,
+                    std::string(subslam::to_string(args.align)).c_str(), ate.count);
+      plot.title = args.title.empty() ? std::string(title) : args.title;
       subslam::plot_trajectories(args.plot, plot);
     }
   } catch (const subslam::Error& e) {

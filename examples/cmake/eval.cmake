@@ -35,3 +35,8 @@ if(EXISTS "${SUBSLAM_SHARED_DATA_DIR}/sequences/kitti_07_first160/poses/07.txt")
   set_tests_properties(examples/evaluate_kitti_format PROPERTIES
     PASS_REGULAR_EXPRESSION "\"count\":160,")
 endif()
+
+add_test(NAME examples/evaluate_dataset
+  COMMAND $<TARGET_FILE:subslam_evaluate> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
+          --est "${_eval_gt}" --align se3)
+set_tests_properties(examples/evaluate_dataset PROPERTIES PASS_REGULAR_EXPRESSION "\"count\":58,")
