@@ -5,5 +5,6 @@
 #include "subslam/core.hpp"
 #include "subslam/graph.hpp"
 #include "subslam/solver.hpp"
-#include "subslam/io/g2o.hpp"
+#include "subslam/io.hpp"
+#include "subslam/eval.hpp"
 #include "subslam/place.hpp"
