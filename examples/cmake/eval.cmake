@@ -40,3 +40,27 @@ add_test(NAME examples/evaluate_dataset
   COMMAND $<TARGET_FILE:subslam_evaluate> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
           --est "${_eval_gt}" --align se3)
 set_tests_properties(examples/evaluate_dataset PROPERTIES PASS_REGULAR_EXPRESSION "\"count\":58,")
+
+# Against a perturbed copy: the ground truth scaled by 0.5, turned 30° about z, shifted, with
+# ±1 cm alternating along z before the transform. Sim(3) alignment must undo the transform and
+# leave an ATE near 1 cm.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  set(_eval_perturb [=[
+import math, sys
+c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)
+out = open(sys.argv[2], 'w')
+for i, line in enumerate(l for l in open(sys.argv[1]) if l.strip() and not l.startswith('#')):
+    t, x, y, z = (float(v) for v in line.split()[:4])
+    z += 0.01 if i % 2 == 0 else -0.01
+    out.write(f'{t} {0.5 * (c * x - s * y) + 3} {0.5 * (s * x + c * y) - 1} {0.5 * z + 2} 0 0 0 1\n')
+]=])
+  add_test(NAME examples/evaluate_perturbed_setup
+    COMMAND Python3::Interpreter -c "${_eval_perturb}" "${_eval_gt}" "${_eval_out}/perturbed.txt")
+  set_tests_properties(examples/evaluate_perturbed_setup PROPERTIES FIXTURES_SETUP eval_perturbed)
+  add_test(NAME examples/evaluate_perturbed
+    COMMAND $<TARGET_FILE:subslam_evaluate> --gt "${_eval_gt}" --est "${_eval_out}/perturbed.txt")
+  set_tests_properties(examples/evaluate_perturbed PROPERTIES
+    FIXTURES_REQUIRED eval_perturbed
+    PASS_REGULAR_EXPRESSION "\"ate_rmse\":0\\.0(09[5-9]|10[0-4])[0-9]*,.*\"count\":58,.*\"scale\":(1\\.99|2\\.00)")
+endif()

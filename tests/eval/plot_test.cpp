@@ -45,7 +45,7 @@ TEST_CASE("Plot: colors per submap, gray ground truth, written as PNG") {
   CHECK(image.type() == CV_8UC3);
   for (std::size_t k = 0; k < 3; ++k) CHECK(colored_pixels(image, detail::palette_color(k)) > 50);
   CHECK(colored_pixels(image, detail::palette_color(3)) == 0);
-  CHECK(colored_pixels(image, cv::Scalar(150, 150, 150)) > 100);
+  CHECK(colored_pixels(image, cv::Scalar(175, 175, 175)) > 100);
   CHECK(colored_pixels(image, cv::Scalar(255, 0, 255), 90.0) > 10);  // the dashed, switched-off loop
 
   const auto dir = test::scratch_dir("eval_plot");

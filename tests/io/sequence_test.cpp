@@ -124,6 +124,8 @@ TEST_CASE("TUM layout errors") {
 
 TEST_CASE("Images: corrupt, 16-bit and 4-channel files") {
   const auto dir = test::scratch_dir("io_images");
+  write_text(dir / "empty.png", "");
+  CHECK(error_of([&] { (void)load_gray_image(dir / "empty.png"); }).kind() == ErrorKind::corrupt_data);
   write_text(dir / "corrupt.png", "not a png at all");
   CHECK(error_of([&] { (void)load_gray_image(dir / "corrupt.png"); }).kind() == ErrorKind::corrupt_data);
   // A truncated real image.
@@ -141,6 +143,11 @@ TEST_CASE("Images: corrupt, 16-bit and 4-channel files") {
   CHECK(deep.message().find("8-bit") != std::string::npos);
   write_image(dir / "rgba.png", 64, 48, 1, CV_8UC4);
   CHECK(load_gray_image(dir / "rgba.png").type() == CV_8UC1);
+  write_image(dir / "color.jpg", 64, 48, 1, CV_8UC3);
+  const cv::Mat gray = load_gray_image(dir / "color.jpg", cv::Size(64, 48));
+  CHECK(gray.type() == CV_8UC1);
+  CHECK_THROWS_WITH_AS((void)load_gray_image(dir / "color.jpg", cv::Size(48, 64)),
+                       doctest::Contains("image is 64x48 but the camera expects 48x64"), Error);
   CHECK(error_of([&] { (void)load_gray_image(dir / "absent.png"); }).kind() == ErrorKind::io);
 }
 

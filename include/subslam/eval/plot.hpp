@@ -129,7 +129,7 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
 
   cv::Mat image(input.height, input.width, CV_8UC3, cv::Scalar(255, 255, 255));
   const int font = cv::FONT_HERSHEY_SIMPLEX;
-  const cv::Scalar black(0, 0, 0), grid(228, 228, 228), gray(150, 150, 150);
+  const cv::Scalar black(0, 0, 0), grid(228, 228, 228), gray(175, 175, 175);
 
   // Grid and tick labels in meters over the visible data range.
   const double vis_x = pw / scale, vis_y = ph / scale;
@@ -157,7 +157,7 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
   cv::putText(image, input.title, cv::Point(left, 28), font, 0.6, black, 1, cv::LINE_AA);
 
   for (std::size_t i = 1; i < input.ground_truth.size(); ++i)
-    cv::line(image, pixel(input.ground_truth[i - 1]), pixel(input.ground_truth[i]), gray, 2, cv::LINE_AA);
+    cv::line(image, pixel(input.ground_truth[i - 1]), pixel(input.ground_truth[i]), gray, 4, cv::LINE_AA);  // wider: stays visible under the estimate
 
   // Submap ids in order of first appearance get the palette in that order.
   std::map<int, std::size_t> color_of;
@@ -196,7 +196,7 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
     cv::putText(image, text, cv::Point(lx + 36, y), font, 0.42, black, 1, cv::LINE_AA);
     y += 20;
   };
-  if (!input.ground_truth.empty()) entry("ground truth", gray, false, 2);
+  if (!input.ground_truth.empty()) entry("ground truth", gray, false, 4);
   const std::size_t shown = submap_order.size() > 10 ? 9 : submap_order.size();
   for (std::size_t k = 0; k < shown; ++k) {
     const std::string label = input.submap.empty() || submap_order.size() == 1
