@@ -1013,6 +1013,8 @@ inline void write_file_atomically(const std::filesystem::path& path,
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
@@ -1031,8 +1033,16 @@ class YamlConfig {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
       throw Error(ErrorKind::io, file.string(), "configuration file not found");
+    std::ifstream in(file, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw Error(ErrorKind::io, file.string(), "cannot read");
+    // FileStorage insists on a "%YAML" directive; plain YAML files written by hand often lack
+    // it. Prepending one keeps OpenCV's line numbers off by one, which is a fair price.
+    const auto first = text.find_first_not_of(" \t\r\n");
+    if (first == std::string::npos || (text[first] != '%' && text[first] != '<' && text[first] != '{'))
+      text.insert(0, "%YAML:1.0\n");
     try {
-      storage_ = std::make_shared<cv::FileStorage>(file.string(), cv::FileStorage::READ);
+      storage_ = std::make_shared<cv::FileStorage>(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     } catch (const cv::Exception& e) {
       throw Error(ErrorKind::parse, file.string(), "cannot parse: " + e.msg);
     }
@@ -2373,6 +2383,10 @@ inline AteResult compute_ate(std::span<const StampedPose> estimate,
   for (std::size_t k = 0; k < result.count; ++k) {
     src[k] = estimate[result.matches[k].estimate].pose.translation();
     dst[k] = ground_truth[result.matches[k].ground_truth].pose.translation();
+    if (!src[k].allFinite() || !dst[k].allFinite())
+      throw Error(ErrorKind::invalid_argument,
+                  "compute_ate: a position is not finite (estimate pose " +
+                      std::to_string(result.matches[k].estimate) + ")");
     if (k > 0) result.ground_truth_length += (dst[k] - dst[k - 1]).norm();
   }
   if (kind != AlignmentKind::none) result.alignment = align_umeyama(src, dst, kind == AlignmentKind::sim3);

@@ -1,6 +1,7 @@
 // Timestamp association, Umeyama alignment and ATE.
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <random>
 
 #include "io/test_files.hpp"
@@ -100,6 +101,9 @@ TEST_CASE("ATE of a trajectory against its scaled and rotated copy is ~0") {
   // SE(3) cannot undo the scale: a large error remains.
   CHECK(compute_ate(est, gt, AlignmentKind::se3).rmse > 0.5);
   CHECK(compute_ate(gt, gt, AlignmentKind::none).rmse == 0.0);
+  auto broken = est;
+  broken[17].pose.translation().y() = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH_AS((void)compute_ate(broken, gt, AlignmentKind::none), doctest::Contains("pose 17"), Error);
 }
 
 TEST_CASE("ATE statistics on a known perturbation") {

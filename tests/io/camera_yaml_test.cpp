@@ -65,6 +65,9 @@ TEST_CASE("Camera YAML with ORB-SLAM keys") {
   CHECK(r.camera.distortion().k1 == s.camera.distortion().k1);
   CHECK(r.camera.width() == 640);
   CHECK(*r.fps == 30.0);
+  // Hand-written YAML without the "%YAML:1.0" line that FileStorage wants.
+  write_text(dir / "plain.yml", std::string(complete_yaml).substr(std::string("%YAML:1.0\n").size()));
+  CHECK(load_camera_yaml(dir / "plain.yml").fy() == 539.2);
   const Camera whole(500, 500, 320, 240, 640, 480);
   write_camera_yaml(dir / "whole.yaml", whole);
   CHECK(load_camera_yaml(dir / "whole.yaml").cx() == 320.0);

@@ -67,6 +67,10 @@ inline AteResult compute_ate(std::span<const StampedPose> estimate,
   for (std::size_t k = 0; k < result.count; ++k) {
     src[k] = estimate[result.matches[k].estimate].pose.translation();
     dst[k] = ground_truth[result.matches[k].ground_truth].pose.translation();
+    if (!src[k].allFinite() || !dst[k].allFinite())
+      throw Error(ErrorKind::invalid_argument,
+                  "compute_ate: a position is not finite (estimate pose " +
+                      std::to_string(result.matches[k].estimate) + ")");
     if (k > 0) result.ground_truth_length += (dst[k] - dst[k - 1]).norm();
   }
   if (kind != AlignmentKind::none) result.alignment = align_umeyama(src, dst, kind == AlignmentKind::sim3);

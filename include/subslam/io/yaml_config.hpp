@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,8 +27,16 @@ class YamlConfig {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec))
       throw Error(ErrorKind::io, file.string(), "configuration file not found");
+    std::ifstream in(file, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw Error(ErrorKind::io, file.string(), "cannot read");
+    // FileStorage insists on a "%YAML" directive; plain YAML files written by hand often lack
+    // it. Prepending one keeps OpenCV's line numbers off by one, which is a fair price.
+    const auto first = text.find_first_not_of(" \t\r\n");
+    if (first == std::string::npos || (text[first] != '%' && text[first] != '<' && text[first] != '{'))
+      text.insert(0, "%YAML:1.0\n");
     try {
-      storage_ = std::make_shared<cv::FileStorage>(file.string(), cv::FileStorage::READ);
+      storage_ = std::make_shared<cv::FileStorage>(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     } catch (const cv::Exception& e) {
       throw Error(ErrorKind::parse, file.string(), "cannot parse: " + e.msg);
     }
