@@ -10,7 +10,8 @@
 // reads it (KITTI poses stamped by times.txt, EuRoC moved from the body to cam0 by T_BS).
 // Prints one JSON line:
 //   {"ate_rmse":..,"ate_mean":..,"ate_median":..,"ate_max":..,"count":..,"estimate_poses":..,
-//    "ground_truth_poses":..,"align":"sim3","scale":..,"ground_truth_length":..,"relative_rmse":..}
+//    "ground_truth_poses":..,"align":"sim3","scale":..,"ground_truth_length":..,"relative_rmse":..,
+//    "rpe_translation_rmse":..,"rpe_rotation_rmse_deg":..}   (RPE between consecutive associated poses)
 // Exit status 0 on success, 1 on an error (message on stderr), 2 on a usage error.
 
 #include <cstdio>
@@ -132,7 +133,12 @@ int main(int argc, char** argv) {
               << ",\"ground_truth_poses\":" << gt.size() << ",\"align\":\""
               << subslam::to_string(args.align) << "\",\"scale\":" << number(ate.alignment.scale)
               << ",\"ground_truth_length\":" << number(ate.ground_truth_length)
-              << ",\"relative_rmse\":" << number(ate.relative_rmse()) << "}\n";
+              << ",\"relative_rmse\":" << number(ate.relative_rmse());
+    // Frame-to-frame drift, the estimate's steps scaled as the alignment scales them.
+    const subslam::RpeResult rpe = subslam::compute_rpe(est, gt, 1, ate.alignment.scale, args.max_dt);
+    std::cout << ",\"rpe_translation_rmse\":" << number(rpe.translation_rmse)
+              << ",\"rpe_rotation_rmse_deg\":" << number(rpe.rotation_rmse * 180.0 / 3.141592653589793)
+              << "}\n";
 
     if (!args.plot.empty()) {
       subslam::PlotInput plot;

@@ -1,10 +1,11 @@
 #pragma once
-// eval/: timestamp association, Umeyama alignment, ATE, run statistics, trajectory plots,
+// eval/: timestamp association, Umeyama alignment, ATE, RPE, run statistics, trajectory plots,
 // Graphviz export.
 
 #include "subslam/eval/associate.hpp"
 #include "subslam/eval/ate.hpp"
 #include "subslam/eval/graph_dot.hpp"
 #include "subslam/eval/plot.hpp"
+#include "subslam/eval/rpe.hpp"
 #include "subslam/eval/statistics.hpp"
 #include "subslam/eval/umeyama.hpp"

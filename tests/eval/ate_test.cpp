@@ -6,6 +6,7 @@
 
 #include "io/test_files.hpp"
 #include "subslam/eval/ate.hpp"
+#include "subslam/eval/rpe.hpp"
 #include "subslam/eval/statistics.hpp"
 #include "subslam/io/trajectory.hpp"
 #include "support/data.hpp"
@@ -149,4 +150,24 @@ TEST_CASE("Shared data: ATE of the KITTI ground truth against itself, moved") {
     CHECK(r.rmse < 1e-6);
     CHECK(r.ground_truth_length == doctest::Approx(91.0).epsilon(0.05));
   }
+}
+
+TEST_CASE("RPE: zero for a moved and scaled copy, the step error for a known drift") {
+  const auto gt = test::helix_trajectory(100, 10.0);
+  const auto est = transformed(gt, 3.0, some_transform());
+  const RpeResult same = compute_rpe(est, gt, 1, 1.0 / 3.0);
+  CHECK(same.count == 99);
+  CHECK(same.translation_rmse < 1e-12);
+  CHECK(same.rotation_rmse < 1e-9);
+  // Every relative motion of the estimate gets an extra 1 cm along its own x: RPE = 1 cm.
+  std::vector<StampedPose> drift = gt;
+  for (std::size_t i = 1; i < drift.size(); ++i)
+    drift[i].pose = drift[i - 1].pose * (gt[i - 1].pose.between(gt[i].pose) * SE3(SO3(), Vector3(0.01, 0, 0)));
+  const RpeResult d = compute_rpe(drift, gt, 1);
+  CHECK(d.translation_rmse == doctest::Approx(0.01));
+  CHECK(d.rotation_rmse < 1e-12);
+  CHECK(compute_rpe(drift, gt, 10).count == 90);
+  CHECK_THROWS_AS((void)compute_rpe(drift, gt, 0), Error);
+  CHECK_THROWS_AS((void)compute_rpe(drift, gt, 100), Error);
+  CHECK_THROWS_AS((void)compute_rpe(drift, gt, 1, -1.0), Error);
 }

@@ -6,6 +6,8 @@
 
 #include "io/test_files.hpp"
 #include "subslam/io/camera_yaml.hpp"
+#include "subslam/io/euroc_dataset.hpp"
+#include "subslam/io/kitti_dataset.hpp"
 #include "subslam/io/yaml_config.hpp"
 #include "support/data.hpp"
 
@@ -138,6 +140,20 @@ TEST_CASE("Shipped config files load") {
     CHECK(s.camera.width() == e.width);
     CHECK(s.camera.height() == e.height);
     CHECK(s.fps);
+  }
+  // The shipped files agree with the datasets' own calibration files.
+  if (auto p = test::shared_data("sequences/kitti_07_first160/sequences/07/calib.txt")) {
+    const Camera shipped = load_camera_yaml(configs / "kitti_04-12.yaml");
+    const Camera calib = read_kitti_calibration(*p, shipped.width(), shipped.height());
+    CHECK(calib.K().isApprox(shipped.K(), 1e-12));
+  }
+  if (auto p = test::shared_data("sequences/euroc_v101_first20/mav0/cam0/sensor.yaml")) {
+    const Camera shipped = load_camera_yaml(configs / "euroc.yaml");
+    const Camera sensor = read_euroc_sensor_yaml(*p).camera;
+    CHECK(sensor.K().isApprox(shipped.K(), 1e-12));
+    CHECK(sensor.distortion().k1 == shipped.distortion().k1);
+    CHECK(sensor.distortion().p2 == shipped.distortion().p2);
+    CHECK(sensor.width() == shipped.width());
   }
   if (auto p = test::shared_data("sequences/rendered_room_loop/camera.yaml")) {
     CHECK(load_camera_yaml(*p).fx() == 500.0);
