@@ -285,6 +285,14 @@ TEST_CASE("Shared data: the four layouts") {
   }
 }
 
+TEST_CASE("A Sequence built from frames checks their timestamps") {
+  SequenceData data;
+  data.frames = {{0.0, "a.png"}, {0.1, "b.png"}};
+  CHECK(Sequence(DatasetKind::folder, data).size() == 2);
+  data.frames.push_back({0.1, "c.png"});
+  CHECK_THROWS_WITH_AS(Sequence(DatasetKind::folder, data), doctest::Contains("frame 2"), Error);
+}
+
 TEST_CASE("The bundled demo sequence opens with its camera") {
   const Sequence seq = Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
   CHECK(seq.name() == "tum_fr3_cabinet_sub58");

@@ -12,10 +12,12 @@
 // Camera: the `config` YAML (ORB-SLAM keys) when given, else the dataset's own calibration
 // (KITTI calib.txt P0, EuRoC cam0/sensor.yaml, camera.yaml in a TUM or image folder), else none.
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "subslam/core/camera.hpp"
@@ -65,7 +67,16 @@ inline DatasetKind detect_dataset_kind(const std::filesystem::path& folder) {
 
 class Sequence {
  public:
-  Sequence(DatasetKind kind, SequenceData data) : kind_(kind), data_(std::move(data)) {}
+  /// From frames read elsewhere; Error(invalid_argument) unless timestamps are finite and
+  /// strictly increasing.
+  Sequence(DatasetKind kind, SequenceData data) : kind_(kind), data_(std::move(data)) {
+    for (std::size_t i = 0; i < data_.frames.size(); ++i)
+      if (!std::isfinite(data_.frames[i].timestamp) ||
+          (i > 0 && !(data_.frames[i].timestamp > data_.frames[i - 1].timestamp)))
+        throw Error(ErrorKind::invalid_argument,
+                    "Sequence: frame " + std::to_string(i) + " has a timestamp that is not finite "
+                    "or not greater than the previous one");
+  }
 
   /// Reads the layout of `folder` (see the top of this header). `folder_fps` stamps the images
   /// of a plain folder (i / fps); the other layouts carry their own timestamps.
