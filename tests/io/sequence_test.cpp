@@ -124,6 +124,8 @@ TEST_CASE("TUM layout errors") {
 
 TEST_CASE("Images: corrupt, 16-bit and 4-channel files") {
   const auto dir = test::scratch_dir("io_images");
+  write_text(dir / "empty.png", "");
+  CHECK(error_of([&] { (void)load_gray_image(dir / "empty.png"); }).kind() == ErrorKind::corrupt_data);
   write_text(dir / "corrupt.png", "not a png at all");
   CHECK(error_of([&] { (void)load_gray_image(dir / "corrupt.png"); }).kind() == ErrorKind::corrupt_data);
   // A truncated real image.
@@ -141,6 +143,11 @@ TEST_CASE("Images: corrupt, 16-bit and 4-channel files") {
   CHECK(deep.message().find("8-bit") != std::string::npos);
   write_image(dir / "rgba.png", 64, 48, 1, CV_8UC4);
   CHECK(load_gray_image(dir / "rgba.png").type() == CV_8UC1);
+  write_image(dir / "color.jpg", 64, 48, 1, CV_8UC3);
+  const cv::Mat gray = load_gray_image(dir / "color.jpg", cv::Size(64, 48));
+  CHECK(gray.type() == CV_8UC1);
+  CHECK_THROWS_WITH_AS((void)load_gray_image(dir / "color.jpg", cv::Size(48, 64)),
+                       doctest::Contains("image is 64x48 but the camera expects 48x64"), Error);
   CHECK(error_of([&] { (void)load_gray_image(dir / "absent.png"); }).kind() == ErrorKind::io);
 }
 
@@ -276,6 +283,14 @@ TEST_CASE("Shared data: the four layouts") {
     const double offset = (body[0].pose.translation() - seq.ground_truth()[0].pose.translation()).norm();
     CHECK(offset == doctest::Approx(0.0694).epsilon(0.05));
   }
+}
+
+TEST_CASE("A Sequence built from frames checks their timestamps") {
+  SequenceData data;
+  data.frames = {{0.0, "a.png"}, {0.1, "b.png"}};
+  CHECK(Sequence(DatasetKind::folder, data).size() == 2);
+  data.frames.push_back({0.1, "c.png"});
+  CHECK_THROWS_WITH_AS(Sequence(DatasetKind::folder, data), doctest::Contains("frame 2"), Error);
 }
 
 TEST_CASE("The bundled demo sequence opens with its camera") {
