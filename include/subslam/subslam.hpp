@@ -3,3 +3,4 @@
 // Including this header brings in every module; each module header also stands alone.
 
 #include "subslam/core.hpp"
+#include "subslam/features.hpp"

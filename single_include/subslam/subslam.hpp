@@ -831,4 +831,1412 @@ inline constexpr const char* version_string = "0.1.0";
 }  // namespace subslam
 // ---- end subslam/version.hpp ----
 // ---- end subslam/core.hpp ----
+
+// ---- begin subslam/features.hpp ----
+// features/: the visual front-end — detector, matcher and two-view geometry policies.
+
+
+// ---- begin subslam/features/descriptor_matcher.hpp ----
+// The DescriptorMatcher policy: correspondences between the features of two images.
+//
+//     struct MyMatcher {
+//       // Replaces `out` with matches a → b (Match::query indexes a, Match::train indexes b),
+//       // each query at most once. Throws subslam::Error(invalid_argument) for descriptors of
+//       // a type or width it cannot compare, or a descriptor count that differs from the
+//       // keypoint count.
+//       void match(const subslam::Features& a, const subslam::Features& b,
+//                  std::vector<subslam::Match>& out);
+//     };
+//
+// A matcher may keep scratch buffers: one object per thread. The default is HammingMatcher.
+
+#include <concepts>
+#include <vector>
+
+
+// ---- begin subslam/features/features.hpp ----
+// The features of one image, as every front-end policy hands them on: keypoints in the image,
+// one descriptor row per keypoint, and the keypoints' undistorted coordinates.
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+
+namespace subslam {
+
+struct Features {
+  /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
+  /// orientation in degrees, `response` the detector score.
+  std::vector<cv::KeyPoint> keypoints;
+  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
+  cv::Mat descriptors;
+  /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
+  std::vector<Vector2> undistorted;
+  /// Undistorted normalized coordinates (z = 1 plane of the camera), one per keypoint.
+  std::vector<Vector2> normalized;
+  int image_width = 0;
+  int image_height = 0;
+
+  std::size_t size() const { return keypoints.size(); }
+  bool empty() const { return keypoints.empty(); }
+  void clear() {
+    keypoints.clear();
+    descriptors.release();
+    undistorted.clear();
+    normalized.clear();
+    image_width = image_height = 0;
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/features/features.hpp ----
+
+// ---- begin subslam/features/match.hpp ----
+// One correspondence between two Features: `query` indexes the first (a), `train` the second
+// (b), `distance` is the descriptor distance (Hamming bits for binary descriptors).
+
+namespace subslam {
+
+struct Match {
+  int query = -1;
+  int train = -1;
+  int distance = 0;
+
+  friend bool operator==(const Match&, const Match&) = default;
+};
+
+}  // namespace subslam
+// ---- end subslam/features/match.hpp ----
+
+namespace subslam {
+
+template <class M>
+concept DescriptorMatcher =
+    requires(M& m, const Features& a, const Features& b, std::vector<Match>& out) {
+      { m.match(a, b, out) };
+    };
+
+}  // namespace subslam
+// ---- end subslam/features/descriptor_matcher.hpp ----
+
+// ---- begin subslam/features/feature_detector.hpp ----
+// The FeatureDetector policy: turns one gray image into Features.
+//
+//     struct MyDetector {
+//       // Fills out.keypoints, out.descriptors (one row per keypoint), out.undistorted,
+//       // out.normalized (through `camera`), out.image_width/height. Reuses out's buffers.
+//       // Throws subslam::Error(invalid_argument) for an empty image, a type other than
+//       // CV_8UC1, or an image whose size differs from the camera's.
+//       void detect(const cv::Mat& gray, const subslam::Camera& camera, subslam::Features& out);
+//     };
+//
+// A detector may keep scratch buffers: one object per thread. The default is GridOrbDetector.
+
+#include <concepts>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+template <class D>
+concept FeatureDetector = requires(D& d, const cv::Mat& gray, const Camera& camera, Features& out) {
+  { d.detect(gray, camera, out) };
+};
+
+/// The input checks every detector owes its caller; `who` names the detector in the message.
+inline void check_detector_input(const cv::Mat& gray, const Camera& camera, const char* who) {
+  if (gray.empty())
+    throw Error(ErrorKind::invalid_argument, std::string(who) + ": the image is empty");
+  if (gray.type() != CV_8UC1)
+    throw Error(ErrorKind::invalid_argument,
+                std::string(who) + ": expects an 8-bit single-channel (CV_8UC1) image, got " +
+                    cv::typeToString(gray.type()) + " (convert color or 16-bit images first)");
+  if (gray.cols != camera.width() || gray.rows != camera.height())
+    throw Error(ErrorKind::invalid_argument,
+                std::string(who) + ": image is " + std::to_string(gray.cols) + "x" +
+                    std::to_string(gray.rows) + " but the camera is " +
+                    std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+}
+
+}  // namespace subslam
+// ---- end subslam/features/feature_detector.hpp ----
+
+// ---- begin subslam/features/grid_orb_detector.hpp ----
+// GridOrbDetector: FAST corners spread evenly over the image by a grid on every pyramid level,
+// oriented by intensity centroid, described with OpenCV's ORB (the default FeatureDetector).
+//
+// The paper (section III, "Tracking") places a grid on the image for an even feature
+// distribution, as ORB-SLAM does (Mur-Artal et al., T-RO 2015, section III-A): each level gets a
+// share of the N features proportional to its area, each cell of a level a share of that; a
+// cell where FAST at `fast_threshold` finds fewer than its share is searched again at
+// `min_fast_threshold`; cells are then filled round by round, best response first, so that
+// texture-rich cells cannot starve the others.
+//
+// Descriptors come from cv::ORB::compute on our keypoints, so they are bit for bit what cv::ORB
+// computes for the same keypoints (a vocabulary trained on cv::ORB descriptors applies as is).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+namespace subslam {
+
+/// Options of GridOrbDetector (outside the class so that `Options = {}` can default an
+/// argument inside it).
+struct GridOrbDetectorOptions {
+  int max_features = 500;     ///< N, as in the paper
+  int levels = 8;             ///< pyramid levels
+  double scale_factor = 1.2;  ///< scale between consecutive levels
+  int fast_threshold = 20;    ///< FAST threshold tried first in every cell
+  int min_fast_threshold = 7; ///< threshold for cells where the first finds too few
+  /// Smallest grid cell side, in pixels of each level; cells grow so that a level has about
+  /// as many cells as features to find.
+  int cell_size = 16;
+  /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
+  /// that the orientation patch (radius 15) fits.
+  int border = 19;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "GridOrbDetector::Options: " + what);
+    };
+    if (max_features < 1) fail("max_features must be at least 1");
+    if (levels < 1 || levels > 32) fail("levels must be in [1, 32]");
+    if (!(scale_factor > 1.0) || !std::isfinite(scale_factor) || scale_factor > 4.0)
+      fail("scale_factor must be in (1, 4]");
+    if (fast_threshold < 1 || fast_threshold > 254) fail("fast_threshold must be in [1, 254]");
+    if (min_fast_threshold < 1 || min_fast_threshold > fast_threshold)
+      fail("min_fast_threshold must be in [1, fast_threshold]");
+    if (cell_size < 8) fail("cell_size must be at least 8 pixels");
+    if (border < 16) fail("border must be at least 16 pixels (the orientation patch radius + 1)");
+  }
+};
+
+class GridOrbDetector {
+ public:
+  using Options = GridOrbDetectorOptions;
+
+  explicit GridOrbDetector(Options options = {}) : options_(options) {
+    options_.validate();
+    orb_ = make_orb();
+    // Half-widths of the circular orientation patch per row: the largest u with u² + v² ≤ r².
+    for (int v = 0; v <= kPatchRadius; ++v)
+      umax_[static_cast<std::size_t>(v)] =
+          static_cast<int>(std::floor(std::sqrt(double(kPatchRadius * kPatchRadius - v * v)) + 1e-9));
+  }
+
+  // Copies get their own cv::ORB (it is not shared between threads).
+  GridOrbDetector(const GridOrbDetector& other) : GridOrbDetector(other.options_) {}
+  GridOrbDetector& operator=(const GridOrbDetector& other) {
+    if (this != &other) *this = GridOrbDetector(other.options_);
+    return *this;
+  }
+  GridOrbDetector(GridOrbDetector&&) noexcept = default;
+  GridOrbDetector& operator=(GridOrbDetector&&) noexcept = default;
+  ~GridOrbDetector() = default;
+
+  const Options& options() const { return options_; }
+
+  void detect(const cv::Mat& gray, const Camera& camera, Features& out) {
+    check_detector_input(gray, camera, "GridOrbDetector::detect");
+    build_pyramid(gray);
+
+    // Per-level shares of N proportional to the level's area (a geometric series in 1/f²),
+    // the rest going to level 0.
+    const int levels = static_cast<int>(pyramid_.size());
+    const double area_ratio = 1.0 / (options_.scale_factor * options_.scale_factor);
+    double weight_sum = 0.0;
+    for (int l = 0; l < levels; ++l) weight_sum += std::pow(area_ratio, l);
+    std::vector<cv::KeyPoint>& keypoints = out.keypoints;
+    keypoints.clear();
+    int assigned = 0;
+    for (int l = levels - 1; l >= 0; --l) {
+      const int share = l == 0 ? options_.max_features - assigned
+                               : static_cast<int>(std::lround(options_.max_features *
+                                                              std::pow(area_ratio, l) / weight_sum));
+      const std::size_t before = keypoints.size();
+      if (share > 0) detect_level(l, share, keypoints);
+      assigned += static_cast<int>(keypoints.size() - before);
+    }
+    // cv::ORB groups provided keypoints by octave; keep them in that order so rows line up.
+    std::stable_sort(keypoints.begin(), keypoints.end(),
+                     [](const cv::KeyPoint& x, const cv::KeyPoint& y) { return x.octave < y.octave; });
+
+    if (keypoints.empty()) {
+      out.descriptors.create(0, 32, CV_8U);
+    } else {
+      orb_->compute(gray, keypoints, out.descriptors);
+    }
+    SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
+                   "cv::ORB::compute returned one descriptor row per keypoint");
+
+    out.image_width = gray.cols;
+    out.image_height = gray.rows;
+    out.undistorted.resize(keypoints.size());
+    out.normalized.resize(keypoints.size());
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      const Vector2 pixel(keypoints[i].pt.x, keypoints[i].pt.y);
+      out.normalized[i] = camera.pixel_to_normalized(pixel);
+      out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
+    }
+  }
+
+ private:
+  static constexpr int kPatchRadius = 15;  // ORB's patch is 31×31
+  static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
+
+  cv::Ptr<cv::ORB> make_orb() const {
+    // Only the pyramid parameters matter for compute(); the border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
+                           options_.levels, std::min(options_.border, 31), 0, 2,
+                           cv::ORB::HARRIS_SCORE, 2 * kPatchRadius + 1, options_.fast_threshold);
+  }
+
+  void build_pyramid(const cv::Mat& gray) {
+    pyramid_.resize(static_cast<std::size_t>(options_.levels));
+    pyramid_[0] = gray;
+    int used = 1;
+    for (int l = 1; l < options_.levels; ++l) {
+      const double scale = std::pow(options_.scale_factor, l);
+      const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
+      if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
+      cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
+                 size, 0, 0, cv::INTER_LINEAR);
+      ++used;
+    }
+    pyramid_.resize(static_cast<std::size_t>(used));
+  }
+
+  // Appends up to `share` keypoints of level `level` (in level-0 pixel coordinates) to `out`.
+  void detect_level(int level, int share, std::vector<cv::KeyPoint>& out) {
+    const cv::Mat& image = pyramid_[static_cast<std::size_t>(level)];
+    const int b = options_.border;
+    const int x0 = b, y0 = b, x1 = image.cols - b, y1 = image.rows - b;
+    if (x1 <= x0 || y1 <= y0) return;
+    // About one cell per feature of the share, never smaller than `cell_size`: the first
+    // round of the fill then already covers the whole level.
+    const double side = std::max<double>(options_.cell_size,
+                                         std::sqrt(double(x1 - x0) * (y1 - y0) / share));
+    const int nx = std::max(1, static_cast<int>(std::lround((x1 - x0) / side)));
+    const int ny = std::max(1, static_cast<int>(std::lround((y1 - y0) / side)));
+    const int cells = nx * ny;
+    const int per_cell = (share + cells - 1) / cells;
+    auto cell_x = [&](int k) { return x0 + k * (x1 - x0) / nx; };
+    auto cell_y = [&](int k) { return y0 + k * (y1 - y0) / ny; };
+    auto cell_of = [&](const cv::Point2f& p) {
+      const int cx = std::min(nx - 1, static_cast<int>((p.x - x0) * nx / (x1 - x0)));
+      const int cy = std::min(ny - 1, static_cast<int>((p.y - y0) * ny / (y1 - y0)));
+      return cy * nx + cx;
+    };
+
+    // Strong corners over the whole level in one call.
+    const cv::Rect inner(x0 - kFastRing, y0 - kFastRing, x1 - x0 + 2 * kFastRing,
+                         y1 - y0 + 2 * kFastRing);
+    cv::FAST(image(inner), fast_, options_.fast_threshold, true);
+    candidates_.clear();
+    cell_count_.assign(static_cast<std::size_t>(cells), 0);
+    for (cv::KeyPoint kp : fast_) {
+      kp.pt.x += static_cast<float>(inner.x);
+      kp.pt.y += static_cast<float>(inner.y);
+      if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+      kp.class_id = cell_of(kp.pt);
+      ++cell_count_[static_cast<std::size_t>(kp.class_id)];
+      candidates_.push_back(kp);
+    }
+    // Cells short of their share search again with the lower threshold; their strong corners
+    // are found again (FAST scores do not depend on the threshold) and replace the first ones.
+    if (options_.min_fast_threshold < options_.fast_threshold) {
+      const std::size_t strong = candidates_.size();
+      for (int c = 0; c < cells; ++c) {
+        if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
+        const int cx = c % nx, cy = c / nx;
+        const cv::Rect rect(cell_x(cx) - kFastRing, cell_y(cy) - kFastRing,
+                            cell_x(cx + 1) - cell_x(cx) + 2 * kFastRing,
+                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+        cv::FAST(image(rect), fast_, options_.min_fast_threshold, true);
+        cell_count_[static_cast<std::size_t>(c)] = -1;  // marks "replaced"
+        for (cv::KeyPoint kp : fast_) {
+          kp.pt.x += static_cast<float>(rect.x);
+          kp.pt.y += static_cast<float>(rect.y);
+          kp.class_id = c;
+          candidates_.push_back(kp);
+        }
+      }
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < candidates_.size(); ++i) {
+        const bool replaced = cell_count_[static_cast<std::size_t>(candidates_[i].class_id)] < 0;
+        if (i < strong && replaced) continue;
+        candidates_[kept++] = candidates_[i];
+      }
+      candidates_.resize(kept);
+    }
+
+    // Group by cell, best response first within a cell.
+    std::sort(candidates_.begin(), candidates_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+      return p.class_id != q.class_id ? p.class_id < q.class_id : p.response > q.response;
+    });
+    cell_begin_.assign(static_cast<std::size_t>(cells) + 1, 0);
+    for (const cv::KeyPoint& kp : candidates_) ++cell_begin_[static_cast<std::size_t>(kp.class_id) + 1];
+    for (int c = 0; c < cells; ++c)
+      cell_begin_[static_cast<std::size_t>(c) + 1] += cell_begin_[static_cast<std::size_t>(c)];
+
+    // Round-robin fill: the largest per-cell cap k whose total fits the share, then the
+    // (k+1)-th best of the fuller cells by response for what is left.
+    auto total_with_cap = [&](int k) {
+      int total = 0;
+      for (int c = 0; c < cells; ++c)
+        total += std::min(k, cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)]);
+      return total;
+    };
+    int lo = 0, hi = share;
+    while (lo < hi) {  // largest k with total_with_cap(k) <= share
+      const int mid = (lo + hi + 1) / 2;
+      if (total_with_cap(mid) <= share) lo = mid; else hi = mid - 1;
+    }
+    const int cap = lo;
+    selected_.clear();
+    extra_.clear();
+    for (int c = 0; c < cells; ++c) {
+      const int begin = cell_begin_[static_cast<std::size_t>(c)];
+      const int count = cell_begin_[static_cast<std::size_t>(c) + 1] - begin;
+      for (int i = 0; i < std::min(cap, count); ++i)
+        selected_.push_back(candidates_[static_cast<std::size_t>(begin + i)]);
+      if (count > cap) extra_.push_back(candidates_[static_cast<std::size_t>(begin + cap)]);
+    }
+    const std::size_t left = static_cast<std::size_t>(share) - selected_.size();
+    if (left > 0 && !extra_.empty()) {
+      const std::size_t take = std::min(left, extra_.size());
+      std::nth_element(extra_.begin(), extra_.begin() + static_cast<std::ptrdiff_t>(take - 1),
+                       extra_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+                         return p.response > q.response;
+                       });
+      selected_.insert(selected_.end(), extra_.begin(),
+                       extra_.begin() + static_cast<std::ptrdiff_t>(take));
+    }
+
+    const float scale = static_cast<float>(std::pow(options_.scale_factor, level));
+    for (cv::KeyPoint kp : selected_) {
+      kp.angle = orientation(image, cvRound(kp.pt.x), cvRound(kp.pt.y));
+      kp.pt *= scale;
+      kp.octave = level;
+      kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
+      kp.class_id = -1;
+      out.push_back(kp);
+    }
+  }
+
+  // Direction (degrees) from the patch centre to its intensity centroid (Rosin 1999, as ORB).
+  float orientation(const cv::Mat& image, int x, int y) const {
+    const std::uint8_t* centre = image.ptr<std::uint8_t>(y) + x;
+    const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
+    long m10 = 0, m01 = 0;
+    for (int u = -kPatchRadius; u <= kPatchRadius; ++u) m10 += u * centre[u];
+    for (int v = 1; v <= kPatchRadius; ++v) {
+      const int half = umax_[static_cast<std::size_t>(v)];
+      long row_difference = 0;
+      for (int u = -half; u <= half; ++u) {
+        const int below = centre[u + v * step], above = centre[u - v * step];
+        row_difference += below - above;
+        m10 += u * (below + above);
+      }
+      m01 += v * row_difference;
+    }
+    return cv::fastAtan2(static_cast<float>(m01), static_cast<float>(m10));
+  }
+
+  Options options_;
+  cv::Ptr<cv::ORB> orb_;
+  std::array<int, kPatchRadius + 1> umax_{};
+  // Scratch, reused across calls.
+  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::KeyPoint> fast_, candidates_, selected_, extra_;
+  std::vector<int> cell_count_, cell_begin_;
+};
+
+static_assert(FeatureDetector<GridOrbDetector>);
+
+/// Share of the cells of a `cols`×`rows` grid over the image that hold at least one keypoint:
+/// how evenly a detector spreads its features (1 = every cell has one).
+inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_width,
+                            int image_height, int cols = 16, int rows = 12) {
+  if (image_width <= 0 || image_height <= 0 || cols <= 0 || rows <= 0)
+    throw Error(ErrorKind::invalid_argument, "grid_coverage: sizes must be positive");
+  std::vector<char> hit(static_cast<std::size_t>(cols * rows), 0);
+  for (const cv::KeyPoint& kp : keypoints) {
+    const int cx = std::clamp(static_cast<int>(kp.pt.x * cols / image_width), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(kp.pt.y * rows / image_height), 0, rows - 1);
+    hit[static_cast<std::size_t>(cy * cols + cx)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / static_cast<double>(hit.size());
+}
+
+}  // namespace subslam
+// ---- end subslam/features/grid_orb_detector.hpp ----
+
+// ---- begin subslam/features/hamming_matcher.hpp ----
+// HammingMatcher: brute-force matching of binary descriptors (the default DescriptorMatcher).
+//
+// Each feature of a gets its nearest feature of b by Hamming distance. A match survives an
+// absolute ceiling, optionally Lowe's ratio test (best < ratio · second best) and a mutual
+// check (a's feature is also the nearest of b's), and then the paper's rule (section IV,
+// "Relative pose calculation implementation"): with m_d the smallest distance among the
+// surviving correspondences, only those within p · m_d are kept. Since m_d can be 0 (an exact
+// repeat), the p · m_d bound is raised to `min_threshold` when it is lower.
+//
+// Guided mode compares only features that share a node id (e.g. a vocabulary node from the
+// place recognizer), which is faster and rejects matches across unrelated words.
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+struct HammingMatcherOptions {
+  double p = 3.0;          ///< keep matches with distance ≤ p · m_d (the paper's rule)
+  int min_threshold = 50;  ///< the p · m_d bound is never lower than this
+  int max_distance = 80;   ///< absolute ceiling on a match's distance, in bits
+  /// Lowe's ratio test: keep a match only if best < ratio · second best; 1 switches it off.
+  double ratio = 0.9;
+  bool mutual = true;      ///< keep a match only if it is also the best from b's side
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "HammingMatcher::Options: " + what);
+    };
+    if (!(p >= 1.0) || !std::isfinite(p)) fail("p must be finite and at least 1");
+    if (min_threshold < 0) fail("min_threshold must not be negative");
+    if (max_distance < 0) fail("max_distance must not be negative");
+    if (!(ratio > 0.0 && ratio <= 1.0)) fail("ratio must be in (0, 1]");
+  }
+};
+
+namespace detail {
+
+// Distances to the b rows [begin, end): best and second best, their arg, and the running best
+// per b row (for the mutual check). Inlined into the two entry points below so that the one
+// built for CPUs with POPCNT gets the instruction.
+template <int Words>
+[[gnu::always_inline]] inline void hamming_scan(const std::uint64_t* query, const std::uint64_t* rows,
+                                               int words, int begin, int end, int query_index,
+                                               int* column_best, int* column_arg, int& best,
+                                               int& second, int& best_arg) {
+  const int w = Words > 0 ? Words : words;
+  for (int j = begin; j < end; ++j) {
+    const std::uint64_t* row = rows + static_cast<std::ptrdiff_t>(j) * w;
+    int d = 0;
+    for (int k = 0; k < w; ++k) d += std::popcount(query[k] ^ row[k]);
+    if (d < best) {
+      second = best;
+      best = d;
+      best_arg = j;
+    } else if (d < second) {
+      second = d;
+    }
+    if (d < column_best[j]) {
+      column_best[j] = d;
+      column_arg[j] = query_index;
+    }
+  }
+}
+
+struct HammingScanArgs {
+  const std::uint64_t* query;
+  const std::uint64_t* rows;
+  int words, begin, end, query_index;
+  int* column_best;
+  int* column_arg;
+  int* best;
+  int* second;
+  int* best_arg;
+};
+
+inline void hamming_scan_portable(const HammingScanArgs& a) {
+  if (a.words == 4)
+    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+  else
+    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+}
+
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) {
+  if (a.words == 4)
+    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+  else
+    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+}
+inline void hamming_scan_dispatch(const HammingScanArgs& a) {
+  static const bool has_popcnt = __builtin_cpu_supports("popcnt");
+  if (has_popcnt) hamming_scan_popcnt(a); else hamming_scan_portable(a);
+}
+#else
+inline void hamming_scan_dispatch(const HammingScanArgs& a) { hamming_scan_portable(a); }
+#endif
+
+}  // namespace detail
+
+class HammingMatcher {
+ public:
+  using Options = HammingMatcherOptions;
+
+  explicit HammingMatcher(Options options = {}) : options_(options) { options_.validate(); }
+
+  const Options& options() const { return options_; }
+
+  /// All features of a against all features of b.
+  void match(const Features& a, const Features& b, std::vector<Match>& out) {
+    check(a, b);
+    load(a.descriptors, words_a_);
+    load(b.descriptors, words_b_);
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    run(a.descriptors.rows, [&](int) { return std::pair<int, int>(0, b.descriptors.rows); }, out);
+  }
+
+  /// Guided: a's feature i is compared only with b's features j where nodes_b[j] == nodes_a[i].
+  void match(const Features& a, const Features& b, std::span<const std::uint32_t> nodes_a,
+             std::span<const std::uint32_t> nodes_b, std::vector<Match>& out) {
+    check(a, b);
+    if (nodes_a.size() != a.size() || nodes_b.size() != b.size())
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: " + std::to_string(nodes_a.size()) + " and " +
+                      std::to_string(nodes_b.size()) + " node ids for " +
+                      std::to_string(a.size()) + " and " + std::to_string(b.size()) + " features");
+    load(a.descriptors, words_a_);
+    // b's rows in node order, so that each node is one contiguous range.
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    std::stable_sort(b_index_.begin(), b_index_.end(),
+                     [&](int x, int y) { return nodes_b[static_cast<std::size_t>(x)] < nodes_b[static_cast<std::size_t>(y)]; });
+    load(b.descriptors, words_b_, b_index_);
+    sorted_nodes_.resize(b.size());
+    for (std::size_t j = 0; j < b.size(); ++j)
+      sorted_nodes_[j] = nodes_b[static_cast<std::size_t>(b_index_[j])];
+    run(a.descriptors.rows,
+        [&](int i) {
+          const auto range = std::equal_range(sorted_nodes_.begin(), sorted_nodes_.end(),
+                                              nodes_a[static_cast<std::size_t>(i)]);
+          return std::pair<int, int>(static_cast<int>(range.first - sorted_nodes_.begin()),
+                                     static_cast<int>(range.second - sorted_nodes_.begin()));
+        },
+        out);
+  }
+
+ private:
+  static void check(const Features& a, const Features& b) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.descriptors.empty() && f.empty()) return;
+      if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("HammingMatcher::match: descriptors of ") + name +
+                        " must be binary (CV_8UC1), got " + cv::typeToString(f.descriptors.type()));
+      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("HammingMatcher::match: ") + name + " has " +
+                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
+                        std::to_string(f.size()) + " keypoints");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: descriptor widths differ (" +
+                      std::to_string(a.descriptors.cols) + " and " +
+                      std::to_string(b.descriptors.cols) + " bytes)");
+  }
+
+  // Rows of `descriptors` (in `order` when given) as zero-padded 64-bit words.
+  void load(const cv::Mat& descriptors, std::vector<std::uint64_t>& words,
+            std::span<const int> order = {}) {
+    words_ = (descriptors.cols + 7) / 8;
+    words.assign(static_cast<std::size_t>(descriptors.rows) * static_cast<std::size_t>(words_), 0);
+    for (int r = 0; r < descriptors.rows; ++r) {
+      const int source = order.empty() ? r : order[static_cast<std::size_t>(r)];
+      std::memcpy(words.data() + static_cast<std::ptrdiff_t>(r) * words_, descriptors.ptr(source),
+                  static_cast<std::size_t>(descriptors.cols));
+    }
+  }
+
+  template <class Range>
+  void run(int count_a, Range range_of, std::vector<Match>& out) {
+    out.clear();
+    const int count_b = static_cast<int>(b_index_.size());
+    if (count_a == 0 || count_b == 0) return;
+    constexpr int kFar = std::numeric_limits<int>::max();
+    column_best_.assign(static_cast<std::size_t>(count_b), kFar);
+    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
+    best_.resize(static_cast<std::size_t>(count_a));
+    for (int i = 0; i < count_a; ++i) {
+      const auto [begin, end] = range_of(i);
+      int best = kFar, second = kFar, arg = -1;
+      detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
+                                     words_b_.data(), words_, begin, end, i, column_best_.data(),
+                                     column_arg_.data(), &best, &second, &arg});
+      best_[static_cast<std::size_t>(i)] = {i, arg, best};
+      const bool keep = arg >= 0 && best <= options_.max_distance &&
+                        (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
+      if (!keep) best_[static_cast<std::size_t>(i)].train = -1;
+    }
+    // The mutual check needs every row's distances, hence a second pass.
+    int min_distance = kFar;
+    for (Match& m : best_) {
+      if (m.train < 0) continue;
+      if (options_.mutual && column_arg_[static_cast<std::size_t>(m.train)] != m.query) {
+        m.train = -1;
+        continue;
+      }
+      min_distance = std::min(min_distance, m.distance);
+    }
+    if (min_distance == kFar) return;
+    const double bound = std::max<double>(options_.p * min_distance, options_.min_threshold);
+    for (const Match& m : best_)
+      if (m.train >= 0 && m.distance <= bound)
+        out.push_back({m.query, b_index_[static_cast<std::size_t>(m.train)], m.distance});
+  }
+
+  Options options_;
+  int words_ = 4;
+  // Scratch, reused across calls.
+  std::vector<std::uint64_t> words_a_, words_b_;
+  std::vector<int> b_index_, column_best_, column_arg_;
+  std::vector<std::uint32_t> sorted_nodes_;
+  std::vector<Match> best_;
+};
+
+static_assert(DescriptorMatcher<HammingMatcher>);
+
+}  // namespace subslam
+// ---- end subslam/features/hamming_matcher.hpp ----
+
+// ---- begin subslam/features/two_view.hpp ----
+// TwoView: the relative pose of two calibrated views from feature matches (the paper's tracking
+// and loop edges, section III "Tracking" and IV "Relative pose calculation implementation").
+//
+// As in ORB-SLAM's initializer (Mur-Artal et al., T-RO 2015, section IV): a fundamental matrix
+// (normalized 8-point, Hartley 1997) and a homography (normalized 4-point DLT) are found by
+// RANSAC side by side from the same seeded samples and scored by their symmetric transfer
+// errors; the homography wins when R_H = S_H / (S_H + S_F) exceeds `homography_ratio`. The winner
+// is re-fitted on its inliers (the paper refines F this way); E = Kᵀ·F·K gives four (R, t) and
+// the homography up to four (Malis & Vargas 2007, via cv::decomposeHomographyMat); every
+// candidate triangulates the inliers, and cheirality, reprojection error and parallax pick one.
+// A pose from F is then polished by Levenberg–Marquardt on the Sampson error of the matches
+// it explains.
+//
+// Conventions: matches go a → b (Match::query in a, Match::train in b). The result is T_ab,
+// camera b in camera a (p_a = T_ab·p_b; X_b = X_a·T_ab), with |t| = 1; points are in frame a at
+// that scale. Geometry uses Features::undistorted (pixels) and Features::normalized, so any
+// Camera with distortion works. Pure rotation (a homography, no parallax, enough rotation) is
+// reported as success with `rotation_only` set and a zero translation, since the direction of
+// travel is then unobservable; no motion at all is a failure (`no_parallax`).
+//
+// Not thread-safe (scratch buffers); the same input and seed give the same output.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+
+namespace subslam {
+
+enum class TwoViewModel { fundamental, homography };
+
+enum class TwoViewFailure {
+  none,             ///< success
+  too_few_matches,  ///< fewer matches or model inliers than the options ask for
+  no_parallax,      ///< no (or too little) translation, and not a usable pure rotation
+  ambiguous,        ///< two decompositions explain the inliers about equally well
+  degenerate,       ///< no model fits, or too few inliers triangulate in front of both views
+};
+
+constexpr std::string_view to_string(TwoViewModel model) noexcept {
+  return model == TwoViewModel::fundamental ? "fundamental" : "homography";
+}
+
+constexpr std::string_view to_string(TwoViewFailure failure) noexcept {
+  switch (failure) {
+    case TwoViewFailure::none: return "none";
+    case TwoViewFailure::too_few_matches: return "too_few_matches";
+    case TwoViewFailure::no_parallax: return "no_parallax";
+    case TwoViewFailure::ambiguous: return "ambiguous";
+    case TwoViewFailure::degenerate: return "degenerate";
+  }
+  return "unknown";
+}
+
+struct RelativePose {
+  SE3 pose;                    ///< T_ab: camera b in camera a, |translation| = 1 (0 if rotation_only)
+  int inlier_count = 0;        ///< s: inliers of the chosen model
+  int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
+  TwoViewModel model = TwoViewModel::fundamental;
+  bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
+  double median_parallax_deg = 0.0;  ///< over the triangulated points
+  /// Triangulated matches that the pose explains (in front of both views, small reprojection
+  /// error), in frame a at the unit-translation scale.
+  std::vector<Vector3> points;
+  std::vector<int> point_match; ///< for each point, its index into the matches
+  std::vector<int> inliers;     ///< indices into the matches of the chosen model's inliers
+};
+
+struct TwoViewResult {
+  bool ok = false;
+  TwoViewFailure reason = TwoViewFailure::degenerate;
+  RelativePose relative;        ///< meaningful when ok (partly filled on failure, for diagnosis)
+  // Diagnostics of the model race.
+  int fundamental_inliers = 0;
+  int homography_inliers = 0;
+  double homography_ratio = 0.0;  ///< R_H = S_H / (S_H + S_F)
+
+  explicit operator bool() const { return ok; }
+};
+
+struct TwoViewOptions {
+  int max_iterations = 200;       ///< RANSAC iterations at most (per model)
+  double confidence = 0.999;      ///< adaptive stop once a sample this likely was all-inlier
+  double sigma_px = 1.0;          ///< keypoint noise (pixels); thresholds are χ² at 95% of it
+  double homography_ratio = 0.45; ///< choose H when R_H is above this (ORB-SLAM's value)
+  int min_matches = 20;           ///< fewer matches fail with too_few_matches
+  int min_inliers = 15;           ///< fewer inliers of the chosen model fail likewise
+  double min_parallax_deg = 0.5;  ///< median parallax below this is no_parallax (or rotation)
+  /// Share of the inliers that must triangulate in front of both cameras with small error.
+  double min_good_ratio = 0.6;
+  /// A second decomposition with more than this share of the best one's good points makes
+  /// the pair ambiguous.
+  double ambiguity_ratio = 0.7;
+  /// The same for a homography's decompositions: a plane leaves two that both fit, the wrong
+  /// one usually putting some points behind a camera; a stricter ratio would refuse most planes.
+  double homography_ambiguity_ratio = 0.9;
+  /// ... or when its inliers are at least this share of F's (F is then degenerate).
+  double homography_inlier_share = 0.9;
+  bool refine = true;             ///< polish a pose from F by Levenberg–Marquardt (Sampson error)
+  bool allow_rotation_only = true;
+  double min_rotation_deg = 0.5;  ///< a pure rotation smaller than this is "no motion"
+  std::uint64_t seed = 0x5eed;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "TwoView::Options: " + what);
+    };
+    if (max_iterations < 1) fail("max_iterations must be at least 1");
+    if (!(confidence > 0.0 && confidence < 1.0)) fail("confidence must be in (0, 1)");
+    if (!(sigma_px > 0.0) || !std::isfinite(sigma_px)) fail("sigma_px must be positive");
+    if (!(homography_ratio >= 0.0 && homography_ratio <= 1.0)) fail("homography_ratio must be in [0, 1]");
+    if (!(homography_inlier_share > 0.0 && homography_inlier_share <= 1.0))
+      fail("homography_inlier_share must be in (0, 1]");
+    if (min_matches < 8) fail("min_matches must be at least 8 (the 8-point algorithm)");
+    if (min_inliers < 8) fail("min_inliers must be at least 8");
+    if (!(min_parallax_deg >= 0.0) || !std::isfinite(min_parallax_deg)) fail("min_parallax_deg must be >= 0");
+    if (!(min_good_ratio > 0.0 && min_good_ratio <= 1.0)) fail("min_good_ratio must be in (0, 1]");
+    if (!(ambiguity_ratio > 0.0 && ambiguity_ratio <= 1.0)) fail("ambiguity_ratio must be in (0, 1]");
+    if (!(homography_ambiguity_ratio > 0.0 && homography_ambiguity_ratio <= 1.0))
+      fail("homography_ambiguity_ratio must be in (0, 1]");
+    if (!(min_rotation_deg >= 0.0) || !std::isfinite(min_rotation_deg)) fail("min_rotation_deg must be >= 0");
+  }
+};
+
+class TwoView {
+ public:
+  using Options = TwoViewOptions;
+
+  explicit TwoView(Options options = {}) : options_(options) { options_.validate(); }
+
+  const Options& options() const { return options_; }
+
+  TwoViewResult estimate(const Features& a, const Features& b, std::span<const Match> matches,
+                         const Camera& camera) {
+    check_input(a, b, matches);
+    TwoViewResult result;
+    result.relative.feature_count = static_cast<int>(std::min(a.size(), b.size()));
+    const int n = static_cast<int>(matches.size());
+    if (n < options_.min_matches) return fail(result, TwoViewFailure::too_few_matches);
+    focal_x_ = camera.fx();
+    focal_y_ = camera.fy();
+    load(a, b, matches);
+
+    race(result);
+    // F is degenerate for a plane or a pure rotation (any epipole fits), yet it then scores
+    // about as well as H: choose H too when it explains nearly all of F's inliers (the idea of
+    // DEGENSAC, Chum et al. 2005).
+    const bool use_h = h_found_ && (result.homography_ratio > options_.homography_ratio ||
+                                    result.homography_inliers >=
+                                        options_.homography_inlier_share * result.fundamental_inliers);
+    RelativePose& rel = result.relative;
+    rel.model = use_h ? TwoViewModel::homography : TwoViewModel::fundamental;
+    if (use_h ? !h_found_ : !f_found_) return fail(result, TwoViewFailure::degenerate);
+    const std::vector<char>& inlier_flags = use_h ? h_inliers_ : f_inliers_;
+    rel.inliers.clear();
+    for (int i = 0; i < n; ++i)
+      if (inlier_flags[static_cast<std::size_t>(i)]) rel.inliers.push_back(i);
+    rel.inlier_count = static_cast<int>(rel.inliers.size());
+    if (rel.inlier_count < options_.min_inliers) return fail(result, TwoViewFailure::too_few_matches);
+
+    // Candidate poses from the chosen model.
+    candidates_.clear();
+    const Matrix3 k = camera.K();
+    if (use_h) {
+      cv::Mat h_cv, k_cv;
+      cv::eigen2cv(h_, h_cv);
+      cv::eigen2cv(k, k_cv);
+      std::vector<cv::Mat> rotations, translations, normals;
+      cv::decomposeHomographyMat(h_cv, k_cv, rotations, translations, normals);
+      for (std::size_t c = 0; c < rotations.size(); ++c) {
+        Matrix3 r;
+        Vector3 t;
+        cv::cv2eigen(rotations[c], r);
+        cv::cv2eigen(translations[c], t);
+        if (t.norm() > 1e-9) candidates_.push_back({r, t.normalized()});
+      }
+    } else {
+      Matrix3 e = k.transpose() * f_ * k;
+      Eigen::JacobiSVD<Matrix3> svd(e, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Matrix3 u = svd.matrixU(), v = svd.matrixV();
+      if (u.determinant() < 0) u = -u;
+      if (v.determinant() < 0) v = -v;
+      Matrix3 w;
+      w << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+      const Matrix3 r1 = u * w * v.transpose(), r2 = u * w.transpose() * v.transpose();
+      const Vector3 t = u.col(2);
+      candidates_ = {{r1, t}, {r1, -t}, {r2, t}, {r2, -t}};
+    }
+
+    // Score every candidate by the matches it explains (all of them, not only the model's
+    // inliers: off-plane points settle which of a homography's decompositions is right).
+    all_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) all_[static_cast<std::size_t>(i)] = i;
+    int best = -1, best_good = -1, second_good = 0;
+    for (std::size_t c = 0; c < candidates_.size(); ++c) {
+      const int good = check_pose(candidates_[c].r, candidates_[c].t, all_, nullptr);
+      if (good > best_good) {
+        second_good = std::max(second_good, best_good);
+        best_good = good;
+        best = static_cast<int>(c);
+      } else {
+        second_good = std::max(second_good, good);
+      }
+    }
+
+    double parallax = 0.0;
+    Matrix3 r = Matrix3::Identity();
+    Vector3 t = Vector3::Zero();
+    if (best >= 0) {
+      r = candidates_[static_cast<std::size_t>(best)].r;
+      t = candidates_[static_cast<std::size_t>(best)].t;
+      check_pose(r, t, all_, &parallax, &rel);
+    }
+    rel.median_parallax_deg = parallax;
+    if (best < 0 || parallax < options_.min_parallax_deg) {
+      if (use_h && options_.allow_rotation_only) return rotation_only(result, camera);
+      return fail(result, TwoViewFailure::no_parallax);
+    }
+    if (best_good < options_.min_good_ratio * rel.inlier_count)
+      return fail(result, TwoViewFailure::degenerate);
+    const double ambiguity =
+        use_h ? options_.homography_ambiguity_ratio : options_.ambiguity_ratio;
+    if (second_good > ambiguity * best_good) return fail(result, TwoViewFailure::ambiguous);
+
+    // Only F's pose is polished: for a homography the epipolar constraint of (mostly planar)
+    // points is weaker than the refitted H itself, and polishing on it loses accuracy.
+    if (options_.refine && !use_h) {
+      // Polish on the matches the chosen pose explains.
+      good_.assign(rel.point_match.begin(), rel.point_match.end());
+      Matrix3 r_refined = r;
+      Vector3 t_refined = t;
+      polish(r_refined, t_refined, good_);
+      if (check_pose(r_refined, t_refined, all_, nullptr) >= best_good * 0.98) {
+        r = r_refined;
+        t = t_refined;
+      }
+    }
+    check_pose(r, t, all_, &parallax, &rel);
+    rel.pose = SE3(r, t);
+    rel.median_parallax_deg = parallax;
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+ private:
+  struct Candidate {
+    Matrix3 r;
+    Vector3 t;
+  };
+
+  static TwoViewResult& fail(TwoViewResult& result, TwoViewFailure reason) {
+    result.ok = false;
+    result.reason = reason;
+    return result;
+  }
+
+  static void check_input(const Features& a, const Features& b, std::span<const Match> matches) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.undistorted.size() != f.size() || f.normalized.size() != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("TwoView::estimate: features ") + name +
+                        " lack undistorted/normalized coordinates (one per keypoint)");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    for (std::size_t m = 0; m < matches.size(); ++m) {
+      const Match& match = matches[m];
+      if (match.query < 0 || static_cast<std::size_t>(match.query) >= a.size() || match.train < 0 ||
+          static_cast<std::size_t>(match.train) >= b.size())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " (" +
+                        std::to_string(match.query) + " -> " + std::to_string(match.train) +
+                        ") is out of range for " + std::to_string(a.size()) + " and " +
+                        std::to_string(b.size()) + " features");
+      const Vector2& pa = a.undistorted[static_cast<std::size_t>(match.query)];
+      const Vector2& pb = b.undistorted[static_cast<std::size_t>(match.train)];
+      if (!pa.allFinite() || !pb.allFinite())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " has a non-finite coordinate");
+    }
+  }
+
+  // Hartley normalization: centroid to the origin, mean distance √2.
+  static Matrix3 normalizer(const std::vector<Vector2>& points) {
+    Vector2 mean = Vector2::Zero();
+    for (const Vector2& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    double spread = 0.0;
+    for (const Vector2& p : points) spread += (p - mean).norm();
+    spread /= static_cast<double>(points.size());
+    const double s = spread > 1e-12 ? std::sqrt(2.0) / spread : 1.0;
+    Matrix3 t;
+    t << s, 0, -s * mean.x(), 0, s, -s * mean.y(), 0, 0, 1;
+    return t;
+  }
+
+  void load(const Features& a, const Features& b, std::span<const Match> matches) {
+    const std::size_t n = matches.size();
+    pa_.resize(n);
+    pb_.resize(n);
+    ra_.resize(n);
+    rb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      pa_[i] = a.undistorted[static_cast<std::size_t>(matches[i].query)];
+      pb_[i] = b.undistorted[static_cast<std::size_t>(matches[i].train)];
+      ra_[i] = a.normalized[static_cast<std::size_t>(matches[i].query)];
+      rb_[i] = b.normalized[static_cast<std::size_t>(matches[i].train)];
+    }
+    ta_ = normalizer(pa_);
+    tb_ = normalizer(pb_);
+    qa_.resize(n);
+    qb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      qa_[i] = (ta_ * pa_[i].homogeneous()).hnormalized();
+      qb_[i] = (tb_ * pb_[i].homogeneous()).hnormalized();
+    }
+  }
+
+  using Matrix9 = Eigen::Matrix<double, 9, 9>;
+  using Vector9 = Eigen::Matrix<double, 9, 1>;
+
+  static Vector9 null_vector(const Matrix9& ata) {
+    Eigen::SelfAdjointEigenSolver<Matrix9> eig(ata);
+    return eig.eigenvectors().col(0);
+  }
+
+  // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
+  template <class Indices>
+  bool fit_f(const Indices& idx, Matrix3& f) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 row;
+      row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 fn;
+    fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3 s = svd.singularValues();
+    s(2) = 0.0;
+    fn = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+    f = ta_.transpose() * fn * tb_;
+    return f.allFinite() && f.norm() > 0.0;
+  }
+
+  // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
+  template <class Indices>
+  bool fit_h(const Indices& idx, Matrix3& h) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 r1, r2;
+      r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
+      r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 hn;
+    hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    h = ta_.inverse() * hn * tb_;
+    if (!h.allFinite() || std::abs(h.determinant()) < 1e-12 * std::pow(h.norm(), 3)) return false;
+    h /= h.norm();
+    return true;
+  }
+
+  // ORB-SLAM-style scores: Σ (χ²_score − χ²) over matches within χ²_inlier in both images.
+  double score_f(const Matrix3& f, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 a = pa_[i].homogeneous(), b = pb_[i].homogeneous();
+      const Vector3 la = f * b, lb = f.transpose() * a;
+      const double e = a.dot(la);
+      const double chi_a = e * e / (la.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const double chi_b = e * e / (lb.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const bool in = chi_a < kChiLine && chi_b < kChiLine;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  double score_h(const Matrix3& h, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    const Matrix3 h_inv = h.inverse();
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 ta = h * pb_[i].homogeneous(), tb = h_inv * pa_[i].homogeneous();
+      const double chi_a = (ta.hnormalized() - pa_[i]).squaredNorm() * inv_var;
+      const double chi_b = (tb.hnormalized() - pb_[i]).squaredNorm() * inv_var;
+      const bool in = ta.z() != 0.0 && tb.z() != 0.0 && chi_a < kChiScore && chi_b < kChiScore;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  static int iterations_needed(int inliers, int n, int sample, double confidence, int cap) {
+    const double w = static_cast<double>(inliers) / n;
+    const double all_inlier = std::pow(w, sample);
+    if (all_inlier >= 1.0 - 1e-12) return 1;
+    if (all_inlier <= 1e-12) return cap;
+    const double k = std::log(1.0 - confidence) / std::log(1.0 - all_inlier);
+    return static_cast<int>(std::min<double>(cap, std::ceil(k)));
+  }
+
+  // RANSAC for F and H side by side on the same seeded samples.
+  void race(TwoViewResult& result) {
+    const int n = static_cast<int>(pa_.size());
+    std::mt19937_64 rng(options_.seed);
+    pool_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) pool_[static_cast<std::size_t>(i)] = i;
+    f_found_ = h_found_ = false;
+    double best_sf = 0.0, best_sh = 0.0;
+    int f_count = 0, h_count = 0;
+    int f_needed = options_.max_iterations, h_needed = options_.max_iterations;
+    for (int it = 0; it < options_.max_iterations && (it < f_needed || it < h_needed); ++it) {
+      for (int k = 0; k < 8; ++k) {
+        const int j = k + static_cast<int>(rng() % static_cast<std::uint64_t>(n - k));
+        std::swap(pool_[static_cast<std::size_t>(k)], pool_[static_cast<std::size_t>(j)]);
+      }
+      const std::span<const int> sample(pool_.data(), 8);
+      Matrix3 model;
+      if (it < f_needed && fit_f(sample, model)) {
+        const double s = score_f(model, scratch_);
+        if (s > best_sf) {
+          best_sf = s;
+          f_ = model;
+          f_found_ = true;
+          f_inliers_.swap(scratch_);
+          sf_ = best_sf;
+          refit_f();  // local optimization (Chum et al. 2003): minimal samples are noisy
+          best_sf = sf_;
+          f_count = static_cast<int>(std::count(f_inliers_.begin(), f_inliers_.end(), 1));
+          f_needed = iterations_needed(f_count, n, 8, options_.confidence, options_.max_iterations);
+        }
+      }
+      if (it < h_needed && fit_h(sample.first(4), model)) {
+        const double s = score_h(model, scratch_);
+        if (s > best_sh) {
+          best_sh = s;
+          h_ = model;
+          h_found_ = true;
+          h_inliers_.swap(scratch_);
+          sh_ = best_sh;
+          refit_h();
+          best_sh = sh_;
+          h_count = static_cast<int>(std::count(h_inliers_.begin(), h_inliers_.end(), 1));
+          h_needed = iterations_needed(h_count, n, 4, options_.confidence, options_.max_iterations);
+        }
+      }
+    }
+    sf_ = best_sf;
+    sh_ = best_sh;
+    result.fundamental_inliers = f_count;
+    result.homography_inliers = h_count;
+    result.homography_ratio = best_sf + best_sh > 0.0 ? best_sh / (best_sf + best_sh) : 0.0;
+  }
+
+  // Least squares on the inliers, repeated while the score grows.
+  void refit_f() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < f_inliers_.size(); ++i)
+        if (f_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 8 || !fit_f(indices_, model)) return;
+      const double s = score_f(model, scratch_);
+      if (s <= sf_) return;
+      sf_ = s;
+      f_ = model;
+      f_inliers_.swap(scratch_);
+    }
+  }
+
+  void refit_h() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < h_inliers_.size(); ++i)
+        if (h_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 4 || !fit_h(indices_, model)) return;
+      const double s = score_h(model, scratch_);
+      if (s <= sh_) return;
+      sh_ = s;
+      h_ = model;
+      h_inliers_.swap(scratch_);
+    }
+  }
+
+  // Linear triangulation in frame a from normalized coordinates; p_a = R·p_b + t.
+  static Vector3 triangulate(const Vector2& xa, const Vector2& xb, const Matrix3& r_ba,
+                             const Vector3& t_ba) {
+    // Rows of the DLT system for [I | 0] (view a) and [R_ba | t_ba] (view b).
+    Eigen::Matrix<double, 4, 3> m;
+    Eigen::Matrix<double, 4, 1> rhs;
+    m.row(0) << -1.0, 0.0, xa.x();
+    m.row(1) << 0.0, -1.0, xa.y();
+    rhs(0) = 0.0;
+    rhs(1) = 0.0;
+    m.row(2) = xb.x() * r_ba.row(2) - r_ba.row(0);
+    m.row(3) = xb.y() * r_ba.row(2) - r_ba.row(1);
+    rhs(2) = -(xb.x() * t_ba.z() - t_ba.x());
+    rhs(3) = -(xb.y() * t_ba.z() - t_ba.y());
+    const Matrix3 normal = m.transpose() * m;
+    return normal.ldlt().solve(m.transpose() * rhs);
+  }
+
+  // Good points of (R, t) among `inliers` (as ORB-SLAM's CheckRT): finite, in front of both
+  // views, reprojection error within 2σ in both. Optionally the
+  // median parallax (degrees) and, into `out`, the points.
+  int check_pose(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers,
+                 double* median_parallax, RelativePose* out = nullptr) {
+    const Matrix3 r_ba = r.transpose();
+    const Vector3 t_ba = -(r_ba * t);
+    const double th2 = 4.0 * options_.sigma_px * options_.sigma_px;
+    const double fx2 = focal_x_ * focal_x_, fy2 = focal_y_ * focal_y_;
+    parallax_cos_.clear();
+    if (out != nullptr) {
+      out->points.clear();
+      out->point_match.clear();
+    }
+    int good = 0;
+    for (int i : inliers) {
+      const Vector2& xa = ra_[static_cast<std::size_t>(i)];
+      const Vector2& xb = rb_[static_cast<std::size_t>(i)];
+      const Vector3 pa = triangulate(xa, xb, r_ba, t_ba);
+      if (!pa.allFinite()) continue;
+      const Vector3 pb = r_ba * pa + t_ba;
+      const Vector3 ray_b = pa - t;
+      const double cos_parallax = pa.dot(ray_b) / (pa.norm() * ray_b.norm() + 1e-300);
+      if (pa.z() <= 0.0 || pb.z() <= 0.0) continue;
+      const Vector2 ea = pa.hnormalized() - xa, eb = pb.hnormalized() - xb;
+      if (fx2 * ea.x() * ea.x() + fy2 * ea.y() * ea.y() > th2) continue;
+      if (fx2 * eb.x() * eb.x() + fy2 * eb.y() * eb.y() > th2) continue;
+      ++good;
+      parallax_cos_.push_back(cos_parallax);
+      if (out != nullptr) {
+        out->points.push_back(pa);
+        out->point_match.push_back(i);
+      }
+    }
+    if (median_parallax != nullptr) {
+      *median_parallax = 0.0;
+      if (!parallax_cos_.empty()) {
+        const auto mid = parallax_cos_.begin() + static_cast<std::ptrdiff_t>(parallax_cos_.size() / 2);
+        std::nth_element(parallax_cos_.begin(), mid, parallax_cos_.end());
+        *median_parallax = std::acos(std::clamp(*mid, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+      }
+    }
+    return good;
+  }
+
+  // Sampson error of x_aᵀ·E·x_b in normalized coordinates.
+  double sampson(const Matrix3& e, int i) const {
+    const Vector3 a = ra_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 b = rb_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 eb = e * b, ea = e.transpose() * a;
+    const double num = a.dot(eb);
+    const double den = eb.head<2>().squaredNorm() + ea.head<2>().squaredNorm();
+    return num / std::sqrt(den + 1e-300);
+  }
+
+  // Levenberg–Marquardt on (R·Exp(δω), t on the unit sphere) minimizing Σ Sampson².
+  void polish(Matrix3& r, Vector3& t, const std::vector<int>& inliers) {
+    using Vector5 = Eigen::Matrix<double, 5, 1>;
+    using Matrix5 = Eigen::Matrix<double, 5, 5>;
+    auto basis = [](const Vector3& dir, Vector3& b1, Vector3& b2) {
+      b1 = (std::abs(dir.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(dir).normalized();
+      b2 = dir.cross(b1);
+    };
+    auto apply = [&](const Vector5& d, Matrix3& r_out, Vector3& t_out, const Vector3& b1,
+                     const Vector3& b2) {
+      r_out = r * SO3::exp(d.head<3>()).matrix();
+      t_out = (t + d(3) * b1 + d(4) * b2).normalized();
+    };
+    auto cost_of = [&](const Matrix3& rr, const Vector3& tt) {
+      const Matrix3 e = SO3::hat(tt) * rr;
+      double c = 0.0;
+      for (int i : inliers) c += std::pow(sampson(e, i), 2);
+      return c;
+    };
+    double lambda = 1e-4;
+    double cost = cost_of(r, t);
+    constexpr double h = 1e-7;
+    for (int iteration = 0; iteration < 8; ++iteration) {
+      Vector3 b1, b2;
+      basis(t, b1, b2);
+      Matrix5 jtj = Matrix5::Zero();
+      Vector5 jtr = Vector5::Zero();
+      std::array<Matrix3, 5> e_plus, e_minus;
+      for (int k = 0; k < 5; ++k) {
+        Vector5 d = Vector5::Zero();
+        Matrix3 rr;
+        Vector3 tt;
+        d(k) = h;
+        apply(d, rr, tt, b1, b2);
+        e_plus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+        d(k) = -h;
+        apply(d, rr, tt, b1, b2);
+        e_minus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+      }
+      const Matrix3 e0 = SO3::hat(t) * r;
+      for (int i : inliers) {
+        Vector5 j;
+        for (int k = 0; k < 5; ++k)
+          j(k) = (sampson(e_plus[static_cast<std::size_t>(k)], i) -
+                  sampson(e_minus[static_cast<std::size_t>(k)], i)) / (2.0 * h);
+        const double res = sampson(e0, i);
+        jtj.selfadjointView<Eigen::Lower>().rankUpdate(j);
+        jtr += j * res;
+      }
+      jtj = jtj.selfadjointView<Eigen::Lower>();
+      bool improved = false;
+      for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
+        Matrix5 damped = jtj;
+        damped.diagonal() *= 1.0 + lambda;
+        const Vector5 step = -damped.ldlt().solve(jtr);
+        if (!step.allFinite()) return;
+        Matrix3 rr;
+        Vector3 tt;
+        apply(step, rr, tt, b1, b2);
+        const double c = cost_of(rr, tt);
+        if (c < cost) {
+          const bool converged = cost - c < 1e-10 * cost;
+          r = SO3::from_matrix(rr).matrix();
+          t = tt;
+          cost = c;
+          lambda = std::max(1e-8, lambda * 0.1);
+          improved = true;
+          if (converged) return;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (!improved) return;
+    }
+  }
+
+  // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
+  TwoViewResult& rotation_only(TwoViewResult& result, const Camera& camera) {
+    const Matrix3 k = camera.K();
+    Matrix3 hn = k.inverse() * h_ * k;
+    if (hn.determinant() < 0) hn = -hn;
+    Eigen::JacobiSVD<Matrix3> svd(hn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    hn /= svd.singularValues()(1);
+    const SO3 rotation = SO3::from_matrix(hn);
+    const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
+    if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
+    RelativePose& rel = result.relative;
+    rel.pose = SE3(rotation, Vector3::Zero());
+    rel.rotation_only = true;
+    rel.median_parallax_deg = 0.0;
+    rel.points.clear();
+    rel.point_match.clear();
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+  static constexpr double kChiLine = 3.841;   // χ²(1 dof) at 95%: point to epipolar line
+  static constexpr double kChiScore = 5.991;  // χ²(2 dof) at 95%: point to point
+
+  Options options_;
+  double focal_x_ = 1.0, focal_y_ = 1.0;
+  // Scratch, reused across calls.
+  std::vector<Vector2> pa_, pb_, qa_, qb_, ra_, rb_;
+  Matrix3 ta_ = Matrix3::Identity(), tb_ = Matrix3::Identity();
+  std::vector<int> pool_, indices_, all_, good_;
+  std::vector<char> f_inliers_, h_inliers_, scratch_;
+  std::vector<double> parallax_cos_;
+  std::vector<Candidate> candidates_;
+  Matrix3 f_ = Matrix3::Zero(), h_ = Matrix3::Identity();
+  bool f_found_ = false, h_found_ = false;
+  double sf_ = 0.0, sh_ = 0.0;
+};
+
+}  // namespace subslam
+
+// ---- end subslam/features/two_view.hpp ----
+// ---- end subslam/features.hpp ----
 // ---- end subslam/subslam.hpp ----

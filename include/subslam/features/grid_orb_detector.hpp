@@ -1,0 +1,324 @@
+#pragma once
+// GridOrbDetector: FAST corners spread evenly over the image by a grid on every pyramid level,
+// oriented by intensity centroid, described with OpenCV's ORB (the default FeatureDetector).
+//
+// The paper (section III, "Tracking") places a grid on the image for an even feature
+// distribution, as ORB-SLAM does (Mur-Artal et al., T-RO 2015, section III-A): each level gets a
+// share of the N features proportional to its area, each cell of a level a share of that; a
+// cell where FAST at `fast_threshold` finds fewer than its share is searched again at
+// `min_fast_threshold`; cells are then filled round by round, best response first, so that
+// texture-rich cells cannot starve the others.
+//
+// Descriptors come from cv::ORB::compute on our keypoints, so they are bit for bit what cv::ORB
+// computes for the same keypoints (a vocabulary trained on cv::ORB descriptors applies as is).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "subslam/core/assert.hpp"
+#include "subslam/core/camera.hpp"
+#include "subslam/core/error.hpp"
+#include "subslam/features/feature_detector.hpp"
+#include "subslam/features/features.hpp"
+
+namespace subslam {
+
+/// Options of GridOrbDetector (outside the class so that `Options = {}` can default an
+/// argument inside it).
+struct GridOrbDetectorOptions {
+  int max_features = 500;     ///< N, as in the paper
+  int levels = 8;             ///< pyramid levels
+  double scale_factor = 1.2;  ///< scale between consecutive levels
+  int fast_threshold = 20;    ///< FAST threshold tried first in every cell
+  int min_fast_threshold = 7; ///< threshold for cells where the first finds too few
+  /// Smallest grid cell side, in pixels of each level; cells grow so that a level has about
+  /// as many cells as features to find.
+  int cell_size = 16;
+  /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
+  /// that the orientation patch (radius 15) fits.
+  int border = 19;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "GridOrbDetector::Options: " + what);
+    };
+    if (max_features < 1) fail("max_features must be at least 1");
+    if (levels < 1 || levels > 32) fail("levels must be in [1, 32]");
+    if (!(scale_factor > 1.0) || !std::isfinite(scale_factor) || scale_factor > 4.0)
+      fail("scale_factor must be in (1, 4]");
+    if (fast_threshold < 1 || fast_threshold > 254) fail("fast_threshold must be in [1, 254]");
+    if (min_fast_threshold < 1 || min_fast_threshold > fast_threshold)
+      fail("min_fast_threshold must be in [1, fast_threshold]");
+    if (cell_size < 8) fail("cell_size must be at least 8 pixels");
+    if (border < 16) fail("border must be at least 16 pixels (the orientation patch radius + 1)");
+  }
+};
+
+class GridOrbDetector {
+ public:
+  using Options = GridOrbDetectorOptions;
+
+  explicit GridOrbDetector(Options options = {}) : options_(options) {
+    options_.validate();
+    orb_ = make_orb();
+    // Half-widths of the circular orientation patch per row: the largest u with u² + v² ≤ r².
+    for (int v = 0; v <= kPatchRadius; ++v)
+      umax_[static_cast<std::size_t>(v)] =
+          static_cast<int>(std::floor(std::sqrt(double(kPatchRadius * kPatchRadius - v * v)) + 1e-9));
+  }
+
+  // Copies get their own cv::ORB (it is not shared between threads).
+  GridOrbDetector(const GridOrbDetector& other) : GridOrbDetector(other.options_) {}
+  GridOrbDetector& operator=(const GridOrbDetector& other) {
+    if (this != &other) *this = GridOrbDetector(other.options_);
+    return *this;
+  }
+  GridOrbDetector(GridOrbDetector&&) noexcept = default;
+  GridOrbDetector& operator=(GridOrbDetector&&) noexcept = default;
+  ~GridOrbDetector() = default;
+
+  const Options& options() const { return options_; }
+
+  void detect(const cv::Mat& gray, const Camera& camera, Features& out) {
+    check_detector_input(gray, camera, "GridOrbDetector::detect");
+    build_pyramid(gray);
+
+    // Per-level shares of N proportional to the level's area (a geometric series in 1/f²),
+    // the rest going to level 0.
+    const int levels = static_cast<int>(pyramid_.size());
+    const double area_ratio = 1.0 / (options_.scale_factor * options_.scale_factor);
+    double weight_sum = 0.0;
+    for (int l = 0; l < levels; ++l) weight_sum += std::pow(area_ratio, l);
+    std::vector<cv::KeyPoint>& keypoints = out.keypoints;
+    keypoints.clear();
+    int assigned = 0;
+    for (int l = levels - 1; l >= 0; --l) {
+      const int share = l == 0 ? options_.max_features - assigned
+                               : static_cast<int>(std::lround(options_.max_features *
+                                                              std::pow(area_ratio, l) / weight_sum));
+      const std::size_t before = keypoints.size();
+      if (share > 0) detect_level(l, share, keypoints);
+      assigned += static_cast<int>(keypoints.size() - before);
+    }
+    // cv::ORB groups provided keypoints by octave; keep them in that order so rows line up.
+    std::stable_sort(keypoints.begin(), keypoints.end(),
+                     [](const cv::KeyPoint& x, const cv::KeyPoint& y) { return x.octave < y.octave; });
+
+    if (keypoints.empty()) {
+      out.descriptors.create(0, 32, CV_8U);
+    } else {
+      orb_->compute(gray, keypoints, out.descriptors);
+    }
+    SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
+                   "cv::ORB::compute returned one descriptor row per keypoint");
+
+    out.image_width = gray.cols;
+    out.image_height = gray.rows;
+    out.undistorted.resize(keypoints.size());
+    out.normalized.resize(keypoints.size());
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      const Vector2 pixel(keypoints[i].pt.x, keypoints[i].pt.y);
+      out.normalized[i] = camera.pixel_to_normalized(pixel);
+      out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
+    }
+  }
+
+ private:
+  static constexpr int kPatchRadius = 15;  // ORB's patch is 31×31
+  static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
+
+  cv::Ptr<cv::ORB> make_orb() const {
+    // Only the pyramid parameters matter for compute(); the border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
+                           options_.levels, std::min(options_.border, 31), 0, 2,
+                           cv::ORB::HARRIS_SCORE, 2 * kPatchRadius + 1, options_.fast_threshold);
+  }
+
+  void build_pyramid(const cv::Mat& gray) {
+    pyramid_.resize(static_cast<std::size_t>(options_.levels));
+    pyramid_[0] = gray;
+    int used = 1;
+    for (int l = 1; l < options_.levels; ++l) {
+      const double scale = std::pow(options_.scale_factor, l);
+      const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
+      if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
+      cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
+                 size, 0, 0, cv::INTER_LINEAR);
+      ++used;
+    }
+    pyramid_.resize(static_cast<std::size_t>(used));
+  }
+
+  // Appends up to `share` keypoints of level `level` (in level-0 pixel coordinates) to `out`.
+  void detect_level(int level, int share, std::vector<cv::KeyPoint>& out) {
+    const cv::Mat& image = pyramid_[static_cast<std::size_t>(level)];
+    const int b = options_.border;
+    const int x0 = b, y0 = b, x1 = image.cols - b, y1 = image.rows - b;
+    if (x1 <= x0 || y1 <= y0) return;
+    // About one cell per feature of the share, never smaller than `cell_size`: the first
+    // round of the fill then already covers the whole level.
+    const double side = std::max<double>(options_.cell_size,
+                                         std::sqrt(double(x1 - x0) * (y1 - y0) / share));
+    const int nx = std::max(1, static_cast<int>(std::lround((x1 - x0) / side)));
+    const int ny = std::max(1, static_cast<int>(std::lround((y1 - y0) / side)));
+    const int cells = nx * ny;
+    const int per_cell = (share + cells - 1) / cells;
+    auto cell_x = [&](int k) { return x0 + k * (x1 - x0) / nx; };
+    auto cell_y = [&](int k) { return y0 + k * (y1 - y0) / ny; };
+    auto cell_of = [&](const cv::Point2f& p) {
+      const int cx = std::min(nx - 1, static_cast<int>((p.x - x0) * nx / (x1 - x0)));
+      const int cy = std::min(ny - 1, static_cast<int>((p.y - y0) * ny / (y1 - y0)));
+      return cy * nx + cx;
+    };
+
+    // Strong corners over the whole level in one call.
+    const cv::Rect inner(x0 - kFastRing, y0 - kFastRing, x1 - x0 + 2 * kFastRing,
+                         y1 - y0 + 2 * kFastRing);
+    cv::FAST(image(inner), fast_, options_.fast_threshold, true);
+    candidates_.clear();
+    cell_count_.assign(static_cast<std::size_t>(cells), 0);
+    for (cv::KeyPoint kp : fast_) {
+      kp.pt.x += static_cast<float>(inner.x);
+      kp.pt.y += static_cast<float>(inner.y);
+      if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+      kp.class_id = cell_of(kp.pt);
+      ++cell_count_[static_cast<std::size_t>(kp.class_id)];
+      candidates_.push_back(kp);
+    }
+    // Cells short of their share search again with the lower threshold; their strong corners
+    // are found again (FAST scores do not depend on the threshold) and replace the first ones.
+    if (options_.min_fast_threshold < options_.fast_threshold) {
+      const std::size_t strong = candidates_.size();
+      for (int c = 0; c < cells; ++c) {
+        if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
+        const int cx = c % nx, cy = c / nx;
+        const cv::Rect rect(cell_x(cx) - kFastRing, cell_y(cy) - kFastRing,
+                            cell_x(cx + 1) - cell_x(cx) + 2 * kFastRing,
+                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+        cv::FAST(image(rect), fast_, options_.min_fast_threshold, true);
+        cell_count_[static_cast<std::size_t>(c)] = -1;  // marks "replaced"
+        for (cv::KeyPoint kp : fast_) {
+          kp.pt.x += static_cast<float>(rect.x);
+          kp.pt.y += static_cast<float>(rect.y);
+          kp.class_id = c;
+          candidates_.push_back(kp);
+        }
+      }
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < candidates_.size(); ++i) {
+        const bool replaced = cell_count_[static_cast<std::size_t>(candidates_[i].class_id)] < 0;
+        if (i < strong && replaced) continue;
+        candidates_[kept++] = candidates_[i];
+      }
+      candidates_.resize(kept);
+    }
+
+    // Group by cell, best response first within a cell.
+    std::sort(candidates_.begin(), candidates_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+      return p.class_id != q.class_id ? p.class_id < q.class_id : p.response > q.response;
+    });
+    cell_begin_.assign(static_cast<std::size_t>(cells) + 1, 0);
+    for (const cv::KeyPoint& kp : candidates_) ++cell_begin_[static_cast<std::size_t>(kp.class_id) + 1];
+    for (int c = 0; c < cells; ++c)
+      cell_begin_[static_cast<std::size_t>(c) + 1] += cell_begin_[static_cast<std::size_t>(c)];
+
+    // Round-robin fill: the largest per-cell cap k whose total fits the share, then the
+    // (k+1)-th best of the fuller cells by response for what is left.
+    auto total_with_cap = [&](int k) {
+      int total = 0;
+      for (int c = 0; c < cells; ++c)
+        total += std::min(k, cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)]);
+      return total;
+    };
+    int lo = 0, hi = share;
+    while (lo < hi) {  // largest k with total_with_cap(k) <= share
+      const int mid = (lo + hi + 1) / 2;
+      if (total_with_cap(mid) <= share) lo = mid; else hi = mid - 1;
+    }
+    const int cap = lo;
+    selected_.clear();
+    extra_.clear();
+    for (int c = 0; c < cells; ++c) {
+      const int begin = cell_begin_[static_cast<std::size_t>(c)];
+      const int count = cell_begin_[static_cast<std::size_t>(c) + 1] - begin;
+      for (int i = 0; i < std::min(cap, count); ++i)
+        selected_.push_back(candidates_[static_cast<std::size_t>(begin + i)]);
+      if (count > cap) extra_.push_back(candidates_[static_cast<std::size_t>(begin + cap)]);
+    }
+    const std::size_t left = static_cast<std::size_t>(share) - selected_.size();
+    if (left > 0 && !extra_.empty()) {
+      const std::size_t take = std::min(left, extra_.size());
+      std::nth_element(extra_.begin(), extra_.begin() + static_cast<std::ptrdiff_t>(take - 1),
+                       extra_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+                         return p.response > q.response;
+                       });
+      selected_.insert(selected_.end(), extra_.begin(),
+                       extra_.begin() + static_cast<std::ptrdiff_t>(take));
+    }
+
+    const float scale = static_cast<float>(std::pow(options_.scale_factor, level));
+    for (cv::KeyPoint kp : selected_) {
+      kp.angle = orientation(image, cvRound(kp.pt.x), cvRound(kp.pt.y));
+      kp.pt *= scale;
+      kp.octave = level;
+      kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
+      kp.class_id = -1;
+      out.push_back(kp);
+    }
+  }
+
+  // Direction (degrees) from the patch centre to its intensity centroid (Rosin 1999, as ORB).
+  float orientation(const cv::Mat& image, int x, int y) const {
+    const std::uint8_t* centre = image.ptr<std::uint8_t>(y) + x;
+    const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
+    long m10 = 0, m01 = 0;
+    for (int u = -kPatchRadius; u <= kPatchRadius; ++u) m10 += u * centre[u];
+    for (int v = 1; v <= kPatchRadius; ++v) {
+      const int half = umax_[static_cast<std::size_t>(v)];
+      long row_difference = 0;
+      for (int u = -half; u <= half; ++u) {
+        const int below = centre[u + v * step], above = centre[u - v * step];
+        row_difference += below - above;
+        m10 += u * (below + above);
+      }
+      m01 += v * row_difference;
+    }
+    return cv::fastAtan2(static_cast<float>(m01), static_cast<float>(m10));
+  }
+
+  Options options_;
+  cv::Ptr<cv::ORB> orb_;
+  std::array<int, kPatchRadius + 1> umax_{};
+  // Scratch, reused across calls.
+  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::KeyPoint> fast_, candidates_, selected_, extra_;
+  std::vector<int> cell_count_, cell_begin_;
+};
+
+static_assert(FeatureDetector<GridOrbDetector>);
+
+/// Share of the cells of a `cols`×`rows` grid over the image that hold at least one keypoint:
+/// how evenly a detector spreads its features (1 = every cell has one).
+inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_width,
+                            int image_height, int cols = 16, int rows = 12) {
+  if (image_width <= 0 || image_height <= 0 || cols <= 0 || rows <= 0)
+    throw Error(ErrorKind::invalid_argument, "grid_coverage: sizes must be positive");
+  std::vector<char> hit(static_cast<std::size_t>(cols * rows), 0);
+  for (const cv::KeyPoint& kp : keypoints) {
+    const int cx = std::clamp(static_cast<int>(kp.pt.x * cols / image_width), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(kp.pt.y * rows / image_height), 0, rows - 1);
+    hit[static_cast<std::size_t>(cy * cols + cx)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / static_cast<double>(hit.size());
+}
+
+}  // namespace subslam

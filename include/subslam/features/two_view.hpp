@@ -1,0 +1,711 @@
+#pragma once
+// TwoView: the relative pose of two calibrated views from feature matches (the paper's tracking
+// and loop edges, section III "Tracking" and IV "Relative pose calculation implementation").
+//
+// As in ORB-SLAM's initializer (Mur-Artal et al., T-RO 2015, section IV): a fundamental matrix
+// (normalized 8-point, Hartley 1997) and a homography (normalized 4-point DLT) are found by
+// RANSAC side by side from the same seeded samples and scored by their symmetric transfer
+// errors; the homography wins when R_H = S_H / (S_H + S_F) exceeds `homography_ratio`. The winner
+// is re-fitted on its inliers (the paper refines F this way); E = Kᵀ·F·K gives four (R, t) and
+// the homography up to four (Malis & Vargas 2007, via cv::decomposeHomographyMat); every
+// candidate triangulates the inliers, and cheirality, reprojection error and parallax pick one.
+// A pose from F is then polished by Levenberg–Marquardt on the Sampson error of the matches
+// it explains.
+//
+// Conventions: matches go a → b (Match::query in a, Match::train in b). The result is T_ab,
+// camera b in camera a (p_a = T_ab·p_b; X_b = X_a·T_ab), with |t| = 1; points are in frame a at
+// that scale. Geometry uses Features::undistorted (pixels) and Features::normalized, so any
+// Camera with distortion works. Pure rotation (a homography, no parallax, enough rotation) is
+// reported as success with `rotation_only` set and a zero translation, since the direction of
+// travel is then unobservable; no motion at all is a failure (`no_parallax`).
+//
+// Not thread-safe (scratch buffers); the same input and seed give the same output.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "subslam/core/camera.hpp"
+#include "subslam/core/error.hpp"
+#include "subslam/core/se3.hpp"
+#include "subslam/core/so3.hpp"
+#include "subslam/core/types.hpp"
+#include "subslam/features/features.hpp"
+#include "subslam/features/match.hpp"
+
+namespace subslam {
+
+enum class TwoViewModel { fundamental, homography };
+
+enum class TwoViewFailure {
+  none,             ///< success
+  too_few_matches,  ///< fewer matches or model inliers than the options ask for
+  no_parallax,      ///< no (or too little) translation, and not a usable pure rotation
+  ambiguous,        ///< two decompositions explain the inliers about equally well
+  degenerate,       ///< no model fits, or too few inliers triangulate in front of both views
+};
+
+constexpr std::string_view to_string(TwoViewModel model) noexcept {
+  return model == TwoViewModel::fundamental ? "fundamental" : "homography";
+}
+
+constexpr std::string_view to_string(TwoViewFailure failure) noexcept {
+  switch (failure) {
+    case TwoViewFailure::none: return "none";
+    case TwoViewFailure::too_few_matches: return "too_few_matches";
+    case TwoViewFailure::no_parallax: return "no_parallax";
+    case TwoViewFailure::ambiguous: return "ambiguous";
+    case TwoViewFailure::degenerate: return "degenerate";
+  }
+  return "unknown";
+}
+
+struct RelativePose {
+  SE3 pose;                    ///< T_ab: camera b in camera a, |translation| = 1 (0 if rotation_only)
+  int inlier_count = 0;        ///< s: inliers of the chosen model
+  int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
+  TwoViewModel model = TwoViewModel::fundamental;
+  bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
+  double median_parallax_deg = 0.0;  ///< over the triangulated points
+  /// Triangulated matches that the pose explains (in front of both views, small reprojection
+  /// error), in frame a at the unit-translation scale.
+  std::vector<Vector3> points;
+  std::vector<int> point_match; ///< for each point, its index into the matches
+  std::vector<int> inliers;     ///< indices into the matches of the chosen model's inliers
+};
+
+struct TwoViewResult {
+  bool ok = false;
+  TwoViewFailure reason = TwoViewFailure::degenerate;
+  RelativePose relative;        ///< meaningful when ok (partly filled on failure, for diagnosis)
+  // Diagnostics of the model race.
+  int fundamental_inliers = 0;
+  int homography_inliers = 0;
+  double homography_ratio = 0.0;  ///< R_H = S_H / (S_H + S_F)
+
+  explicit operator bool() const { return ok; }
+};
+
+struct TwoViewOptions {
+  int max_iterations = 200;       ///< RANSAC iterations at most (per model)
+  double confidence = 0.999;      ///< adaptive stop once a sample this likely was all-inlier
+  double sigma_px = 1.0;          ///< keypoint noise (pixels); thresholds are χ² at 95% of it
+  double homography_ratio = 0.45; ///< choose H when R_H is above this (ORB-SLAM's value)
+  int min_matches = 20;           ///< fewer matches fail with too_few_matches
+  int min_inliers = 15;           ///< fewer inliers of the chosen model fail likewise
+  double min_parallax_deg = 0.5;  ///< median parallax below this is no_parallax (or rotation)
+  /// Share of the inliers that must triangulate in front of both cameras with small error.
+  double min_good_ratio = 0.6;
+  /// A second decomposition with more than this share of the best one's good points makes
+  /// the pair ambiguous.
+  double ambiguity_ratio = 0.7;
+  /// The same for a homography's decompositions: a plane leaves two that both fit, the wrong
+  /// one usually putting some points behind a camera; a stricter ratio would refuse most planes.
+  double homography_ambiguity_ratio = 0.9;
+  /// ... or when its inliers are at least this share of F's (F is then degenerate).
+  double homography_inlier_share = 0.9;
+  bool refine = true;             ///< polish a pose from F by Levenberg–Marquardt (Sampson error)
+  bool allow_rotation_only = true;
+  double min_rotation_deg = 0.5;  ///< a pure rotation smaller than this is "no motion"
+  std::uint64_t seed = 0x5eed;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "TwoView::Options: " + what);
+    };
+    if (max_iterations < 1) fail("max_iterations must be at least 1");
+    if (!(confidence > 0.0 && confidence < 1.0)) fail("confidence must be in (0, 1)");
+    if (!(sigma_px > 0.0) || !std::isfinite(sigma_px)) fail("sigma_px must be positive");
+    if (!(homography_ratio >= 0.0 && homography_ratio <= 1.0)) fail("homography_ratio must be in [0, 1]");
+    if (!(homography_inlier_share > 0.0 && homography_inlier_share <= 1.0))
+      fail("homography_inlier_share must be in (0, 1]");
+    if (min_matches < 8) fail("min_matches must be at least 8 (the 8-point algorithm)");
+    if (min_inliers < 8) fail("min_inliers must be at least 8");
+    if (!(min_parallax_deg >= 0.0) || !std::isfinite(min_parallax_deg)) fail("min_parallax_deg must be >= 0");
+    if (!(min_good_ratio > 0.0 && min_good_ratio <= 1.0)) fail("min_good_ratio must be in (0, 1]");
+    if (!(ambiguity_ratio > 0.0 && ambiguity_ratio <= 1.0)) fail("ambiguity_ratio must be in (0, 1]");
+    if (!(homography_ambiguity_ratio > 0.0 && homography_ambiguity_ratio <= 1.0))
+      fail("homography_ambiguity_ratio must be in (0, 1]");
+    if (!(min_rotation_deg >= 0.0) || !std::isfinite(min_rotation_deg)) fail("min_rotation_deg must be >= 0");
+  }
+};
+
+class TwoView {
+ public:
+  using Options = TwoViewOptions;
+
+  explicit TwoView(Options options = {}) : options_(options) { options_.validate(); }
+
+  const Options& options() const { return options_; }
+
+  TwoViewResult estimate(const Features& a, const Features& b, std::span<const Match> matches,
+                         const Camera& camera) {
+    check_input(a, b, matches);
+    TwoViewResult result;
+    result.relative.feature_count = static_cast<int>(std::min(a.size(), b.size()));
+    const int n = static_cast<int>(matches.size());
+    if (n < options_.min_matches) return fail(result, TwoViewFailure::too_few_matches);
+    focal_x_ = camera.fx();
+    focal_y_ = camera.fy();
+    load(a, b, matches);
+
+    race(result);
+    // F is degenerate for a plane or a pure rotation (any epipole fits), yet it then scores
+    // about as well as H: choose H too when it explains nearly all of F's inliers (the idea of
+    // DEGENSAC, Chum et al. 2005).
+    const bool use_h = h_found_ && (result.homography_ratio > options_.homography_ratio ||
+                                    result.homography_inliers >=
+                                        options_.homography_inlier_share * result.fundamental_inliers);
+    RelativePose& rel = result.relative;
+    rel.model = use_h ? TwoViewModel::homography : TwoViewModel::fundamental;
+    if (use_h ? !h_found_ : !f_found_) return fail(result, TwoViewFailure::degenerate);
+    const std::vector<char>& inlier_flags = use_h ? h_inliers_ : f_inliers_;
+    rel.inliers.clear();
+    for (int i = 0; i < n; ++i)
+      if (inlier_flags[static_cast<std::size_t>(i)]) rel.inliers.push_back(i);
+    rel.inlier_count = static_cast<int>(rel.inliers.size());
+    if (rel.inlier_count < options_.min_inliers) return fail(result, TwoViewFailure::too_few_matches);
+
+    // Candidate poses from the chosen model.
+    candidates_.clear();
+    const Matrix3 k = camera.K();
+    if (use_h) {
+      cv::Mat h_cv, k_cv;
+      cv::eigen2cv(h_, h_cv);
+      cv::eigen2cv(k, k_cv);
+      std::vector<cv::Mat> rotations, translations, normals;
+      cv::decomposeHomographyMat(h_cv, k_cv, rotations, translations, normals);
+      for (std::size_t c = 0; c < rotations.size(); ++c) {
+        Matrix3 r;
+        Vector3 t;
+        cv::cv2eigen(rotations[c], r);
+        cv::cv2eigen(translations[c], t);
+        if (t.norm() > 1e-9) candidates_.push_back({r, t.normalized()});
+      }
+    } else {
+      Matrix3 e = k.transpose() * f_ * k;
+      Eigen::JacobiSVD<Matrix3> svd(e, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Matrix3 u = svd.matrixU(), v = svd.matrixV();
+      if (u.determinant() < 0) u = -u;
+      if (v.determinant() < 0) v = -v;
+      Matrix3 w;
+      w << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+      const Matrix3 r1 = u * w * v.transpose(), r2 = u * w.transpose() * v.transpose();
+      const Vector3 t = u.col(2);
+      candidates_ = {{r1, t}, {r1, -t}, {r2, t}, {r2, -t}};
+    }
+
+    // Score every candidate by the matches it explains (all of them, not only the model's
+    // inliers: off-plane points settle which of a homography's decompositions is right).
+    all_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) all_[static_cast<std::size_t>(i)] = i;
+    int best = -1, best_good = -1, second_good = 0;
+    for (std::size_t c = 0; c < candidates_.size(); ++c) {
+      const int good = check_pose(candidates_[c].r, candidates_[c].t, all_, nullptr);
+      if (good > best_good) {
+        second_good = std::max(second_good, best_good);
+        best_good = good;
+        best = static_cast<int>(c);
+      } else {
+        second_good = std::max(second_good, good);
+      }
+    }
+
+    double parallax = 0.0;
+    Matrix3 r = Matrix3::Identity();
+    Vector3 t = Vector3::Zero();
+    if (best >= 0) {
+      r = candidates_[static_cast<std::size_t>(best)].r;
+      t = candidates_[static_cast<std::size_t>(best)].t;
+      check_pose(r, t, all_, &parallax, &rel);
+    }
+    rel.median_parallax_deg = parallax;
+    if (best < 0 || parallax < options_.min_parallax_deg) {
+      if (use_h && options_.allow_rotation_only) return rotation_only(result, camera);
+      return fail(result, TwoViewFailure::no_parallax);
+    }
+    if (best_good < options_.min_good_ratio * rel.inlier_count)
+      return fail(result, TwoViewFailure::degenerate);
+    const double ambiguity =
+        use_h ? options_.homography_ambiguity_ratio : options_.ambiguity_ratio;
+    if (second_good > ambiguity * best_good) return fail(result, TwoViewFailure::ambiguous);
+
+    // Only F's pose is polished: for a homography the epipolar constraint of (mostly planar)
+    // points is weaker than the refitted H itself, and polishing on it loses accuracy.
+    if (options_.refine && !use_h) {
+      // Polish on the matches the chosen pose explains.
+      good_.assign(rel.point_match.begin(), rel.point_match.end());
+      Matrix3 r_refined = r;
+      Vector3 t_refined = t;
+      polish(r_refined, t_refined, good_);
+      if (check_pose(r_refined, t_refined, all_, nullptr) >= best_good * 0.98) {
+        r = r_refined;
+        t = t_refined;
+      }
+    }
+    check_pose(r, t, all_, &parallax, &rel);
+    rel.pose = SE3(r, t);
+    rel.median_parallax_deg = parallax;
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+ private:
+  struct Candidate {
+    Matrix3 r;
+    Vector3 t;
+  };
+
+  static TwoViewResult& fail(TwoViewResult& result, TwoViewFailure reason) {
+    result.ok = false;
+    result.reason = reason;
+    return result;
+  }
+
+  static void check_input(const Features& a, const Features& b, std::span<const Match> matches) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.undistorted.size() != f.size() || f.normalized.size() != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("TwoView::estimate: features ") + name +
+                        " lack undistorted/normalized coordinates (one per keypoint)");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    for (std::size_t m = 0; m < matches.size(); ++m) {
+      const Match& match = matches[m];
+      if (match.query < 0 || static_cast<std::size_t>(match.query) >= a.size() || match.train < 0 ||
+          static_cast<std::size_t>(match.train) >= b.size())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " (" +
+                        std::to_string(match.query) + " -> " + std::to_string(match.train) +
+                        ") is out of range for " + std::to_string(a.size()) + " and " +
+                        std::to_string(b.size()) + " features");
+      const Vector2& pa = a.undistorted[static_cast<std::size_t>(match.query)];
+      const Vector2& pb = b.undistorted[static_cast<std::size_t>(match.train)];
+      if (!pa.allFinite() || !pb.allFinite())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " has a non-finite coordinate");
+    }
+  }
+
+  // Hartley normalization: centroid to the origin, mean distance √2.
+  static Matrix3 normalizer(const std::vector<Vector2>& points) {
+    Vector2 mean = Vector2::Zero();
+    for (const Vector2& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    double spread = 0.0;
+    for (const Vector2& p : points) spread += (p - mean).norm();
+    spread /= static_cast<double>(points.size());
+    const double s = spread > 1e-12 ? std::sqrt(2.0) / spread : 1.0;
+    Matrix3 t;
+    t << s, 0, -s * mean.x(), 0, s, -s * mean.y(), 0, 0, 1;
+    return t;
+  }
+
+  void load(const Features& a, const Features& b, std::span<const Match> matches) {
+    const std::size_t n = matches.size();
+    pa_.resize(n);
+    pb_.resize(n);
+    ra_.resize(n);
+    rb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      pa_[i] = a.undistorted[static_cast<std::size_t>(matches[i].query)];
+      pb_[i] = b.undistorted[static_cast<std::size_t>(matches[i].train)];
+      ra_[i] = a.normalized[static_cast<std::size_t>(matches[i].query)];
+      rb_[i] = b.normalized[static_cast<std::size_t>(matches[i].train)];
+    }
+    ta_ = normalizer(pa_);
+    tb_ = normalizer(pb_);
+    qa_.resize(n);
+    qb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      qa_[i] = (ta_ * pa_[i].homogeneous()).hnormalized();
+      qb_[i] = (tb_ * pb_[i].homogeneous()).hnormalized();
+    }
+  }
+
+  using Matrix9 = Eigen::Matrix<double, 9, 9>;
+  using Vector9 = Eigen::Matrix<double, 9, 1>;
+
+  static Vector9 null_vector(const Matrix9& ata) {
+    Eigen::SelfAdjointEigenSolver<Matrix9> eig(ata);
+    return eig.eigenvectors().col(0);
+  }
+
+  // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
+  template <class Indices>
+  bool fit_f(const Indices& idx, Matrix3& f) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 row;
+      row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 fn;
+    fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3 s = svd.singularValues();
+    s(2) = 0.0;
+    fn = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+    f = ta_.transpose() * fn * tb_;
+    return f.allFinite() && f.norm() > 0.0;
+  }
+
+  // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
+  template <class Indices>
+  bool fit_h(const Indices& idx, Matrix3& h) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 r1, r2;
+      r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
+      r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 hn;
+    hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    h = ta_.inverse() * hn * tb_;
+    if (!h.allFinite() || std::abs(h.determinant()) < 1e-12 * std::pow(h.norm(), 3)) return false;
+    h /= h.norm();
+    return true;
+  }
+
+  // ORB-SLAM-style scores: Σ (χ²_score − χ²) over matches within χ²_inlier in both images.
+  double score_f(const Matrix3& f, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 a = pa_[i].homogeneous(), b = pb_[i].homogeneous();
+      const Vector3 la = f * b, lb = f.transpose() * a;
+      const double e = a.dot(la);
+      const double chi_a = e * e / (la.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const double chi_b = e * e / (lb.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const bool in = chi_a < kChiLine && chi_b < kChiLine;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  double score_h(const Matrix3& h, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    const Matrix3 h_inv = h.inverse();
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 ta = h * pb_[i].homogeneous(), tb = h_inv * pa_[i].homogeneous();
+      const double chi_a = (ta.hnormalized() - pa_[i]).squaredNorm() * inv_var;
+      const double chi_b = (tb.hnormalized() - pb_[i]).squaredNorm() * inv_var;
+      const bool in = ta.z() != 0.0 && tb.z() != 0.0 && chi_a < kChiScore && chi_b < kChiScore;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  static int iterations_needed(int inliers, int n, int sample, double confidence, int cap) {
+    const double w = static_cast<double>(inliers) / n;
+    const double all_inlier = std::pow(w, sample);
+    if (all_inlier >= 1.0 - 1e-12) return 1;
+    if (all_inlier <= 1e-12) return cap;
+    const double k = std::log(1.0 - confidence) / std::log(1.0 - all_inlier);
+    return static_cast<int>(std::min<double>(cap, std::ceil(k)));
+  }
+
+  // RANSAC for F and H side by side on the same seeded samples.
+  void race(TwoViewResult& result) {
+    const int n = static_cast<int>(pa_.size());
+    std::mt19937_64 rng(options_.seed);
+    pool_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) pool_[static_cast<std::size_t>(i)] = i;
+    f_found_ = h_found_ = false;
+    double best_sf = 0.0, best_sh = 0.0;
+    int f_count = 0, h_count = 0;
+    int f_needed = options_.max_iterations, h_needed = options_.max_iterations;
+    for (int it = 0; it < options_.max_iterations && (it < f_needed || it < h_needed); ++it) {
+      for (int k = 0; k < 8; ++k) {
+        const int j = k + static_cast<int>(rng() % static_cast<std::uint64_t>(n - k));
+        std::swap(pool_[static_cast<std::size_t>(k)], pool_[static_cast<std::size_t>(j)]);
+      }
+      const std::span<const int> sample(pool_.data(), 8);
+      Matrix3 model;
+      if (it < f_needed && fit_f(sample, model)) {
+        const double s = score_f(model, scratch_);
+        if (s > best_sf) {
+          best_sf = s;
+          f_ = model;
+          f_found_ = true;
+          f_inliers_.swap(scratch_);
+          sf_ = best_sf;
+          refit_f();  // local optimization (Chum et al. 2003): minimal samples are noisy
+          best_sf = sf_;
+          f_count = static_cast<int>(std::count(f_inliers_.begin(), f_inliers_.end(), 1));
+          f_needed = iterations_needed(f_count, n, 8, options_.confidence, options_.max_iterations);
+        }
+      }
+      if (it < h_needed && fit_h(sample.first(4), model)) {
+        const double s = score_h(model, scratch_);
+        if (s > best_sh) {
+          best_sh = s;
+          h_ = model;
+          h_found_ = true;
+          h_inliers_.swap(scratch_);
+          sh_ = best_sh;
+          refit_h();
+          best_sh = sh_;
+          h_count = static_cast<int>(std::count(h_inliers_.begin(), h_inliers_.end(), 1));
+          h_needed = iterations_needed(h_count, n, 4, options_.confidence, options_.max_iterations);
+        }
+      }
+    }
+    sf_ = best_sf;
+    sh_ = best_sh;
+    result.fundamental_inliers = f_count;
+    result.homography_inliers = h_count;
+    result.homography_ratio = best_sf + best_sh > 0.0 ? best_sh / (best_sf + best_sh) : 0.0;
+  }
+
+  // Least squares on the inliers, repeated while the score grows.
+  void refit_f() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < f_inliers_.size(); ++i)
+        if (f_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 8 || !fit_f(indices_, model)) return;
+      const double s = score_f(model, scratch_);
+      if (s <= sf_) return;
+      sf_ = s;
+      f_ = model;
+      f_inliers_.swap(scratch_);
+    }
+  }
+
+  void refit_h() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < h_inliers_.size(); ++i)
+        if (h_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 4 || !fit_h(indices_, model)) return;
+      const double s = score_h(model, scratch_);
+      if (s <= sh_) return;
+      sh_ = s;
+      h_ = model;
+      h_inliers_.swap(scratch_);
+    }
+  }
+
+  // Linear triangulation in frame a from normalized coordinates; p_a = R·p_b + t.
+  static Vector3 triangulate(const Vector2& xa, const Vector2& xb, const Matrix3& r_ba,
+                             const Vector3& t_ba) {
+    // Rows of the DLT system for [I | 0] (view a) and [R_ba | t_ba] (view b).
+    Eigen::Matrix<double, 4, 3> m;
+    Eigen::Matrix<double, 4, 1> rhs;
+    m.row(0) << -1.0, 0.0, xa.x();
+    m.row(1) << 0.0, -1.0, xa.y();
+    rhs(0) = 0.0;
+    rhs(1) = 0.0;
+    m.row(2) = xb.x() * r_ba.row(2) - r_ba.row(0);
+    m.row(3) = xb.y() * r_ba.row(2) - r_ba.row(1);
+    rhs(2) = -(xb.x() * t_ba.z() - t_ba.x());
+    rhs(3) = -(xb.y() * t_ba.z() - t_ba.y());
+    const Matrix3 normal = m.transpose() * m;
+    return normal.ldlt().solve(m.transpose() * rhs);
+  }
+
+  // Good points of (R, t) among `inliers` (as ORB-SLAM's CheckRT): finite, in front of both
+  // views, reprojection error within 2σ in both. Optionally the
+  // median parallax (degrees) and, into `out`, the points.
+  int check_pose(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers,
+                 double* median_parallax, RelativePose* out = nullptr) {
+    const Matrix3 r_ba = r.transpose();
+    const Vector3 t_ba = -(r_ba * t);
+    const double th2 = 4.0 * options_.sigma_px * options_.sigma_px;
+    const double fx2 = focal_x_ * focal_x_, fy2 = focal_y_ * focal_y_;
+    parallax_cos_.clear();
+    if (out != nullptr) {
+      out->points.clear();
+      out->point_match.clear();
+    }
+    int good = 0;
+    for (int i : inliers) {
+      const Vector2& xa = ra_[static_cast<std::size_t>(i)];
+      const Vector2& xb = rb_[static_cast<std::size_t>(i)];
+      const Vector3 pa = triangulate(xa, xb, r_ba, t_ba);
+      if (!pa.allFinite()) continue;
+      const Vector3 pb = r_ba * pa + t_ba;
+      const Vector3 ray_b = pa - t;
+      const double cos_parallax = pa.dot(ray_b) / (pa.norm() * ray_b.norm() + 1e-300);
+      if (pa.z() <= 0.0 || pb.z() <= 0.0) continue;
+      const Vector2 ea = pa.hnormalized() - xa, eb = pb.hnormalized() - xb;
+      if (fx2 * ea.x() * ea.x() + fy2 * ea.y() * ea.y() > th2) continue;
+      if (fx2 * eb.x() * eb.x() + fy2 * eb.y() * eb.y() > th2) continue;
+      ++good;
+      parallax_cos_.push_back(cos_parallax);
+      if (out != nullptr) {
+        out->points.push_back(pa);
+        out->point_match.push_back(i);
+      }
+    }
+    if (median_parallax != nullptr) {
+      *median_parallax = 0.0;
+      if (!parallax_cos_.empty()) {
+        const auto mid = parallax_cos_.begin() + static_cast<std::ptrdiff_t>(parallax_cos_.size() / 2);
+        std::nth_element(parallax_cos_.begin(), mid, parallax_cos_.end());
+        *median_parallax = std::acos(std::clamp(*mid, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+      }
+    }
+    return good;
+  }
+
+  // Sampson error of x_aᵀ·E·x_b in normalized coordinates.
+  double sampson(const Matrix3& e, int i) const {
+    const Vector3 a = ra_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 b = rb_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 eb = e * b, ea = e.transpose() * a;
+    const double num = a.dot(eb);
+    const double den = eb.head<2>().squaredNorm() + ea.head<2>().squaredNorm();
+    return num / std::sqrt(den + 1e-300);
+  }
+
+  // Levenberg–Marquardt on (R·Exp(δω), t on the unit sphere) minimizing Σ Sampson².
+  void polish(Matrix3& r, Vector3& t, const std::vector<int>& inliers) {
+    using Vector5 = Eigen::Matrix<double, 5, 1>;
+    using Matrix5 = Eigen::Matrix<double, 5, 5>;
+    auto basis = [](const Vector3& dir, Vector3& b1, Vector3& b2) {
+      b1 = (std::abs(dir.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(dir).normalized();
+      b2 = dir.cross(b1);
+    };
+    auto apply = [&](const Vector5& d, Matrix3& r_out, Vector3& t_out, const Vector3& b1,
+                     const Vector3& b2) {
+      r_out = r * SO3::exp(d.head<3>()).matrix();
+      t_out = (t + d(3) * b1 + d(4) * b2).normalized();
+    };
+    auto cost_of = [&](const Matrix3& rr, const Vector3& tt) {
+      const Matrix3 e = SO3::hat(tt) * rr;
+      double c = 0.0;
+      for (int i : inliers) c += std::pow(sampson(e, i), 2);
+      return c;
+    };
+    double lambda = 1e-4;
+    double cost = cost_of(r, t);
+    constexpr double h = 1e-7;
+    for (int iteration = 0; iteration < 8; ++iteration) {
+      Vector3 b1, b2;
+      basis(t, b1, b2);
+      Matrix5 jtj = Matrix5::Zero();
+      Vector5 jtr = Vector5::Zero();
+      std::array<Matrix3, 5> e_plus, e_minus;
+      for (int k = 0; k < 5; ++k) {
+        Vector5 d = Vector5::Zero();
+        Matrix3 rr;
+        Vector3 tt;
+        d(k) = h;
+        apply(d, rr, tt, b1, b2);
+        e_plus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+        d(k) = -h;
+        apply(d, rr, tt, b1, b2);
+        e_minus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+      }
+      const Matrix3 e0 = SO3::hat(t) * r;
+      for (int i : inliers) {
+        Vector5 j;
+        for (int k = 0; k < 5; ++k)
+          j(k) = (sampson(e_plus[static_cast<std::size_t>(k)], i) -
+                  sampson(e_minus[static_cast<std::size_t>(k)], i)) / (2.0 * h);
+        const double res = sampson(e0, i);
+        jtj.selfadjointView<Eigen::Lower>().rankUpdate(j);
+        jtr += j * res;
+      }
+      jtj = jtj.selfadjointView<Eigen::Lower>();
+      bool improved = false;
+      for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
+        Matrix5 damped = jtj;
+        damped.diagonal() *= 1.0 + lambda;
+        const Vector5 step = -damped.ldlt().solve(jtr);
+        if (!step.allFinite()) return;
+        Matrix3 rr;
+        Vector3 tt;
+        apply(step, rr, tt, b1, b2);
+        const double c = cost_of(rr, tt);
+        if (c < cost) {
+          const bool converged = cost - c < 1e-10 * cost;
+          r = SO3::from_matrix(rr).matrix();
+          t = tt;
+          cost = c;
+          lambda = std::max(1e-8, lambda * 0.1);
+          improved = true;
+          if (converged) return;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (!improved) return;
+    }
+  }
+
+  // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
+  TwoViewResult& rotation_only(TwoViewResult& result, const Camera& camera) {
+    const Matrix3 k = camera.K();
+    Matrix3 hn = k.inverse() * h_ * k;
+    if (hn.determinant() < 0) hn = -hn;
+    Eigen::JacobiSVD<Matrix3> svd(hn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    hn /= svd.singularValues()(1);
+    const SO3 rotation = SO3::from_matrix(hn);
+    const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
+    if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
+    RelativePose& rel = result.relative;
+    rel.pose = SE3(rotation, Vector3::Zero());
+    rel.rotation_only = true;
+    rel.median_parallax_deg = 0.0;
+    rel.points.clear();
+    rel.point_match.clear();
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+  static constexpr double kChiLine = 3.841;   // χ²(1 dof) at 95%: point to epipolar line
+  static constexpr double kChiScore = 5.991;  // χ²(2 dof) at 95%: point to point
+
+  Options options_;
+  double focal_x_ = 1.0, focal_y_ = 1.0;
+  // Scratch, reused across calls.
+  std::vector<Vector2> pa_, pb_, qa_, qb_, ra_, rb_;
+  Matrix3 ta_ = Matrix3::Identity(), tb_ = Matrix3::Identity();
+  std::vector<int> pool_, indices_, all_, good_;
+  std::vector<char> f_inliers_, h_inliers_, scratch_;
+  std::vector<double> parallax_cos_;
+  std::vector<Candidate> candidates_;
+  Matrix3 f_ = Matrix3::Zero(), h_ = Matrix3::Identity();
+  bool f_found_ = false, h_found_ = false;
+  double sf_ = 0.0, sh_ = 0.0;
+};
+
+}  // namespace subslam
+

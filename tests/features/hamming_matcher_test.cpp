@@ -1,0 +1,161 @@
+#include <doctest/doctest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "features/test_images.hpp"
+#include "subslam/features/grid_orb_detector.hpp"
+#include "subslam/features/hamming_matcher.hpp"
+
+using namespace subslam;
+
+namespace {
+
+struct WarpedPair {
+  Features a, b;
+  cv::Matx33d H;  // maps pixels of a to pixels of b
+};
+
+WarpedPair warped_pair(unsigned seed) {
+  const cv::Mat image = test::textured_image(640, 480, seed);
+  const cv::Matx33d H(0.98, 0.06, 12.0, -0.05, 1.01, -8.0, 0.00002, 0.00001, 1.0);
+  cv::Mat warped;
+  cv::warpPerspective(image, warped, H, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const Camera camera(500.0, 500.0, 320.0, 240.0, 640, 480);
+  GridOrbDetector detector;
+  WarpedPair pair;
+  pair.H = H;
+  detector.detect(image, camera, pair.a);
+  detector.detect(warped, camera, pair.b);
+  return pair;
+}
+
+double correct_share(const WarpedPair& pair, const std::vector<Match>& matches) {
+  int correct = 0;
+  for (const Match& m : matches) {
+    const cv::Point2f pa = pair.a.keypoints[static_cast<std::size_t>(m.query)].pt;
+    const cv::Point2f pb = pair.b.keypoints[static_cast<std::size_t>(m.train)].pt;
+    const cv::Vec3d h = pair.H * cv::Vec3d(pa.x, pa.y, 1.0);
+    correct += std::hypot(h[0] / h[2] - pb.x, h[1] / h[2] - pb.y) < 3.0;
+  }
+  return matches.empty() ? 0.0 : double(correct) / double(matches.size());
+}
+
+}  // namespace
+
+TEST_CASE("HammingMatcher matches a warped image correctly") {
+  const WarpedPair pair = warped_pair(21);
+  HammingMatcher matcher;
+  std::vector<Match> matches;
+  matcher.match(pair.a, pair.b, matches);
+  const double share = correct_share(pair, matches);
+  MESSAGE(matches.size() << " matches, " << share * 100 << "% correct");
+  CHECK(matches.size() > 150);
+  CHECK(share > 0.95);
+  for (const Match& m : matches) {
+    CHECK(m.distance >= 0);
+    CHECK(m.distance <= matcher.options().max_distance);
+  }
+}
+
+TEST_CASE("HammingMatcher with no filters equals cv::BFMatcher with cross-check") {
+  const WarpedPair pair = warped_pair(22);
+  HammingMatcher::Options options;
+  options.ratio = 1.0;
+  options.max_distance = 256;
+  options.min_threshold = 256;
+  HammingMatcher matcher(options);
+  std::vector<Match> ours;
+  matcher.match(pair.a, pair.b, ours);
+  std::vector<cv::DMatch> theirs;
+  cv::BFMatcher(cv::NORM_HAMMING, true).match(pair.a.descriptors, pair.b.descriptors, theirs);
+  // Ties may be broken differently; compare distances, which are tie-free.
+  REQUIRE(std::abs(static_cast<int>(ours.size()) - static_cast<int>(theirs.size())) < 10);
+  std::vector<int> ours_by_query(pair.a.size(), -1), theirs_by_query(pair.a.size(), -1);
+  for (const Match& m : ours) ours_by_query[static_cast<std::size_t>(m.query)] = m.distance;
+  for (const cv::DMatch& m : theirs)
+    theirs_by_query[static_cast<std::size_t>(m.queryIdx)] = static_cast<int>(m.distance);
+  int agree = 0, both = 0;
+  for (std::size_t i = 0; i < pair.a.size(); ++i) {
+    if (ours_by_query[i] < 0 || theirs_by_query[i] < 0) continue;
+    ++both;
+    agree += ours_by_query[i] == theirs_by_query[i];
+  }
+  CHECK(both > 0);
+  CHECK(agree == both);
+}
+
+TEST_CASE("HammingMatcher keeps the paper's p·m_d band") {
+  const WarpedPair pair = warped_pair(23);
+  HammingMatcher::Options options;
+  options.p = 1.5;
+  options.min_threshold = 0;
+  HammingMatcher matcher(options);
+  std::vector<Match> matches;
+  matcher.match(pair.a, pair.b, matches);
+  REQUIRE(!matches.empty());
+  int min_distance = 256, max_distance = 0;
+  for (const Match& m : matches) {
+    min_distance = std::min(min_distance, m.distance);
+    max_distance = std::max(max_distance, m.distance);
+  }
+  CHECK(max_distance <= 1.5 * min_distance);
+}
+
+TEST_CASE("HammingMatcher guided mode compares only features of the same node") {
+  const WarpedPair pair = warped_pair(24);
+  HammingMatcher matcher;
+  std::vector<Match> dense, guided;
+  matcher.match(pair.a, pair.b, dense);
+
+  // One node for everything: same as dense.
+  std::vector<std::uint32_t> nodes_a(pair.a.size(), 7), nodes_b(pair.b.size(), 7);
+  matcher.match(pair.a, pair.b, nodes_a, nodes_b, guided);
+  CHECK(guided == dense);
+
+  // Nodes from the true correspondence's half of the image: matches never cross halves.
+  for (std::size_t i = 0; i < pair.a.size(); ++i) nodes_a[i] = pair.a.keypoints[i].pt.x < 320 ? 1 : 2;
+  for (std::size_t j = 0; j < pair.b.size(); ++j) nodes_b[j] = (j % 3 == 0) ? 3 : (pair.b.keypoints[j].pt.x < 330 ? 1 : 2);
+  matcher.match(pair.a, pair.b, nodes_a, nodes_b, guided);
+  CHECK(!guided.empty());
+  for (const Match& m : guided)
+    CHECK(nodes_a[static_cast<std::size_t>(m.query)] == nodes_b[static_cast<std::size_t>(m.train)]);
+  CHECK(correct_share(pair, guided) > 0.9);  // a third of b is out of reach: more false ones
+
+  CHECK_THROWS_WITH_AS(matcher.match(pair.a, pair.b, std::span(nodes_a).first(3), nodes_b, guided),
+                       doctest::Contains("node ids"), Error);
+}
+
+TEST_CASE("HammingMatcher handles empty features and rejects mismatched descriptors") {
+  const WarpedPair pair = warped_pair(25);
+  HammingMatcher matcher;
+  std::vector<Match> matches{{1, 2, 3}};
+  Features empty;
+  matcher.match(empty, pair.b, matches);
+  CHECK(matches.empty());
+  matcher.match(pair.a, empty, matches);
+  CHECK(matches.empty());
+
+  Features floats = pair.a;
+  floats.descriptors.convertTo(floats.descriptors, CV_32F);
+  CHECK_THROWS_WITH_AS(matcher.match(floats, pair.b, matches), doctest::Contains("CV_32FC1"), Error);
+
+  Features narrow = pair.a;
+  narrow.descriptors = pair.a.descriptors.colRange(0, 16).clone();
+  CHECK_THROWS_WITH_AS(matcher.match(narrow, pair.b, matches), doctest::Contains("widths differ"), Error);
+
+  Features short_rows = pair.a;
+  short_rows.descriptors = pair.a.descriptors.rowRange(0, 10).clone();
+  CHECK_THROWS_WITH_AS(matcher.match(short_rows, pair.b, matches), doctest::Contains("descriptor rows"), Error);
+
+  HammingMatcher::Options bad;
+  bad.ratio = 0.0;
+  CHECK_THROWS_AS(HammingMatcher{bad}, Error);
+  bad = {};
+  bad.p = 0.5;
+  CHECK_THROWS_WITH_AS(HammingMatcher{bad}, doctest::Contains("p must"), Error);
+}
