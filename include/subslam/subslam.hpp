@@ -5,6 +5,7 @@
 #include "subslam/core.hpp"
 #include "subslam/graph.hpp"
 #include "subslam/solver.hpp"
+#include "subslam/features.hpp"
+#include "subslam/place.hpp"
 #include "subslam/io.hpp"
 #include "subslam/eval.hpp"
-#include "subslam/place.hpp"

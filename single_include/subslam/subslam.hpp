@@ -2306,6 +2306,2811 @@ static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
 // ---- end subslam/solver/gauss_newton_solver.hpp ----
 // ---- end subslam/solver.hpp ----
 
+// ---- begin subslam/features.hpp ----
+// features/: the visual front-end — detector, matcher and two-view geometry policies.
+
+
+// ---- begin subslam/features/descriptor_matcher.hpp ----
+// The DescriptorMatcher policy: correspondences between the features of two images.
+//
+//     struct MyMatcher {
+//       // Replaces `out` with matches a → b (Match::query indexes a, Match::train indexes b),
+//       // each query at most once. Throws subslam::Error(invalid_argument) for descriptors of
+//       // a type or width it cannot compare, or a descriptor count that differs from the
+//       // keypoint count.
+//       void match(const subslam::Features& a, const subslam::Features& b,
+//                  std::vector<subslam::Match>& out);
+//     };
+//
+// A matcher may keep scratch buffers: one object per thread. The default is HammingMatcher.
+
+#include <concepts>
+#include <vector>
+
+
+// ---- begin subslam/features/features.hpp ----
+// The features of one image, as every front-end policy hands them on: keypoints in the image,
+// one descriptor row per keypoint, and the keypoints' undistorted coordinates.
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+
+namespace subslam {
+
+struct Features {
+  /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
+  /// orientation in degrees, `response` the detector score.
+  std::vector<cv::KeyPoint> keypoints;
+  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
+  cv::Mat descriptors;
+  /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
+  std::vector<Vector2> undistorted;
+  /// Undistorted normalized coordinates (z = 1 plane of the camera), one per keypoint.
+  std::vector<Vector2> normalized;
+  int image_width = 0;
+  int image_height = 0;
+
+  std::size_t size() const { return keypoints.size(); }
+  bool empty() const { return keypoints.empty(); }
+  void clear() {
+    keypoints.clear();
+    descriptors.release();
+    undistorted.clear();
+    normalized.clear();
+    image_width = image_height = 0;
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/features/features.hpp ----
+
+// ---- begin subslam/features/match.hpp ----
+// One correspondence between two Features: `query` indexes the first (a), `train` the second
+// (b), `distance` is the descriptor distance (Hamming bits for binary descriptors).
+
+namespace subslam {
+
+struct Match {
+  int query = -1;
+  int train = -1;
+  int distance = 0;
+
+  friend bool operator==(const Match&, const Match&) = default;
+};
+
+}  // namespace subslam
+// ---- end subslam/features/match.hpp ----
+
+namespace subslam {
+
+template <class M>
+concept DescriptorMatcher =
+    requires(M& m, const Features& a, const Features& b, std::vector<Match>& out) {
+      { m.match(a, b, out) };
+    };
+
+}  // namespace subslam
+// ---- end subslam/features/descriptor_matcher.hpp ----
+
+// ---- begin subslam/features/feature_detector.hpp ----
+// The FeatureDetector policy: turns one gray image into Features.
+//
+//     struct MyDetector {
+//       // Fills out.keypoints, out.descriptors (one row per keypoint), out.undistorted,
+//       // out.normalized (through `camera`), out.image_width/height. Reuses out's buffers.
+//       // Throws subslam::Error(invalid_argument) for an empty image, a type other than
+//       // CV_8UC1, or an image whose size differs from the camera's.
+//       void detect(const cv::Mat& gray, const subslam::Camera& camera, subslam::Features& out);
+//     };
+//
+// A detector may keep scratch buffers: one object per thread. The default is GridOrbDetector.
+
+#include <concepts>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+template <class D>
+concept FeatureDetector = requires(D& d, const cv::Mat& gray, const Camera& camera, Features& out) {
+  { d.detect(gray, camera, out) };
+};
+
+/// The input checks every detector owes its caller; `who` names the detector in the message.
+inline void check_detector_input(const cv::Mat& gray, const Camera& camera, const char* who) {
+  if (gray.empty())
+    throw Error(ErrorKind::invalid_argument, std::string(who) + ": the image is empty");
+  if (gray.type() != CV_8UC1)
+    throw Error(ErrorKind::invalid_argument,
+                std::string(who) + ": expects an 8-bit single-channel (CV_8UC1) image, got " +
+                    cv::typeToString(gray.type()) + " (convert color or 16-bit images first)");
+  if (gray.cols != camera.width() || gray.rows != camera.height())
+    throw Error(ErrorKind::invalid_argument,
+                std::string(who) + ": image is " + std::to_string(gray.cols) + "x" +
+                    std::to_string(gray.rows) + " but the camera is " +
+                    std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+}
+
+}  // namespace subslam
+// ---- end subslam/features/feature_detector.hpp ----
+
+// ---- begin subslam/features/grid_orb_detector.hpp ----
+// GridOrbDetector: FAST corners spread evenly over the image by a grid on every pyramid level,
+// oriented by intensity centroid, described with OpenCV's ORB (the default FeatureDetector).
+//
+// The paper (section III, "Tracking") places a grid on the image for an even feature
+// distribution, as ORB-SLAM does (Mur-Artal et al., T-RO 2015, section III-A): each level gets a
+// share of the N features proportional to its area, each cell of a level a share of that; a
+// cell where FAST at `fast_threshold` finds fewer than its share is searched again at
+// `min_fast_threshold`; cells are then filled round by round, best response first, so that
+// texture-rich cells cannot starve the others.
+//
+// Descriptors come from cv::ORB::compute on our keypoints, so they are bit for bit what cv::ORB
+// computes for the same keypoints (a vocabulary trained on cv::ORB descriptors applies as is).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+namespace subslam {
+
+/// Options of GridOrbDetector (outside the class so that `Options = {}` can default an
+/// argument inside it).
+struct GridOrbDetectorOptions {
+  int max_features = 500;     ///< N, as in the paper
+  int levels = 8;             ///< pyramid levels
+  double scale_factor = 1.2;  ///< scale between consecutive levels
+  int fast_threshold = 20;    ///< FAST threshold tried first in every cell
+  int min_fast_threshold = 7; ///< threshold for cells where the first finds too few
+  /// Smallest grid cell side, in pixels of each level; cells grow so that a level has about
+  /// as many cells as features to find.
+  int cell_size = 16;
+  /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
+  /// that the orientation patch (radius 15) fits.
+  int border = 19;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "GridOrbDetector::Options: " + what);
+    };
+    if (max_features < 1) fail("max_features must be at least 1");
+    if (levels < 1 || levels > 32) fail("levels must be in [1, 32]");
+    if (!(scale_factor > 1.0) || !std::isfinite(scale_factor) || scale_factor > 4.0)
+      fail("scale_factor must be in (1, 4]");
+    if (fast_threshold < 1 || fast_threshold > 254) fail("fast_threshold must be in [1, 254]");
+    if (min_fast_threshold < 1 || min_fast_threshold > fast_threshold)
+      fail("min_fast_threshold must be in [1, fast_threshold]");
+    if (cell_size < 8) fail("cell_size must be at least 8 pixels");
+    if (border < 16) fail("border must be at least 16 pixels (the orientation patch radius + 1)");
+  }
+};
+
+class GridOrbDetector {
+ public:
+  using Options = GridOrbDetectorOptions;
+
+  explicit GridOrbDetector(Options options = {}) : options_(options) {
+    options_.validate();
+    orb_ = make_orb();
+    // Half-widths of the circular orientation patch per row: the largest u with u² + v² ≤ r².
+    for (int v = 0; v <= kPatchRadius; ++v)
+      umax_[static_cast<std::size_t>(v)] =
+          static_cast<int>(std::floor(std::sqrt(double(kPatchRadius * kPatchRadius - v * v)) + 1e-9));
+  }
+
+  // Copies get their own cv::ORB (it is not shared between threads).
+  GridOrbDetector(const GridOrbDetector& other) : GridOrbDetector(other.options_) {}
+  GridOrbDetector& operator=(const GridOrbDetector& other) {
+    if (this != &other) *this = GridOrbDetector(other.options_);
+    return *this;
+  }
+  GridOrbDetector(GridOrbDetector&&) noexcept = default;
+  GridOrbDetector& operator=(GridOrbDetector&&) noexcept = default;
+  ~GridOrbDetector() = default;
+
+  const Options& options() const { return options_; }
+
+  void detect(const cv::Mat& gray, const Camera& camera, Features& out) {
+    check_detector_input(gray, camera, "GridOrbDetector::detect");
+    build_pyramid(gray);
+
+    // Per-level shares of N proportional to the level's area (a geometric series in 1/f²),
+    // the rest going to level 0.
+    const int levels = static_cast<int>(pyramid_.size());
+    const double area_ratio = 1.0 / (options_.scale_factor * options_.scale_factor);
+    double weight_sum = 0.0;
+    for (int l = 0; l < levels; ++l) weight_sum += std::pow(area_ratio, l);
+    std::vector<cv::KeyPoint>& keypoints = out.keypoints;
+    keypoints.clear();
+    int assigned = 0;
+    for (int l = levels - 1; l >= 0; --l) {
+      const int share = l == 0 ? options_.max_features - assigned
+                               : static_cast<int>(std::lround(options_.max_features *
+                                                              std::pow(area_ratio, l) / weight_sum));
+      const std::size_t before = keypoints.size();
+      if (share > 0) detect_level(l, share, keypoints);
+      assigned += static_cast<int>(keypoints.size() - before);
+    }
+    // cv::ORB groups provided keypoints by octave; keep them in that order so rows line up.
+    std::stable_sort(keypoints.begin(), keypoints.end(),
+                     [](const cv::KeyPoint& x, const cv::KeyPoint& y) { return x.octave < y.octave; });
+
+    if (keypoints.empty()) {
+      out.descriptors.create(0, 32, CV_8U);
+    } else {
+      orb_->compute(gray, keypoints, out.descriptors);
+    }
+    SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
+                   "cv::ORB::compute returned one descriptor row per keypoint");
+
+    out.image_width = gray.cols;
+    out.image_height = gray.rows;
+    out.undistorted.resize(keypoints.size());
+    out.normalized.resize(keypoints.size());
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      const Vector2 pixel(keypoints[i].pt.x, keypoints[i].pt.y);
+      out.normalized[i] = camera.pixel_to_normalized(pixel);
+      out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
+    }
+  }
+
+ private:
+  static constexpr int kPatchRadius = 15;  // ORB's patch is 31×31
+  static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
+
+  cv::Ptr<cv::ORB> make_orb() const {
+    // Only the pyramid parameters matter for compute(); the border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
+                           options_.levels, std::min(options_.border, 31), 0, 2,
+                           cv::ORB::HARRIS_SCORE, 2 * kPatchRadius + 1, options_.fast_threshold);
+  }
+
+  void build_pyramid(const cv::Mat& gray) {
+    pyramid_.resize(static_cast<std::size_t>(options_.levels));
+    pyramid_[0] = gray;
+    int used = 1;
+    for (int l = 1; l < options_.levels; ++l) {
+      const double scale = std::pow(options_.scale_factor, l);
+      const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
+      if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
+      cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
+                 size, 0, 0, cv::INTER_LINEAR);
+      ++used;
+    }
+    pyramid_.resize(static_cast<std::size_t>(used));
+  }
+
+  // Appends up to `share` keypoints of level `level` (in level-0 pixel coordinates) to `out`.
+  void detect_level(int level, int share, std::vector<cv::KeyPoint>& out) {
+    const cv::Mat& image = pyramid_[static_cast<std::size_t>(level)];
+    const int b = options_.border;
+    const int x0 = b, y0 = b, x1 = image.cols - b, y1 = image.rows - b;
+    if (x1 <= x0 || y1 <= y0) return;
+    // About one cell per feature of the share, never smaller than `cell_size`: the first
+    // round of the fill then already covers the whole level.
+    const double side = std::max<double>(options_.cell_size,
+                                         std::sqrt(double(x1 - x0) * (y1 - y0) / share));
+    const int nx = std::max(1, static_cast<int>(std::lround((x1 - x0) / side)));
+    const int ny = std::max(1, static_cast<int>(std::lround((y1 - y0) / side)));
+    const int cells = nx * ny;
+    const int per_cell = (share + cells - 1) / cells;
+    auto cell_x = [&](int k) { return x0 + k * (x1 - x0) / nx; };
+    auto cell_y = [&](int k) { return y0 + k * (y1 - y0) / ny; };
+    auto cell_of = [&](const cv::Point2f& p) {
+      const int cx = std::min(nx - 1, static_cast<int>((p.x - x0) * nx / (x1 - x0)));
+      const int cy = std::min(ny - 1, static_cast<int>((p.y - y0) * ny / (y1 - y0)));
+      return cy * nx + cx;
+    };
+
+    // Strong corners over the whole level in one call.
+    const cv::Rect inner(x0 - kFastRing, y0 - kFastRing, x1 - x0 + 2 * kFastRing,
+                         y1 - y0 + 2 * kFastRing);
+    cv::FAST(image(inner), fast_, options_.fast_threshold, true);
+    candidates_.clear();
+    cell_count_.assign(static_cast<std::size_t>(cells), 0);
+    for (cv::KeyPoint kp : fast_) {
+      kp.pt.x += static_cast<float>(inner.x);
+      kp.pt.y += static_cast<float>(inner.y);
+      if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+      kp.class_id = cell_of(kp.pt);
+      ++cell_count_[static_cast<std::size_t>(kp.class_id)];
+      candidates_.push_back(kp);
+    }
+    // Cells short of their share search again with the lower threshold; their strong corners
+    // are found again (FAST scores do not depend on the threshold) and replace the first ones.
+    if (options_.min_fast_threshold < options_.fast_threshold) {
+      const std::size_t strong = candidates_.size();
+      for (int c = 0; c < cells; ++c) {
+        if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
+        const int cx = c % nx, cy = c / nx;
+        const cv::Rect rect(cell_x(cx) - kFastRing, cell_y(cy) - kFastRing,
+                            cell_x(cx + 1) - cell_x(cx) + 2 * kFastRing,
+                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+        cv::FAST(image(rect), fast_, options_.min_fast_threshold, true);
+        cell_count_[static_cast<std::size_t>(c)] = -1;  // marks "replaced"
+        for (cv::KeyPoint kp : fast_) {
+          kp.pt.x += static_cast<float>(rect.x);
+          kp.pt.y += static_cast<float>(rect.y);
+          kp.class_id = c;
+          candidates_.push_back(kp);
+        }
+      }
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < candidates_.size(); ++i) {
+        const bool replaced = cell_count_[static_cast<std::size_t>(candidates_[i].class_id)] < 0;
+        if (i < strong && replaced) continue;
+        candidates_[kept++] = candidates_[i];
+      }
+      candidates_.resize(kept);
+    }
+
+    // Group by cell, best response first within a cell.
+    std::sort(candidates_.begin(), candidates_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+      return p.class_id != q.class_id ? p.class_id < q.class_id : p.response > q.response;
+    });
+    cell_begin_.assign(static_cast<std::size_t>(cells) + 1, 0);
+    for (const cv::KeyPoint& kp : candidates_) ++cell_begin_[static_cast<std::size_t>(kp.class_id) + 1];
+    for (int c = 0; c < cells; ++c)
+      cell_begin_[static_cast<std::size_t>(c) + 1] += cell_begin_[static_cast<std::size_t>(c)];
+
+    // Round-robin fill: the largest per-cell cap k whose total fits the share, then the
+    // (k+1)-th best of the fuller cells by response for what is left.
+    auto total_with_cap = [&](int k) {
+      int total = 0;
+      for (int c = 0; c < cells; ++c)
+        total += std::min(k, cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)]);
+      return total;
+    };
+    int lo = 0, hi = share;
+    while (lo < hi) {  // largest k with total_with_cap(k) <= share
+      const int mid = (lo + hi + 1) / 2;
+      if (total_with_cap(mid) <= share) lo = mid; else hi = mid - 1;
+    }
+    const int cap = lo;
+    selected_.clear();
+    extra_.clear();
+    for (int c = 0; c < cells; ++c) {
+      const int begin = cell_begin_[static_cast<std::size_t>(c)];
+      const int count = cell_begin_[static_cast<std::size_t>(c) + 1] - begin;
+      for (int i = 0; i < std::min(cap, count); ++i)
+        selected_.push_back(candidates_[static_cast<std::size_t>(begin + i)]);
+      if (count > cap) extra_.push_back(candidates_[static_cast<std::size_t>(begin + cap)]);
+    }
+    const std::size_t left = static_cast<std::size_t>(share) - selected_.size();
+    if (left > 0 && !extra_.empty()) {
+      const std::size_t take = std::min(left, extra_.size());
+      std::nth_element(extra_.begin(), extra_.begin() + static_cast<std::ptrdiff_t>(take - 1),
+                       extra_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
+                         return p.response > q.response;
+                       });
+      selected_.insert(selected_.end(), extra_.begin(),
+                       extra_.begin() + static_cast<std::ptrdiff_t>(take));
+    }
+
+    const float scale = static_cast<float>(std::pow(options_.scale_factor, level));
+    for (cv::KeyPoint kp : selected_) {
+      kp.angle = orientation(image, cvRound(kp.pt.x), cvRound(kp.pt.y));
+      kp.pt *= scale;
+      kp.octave = level;
+      kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
+      kp.class_id = -1;
+      out.push_back(kp);
+    }
+  }
+
+  // Direction (degrees) from the patch centre to its intensity centroid (Rosin 1999, as ORB).
+  float orientation(const cv::Mat& image, int x, int y) const {
+    const std::uint8_t* centre = image.ptr<std::uint8_t>(y) + x;
+    const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(image.step1());
+    long m10 = 0, m01 = 0;
+    for (int u = -kPatchRadius; u <= kPatchRadius; ++u) m10 += u * centre[u];
+    for (int v = 1; v <= kPatchRadius; ++v) {
+      const int half = umax_[static_cast<std::size_t>(v)];
+      long row_difference = 0;
+      for (int u = -half; u <= half; ++u) {
+        const int below = centre[u + v * step], above = centre[u - v * step];
+        row_difference += below - above;
+        m10 += u * (below + above);
+      }
+      m01 += v * row_difference;
+    }
+    return cv::fastAtan2(static_cast<float>(m01), static_cast<float>(m10));
+  }
+
+  Options options_;
+  cv::Ptr<cv::ORB> orb_;
+  std::array<int, kPatchRadius + 1> umax_{};
+  // Scratch, reused across calls.
+  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::KeyPoint> fast_, candidates_, selected_, extra_;
+  std::vector<int> cell_count_, cell_begin_;
+};
+
+static_assert(FeatureDetector<GridOrbDetector>);
+
+/// Share of the cells of a `cols`×`rows` grid over the image that hold at least one keypoint:
+/// how evenly a detector spreads its features (1 = every cell has one).
+inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_width,
+                            int image_height, int cols = 16, int rows = 12) {
+  if (image_width <= 0 || image_height <= 0 || cols <= 0 || rows <= 0)
+    throw Error(ErrorKind::invalid_argument, "grid_coverage: sizes must be positive");
+  std::vector<char> hit(static_cast<std::size_t>(cols * rows), 0);
+  for (const cv::KeyPoint& kp : keypoints) {
+    const int cx = std::clamp(static_cast<int>(kp.pt.x * cols / image_width), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(kp.pt.y * rows / image_height), 0, rows - 1);
+    hit[static_cast<std::size_t>(cy * cols + cx)] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / static_cast<double>(hit.size());
+}
+
+}  // namespace subslam
+// ---- end subslam/features/grid_orb_detector.hpp ----
+
+// ---- begin subslam/features/hamming_matcher.hpp ----
+// HammingMatcher: brute-force matching of binary descriptors (the default DescriptorMatcher).
+//
+// Each feature of a gets its nearest feature of b by Hamming distance. A match survives an
+// absolute ceiling, optionally Lowe's ratio test (best < ratio · second best) and a mutual
+// check (a's feature is also the nearest of b's), and then the paper's rule (section IV,
+// "Relative pose calculation implementation"): with m_d the smallest distance among the
+// surviving correspondences, only those within p · m_d are kept. Since m_d can be 0 (an exact
+// repeat), the p · m_d bound is raised to `min_threshold` when it is lower.
+//
+// Guided mode compares only features that share a node id (e.g. a vocabulary node from the
+// place recognizer), which is faster and rejects matches across unrelated words.
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+struct HammingMatcherOptions {
+  double p = 3.0;          ///< keep matches with distance ≤ p · m_d (the paper's rule)
+  int min_threshold = 50;  ///< the p · m_d bound is never lower than this
+  int max_distance = 80;   ///< absolute ceiling on a match's distance, in bits
+  /// Lowe's ratio test: keep a match only if best < ratio · second best; 1 switches it off.
+  double ratio = 0.9;
+  bool mutual = true;      ///< keep a match only if it is also the best from b's side
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "HammingMatcher::Options: " + what);
+    };
+    if (!(p >= 1.0) || !std::isfinite(p)) fail("p must be finite and at least 1");
+    if (min_threshold < 0) fail("min_threshold must not be negative");
+    if (max_distance < 0) fail("max_distance must not be negative");
+    if (!(ratio > 0.0 && ratio <= 1.0)) fail("ratio must be in (0, 1]");
+  }
+};
+
+namespace detail {
+
+// Distances to the b rows [begin, end): best and second best, their arg, and the running best
+// per b row (for the mutual check). Inlined into the two entry points below so that the one
+// built for CPUs with POPCNT gets the instruction.
+template <int Words>
+[[gnu::always_inline]] inline void hamming_scan(const std::uint64_t* query, const std::uint64_t* rows,
+                                               int words, int begin, int end, int query_index,
+                                               int* column_best, int* column_arg, int& best,
+                                               int& second, int& best_arg) {
+  const int w = Words > 0 ? Words : words;
+  for (int j = begin; j < end; ++j) {
+    const std::uint64_t* row = rows + static_cast<std::ptrdiff_t>(j) * w;
+    int d = 0;
+    for (int k = 0; k < w; ++k) d += std::popcount(query[k] ^ row[k]);
+    if (d < best) {
+      second = best;
+      best = d;
+      best_arg = j;
+    } else if (d < second) {
+      second = d;
+    }
+    if (d < column_best[j]) {
+      column_best[j] = d;
+      column_arg[j] = query_index;
+    }
+  }
+}
+
+struct HammingScanArgs {
+  const std::uint64_t* query;
+  const std::uint64_t* rows;
+  int words, begin, end, query_index;
+  int* column_best;
+  int* column_arg;
+  int* best;
+  int* second;
+  int* best_arg;
+};
+
+inline void hamming_scan_portable(const HammingScanArgs& a) {
+  if (a.words == 4)
+    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+  else
+    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+}
+
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) {
+  if (a.words == 4)
+    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+  else
+    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
+                    a.column_arg, *a.best, *a.second, *a.best_arg);
+}
+inline void hamming_scan_dispatch(const HammingScanArgs& a) {
+  static const bool has_popcnt = __builtin_cpu_supports("popcnt");
+  if (has_popcnt) hamming_scan_popcnt(a); else hamming_scan_portable(a);
+}
+#else
+inline void hamming_scan_dispatch(const HammingScanArgs& a) { hamming_scan_portable(a); }
+#endif
+
+}  // namespace detail
+
+class HammingMatcher {
+ public:
+  using Options = HammingMatcherOptions;
+
+  explicit HammingMatcher(Options options = {}) : options_(options) { options_.validate(); }
+
+  const Options& options() const { return options_; }
+
+  /// All features of a against all features of b.
+  void match(const Features& a, const Features& b, std::vector<Match>& out) {
+    check(a, b);
+    load(a.descriptors, words_a_);
+    load(b.descriptors, words_b_);
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    run(a.descriptors.rows, [&](int) { return std::pair<int, int>(0, b.descriptors.rows); }, out);
+  }
+
+  /// Guided: a's feature i is compared only with b's features j where nodes_b[j] == nodes_a[i].
+  void match(const Features& a, const Features& b, std::span<const std::uint32_t> nodes_a,
+             std::span<const std::uint32_t> nodes_b, std::vector<Match>& out) {
+    check(a, b);
+    if (nodes_a.size() != a.size() || nodes_b.size() != b.size())
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: " + std::to_string(nodes_a.size()) + " and " +
+                      std::to_string(nodes_b.size()) + " node ids for " +
+                      std::to_string(a.size()) + " and " + std::to_string(b.size()) + " features");
+    load(a.descriptors, words_a_);
+    // b's rows in node order, so that each node is one contiguous range.
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    std::stable_sort(b_index_.begin(), b_index_.end(),
+                     [&](int x, int y) { return nodes_b[static_cast<std::size_t>(x)] < nodes_b[static_cast<std::size_t>(y)]; });
+    load(b.descriptors, words_b_, b_index_);
+    sorted_nodes_.resize(b.size());
+    for (std::size_t j = 0; j < b.size(); ++j)
+      sorted_nodes_[j] = nodes_b[static_cast<std::size_t>(b_index_[j])];
+    run(a.descriptors.rows,
+        [&](int i) {
+          const auto range = std::equal_range(sorted_nodes_.begin(), sorted_nodes_.end(),
+                                              nodes_a[static_cast<std::size_t>(i)]);
+          return std::pair<int, int>(static_cast<int>(range.first - sorted_nodes_.begin()),
+                                     static_cast<int>(range.second - sorted_nodes_.begin()));
+        },
+        out);
+  }
+
+ private:
+  static void check(const Features& a, const Features& b) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.descriptors.empty() && f.empty()) return;
+      if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("HammingMatcher::match: descriptors of ") + name +
+                        " must be binary (CV_8UC1), got " + cv::typeToString(f.descriptors.type()));
+      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("HammingMatcher::match: ") + name + " has " +
+                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
+                        std::to_string(f.size()) + " keypoints");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: descriptor widths differ (" +
+                      std::to_string(a.descriptors.cols) + " and " +
+                      std::to_string(b.descriptors.cols) + " bytes)");
+  }
+
+  // Rows of `descriptors` (in `order` when given) as zero-padded 64-bit words.
+  void load(const cv::Mat& descriptors, std::vector<std::uint64_t>& words,
+            std::span<const int> order = {}) {
+    words_ = (descriptors.cols + 7) / 8;
+    words.assign(static_cast<std::size_t>(descriptors.rows) * static_cast<std::size_t>(words_), 0);
+    for (int r = 0; r < descriptors.rows; ++r) {
+      const int source = order.empty() ? r : order[static_cast<std::size_t>(r)];
+      std::memcpy(words.data() + static_cast<std::ptrdiff_t>(r) * words_, descriptors.ptr(source),
+                  static_cast<std::size_t>(descriptors.cols));
+    }
+  }
+
+  template <class Range>
+  void run(int count_a, Range range_of, std::vector<Match>& out) {
+    out.clear();
+    const int count_b = static_cast<int>(b_index_.size());
+    if (count_a == 0 || count_b == 0) return;
+    constexpr int kFar = std::numeric_limits<int>::max();
+    column_best_.assign(static_cast<std::size_t>(count_b), kFar);
+    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
+    best_.resize(static_cast<std::size_t>(count_a));
+    for (int i = 0; i < count_a; ++i) {
+      const auto [begin, end] = range_of(i);
+      int best = kFar, second = kFar, arg = -1;
+      detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
+                                     words_b_.data(), words_, begin, end, i, column_best_.data(),
+                                     column_arg_.data(), &best, &second, &arg});
+      best_[static_cast<std::size_t>(i)] = {i, arg, best};
+      const bool keep = arg >= 0 && best <= options_.max_distance &&
+                        (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
+      if (!keep) best_[static_cast<std::size_t>(i)].train = -1;
+    }
+    // The mutual check needs every row's distances, hence a second pass.
+    int min_distance = kFar;
+    for (Match& m : best_) {
+      if (m.train < 0) continue;
+      if (options_.mutual && column_arg_[static_cast<std::size_t>(m.train)] != m.query) {
+        m.train = -1;
+        continue;
+      }
+      min_distance = std::min(min_distance, m.distance);
+    }
+    if (min_distance == kFar) return;
+    const double bound = std::max<double>(options_.p * min_distance, options_.min_threshold);
+    for (const Match& m : best_)
+      if (m.train >= 0 && m.distance <= bound)
+        out.push_back({m.query, b_index_[static_cast<std::size_t>(m.train)], m.distance});
+  }
+
+  Options options_;
+  int words_ = 4;
+  // Scratch, reused across calls.
+  std::vector<std::uint64_t> words_a_, words_b_;
+  std::vector<int> b_index_, column_best_, column_arg_;
+  std::vector<std::uint32_t> sorted_nodes_;
+  std::vector<Match> best_;
+};
+
+static_assert(DescriptorMatcher<HammingMatcher>);
+
+}  // namespace subslam
+// ---- end subslam/features/hamming_matcher.hpp ----
+
+// ---- begin subslam/features/two_view.hpp ----
+// TwoView: the relative pose of two calibrated views from feature matches (the paper's tracking
+// and loop edges, section III "Tracking" and IV "Relative pose calculation implementation").
+//
+// As in ORB-SLAM's initializer (Mur-Artal et al., T-RO 2015, section IV): a fundamental matrix
+// (normalized 8-point, Hartley 1997) and a homography (normalized 4-point DLT) are found by
+// RANSAC side by side from the same seeded samples and scored by their symmetric transfer
+// errors; the homography wins when R_H = S_H / (S_H + S_F) exceeds `homography_ratio`. The winner
+// is re-fitted on its inliers (the paper refines F this way); E = Kᵀ·F·K gives four (R, t) and
+// the homography up to four (Malis & Vargas 2007, via cv::decomposeHomographyMat); every
+// candidate triangulates the inliers, and cheirality, reprojection error and parallax pick one.
+// A pose from F is then polished by Levenberg–Marquardt on the Sampson error of the matches
+// it explains.
+//
+// Conventions: matches go a → b (Match::query in a, Match::train in b). The result is T_ab,
+// camera b in camera a (p_a = T_ab·p_b; X_b = X_a·T_ab), with |t| = 1; points are in frame a at
+// that scale. Geometry uses Features::undistorted (pixels) and Features::normalized, so any
+// Camera with distortion works. Pure rotation (a homography, no parallax, enough rotation) is
+// reported as success with `rotation_only` set and a zero translation, since the direction of
+// travel is then unobservable; no motion at all is a failure (`no_parallax`).
+//
+// Not thread-safe (scratch buffers); the same input and seed give the same output.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+
+namespace subslam {
+
+enum class TwoViewModel { fundamental, homography };
+
+enum class TwoViewFailure {
+  none,             ///< success
+  too_few_matches,  ///< fewer matches or model inliers than the options ask for
+  no_parallax,      ///< no (or too little) translation, and not a usable pure rotation
+  ambiguous,        ///< two decompositions explain the inliers about equally well
+  degenerate,       ///< no model fits, or too few inliers triangulate in front of both views
+};
+
+constexpr std::string_view to_string(TwoViewModel model) noexcept {
+  return model == TwoViewModel::fundamental ? "fundamental" : "homography";
+}
+
+constexpr std::string_view to_string(TwoViewFailure failure) noexcept {
+  switch (failure) {
+    case TwoViewFailure::none: return "none";
+    case TwoViewFailure::too_few_matches: return "too_few_matches";
+    case TwoViewFailure::no_parallax: return "no_parallax";
+    case TwoViewFailure::ambiguous: return "ambiguous";
+    case TwoViewFailure::degenerate: return "degenerate";
+  }
+  return "unknown";
+}
+
+struct RelativePose {
+  SE3 pose;                    ///< T_ab: camera b in camera a, |translation| = 1 (0 if rotation_only)
+  int inlier_count = 0;        ///< s: inliers of the chosen model
+  int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
+  TwoViewModel model = TwoViewModel::fundamental;
+  bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
+  double median_parallax_deg = 0.0;  ///< over the triangulated points
+  /// Triangulated matches that the pose explains (in front of both views, small reprojection
+  /// error), in frame a at the unit-translation scale.
+  std::vector<Vector3> points;
+  std::vector<int> point_match; ///< for each point, its index into the matches
+  std::vector<int> inliers;     ///< indices into the matches of the chosen model's inliers
+};
+
+struct TwoViewResult {
+  bool ok = false;
+  TwoViewFailure reason = TwoViewFailure::degenerate;
+  RelativePose relative;        ///< meaningful when ok (partly filled on failure, for diagnosis)
+  // Diagnostics of the model race.
+  int fundamental_inliers = 0;
+  int homography_inliers = 0;
+  double homography_ratio = 0.0;  ///< R_H = S_H / (S_H + S_F)
+
+  explicit operator bool() const { return ok; }
+};
+
+struct TwoViewOptions {
+  int max_iterations = 200;       ///< RANSAC iterations at most (per model)
+  double confidence = 0.999;      ///< adaptive stop once a sample this likely was all-inlier
+  double sigma_px = 1.0;          ///< keypoint noise (pixels); thresholds are χ² at 95% of it
+  double homography_ratio = 0.45; ///< choose H when R_H is above this (ORB-SLAM's value)
+  int min_matches = 20;           ///< fewer matches fail with too_few_matches
+  int min_inliers = 15;           ///< fewer inliers of the chosen model fail likewise
+  double min_parallax_deg = 0.5;  ///< median parallax below this is no_parallax (or rotation)
+  /// Share of the inliers that must triangulate in front of both cameras with small error.
+  double min_good_ratio = 0.6;
+  /// A second decomposition with more than this share of the best one's good points makes
+  /// the pair ambiguous.
+  double ambiguity_ratio = 0.7;
+  /// The same for a homography's decompositions: a plane leaves two that both fit, the wrong
+  /// one usually putting some points behind a camera; a stricter ratio would refuse most planes.
+  double homography_ambiguity_ratio = 0.9;
+  /// ... or when its inliers are at least this share of F's (F is then degenerate).
+  double homography_inlier_share = 0.9;
+  bool refine = true;             ///< polish a pose from F by Levenberg–Marquardt (Sampson error)
+  bool allow_rotation_only = true;
+  double min_rotation_deg = 0.5;  ///< a pure rotation smaller than this is "no motion"
+  std::uint64_t seed = 0x5eed;
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "TwoView::Options: " + what);
+    };
+    if (max_iterations < 1) fail("max_iterations must be at least 1");
+    if (!(confidence > 0.0 && confidence < 1.0)) fail("confidence must be in (0, 1)");
+    if (!(sigma_px > 0.0) || !std::isfinite(sigma_px)) fail("sigma_px must be positive");
+    if (!(homography_ratio >= 0.0 && homography_ratio <= 1.0)) fail("homography_ratio must be in [0, 1]");
+    if (!(homography_inlier_share > 0.0 && homography_inlier_share <= 1.0))
+      fail("homography_inlier_share must be in (0, 1]");
+    if (min_matches < 8) fail("min_matches must be at least 8 (the 8-point algorithm)");
+    if (min_inliers < 8) fail("min_inliers must be at least 8");
+    if (!(min_parallax_deg >= 0.0) || !std::isfinite(min_parallax_deg)) fail("min_parallax_deg must be >= 0");
+    if (!(min_good_ratio > 0.0 && min_good_ratio <= 1.0)) fail("min_good_ratio must be in (0, 1]");
+    if (!(ambiguity_ratio > 0.0 && ambiguity_ratio <= 1.0)) fail("ambiguity_ratio must be in (0, 1]");
+    if (!(homography_ambiguity_ratio > 0.0 && homography_ambiguity_ratio <= 1.0))
+      fail("homography_ambiguity_ratio must be in (0, 1]");
+    if (!(min_rotation_deg >= 0.0) || !std::isfinite(min_rotation_deg)) fail("min_rotation_deg must be >= 0");
+  }
+};
+
+class TwoView {
+ public:
+  using Options = TwoViewOptions;
+
+  explicit TwoView(Options options = {}) : options_(options) { options_.validate(); }
+
+  const Options& options() const { return options_; }
+
+  TwoViewResult estimate(const Features& a, const Features& b, std::span<const Match> matches,
+                         const Camera& camera) {
+    check_input(a, b, matches);
+    TwoViewResult result;
+    result.relative.feature_count = static_cast<int>(std::min(a.size(), b.size()));
+    const int n = static_cast<int>(matches.size());
+    if (n < options_.min_matches) return fail(result, TwoViewFailure::too_few_matches);
+    focal_x_ = camera.fx();
+    focal_y_ = camera.fy();
+    load(a, b, matches);
+
+    race(result);
+    // F is degenerate for a plane or a pure rotation (any epipole fits), yet it then scores
+    // about as well as H: choose H too when it explains nearly all of F's inliers (the idea of
+    // DEGENSAC, Chum et al. 2005).
+    const bool use_h = h_found_ && (result.homography_ratio > options_.homography_ratio ||
+                                    result.homography_inliers >=
+                                        options_.homography_inlier_share * result.fundamental_inliers);
+    RelativePose& rel = result.relative;
+    rel.model = use_h ? TwoViewModel::homography : TwoViewModel::fundamental;
+    if (use_h ? !h_found_ : !f_found_) return fail(result, TwoViewFailure::degenerate);
+    const std::vector<char>& inlier_flags = use_h ? h_inliers_ : f_inliers_;
+    rel.inliers.clear();
+    for (int i = 0; i < n; ++i)
+      if (inlier_flags[static_cast<std::size_t>(i)]) rel.inliers.push_back(i);
+    rel.inlier_count = static_cast<int>(rel.inliers.size());
+    if (rel.inlier_count < options_.min_inliers) return fail(result, TwoViewFailure::too_few_matches);
+
+    // Candidate poses from the chosen model.
+    candidates_.clear();
+    const Matrix3 k = camera.K();
+    if (use_h) {
+      cv::Mat h_cv, k_cv;
+      cv::eigen2cv(h_, h_cv);
+      cv::eigen2cv(k, k_cv);
+      std::vector<cv::Mat> rotations, translations, normals;
+      cv::decomposeHomographyMat(h_cv, k_cv, rotations, translations, normals);
+      for (std::size_t c = 0; c < rotations.size(); ++c) {
+        Matrix3 r;
+        Vector3 t;
+        cv::cv2eigen(rotations[c], r);
+        cv::cv2eigen(translations[c], t);
+        if (t.norm() > 1e-9) candidates_.push_back({r, t.normalized()});
+      }
+    } else {
+      Matrix3 e = k.transpose() * f_ * k;
+      Eigen::JacobiSVD<Matrix3> svd(e, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Matrix3 u = svd.matrixU(), v = svd.matrixV();
+      if (u.determinant() < 0) u = -u;
+      if (v.determinant() < 0) v = -v;
+      Matrix3 w;
+      w << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+      const Matrix3 r1 = u * w * v.transpose(), r2 = u * w.transpose() * v.transpose();
+      const Vector3 t = u.col(2);
+      candidates_ = {{r1, t}, {r1, -t}, {r2, t}, {r2, -t}};
+    }
+
+    // Score every candidate by the matches it explains (all of them, not only the model's
+    // inliers: off-plane points settle which of a homography's decompositions is right).
+    all_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) all_[static_cast<std::size_t>(i)] = i;
+    int best = -1, best_good = -1, second_good = 0;
+    for (std::size_t c = 0; c < candidates_.size(); ++c) {
+      const int good = check_pose(candidates_[c].r, candidates_[c].t, all_, nullptr);
+      if (good > best_good) {
+        second_good = std::max(second_good, best_good);
+        best_good = good;
+        best = static_cast<int>(c);
+      } else {
+        second_good = std::max(second_good, good);
+      }
+    }
+
+    double parallax = 0.0;
+    Matrix3 r = Matrix3::Identity();
+    Vector3 t = Vector3::Zero();
+    if (best >= 0) {
+      r = candidates_[static_cast<std::size_t>(best)].r;
+      t = candidates_[static_cast<std::size_t>(best)].t;
+      check_pose(r, t, all_, &parallax, &rel);
+    }
+    rel.median_parallax_deg = parallax;
+    if (best < 0 || parallax < options_.min_parallax_deg) {
+      if (use_h && options_.allow_rotation_only) return rotation_only(result, camera);
+      return fail(result, TwoViewFailure::no_parallax);
+    }
+    if (best_good < options_.min_good_ratio * rel.inlier_count)
+      return fail(result, TwoViewFailure::degenerate);
+    const double ambiguity =
+        use_h ? options_.homography_ambiguity_ratio : options_.ambiguity_ratio;
+    if (second_good > ambiguity * best_good) return fail(result, TwoViewFailure::ambiguous);
+
+    // Only F's pose is polished: for a homography the epipolar constraint of (mostly planar)
+    // points is weaker than the refitted H itself, and polishing on it loses accuracy.
+    if (options_.refine && !use_h) {
+      // Polish on the matches the chosen pose explains.
+      good_.assign(rel.point_match.begin(), rel.point_match.end());
+      Matrix3 r_refined = r;
+      Vector3 t_refined = t;
+      polish(r_refined, t_refined, good_);
+      if (check_pose(r_refined, t_refined, all_, nullptr) >= best_good * 0.98) {
+        r = r_refined;
+        t = t_refined;
+      }
+    }
+    check_pose(r, t, all_, &parallax, &rel);
+    rel.pose = SE3(r, t);
+    rel.median_parallax_deg = parallax;
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+ private:
+  struct Candidate {
+    Matrix3 r;
+    Vector3 t;
+  };
+
+  static TwoViewResult& fail(TwoViewResult& result, TwoViewFailure reason) {
+    result.ok = false;
+    result.reason = reason;
+    return result;
+  }
+
+  static void check_input(const Features& a, const Features& b, std::span<const Match> matches) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.undistorted.size() != f.size() || f.normalized.size() != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("TwoView::estimate: features ") + name +
+                        " lack undistorted/normalized coordinates (one per keypoint)");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    for (std::size_t m = 0; m < matches.size(); ++m) {
+      const Match& match = matches[m];
+      if (match.query < 0 || static_cast<std::size_t>(match.query) >= a.size() || match.train < 0 ||
+          static_cast<std::size_t>(match.train) >= b.size())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " (" +
+                        std::to_string(match.query) + " -> " + std::to_string(match.train) +
+                        ") is out of range for " + std::to_string(a.size()) + " and " +
+                        std::to_string(b.size()) + " features");
+      const Vector2& pa = a.undistorted[static_cast<std::size_t>(match.query)];
+      const Vector2& pb = b.undistorted[static_cast<std::size_t>(match.train)];
+      if (!pa.allFinite() || !pb.allFinite())
+        throw Error(ErrorKind::invalid_argument,
+                    "TwoView::estimate: match " + std::to_string(m) + " has a non-finite coordinate");
+    }
+  }
+
+  // Hartley normalization: centroid to the origin, mean distance √2.
+  static Matrix3 normalizer(const std::vector<Vector2>& points) {
+    Vector2 mean = Vector2::Zero();
+    for (const Vector2& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    double spread = 0.0;
+    for (const Vector2& p : points) spread += (p - mean).norm();
+    spread /= static_cast<double>(points.size());
+    const double s = spread > 1e-12 ? std::sqrt(2.0) / spread : 1.0;
+    Matrix3 t;
+    t << s, 0, -s * mean.x(), 0, s, -s * mean.y(), 0, 0, 1;
+    return t;
+  }
+
+  void load(const Features& a, const Features& b, std::span<const Match> matches) {
+    const std::size_t n = matches.size();
+    pa_.resize(n);
+    pb_.resize(n);
+    ra_.resize(n);
+    rb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      pa_[i] = a.undistorted[static_cast<std::size_t>(matches[i].query)];
+      pb_[i] = b.undistorted[static_cast<std::size_t>(matches[i].train)];
+      ra_[i] = a.normalized[static_cast<std::size_t>(matches[i].query)];
+      rb_[i] = b.normalized[static_cast<std::size_t>(matches[i].train)];
+    }
+    ta_ = normalizer(pa_);
+    tb_ = normalizer(pb_);
+    qa_.resize(n);
+    qb_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      qa_[i] = (ta_ * pa_[i].homogeneous()).hnormalized();
+      qb_[i] = (tb_ * pb_[i].homogeneous()).hnormalized();
+    }
+  }
+
+  using Matrix9 = Eigen::Matrix<double, 9, 9>;
+  using Vector9 = Eigen::Matrix<double, 9, 1>;
+
+  static Vector9 null_vector(const Matrix9& ata) {
+    Eigen::SelfAdjointEigenSolver<Matrix9> eig(ata);
+    return eig.eigenvectors().col(0);
+  }
+
+  // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
+  template <class Indices>
+  bool fit_f(const Indices& idx, Matrix3& f) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 row;
+      row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 fn;
+    fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Vector3 s = svd.singularValues();
+    s(2) = 0.0;
+    fn = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+    f = ta_.transpose() * fn * tb_;
+    return f.allFinite() && f.norm() > 0.0;
+  }
+
+  // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
+  template <class Indices>
+  bool fit_h(const Indices& idx, Matrix3& h) const {
+    Matrix9 ata = Matrix9::Zero();
+    for (int i : idx) {
+      const Vector2& a = qa_[static_cast<std::size_t>(i)];
+      const Vector2& b = qb_[static_cast<std::size_t>(i)];
+      Vector9 r1, r2;
+      r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
+      r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+      ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    }
+    ata = ata.selfadjointView<Eigen::Lower>();
+    const Vector9 v = null_vector(ata);
+    Matrix3 hn;
+    hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
+    h = ta_.inverse() * hn * tb_;
+    if (!h.allFinite() || std::abs(h.determinant()) < 1e-12 * std::pow(h.norm(), 3)) return false;
+    h /= h.norm();
+    return true;
+  }
+
+  // ORB-SLAM-style scores: Σ (χ²_score − χ²) over matches within χ²_inlier in both images.
+  double score_f(const Matrix3& f, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 a = pa_[i].homogeneous(), b = pb_[i].homogeneous();
+      const Vector3 la = f * b, lb = f.transpose() * a;
+      const double e = a.dot(la);
+      const double chi_a = e * e / (la.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const double chi_b = e * e / (lb.head<2>().squaredNorm() + 1e-300) * inv_var;
+      const bool in = chi_a < kChiLine && chi_b < kChiLine;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  double score_h(const Matrix3& h, std::vector<char>& inliers) const {
+    const double inv_var = 1.0 / (options_.sigma_px * options_.sigma_px);
+    const Matrix3 h_inv = h.inverse();
+    double score = 0.0;
+    inliers.resize(pa_.size());
+    for (std::size_t i = 0; i < pa_.size(); ++i) {
+      const Vector3 ta = h * pb_[i].homogeneous(), tb = h_inv * pa_[i].homogeneous();
+      const double chi_a = (ta.hnormalized() - pa_[i]).squaredNorm() * inv_var;
+      const double chi_b = (tb.hnormalized() - pb_[i]).squaredNorm() * inv_var;
+      const bool in = ta.z() != 0.0 && tb.z() != 0.0 && chi_a < kChiScore && chi_b < kChiScore;
+      inliers[i] = in;
+      if (in) score += 2.0 * kChiScore - chi_a - chi_b;
+    }
+    return score;
+  }
+
+  static int iterations_needed(int inliers, int n, int sample, double confidence, int cap) {
+    const double w = static_cast<double>(inliers) / n;
+    const double all_inlier = std::pow(w, sample);
+    if (all_inlier >= 1.0 - 1e-12) return 1;
+    if (all_inlier <= 1e-12) return cap;
+    const double k = std::log(1.0 - confidence) / std::log(1.0 - all_inlier);
+    return static_cast<int>(std::min<double>(cap, std::ceil(k)));
+  }
+
+  // RANSAC for F and H side by side on the same seeded samples.
+  void race(TwoViewResult& result) {
+    const int n = static_cast<int>(pa_.size());
+    std::mt19937_64 rng(options_.seed);
+    pool_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) pool_[static_cast<std::size_t>(i)] = i;
+    f_found_ = h_found_ = false;
+    double best_sf = 0.0, best_sh = 0.0;
+    int f_count = 0, h_count = 0;
+    int f_needed = options_.max_iterations, h_needed = options_.max_iterations;
+    for (int it = 0; it < options_.max_iterations && (it < f_needed || it < h_needed); ++it) {
+      for (int k = 0; k < 8; ++k) {
+        const int j = k + static_cast<int>(rng() % static_cast<std::uint64_t>(n - k));
+        std::swap(pool_[static_cast<std::size_t>(k)], pool_[static_cast<std::size_t>(j)]);
+      }
+      const std::span<const int> sample(pool_.data(), 8);
+      Matrix3 model;
+      if (it < f_needed && fit_f(sample, model)) {
+        const double s = score_f(model, scratch_);
+        if (s > best_sf) {
+          best_sf = s;
+          f_ = model;
+          f_found_ = true;
+          f_inliers_.swap(scratch_);
+          sf_ = best_sf;
+          refit_f();  // local optimization (Chum et al. 2003): minimal samples are noisy
+          best_sf = sf_;
+          f_count = static_cast<int>(std::count(f_inliers_.begin(), f_inliers_.end(), 1));
+          f_needed = iterations_needed(f_count, n, 8, options_.confidence, options_.max_iterations);
+        }
+      }
+      if (it < h_needed && fit_h(sample.first(4), model)) {
+        const double s = score_h(model, scratch_);
+        if (s > best_sh) {
+          best_sh = s;
+          h_ = model;
+          h_found_ = true;
+          h_inliers_.swap(scratch_);
+          sh_ = best_sh;
+          refit_h();
+          best_sh = sh_;
+          h_count = static_cast<int>(std::count(h_inliers_.begin(), h_inliers_.end(), 1));
+          h_needed = iterations_needed(h_count, n, 4, options_.confidence, options_.max_iterations);
+        }
+      }
+    }
+    sf_ = best_sf;
+    sh_ = best_sh;
+    result.fundamental_inliers = f_count;
+    result.homography_inliers = h_count;
+    result.homography_ratio = best_sf + best_sh > 0.0 ? best_sh / (best_sf + best_sh) : 0.0;
+  }
+
+  // Least squares on the inliers, repeated while the score grows.
+  void refit_f() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < f_inliers_.size(); ++i)
+        if (f_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 8 || !fit_f(indices_, model)) return;
+      const double s = score_f(model, scratch_);
+      if (s <= sf_) return;
+      sf_ = s;
+      f_ = model;
+      f_inliers_.swap(scratch_);
+    }
+  }
+
+  void refit_h() {
+    for (int round = 0; round < 10; ++round) {
+      indices_.clear();
+      for (std::size_t i = 0; i < h_inliers_.size(); ++i)
+        if (h_inliers_[i]) indices_.push_back(static_cast<int>(i));
+      Matrix3 model;
+      if (indices_.size() < 4 || !fit_h(indices_, model)) return;
+      const double s = score_h(model, scratch_);
+      if (s <= sh_) return;
+      sh_ = s;
+      h_ = model;
+      h_inliers_.swap(scratch_);
+    }
+  }
+
+  // Linear triangulation in frame a from normalized coordinates; p_a = R·p_b + t.
+  static Vector3 triangulate(const Vector2& xa, const Vector2& xb, const Matrix3& r_ba,
+                             const Vector3& t_ba) {
+    // Rows of the DLT system for [I | 0] (view a) and [R_ba | t_ba] (view b).
+    Eigen::Matrix<double, 4, 3> m;
+    Eigen::Matrix<double, 4, 1> rhs;
+    m.row(0) << -1.0, 0.0, xa.x();
+    m.row(1) << 0.0, -1.0, xa.y();
+    rhs(0) = 0.0;
+    rhs(1) = 0.0;
+    m.row(2) = xb.x() * r_ba.row(2) - r_ba.row(0);
+    m.row(3) = xb.y() * r_ba.row(2) - r_ba.row(1);
+    rhs(2) = -(xb.x() * t_ba.z() - t_ba.x());
+    rhs(3) = -(xb.y() * t_ba.z() - t_ba.y());
+    const Matrix3 normal = m.transpose() * m;
+    return normal.ldlt().solve(m.transpose() * rhs);
+  }
+
+  // Good points of (R, t) among `inliers` (as ORB-SLAM's CheckRT): finite, in front of both
+  // views, reprojection error within 2σ in both. Optionally the
+  // median parallax (degrees) and, into `out`, the points.
+  int check_pose(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers,
+                 double* median_parallax, RelativePose* out = nullptr) {
+    const Matrix3 r_ba = r.transpose();
+    const Vector3 t_ba = -(r_ba * t);
+    const double th2 = 4.0 * options_.sigma_px * options_.sigma_px;
+    const double fx2 = focal_x_ * focal_x_, fy2 = focal_y_ * focal_y_;
+    parallax_cos_.clear();
+    if (out != nullptr) {
+      out->points.clear();
+      out->point_match.clear();
+    }
+    int good = 0;
+    for (int i : inliers) {
+      const Vector2& xa = ra_[static_cast<std::size_t>(i)];
+      const Vector2& xb = rb_[static_cast<std::size_t>(i)];
+      const Vector3 pa = triangulate(xa, xb, r_ba, t_ba);
+      if (!pa.allFinite()) continue;
+      const Vector3 pb = r_ba * pa + t_ba;
+      const Vector3 ray_b = pa - t;
+      const double cos_parallax = pa.dot(ray_b) / (pa.norm() * ray_b.norm() + 1e-300);
+      if (pa.z() <= 0.0 || pb.z() <= 0.0) continue;
+      const Vector2 ea = pa.hnormalized() - xa, eb = pb.hnormalized() - xb;
+      if (fx2 * ea.x() * ea.x() + fy2 * ea.y() * ea.y() > th2) continue;
+      if (fx2 * eb.x() * eb.x() + fy2 * eb.y() * eb.y() > th2) continue;
+      ++good;
+      parallax_cos_.push_back(cos_parallax);
+      if (out != nullptr) {
+        out->points.push_back(pa);
+        out->point_match.push_back(i);
+      }
+    }
+    if (median_parallax != nullptr) {
+      *median_parallax = 0.0;
+      if (!parallax_cos_.empty()) {
+        const auto mid = parallax_cos_.begin() + static_cast<std::ptrdiff_t>(parallax_cos_.size() / 2);
+        std::nth_element(parallax_cos_.begin(), mid, parallax_cos_.end());
+        *median_parallax = std::acos(std::clamp(*mid, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+      }
+    }
+    return good;
+  }
+
+  // Sampson error of x_aᵀ·E·x_b in normalized coordinates.
+  double sampson(const Matrix3& e, int i) const {
+    const Vector3 a = ra_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 b = rb_[static_cast<std::size_t>(i)].homogeneous();
+    const Vector3 eb = e * b, ea = e.transpose() * a;
+    const double num = a.dot(eb);
+    const double den = eb.head<2>().squaredNorm() + ea.head<2>().squaredNorm();
+    return num / std::sqrt(den + 1e-300);
+  }
+
+  // Levenberg–Marquardt on (R·Exp(δω), t on the unit sphere) minimizing Σ Sampson².
+  void polish(Matrix3& r, Vector3& t, const std::vector<int>& inliers) {
+    using Vector5 = Eigen::Matrix<double, 5, 1>;
+    using Matrix5 = Eigen::Matrix<double, 5, 5>;
+    auto basis = [](const Vector3& dir, Vector3& b1, Vector3& b2) {
+      b1 = (std::abs(dir.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(dir).normalized();
+      b2 = dir.cross(b1);
+    };
+    auto apply = [&](const Vector5& d, Matrix3& r_out, Vector3& t_out, const Vector3& b1,
+                     const Vector3& b2) {
+      r_out = r * SO3::exp(d.head<3>()).matrix();
+      t_out = (t + d(3) * b1 + d(4) * b2).normalized();
+    };
+    auto cost_of = [&](const Matrix3& rr, const Vector3& tt) {
+      const Matrix3 e = SO3::hat(tt) * rr;
+      double c = 0.0;
+      for (int i : inliers) c += std::pow(sampson(e, i), 2);
+      return c;
+    };
+    double lambda = 1e-4;
+    double cost = cost_of(r, t);
+    constexpr double h = 1e-7;
+    for (int iteration = 0; iteration < 8; ++iteration) {
+      Vector3 b1, b2;
+      basis(t, b1, b2);
+      Matrix5 jtj = Matrix5::Zero();
+      Vector5 jtr = Vector5::Zero();
+      std::array<Matrix3, 5> e_plus, e_minus;
+      for (int k = 0; k < 5; ++k) {
+        Vector5 d = Vector5::Zero();
+        Matrix3 rr;
+        Vector3 tt;
+        d(k) = h;
+        apply(d, rr, tt, b1, b2);
+        e_plus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+        d(k) = -h;
+        apply(d, rr, tt, b1, b2);
+        e_minus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+      }
+      const Matrix3 e0 = SO3::hat(t) * r;
+      for (int i : inliers) {
+        Vector5 j;
+        for (int k = 0; k < 5; ++k)
+          j(k) = (sampson(e_plus[static_cast<std::size_t>(k)], i) -
+                  sampson(e_minus[static_cast<std::size_t>(k)], i)) / (2.0 * h);
+        const double res = sampson(e0, i);
+        jtj.selfadjointView<Eigen::Lower>().rankUpdate(j);
+        jtr += j * res;
+      }
+      jtj = jtj.selfadjointView<Eigen::Lower>();
+      bool improved = false;
+      for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
+        Matrix5 damped = jtj;
+        damped.diagonal() *= 1.0 + lambda;
+        const Vector5 step = -damped.ldlt().solve(jtr);
+        if (!step.allFinite()) return;
+        Matrix3 rr;
+        Vector3 tt;
+        apply(step, rr, tt, b1, b2);
+        const double c = cost_of(rr, tt);
+        if (c < cost) {
+          const bool converged = cost - c < 1e-10 * cost;
+          r = SO3::from_matrix(rr).matrix();
+          t = tt;
+          cost = c;
+          lambda = std::max(1e-8, lambda * 0.1);
+          improved = true;
+          if (converged) return;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (!improved) return;
+    }
+  }
+
+  // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
+  TwoViewResult& rotation_only(TwoViewResult& result, const Camera& camera) {
+    const Matrix3 k = camera.K();
+    Matrix3 hn = k.inverse() * h_ * k;
+    if (hn.determinant() < 0) hn = -hn;
+    Eigen::JacobiSVD<Matrix3> svd(hn, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    hn /= svd.singularValues()(1);
+    const SO3 rotation = SO3::from_matrix(hn);
+    const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
+    if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
+    RelativePose& rel = result.relative;
+    rel.pose = SE3(rotation, Vector3::Zero());
+    rel.rotation_only = true;
+    rel.median_parallax_deg = 0.0;
+    rel.points.clear();
+    rel.point_match.clear();
+    result.ok = true;
+    result.reason = TwoViewFailure::none;
+    return result;
+  }
+
+  static constexpr double kChiLine = 3.841;   // χ²(1 dof) at 95%: point to epipolar line
+  static constexpr double kChiScore = 5.991;  // χ²(2 dof) at 95%: point to point
+
+  Options options_;
+  double focal_x_ = 1.0, focal_y_ = 1.0;
+  // Scratch, reused across calls.
+  std::vector<Vector2> pa_, pb_, qa_, qb_, ra_, rb_;
+  Matrix3 ta_ = Matrix3::Identity(), tb_ = Matrix3::Identity();
+  std::vector<int> pool_, indices_, all_, good_;
+  std::vector<char> f_inliers_, h_inliers_, scratch_;
+  std::vector<double> parallax_cos_;
+  std::vector<Candidate> candidates_;
+  Matrix3 f_ = Matrix3::Zero(), h_ = Matrix3::Identity();
+  bool f_found_ = false, h_found_ = false;
+  double sf_ = 0.0, sh_ = 0.0;
+};
+
+}  // namespace subslam
+
+// ---- end subslam/features/two_view.hpp ----
+// ---- end subslam/features.hpp ----
+
+// ---- begin subslam/place.hpp ----
+// place/: vocabulary tree, bag-of-words database, place recognizer.
+
+
+// ---- begin subslam/place/bow_database.hpp ----
+// Inverted-index database of bag-of-words vectors: for every word, the keyframes containing it
+// with their weights. A query visits only the posting lists of its own words and accumulates
+// the L1 score as a sum of min(q_i, d_i) (see l1_score), so its cost grows with the number of
+// shared entries, not with the number of keyframes.
+//
+// Thread safety: none; queries reuse internal buffers (one database per thread, or a lock).
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+
+// ---- begin subslam/place/bow_vector.hpp ----
+// The two outputs of Vocabulary::transform: a sparse bag-of-words vector (TF-IDF weights of the
+// words an image's descriptors fall into, L1-normalized) and a direct index (for every feature,
+// the vocabulary node it passes through at a chosen level, grouped by node so that a matcher
+// compares only features under the same node).
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace subslam {
+
+/// Index of a leaf (word) of a vocabulary, 0 .. num_words - 1.
+using WordId = std::uint32_t;
+/// Index of a node of a vocabulary tree, 0 (root) .. num_nodes - 1.
+using NodeId = std::uint32_t;
+
+struct BowEntry {
+  WordId word = 0;
+  float weight = 0.0F;  // > 0: words with zero weight are not stored
+  friend bool operator==(const BowEntry&, const BowEntry&) = default;
+};
+
+/// Sparse vector sorted by word, weights summing to 1 (empty for an image without descriptors).
+struct BowVector {
+  std::vector<BowEntry> entries;
+
+  std::size_t size() const { return entries.size(); }
+  bool empty() const { return entries.empty(); }
+  void clear() { entries.clear(); }
+  friend bool operator==(const BowVector&, const BowVector&) = default;
+};
+
+/// L1 similarity of DBoW2 (Gálvez-López & Tardós 2012), s = 1 - |v - w|_1 / 2 for L1-normalized
+/// v, w, in [0, 1] (1 = same distribution over words). For non-negative vectors of unit L1 norm it
+/// equals the sum over shared words of min(v_i, w_i), which is how it is computed (one merge pass).
+inline double l1_score(const BowVector& a, const BowVector& b) {
+  double sum = 0.0;
+  auto ia = a.entries.begin();
+  auto ib = b.entries.begin();
+  while (ia != a.entries.end() && ib != b.entries.end()) {
+    if (ia->word < ib->word) {
+      ++ia;
+    } else if (ib->word < ia->word) {
+      ++ib;
+    } else {
+      sum += std::min(ia->weight, ib->weight);
+      ++ia;
+      ++ib;
+    }
+  }
+  return std::clamp(sum, 0.0, 1.0);
+}
+
+/// Direct index: per feature the node at `level` (depth below the root; a leaf above that depth
+/// stands for itself), and the features grouped by node in CSR form (`nodes` ascending, the
+/// features of nodes[i] are features[offsets[i] .. offsets[i+1]), ascending).
+struct FeatureVector {
+  int level = 0;
+  std::vector<NodeId> node_of_feature;
+  std::vector<NodeId> nodes;
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> features;
+
+  std::size_t num_nodes() const { return nodes.size(); }
+  std::span<const std::uint32_t> features_at(std::size_t i) const {
+    return {features.data() + offsets[i], features.data() + offsets[i + 1]};
+  }
+  /// The features under `node` (empty when none).
+  std::span<const std::uint32_t> features_of(NodeId node) const {
+    const auto it = std::lower_bound(nodes.begin(), nodes.end(), node);
+    if (it == nodes.end() || *it != node) return {};
+    return features_at(static_cast<std::size_t>(it - nodes.begin()));
+  }
+  void clear() {
+    node_of_feature.clear();
+    nodes.clear();
+    offsets.clear();
+    features.clear();
+  }
+  /// Builds the grouping from `node_of_feature` (counting placement; buffers are reused).
+  void group() {
+    nodes.assign(node_of_feature.begin(), node_of_feature.end());
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    offsets.assign(nodes.size() + 1, 0);
+    for (const NodeId n : node_of_feature) {
+      const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), n) -
+                                              nodes.begin());
+      ++offsets[i + 1];
+    }
+    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    features.resize(node_of_feature.size());
+    // A second pass places features in ascending order within each node, using the tail of
+    // `offsets` shifted by one as running cursors.
+    std::vector<std::uint32_t>& cursor = scratch_;
+    cursor.assign(offsets.begin(), offsets.end() - 1);
+    for (std::uint32_t f = 0; f < node_of_feature.size(); ++f) {
+      const auto i = static_cast<std::size_t>(
+          std::lower_bound(nodes.begin(), nodes.end(), node_of_feature[f]) - nodes.begin());
+      features[cursor[i]++] = f;
+    }
+  }
+
+  friend bool operator==(const FeatureVector& a, const FeatureVector& b) {
+    return a.level == b.level && a.node_of_feature == b.node_of_feature && a.nodes == b.nodes &&
+           a.offsets == b.offsets && a.features == b.features;
+  }
+
+ private:
+  std::vector<std::uint32_t> scratch_;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/bow_vector.hpp ----
+
+// ---- begin subslam/place/place_recognizer.hpp ----
+// PlaceRecognizer: the policy that finds earlier keyframes looking like the current frame
+// (paper, section III "Place Recognition") and measures appearance distance (keyframe
+// condition (2)). Contract, for a type P, a `Features f`, ids and a count k:
+//
+//   p.add(id, f);                        // store a keyframe (ids unique; any order)
+//   p.query(f, k, newest_allowed)        // -> std::vector<PlaceCandidate>: at most k stored
+//                                        //    keyframes with id <= newest_allowed, best first
+//                                        //    (higher score = more similar; ties by lower id)
+//   p.distance(f, id)                    // -> double in [0, 1]: 0 = same appearance,
+//                                        //    1 = nothing in common; throws for an unknown id
+//   p.remove(id);                        // forget a keyframe (unknown ids are ignored)
+//   p.size()                             // -> number of stored keyframes
+//
+// The index gap of the paper ("far enough from the current frame") is the caller's choice of
+// newest_allowed, e.g. current id - gap. Default implementation: BowPlaceRecognizer.
+
+#include <concepts>
+#include <cstddef>
+#include <vector>
+
+
+namespace subslam {
+
+struct PlaceCandidate {
+  KeyframeId id = invalid_id<KeyframeId>;
+  double score = 0.0;
+  friend bool operator==(const PlaceCandidate&, const PlaceCandidate&) = default;
+};
+
+template <typename P>
+concept PlaceRecognizer = requires(P p, const P cp, const Features& f, KeyframeId id,
+                                   std::size_t k) {
+  p.add(id, f);
+  { p.query(f, k, id) } -> std::same_as<std::vector<PlaceCandidate>>;
+  { p.distance(f, id) } -> std::convertible_to<double>;
+  p.remove(id);
+  { cp.size() } -> std::convertible_to<std::size_t>;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/place_recognizer.hpp ----
+
+namespace subslam {
+
+class BowDatabase {
+ public:
+  struct Options {
+    /// Divide scores by the best score among stored keyframes newer than `newest_allowed` (the
+    /// recent neighbours the index gap excludes), as DBoW2 normalizes by the previous frame's
+    /// score; left raw when there is no such neighbour. Makes thresholds independent of how
+    /// distinctive a scene is.
+    bool normalize_by_best_neighbour = false;
+    /// Candidates scoring below this (after normalization) are not returned.
+    double min_score = 0.0;
+
+    void validate() const {
+      if (!std::isfinite(min_score) || min_score < 0.0)
+        throw Error(ErrorKind::invalid_argument,
+                    "BowDatabase::Options::min_score must be finite and non-negative");
+    }
+  };
+
+  BowDatabase() = default;
+  explicit BowDatabase(const Options& options) : options_(options) { options_.validate(); }
+
+  /// Stores `bow` under `id`; throws invalid_argument for a duplicate or invalid id or a vector
+  /// that is not sorted by word with positive weights.
+  void add(KeyframeId id, const BowVector& bow) {
+    if (id == invalid_id<KeyframeId>)
+      throw Error(ErrorKind::invalid_argument, "BowDatabase::add: invalid keyframe id");
+    if (slot_of_.count(id) != 0)
+      throw Error(ErrorKind::invalid_argument,
+                  "BowDatabase::add: keyframe " + std::to_string(id) + " is already stored");
+    for (std::size_t i = 0; i < bow.entries.size(); ++i) {
+      const BowEntry& e = bow.entries[i];
+      if (!(e.weight > 0.0F) || !std::isfinite(e.weight) ||
+          (i > 0 && bow.entries[i - 1].word >= e.word))
+        throw Error(ErrorKind::invalid_argument,
+                    "BowDatabase::add: the vector must be sorted by word with positive weights");
+    }
+    std::uint32_t slot = 0;
+    if (!free_slots_.empty()) {
+      slot = free_slots_.back();
+      free_slots_.pop_back();
+      slot_id_[slot] = id;
+      slot_bow_[slot] = bow;
+    } else {
+      slot = static_cast<std::uint32_t>(slot_id_.size());
+      slot_id_.push_back(id);
+      slot_bow_.push_back(bow);
+      accumulator_.push_back(0.0);
+    }
+    slot_of_.emplace(id, slot);
+    if (!bow.entries.empty() && bow.entries.back().word >= postings_.size())
+      postings_.resize(bow.entries.back().word + std::size_t{1});
+    for (const BowEntry& e : bow.entries) postings_[e.word].push_back({slot, e.weight});
+  }
+
+  /// Forgets `id`; returns false when it was not stored.
+  bool remove(KeyframeId id) {
+    const auto it = slot_of_.find(id);
+    if (it == slot_of_.end()) return false;
+    const std::uint32_t slot = it->second;
+    for (const BowEntry& e : slot_bow_[slot].entries) {
+      auto& list = postings_[e.word];
+      const auto p = std::find_if(list.begin(), list.end(),
+                                  [slot](const Posting& q) { return q.slot == slot; });
+      *p = list.back();
+      list.pop_back();
+    }
+    slot_bow_[slot].entries.clear();
+    slot_id_[slot] = invalid_id<KeyframeId>;
+    free_slots_.push_back(slot);
+    slot_of_.erase(it);
+    return true;
+  }
+
+  /// At most k stored keyframes with id <= newest_allowed sharing a word with `bow`, best first
+  /// (ties: lower id first). `out` is overwritten.
+  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
+             std::vector<PlaceCandidate>& out) {
+    out.clear();
+    touched_.clear();
+    for (const BowEntry& e : bow.entries) {
+      if (e.word >= postings_.size()) break;  // entries are sorted: later words are larger
+      const double q = e.weight;
+      for (const Posting& p : postings_[e.word]) {
+        double& a = accumulator_[p.slot];
+        if (a == 0.0) touched_.push_back(p.slot);
+        a += std::min(q, static_cast<double>(p.weight));
+      }
+    }
+    double best_neighbour = 0.0;
+    for (const std::uint32_t slot : touched_) {
+      const double s = accumulator_[slot];
+      accumulator_[slot] = 0.0;
+      if (slot_id_[slot] <= newest_allowed) {
+        out.push_back({slot_id_[slot], s});
+      } else {
+        best_neighbour = std::max(best_neighbour, s);
+      }
+    }
+    const auto better = [](const PlaceCandidate& a, const PlaceCandidate& b) {
+      return a.score > b.score || (a.score == b.score && a.id < b.id);
+    };
+    const std::size_t n = std::min(k, out.size());
+    std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n), out.end(), better);
+    out.resize(n);
+    if (options_.normalize_by_best_neighbour && best_neighbour > 0.0)
+      for (auto& c : out) c.score /= best_neighbour;
+    while (!out.empty() && out.back().score < options_.min_score) out.pop_back();
+  }
+
+  std::vector<PlaceCandidate> query(const BowVector& bow, std::size_t k,
+                                    KeyframeId newest_allowed) {
+    std::vector<PlaceCandidate> out;
+    query(bow, k, newest_allowed, out);
+    return out;
+  }
+
+  /// L1 score of `bow` against stored keyframe `id` (throws for an unknown id).
+  double score(const BowVector& bow, KeyframeId id) const { return l1_score(bow, bow_vector(id)); }
+
+  bool contains(KeyframeId id) const { return slot_of_.count(id) != 0; }
+  const BowVector& bow_vector(KeyframeId id) const {
+    const auto it = slot_of_.find(id);
+    if (it == slot_of_.end())
+      throw Error(ErrorKind::invalid_argument,
+                  "BowDatabase: keyframe " + std::to_string(id) + " is not stored");
+    return slot_bow_[it->second];
+  }
+  std::size_t size() const { return slot_of_.size(); }
+  bool empty() const { return slot_of_.empty(); }
+  const Options& options() const { return options_; }
+
+  void clear() {
+    postings_.clear();
+    slot_id_.clear();
+    slot_bow_.clear();
+    free_slots_.clear();
+    slot_of_.clear();
+    accumulator_.clear();
+    touched_.clear();
+  }
+
+ private:
+  struct Posting {
+    std::uint32_t slot;
+    float weight;
+  };
+
+  Options options_;
+  std::vector<std::vector<Posting>> postings_;  // by word
+  std::vector<KeyframeId> slot_id_;             // invalid_id for a free slot
+  std::vector<BowVector> slot_bow_;
+  std::vector<std::uint32_t> free_slots_;
+  std::unordered_map<KeyframeId, std::uint32_t> slot_of_;
+  std::vector<double> accumulator_;  // by slot, all zero between queries
+  std::vector<std::uint32_t> touched_;
+};
+
+}  // namespace subslam
+// ---- end subslam/place/bow_database.hpp ----
+
+// ---- begin subslam/place/bow_place_recognizer.hpp ----
+// BowPlaceRecognizer: the default PlaceRecognizer. It turns a keyframe's descriptors into a
+// TF-IDF bag-of-words vector with a shared Vocabulary, ranks stored keyframes through a
+// BowDatabase (inverted index) and keeps, per keyframe, the direct index (features grouped by
+// vocabulary node) for guided matching: compare only features under the same node.
+//
+// Scores are DBoW2's L1 score in [0, 1] (or normalized, see Options); distance = 1 - score.
+// Thread safety: none (queries reuse buffers); the vocabulary itself may be shared freely.
+
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+
+// ---- begin subslam/place/vocabulary.hpp ----
+// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
+// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
+// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
+// their inverse document frequency over the training images.
+//
+// Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
+// concurrently from several threads on one instance.
+//
+// File format (little endian), version 1:
+//   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
+//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
+//   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
+//   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
+//   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
+//   | u64 content hash of all preceding bytes (= checksum()).
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <system_error>
+#include <vector>
+
+
+// ---- begin subslam/place/detail/hamming.hpp ----
+// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
+// content hash for files, and a small deterministic random generator for training.
+//
+// The build must not assume a CPU (no -march=native), yet a software popcount is three times
+// slower than the instruction. The tree descent is therefore compiled twice, once for the
+// baseline target and once with the `popcnt` target attribute, and chosen at run time.
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 1
+#define SUBSLAM_PLACE_TARGET_POPCNT __attribute__((target("popcnt")))
+#define SUBSLAM_PLACE_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define SUBSLAM_PLACE_POPCNT_DISPATCH 0
+#define SUBSLAM_PLACE_TARGET_POPCNT
+#define SUBSLAM_PLACE_ALWAYS_INLINE inline
+#endif
+
+namespace subslam::detail {
+
+/// Longest descriptor the vocabulary handles, in bytes (1024 bits).
+inline constexpr int max_descriptor_bytes = 128;
+inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
+
+constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
+
+SUBSLAM_PLACE_ALWAYS_INLINE int popcount64(std::uint64_t x) {
+#if defined(__GNUC__)
+  // The builtin, not std::popcount: it must expand inside the caller so that a caller compiled
+  // for `popcnt` gets the instruction.
+  return __builtin_popcountll(x);
+#else
+  return std::popcount(x);
+#endif
+}
+
+/// Hamming distance of two descriptors of `Words` 64-bit words (`Words` = 0: `words` at run time).
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint64_t* b,
+                                        int words) {
+  if constexpr (Words > 0) {
+    int d = 0;
+    for (int i = 0; i < Words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  } else {
+    int d = 0;
+    for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
+    return d;
+  }
+}
+
+inline bool cpu_has_popcnt() {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  static const bool has = __builtin_cpu_supports("popcnt") != 0;
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// Copies a descriptor row of `bytes` bytes into zero-padded 64-bit words.
+inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* out) {
+  const int words = descriptor_words(bytes);
+  out[words - 1] = 0;
+  std::memcpy(out, row, static_cast<std::size_t>(bytes));
+}
+
+/// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
+/// vocabulary and detects corrupt files, it is not cryptographic.
+inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
+  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
+  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
+  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
+  std::size_t i = 0;
+  for (; i + 8 <= bytes; i += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, data + i, 8);
+    h = std::rotl(h ^ (w * m1), 29) * m2;
+  }
+  std::uint64_t tail = 0;
+  std::memcpy(&tail, data + i, bytes - i);
+  h = std::rotl(h ^ (tail * m1), 29) * m2;
+  h ^= h >> 32;
+  h *= m1;
+  h ^= h >> 29;
+  return h;
+}
+
+/// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
+/// distributions are not), so that training is reproducible from its seed.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  /// Uniform in [0, 1).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  /// Uniform in [0, n), n > 0.
+  std::size_t below(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)); }
+
+ private:
+  std::uint64_t state_;
+};
+
+}  // namespace subslam::detail
+// ---- end subslam/place/detail/hamming.hpp ----
+
+namespace subslam {
+
+struct TrainOptions {
+  /// k: children per node.
+  int branching = 10;
+  /// L: levels below the root; at most branching^depth words.
+  int depth = 5;
+  /// Cap on k-majority iterations per node (it usually converges earlier).
+  int max_iterations = 20;
+  std::uint64_t seed = 1;
+  /// Called after each subtree of the root is built with (descriptors clustered, total).
+  std::function<void(std::size_t, std::size_t)> progress;
+
+  void validate() const {
+    if (branching < 2 || branching > 4096)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::branching must be in [2, 4096], got " + std::to_string(branching));
+    if (depth < 1 || depth > 16)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions::depth must be in [1, 16], got " + std::to_string(depth));
+    if (std::pow(static_cast<double>(branching), depth) > 2.0e9)
+      throw Error(ErrorKind::invalid_argument,
+                  "TrainOptions: branching^depth exceeds 2e9 words");
+    if (max_iterations < 1)
+      throw Error(ErrorKind::invalid_argument, "TrainOptions::max_iterations must be at least 1");
+  }
+};
+
+class Vocabulary {
+ public:
+  static constexpr std::uint32_t file_version = 1;
+  /// Direct-index level (depth below the root) when none is given: with k = 10 it groups an
+  /// image's ~500 features into ≤ 100 nodes, a few features each.
+  static constexpr int default_direct_index_level = 2;
+
+  /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
+  Vocabulary() = default;
+
+  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
+  /// Deterministic for a given input and seed.
+  static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
+
+  /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
+  /// file name when it cannot be used.
+  static Vocabulary load(const std::filesystem::path& path);
+  /// Writes atomically: a temporary file next to `path`, then a rename.
+  void save(const std::filesystem::path& path) const;
+
+  /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
+  /// and, when given, `direct_index` the node of every feature at `direct_index_level`
+  /// (0 = root; clamped to the depth). Reuses the buffers of `out` and `direct_index`.
+  void transform(const cv::Mat& descriptors, BowVector& out, FeatureVector* direct_index = nullptr,
+                 int direct_index_level = default_direct_index_level) const;
+  BowVector transform(const cv::Mat& descriptors) const {
+    BowVector out;
+    transform(descriptors, out);
+    return out;
+  }
+  /// The word of one descriptor of `descriptor_bytes()` bytes.
+  WordId quantize(const std::uint8_t* descriptor) const;
+
+  /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
+  static double score(const BowVector& a, const BowVector& b) { return l1_score(a, b); }
+
+  /// 64-bit value identifying this vocabulary (the hash its file ends with), for map files.
+  std::uint64_t checksum() const { return checksum_; }
+
+  bool empty() const { return links_.empty(); }
+  int branching() const { return branching_; }
+  int depth() const { return depth_; }
+  int descriptor_bytes() const { return descriptor_bytes_; }
+  std::size_t num_nodes() const { return links_.size(); }
+  std::size_t num_words() const { return node_of_word_.size(); }
+  float word_weight(WordId word) const { return word_weight_.at(word); }
+  NodeId node_of_word(WordId word) const { return node_of_word_.at(word); }
+  /// Children of `node` are first_child(node) .. first_child(node) + child_count(node) - 1.
+  NodeId first_child(NodeId node) const { return links_.at(node).first_child; }
+  std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
+  /// The node's centre, `descriptor_bytes()` bytes.
+  const std::uint8_t* node_descriptor(NodeId node) const {
+    return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
+                                                 static_cast<std::size_t>(node) * words_);
+  }
+
+ private:
+  struct Links {
+    std::uint32_t first_child = 0;
+    std::uint32_t child_count = 0;
+  };
+  static constexpr char magic_[8] = {'S', 'U', 'B', 'S', 'L', 'V', 'O', 'C'};
+  static constexpr std::size_t header_bytes_ = 40;
+
+  template <int Words>
+  SUBSLAM_PLACE_ALWAYS_INLINE void descend_rows(const cv::Mat& descriptors, BowEntry* words,
+                                                NodeId* level_nodes, int level) const;
+  void descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes, int level) const;
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  SUBSLAM_PLACE_TARGET_POPCNT void descend_popcnt(const cv::Mat& descriptors, BowEntry* words,
+                                                  NodeId* level_nodes, int level) const;
+#endif
+  void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                       int level) const;
+
+  std::vector<std::uint8_t> serialize() const;
+  void finish();  // derives the words from the leaves
+  void check_structure(const std::string& file);  // also derives the words
+
+  int branching_ = 0;
+  int depth_ = 0;
+  int descriptor_bytes_ = 0;
+  int words_ = 0;  // 64-bit words per packed descriptor
+  std::vector<Links> links_;
+  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
+  std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
+  std::vector<NodeId> node_of_word_;
+  std::vector<float> word_weight_;
+  std::uint64_t checksum_ = 0;
+
+  static constexpr WordId invalid_word = std::numeric_limits<WordId>::max();
+};
+
+// ---------------------------------------------------------------------------------------------
+// Transform
+
+template <int Words>
+SUBSLAM_PLACE_ALWAYS_INLINE void Vocabulary::descend_rows(const cv::Mat& descriptors,
+                                                          BowEntry* words, NodeId* level_nodes,
+                                                          int level) const {
+  const int w = Words > 0 ? Words : words_;
+  std::uint64_t q[detail::max_descriptor_words];
+  const Links* links = links_.data();
+  const std::uint64_t* centres = node_descriptors_.data();
+  for (int r = 0; r < descriptors.rows; ++r) {
+    detail::pack_descriptor(descriptors.ptr<std::uint8_t>(r), descriptor_bytes_, q);
+    NodeId node = 0;
+    NodeId at_level = 0;
+    int depth = 0;
+    for (Links l = links[0]; l.child_count != 0; l = links[node]) {
+      const std::uint64_t* c = centres + static_cast<std::size_t>(l.first_child) * w;
+      std::uint32_t best = 0;
+      int best_distance = std::numeric_limits<int>::max();
+      for (std::uint32_t i = 0; i < l.child_count; ++i, c += w) {
+        const int d = detail::hamming<Words>(q, c, w);
+        if (d < best_distance) {
+          best_distance = d;
+          best = i;
+        }
+      }
+      node = l.first_child + best;
+      if (++depth == level) at_level = node;
+    }
+    if (depth < level) at_level = node;  // a leaf above the level stands for itself
+    words[r].word = word_of_node_[node];
+    if (level_nodes != nullptr) level_nodes[r] = at_level;
+  }
+}
+
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+SUBSLAM_PLACE_TARGET_POPCNT inline void Vocabulary::descend_popcnt(const cv::Mat& descriptors,
+                                                                   BowEntry* words,
+                                                                   NodeId* level_nodes,
+                                                                   int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+#endif
+
+inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* words,
+                                        NodeId* level_nodes, int level) const {
+  if (words_ == 4) {
+    descend_rows<4>(descriptors, words, level_nodes, level);
+  } else {
+    descend_rows<0>(descriptors, words, level_nodes, level);
+  }
+}
+
+inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                                int level) const {
+#if SUBSLAM_PLACE_POPCNT_DISPATCH
+  if (detail::cpu_has_popcnt()) {
+    descend_popcnt(descriptors, words, level_nodes, level);
+    return;
+  }
+#endif
+  descend_generic(descriptors, words, level_nodes, level);
+}
+
+inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
+                                  FeatureVector* direct_index, int direct_index_level) const {
+  out.clear();
+  if (direct_index != nullptr) direct_index->clear();
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::transform on an empty vocabulary");
+  if (direct_index_level < 0)
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::transform: negative direct-index level");
+  const int level = std::min(direct_index_level, depth_);
+  if (direct_index != nullptr) direct_index->level = level;
+  if (descriptors.empty()) return;
+  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
+                    std::to_string(descriptor_bytes_) + " columns, got type " +
+                    std::to_string(descriptors.type()) + " with " +
+                    std::to_string(descriptors.cols) + " columns");
+  const auto rows = static_cast<std::size_t>(descriptors.rows);
+  out.entries.resize(rows);
+  NodeId* level_nodes = nullptr;
+  if (direct_index != nullptr) {
+    direct_index->node_of_feature.resize(rows);
+    level_nodes = direct_index->node_of_feature.data();
+  }
+  descend(descriptors, out.entries.data(), level_nodes, level);
+
+  // Term frequency × IDF, then L1 normalization (the 1/n of the term frequency cancels).
+  auto& e = out.entries;
+  std::sort(e.begin(), e.end(), [](const BowEntry& a, const BowEntry& b) { return a.word < b.word; });
+  std::size_t kept = 0;
+  double total = 0.0;
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i + 1;
+    while (j < e.size() && e[j].word == e[i].word) ++j;
+    const double weight = static_cast<double>(j - i) * word_weight_[e[i].word];
+    if (weight > 0.0) {
+      e[kept].word = e[i].word;
+      e[kept].weight = static_cast<float>(weight);
+      total += weight;
+      ++kept;
+    }
+    i = j;
+  }
+  e.resize(kept);
+  if (total > 0.0) {
+    const double inv = 1.0 / total;
+    for (auto& entry : e) entry.weight = static_cast<float>(entry.weight * inv);
+  }
+  if (direct_index != nullptr) direct_index->group();
+}
+
+inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
+  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
+  BowEntry entry;
+  descend(row, &entry, nullptr, 0);
+  return entry.word;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training
+
+namespace detail {
+
+/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
+/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
+class KMajorityTree {
+ public:
+  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
+      : data_(data), words_(words), options_(options), rng_(options.seed) {}
+
+  struct Result {
+    std::vector<std::uint32_t> first_child;
+    std::vector<std::uint32_t> child_count;
+    std::vector<std::uint64_t> centres;
+  };
+
+  Result build() {
+    const std::size_t n = data_.size() / static_cast<std::size_t>(words_);
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0U);
+    add_node(nullptr);
+    split(0, 0, n, 0);
+    return std::move(result_);
+  }
+
+ private:
+  const std::uint64_t* row(std::uint32_t i) const {
+    return data_.data() + static_cast<std::size_t>(i) * words_;
+  }
+  std::uint32_t add_node(const std::uint64_t* centre) {
+    result_.first_child.push_back(0);
+    result_.child_count.push_back(0);
+    const auto old = result_.centres.size();
+    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
+    if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
+    return static_cast<std::uint32_t>(result_.first_child.size() - 1);
+  }
+
+  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
+    return hamming<0>(a, b, words_);
+  }
+
+  // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
+  // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
+  void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
+               std::vector<std::uint64_t>& centres) {
+    const std::size_t n = end - begin;
+    const std::size_t w = static_cast<std::size_t>(words_);
+    const auto k = static_cast<std::size_t>(options_.branching);
+
+    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
+    centres.clear();
+    std::vector<double>& d2 = d2_;
+    d2.assign(n, std::numeric_limits<double>::max());
+    std::size_t pick = begin + rng_.below(n);
+    for (;;) {
+      const std::uint64_t* c = row(order_[pick]);
+      centres.insert(centres.end(), c, c + w);
+      if (centres.size() / w == k) break;
+      double total = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = distance(row(order_[begin + i]), c);
+        d2[i] = std::min(d2[i], d * d);
+        total += d2[i];
+      }
+      if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
+      double target = rng_.uniform() * total;
+      std::size_t i = 0;
+      for (; i + 1 < n; ++i) {
+        target -= d2[i];
+        if (target < 0.0) break;
+      }
+      while (d2[i] <= 0.0 && i > 0) --i;  // rounding at the end must not pick a centre twice
+      pick = begin + i;
+    }
+    const std::size_t m = centres.size() / w;
+
+    // Lloyd iterations with bitwise-majority centres.
+    std::vector<std::uint32_t>& label = label_;
+    label.assign(n, std::numeric_limits<std::uint32_t>::max());
+    auto assign = [&] {
+      bool changed = false;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t best = 0;
+        int best_d = std::numeric_limits<int>::max();
+        for (std::size_t c = 0; c < m; ++c) {
+          const int d = distance(x, centres.data() + c * w);
+          if (d < best_d) {
+            best_d = d;
+            best = static_cast<std::uint32_t>(c);
+          }
+        }
+        changed = changed || best != label[i];
+        label[i] = best;
+      }
+      return changed;
+    };
+    assign();
+    const std::size_t bits = w * 64;
+    std::vector<std::uint32_t>& votes = votes_;
+    std::vector<std::uint32_t>& size = size_;
+    for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
+      votes.assign(m * bits, 0);
+      size.assign(m, 0);
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint64_t* x = row(order_[begin + i]);
+        std::uint32_t* v = votes.data() + label[i] * bits;
+        ++size[label[i]];
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = x[j];
+          std::uint32_t* vj = v + j * 64;
+          while (word != 0) {
+            ++vj[std::countr_zero(word)];
+            word &= word - 1;
+          }
+        }
+      }
+      for (std::size_t c = 0; c < m; ++c) {
+        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
+        for (std::size_t j = 0; j < w; ++j) {
+          std::uint64_t word = 0;
+          for (std::size_t b = 0; b < 64; ++b)
+            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
+          centres[c * w + j] = word;
+        }
+      }
+      if (!assign()) break;
+    }
+
+    // Group the range by label (stable), dropping empty clusters.
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) ++size[label[i]];
+    std::vector<std::size_t> start(m + 1, 0);
+    for (std::size_t c = 0; c < m; ++c) start[c + 1] = start[c] + size[c];
+    std::vector<std::uint32_t>& sorted = sorted_;
+    sorted.resize(n);
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
+    std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
+    bounds.clear();
+    std::vector<std::uint64_t> kept;
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;
+      bounds.push_back(begin + start[c + 1]);
+      kept.insert(kept.end(), centres.begin() + static_cast<std::ptrdiff_t>(c * w),
+                  centres.begin() + static_cast<std::ptrdiff_t>((c + 1) * w));
+    }
+    centres.swap(kept);
+  }
+
+  bool all_equal(std::size_t begin, std::size_t end) const {
+    const std::uint64_t* first = row(order_[begin]);
+    for (std::size_t i = begin + 1; i < end; ++i)
+      if (!std::equal(first, first + words_, row(order_[i]))) return false;
+    return true;
+  }
+
+  void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
+    if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
+    std::vector<std::size_t> bounds;
+    std::vector<std::uint64_t> centres;
+    cluster(begin, end, bounds, centres);
+    if (bounds.size() < 2) return;  // no split found: the node stays a leaf
+    const std::uint32_t first = add_node(centres.data());
+    for (std::size_t c = 1; c < bounds.size(); ++c)
+      add_node(centres.data() + c * static_cast<std::size_t>(words_));
+    result_.first_child[node] = first;
+    result_.child_count[node] = static_cast<std::uint32_t>(bounds.size());
+    std::size_t b = begin;
+    for (std::size_t c = 0; c < bounds.size(); ++c) {
+      split(first + static_cast<std::uint32_t>(c), b, bounds[c], level + 1);
+      b = bounds[c];
+      if (level == 0 && options_.progress) options_.progress(b, order_.size());
+    }
+  }
+
+  const std::vector<std::uint64_t>& data_;
+  int words_;
+  const TrainOptions& options_;
+  SplitMix64 rng_;
+  std::vector<std::uint32_t> order_;
+  Result result_;
+  std::vector<double> d2_;
+  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
+};
+
+inline void put_u32(std::uint8_t* out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+inline std::uint32_t get_u32(const std::uint8_t* p) {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+inline std::uint64_t get_u64(const std::uint8_t* p) {
+  return static_cast<std::uint64_t>(get_u32(p)) | static_cast<std::uint64_t>(get_u32(p + 4)) << 32;
+}
+inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
+
+}  // namespace detail
+
+inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
+                                    const TrainOptions& options) {
+  options.validate();
+  int bytes = 0;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < descriptors.size(); ++i) {
+    const cv::Mat& d = descriptors[i];
+    if (d.empty()) continue;
+    if (d.type() != CV_8UC1)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
+                      " are not CV_8UC1 (binary descriptors)");
+    if (bytes == 0) bytes = d.cols;
+    if (d.cols != bytes)
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
+                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
+    total += static_cast<std::size_t>(d.rows);
+  }
+  if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
+  if (bytes > detail::max_descriptor_bytes)
+    throw Error(ErrorKind::invalid_argument,
+                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
+                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
+
+  Vocabulary v;
+  v.branching_ = options.branching;
+  v.depth_ = options.depth;
+  v.descriptor_bytes_ = bytes;
+  v.words_ = detail::descriptor_words(bytes);
+  const auto w = static_cast<std::size_t>(v.words_);
+  std::vector<std::uint64_t> data(total * w);
+  std::size_t r = 0;
+  for (const cv::Mat& d : descriptors)
+    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
+
+  auto tree = detail::KMajorityTree(data, v.words_, options).build();
+  v.links_.resize(tree.first_child.size());
+  for (std::size_t i = 0; i < v.links_.size(); ++i)
+    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
+  v.node_descriptors_ = std::move(tree.centres);
+  v.word_weight_.clear();
+  v.finish();  // words from leaves, provisional weights
+
+  // IDF over the training images: log(N / n_i), n_i = images in which word i occurs (at least
+  // one, so that a word no training image reaches gets the largest weight, not infinity).
+  std::vector<std::uint32_t> images_with(v.num_words(), 0);
+  std::vector<std::uint32_t> last_image(v.num_words(), std::numeric_limits<std::uint32_t>::max());
+  std::uint32_t images = 0;
+  std::vector<BowEntry> words;
+  for (const cv::Mat& d : descriptors) {
+    if (d.empty()) continue;
+    words.resize(static_cast<std::size_t>(d.rows));
+    v.descend(d, words.data(), nullptr, 0);
+    for (const BowEntry& e : words) {
+      if (last_image[e.word] == images) continue;
+      last_image[e.word] = images;
+      ++images_with[e.word];
+    }
+    ++images;
+  }
+  v.word_weight_.resize(v.num_words());
+  for (std::size_t i = 0; i < v.num_words(); ++i)
+    v.word_weight_[i] = static_cast<float>(
+        std::log(static_cast<double>(images) / std::max<std::uint32_t>(1, images_with[i])));
+  const std::vector<std::uint8_t> file = v.serialize();
+  v.checksum_ = detail::get_u64(file.data() + file.size() - 8);
+  return v;
+}
+
+inline void Vocabulary::finish() {
+  word_of_node_.assign(links_.size(), invalid_word);
+  node_of_word_.clear();
+  for (std::size_t i = 0; i < links_.size(); ++i) {
+    if (links_[i].child_count != 0) continue;
+    word_of_node_[i] = static_cast<WordId>(node_of_word_.size());
+    node_of_word_.push_back(static_cast<NodeId>(i));
+  }
+  if (word_weight_.size() != node_of_word_.size()) word_weight_.assign(node_of_word_.size(), 1.0F);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Files
+
+inline std::vector<std::uint8_t> Vocabulary::serialize() const {
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, "vocabulary files are written on little-endian hosts only");
+  const auto nodes = links_.size();
+  const auto bytes = static_cast<std::size_t>(descriptor_bytes_);
+  const std::size_t centres_at = header_bytes_ + nodes * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(nodes * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(num_words() * 4);
+  // Sized once and filled by offset (also keeps GCC 12's -Wstringop-overflow quiet).
+  std::vector<std::uint8_t> out(hash_at + 8, 0);
+  std::memcpy(out.data(), magic_, sizeof(magic_));
+  std::size_t at = sizeof(magic_);
+  for (const std::uint32_t v :
+       {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
+        static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
+        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
+    detail::put_u32(out.data() + at, v);
+    at += 4;
+  }
+  for (const Links& l : links_) {
+    detail::put_u32(out.data() + at, l.first_child);
+    detail::put_u32(out.data() + at + 4, l.child_count);
+    at += 8;
+  }
+  for (std::size_t i = 0; i < nodes; ++i)
+    std::memcpy(out.data() + centres_at + i * bytes, node_descriptor(static_cast<NodeId>(i)), bytes);
+  std::memcpy(out.data() + weights_at, word_weight_.data(), word_weight_.size() * 4);
+  const std::uint64_t hash = detail::content_hash(out.data(), hash_at);
+  detail::put_u32(out.data() + hash_at, static_cast<std::uint32_t>(hash));
+  detail::put_u32(out.data() + hash_at + 4, static_cast<std::uint32_t>(hash >> 32));
+  return out;
+}
+
+inline void Vocabulary::save(const std::filesystem::path& path) const {
+  if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
+  const std::vector<std::uint8_t> bytes = serialize();
+  std::filesystem::path temp = path;
+  temp += ".tmp";
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(temp, ignored);
+      throw Error(ErrorKind::io, temp.string(), "write failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(temp, ignored);
+    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
+  }
+}
+
+inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  if (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, name, "vocabulary files are read on little-endian hosts only");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::io, name, "cannot open the vocabulary file");
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  if (end < 0) throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+  const auto size = static_cast<std::size_t>(end);
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> buf(size);
+  if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
+    throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+
+  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), buf.begin()))
+    throw Error(ErrorKind::corrupt_data, name, "not a subslam vocabulary (no SUBSLVOC signature)");
+  if (size < header_bytes_)
+    throw Error(ErrorKind::corrupt_data, name,
+                "truncated: " + std::to_string(size) + " bytes, the header alone has " +
+                    std::to_string(header_bytes_));
+  const std::uint32_t version = detail::get_u32(buf.data() + 8);
+  if (version != file_version)
+    throw Error(ErrorKind::version_mismatch, name,
+                "vocabulary format version " + std::to_string(version) + ", this build reads " +
+                    std::to_string(file_version));
+  Vocabulary v;
+  const std::uint32_t k = detail::get_u32(buf.data() + 12);
+  const std::uint32_t depth = detail::get_u32(buf.data() + 16);
+  const std::uint32_t bytes = detail::get_u32(buf.data() + 20);
+  const std::uint32_t nodes = detail::get_u32(buf.data() + 24);
+  const std::uint32_t words = detail::get_u32(buf.data() + 28);
+  const std::uint32_t weighting = detail::get_u32(buf.data() + 32);
+  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
+      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
+      words > nodes)
+    throw Error(ErrorKind::corrupt_data, name,
+                "implausible parameters: branching " + std::to_string(k) + ", depth " +
+                    std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
+                    ", nodes " + std::to_string(nodes) + ", words " + std::to_string(words));
+  if (weighting != 0)
+    throw Error(ErrorKind::unsupported, name, "unknown word weighting " + std::to_string(weighting));
+  const std::size_t links_at = header_bytes_;
+  const std::size_t centres_at = links_at + std::size_t{nodes} * 8;
+  const std::size_t weights_at = centres_at + detail::pad8(std::size_t{nodes} * bytes);
+  const std::size_t hash_at = weights_at + detail::pad8(std::size_t{words} * 4);
+  if (size != hash_at + 8)
+    throw Error(ErrorKind::corrupt_data, name,
+                (size < hash_at + 8 ? "truncated: " : "trailing data: ") + std::to_string(size) +
+                    " bytes, expected " + std::to_string(hash_at + 8) + " for " +
+                    std::to_string(nodes) + " nodes");
+  const std::uint64_t stored = detail::get_u64(buf.data() + hash_at);
+  const std::uint64_t actual = detail::content_hash(buf.data(), hash_at);
+  if (stored != actual)
+    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
+
+  v.branching_ = static_cast<int>(k);
+  v.depth_ = static_cast<int>(depth);
+  v.descriptor_bytes_ = static_cast<int>(bytes);
+  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
+  v.links_.resize(nodes);
+  std::memcpy(v.links_.data(), buf.data() + links_at, std::size_t{nodes} * 8);
+  v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
+  if (bytes % 8 == 0) {
+    std::memcpy(v.node_descriptors_.data(), buf.data() + centres_at, std::size_t{nodes} * bytes);
+  } else {
+    for (std::size_t i = 0; i < nodes; ++i)
+      detail::pack_descriptor(buf.data() + centres_at + i * bytes, v.descriptor_bytes_,
+                              v.node_descriptors_.data() + i * static_cast<std::size_t>(v.words_));
+  }
+  v.word_weight_.resize(words);
+  std::memcpy(v.word_weight_.data(), buf.data() + weights_at, std::size_t{words} * 4);
+  v.check_structure(name);
+  v.checksum_ = stored;
+  return v;
+}
+
+// A file that passed its checksum can still be one written by a faulty tool; these checks make
+// sure the descent cannot leave the arrays or loop.
+inline void Vocabulary::check_structure(const std::string& file) {
+  const auto nodes = links_.size();
+  std::size_t leaves = 0;
+  std::vector<std::uint8_t> level(nodes, 0);
+  std::vector<std::uint8_t> seen(nodes, 0);
+  seen[0] = 1;
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const Links l = links_[i];
+    if (l.child_count == 0) {
+      ++leaves;
+      continue;
+    }
+    if (l.child_count > static_cast<std::uint32_t>(branching_) || l.first_child <= i ||
+        l.first_child > nodes || l.child_count > nodes - l.first_child ||
+        level[i] >= static_cast<std::uint32_t>(depth_))
+      throw Error(ErrorKind::corrupt_data, file,
+                  "inconsistent tree at node " + std::to_string(i));
+    for (std::size_t c = l.first_child; c < l.first_child + l.child_count; ++c) {
+      if (seen[c]) throw Error(ErrorKind::corrupt_data, file, "node " + std::to_string(c) + " has two parents");
+      seen[c] = 1;
+      level[c] = static_cast<std::uint8_t>(level[i] + 1);
+    }
+  }
+  if (std::find(seen.begin(), seen.end(), 0) != seen.end())
+    throw Error(ErrorKind::corrupt_data, file, "tree has unreachable nodes");
+  if (leaves != word_weight_.size())
+    throw Error(ErrorKind::corrupt_data, file,
+                "tree has " + std::to_string(leaves) + " leaves but the header says " +
+                    std::to_string(word_weight_.size()) + " words");
+  for (const float w : word_weight_)
+    if (!std::isfinite(w) || w < 0.0F)
+      throw Error(ErrorKind::corrupt_data, file, "a word weight is negative or not finite");
+  finish();
+}
+
+}  // namespace subslam
+// ---- end subslam/place/vocabulary.hpp ----
+
+namespace subslam {
+
+class BowPlaceRecognizer {
+ public:
+  struct Options {
+    /// Depth below the root of the direct-index nodes (clamped to the vocabulary's depth).
+    int direct_index_level = Vocabulary::default_direct_index_level;
+    /// See BowDatabase::Options.
+    bool normalize_by_best_neighbour = false;
+    double min_score = 0.0;
+
+    void validate() const {
+      if (direct_index_level < 0)
+        throw Error(ErrorKind::invalid_argument,
+                    "BowPlaceRecognizer::Options::direct_index_level must be non-negative");
+      database().validate();
+    }
+    BowDatabase::Options database() const { return {normalize_by_best_neighbour, min_score}; }
+  };
+
+  explicit BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary)
+      : BowPlaceRecognizer(std::move(vocabulary), Options()) {}
+  BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary, const Options& options)
+      : vocabulary_(std::move(vocabulary)), options_(options) {
+    if (!vocabulary_ || vocabulary_->empty())
+      throw Error(ErrorKind::invalid_argument, "BowPlaceRecognizer needs a non-empty vocabulary");
+    options_.validate();
+    database_ = BowDatabase(options_.database());
+  }
+
+  /// Bag-of-words vector (and direct index) of `features` with this recognizer's vocabulary.
+  void transform(const Features& features, BowVector& bow,
+                 FeatureVector* direct_index = nullptr) const {
+    vocabulary_->transform(features.descriptors, bow, direct_index, options_.direct_index_level);
+  }
+
+  /// Stores a keyframe; throws invalid_argument for an id already stored.
+  void add(KeyframeId id, const Features& features) {
+    BowVector bow;
+    FeatureVector direct_index;
+    transform(features, bow, &direct_index);
+    add(id, std::move(bow), std::move(direct_index));
+  }
+  /// Stores a keyframe whose vector was computed already (by `transform`).
+  void add(KeyframeId id, BowVector bow, FeatureVector direct_index) {
+    database_.add(id, bow);
+    direct_index_.insert_or_assign(id, std::move(direct_index));
+  }
+
+  std::vector<PlaceCandidate> query(const Features& features, std::size_t k,
+                                    KeyframeId newest_allowed) {
+    transform(features, query_bow_);
+    std::vector<PlaceCandidate> out;
+    database_.query(query_bow_, k, newest_allowed, out);
+    return out;
+  }
+  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
+             std::vector<PlaceCandidate>& out) {
+    database_.query(bow, k, newest_allowed, out);
+  }
+
+  /// Appearance distance 1 - L1 score in [0, 1] (0 = same word distribution); throws for an
+  /// unknown id.
+  double distance(const Features& features, KeyframeId id) {
+    transform(features, query_bow_);
+    return distance(query_bow_, id);
+  }
+  double distance(const BowVector& bow, KeyframeId id) const {
+    return 1.0 - database_.score(bow, id);
+  }
+
+  /// Forgets a keyframe; returns false when it was not stored.
+  bool remove(KeyframeId id) {
+    direct_index_.erase(id);
+    return database_.remove(id);
+  }
+
+  std::size_t size() const { return database_.size(); }
+  bool contains(KeyframeId id) const { return database_.contains(id); }
+  const BowVector& bow_vector(KeyframeId id) const { return database_.bow_vector(id); }
+  /// The stored keyframe's features grouped by vocabulary node (throws for an unknown id).
+  const FeatureVector& direct_index(KeyframeId id) const {
+    const auto it = direct_index_.find(id);
+    if (it == direct_index_.end())
+      throw Error(ErrorKind::invalid_argument,
+                  "BowPlaceRecognizer: keyframe " + std::to_string(id) + " is not stored");
+    return it->second;
+  }
+  const Vocabulary& vocabulary() const { return *vocabulary_; }
+  const std::shared_ptr<const Vocabulary>& shared_vocabulary() const { return vocabulary_; }
+  const Options& options() const { return options_; }
+  const BowDatabase& database() const { return database_; }
+
+ private:
+  std::shared_ptr<const Vocabulary> vocabulary_;
+  Options options_;
+  BowDatabase database_;
+  std::unordered_map<KeyframeId, FeatureVector> direct_index_;
+  BowVector query_bow_;
+};
+
+static_assert(PlaceRecognizer<BowPlaceRecognizer>);
+
+}  // namespace subslam
+// ---- end subslam/place/bow_place_recognizer.hpp ----
+
+// ---- begin subslam/place/default_vocabulary.hpp ----
+// Where to find the vocabulary the repository ships (data/vocabulary/), for examples and tools
+// that were given no --vocabulary. The candidates, in order:
+//   1. $SUBSLAM_VOCABULARY, if set (a file);
+//   2. <SUBSLAM_REPO_DATA_DIR>/vocabulary/<file>, when that macro is defined (tests, benches);
+//   3. data/vocabulary/<file> in the source tree this header sits in (include/subslam/place/ or,
+//      amalgamated, single_include/subslam/), for programs compiled against the repository;
+//   4. ../../data/vocabulary/<file> and ../share/subslam/vocabulary/<file> next to the running
+//      executable (build/bin inside the repository; an installed prefix);
+//   5. data/vocabulary/<file> below the current directory.
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
+#include <vector>
+
+
+namespace subslam {
+
+/// File name of the default vocabulary inside data/vocabulary/.
+inline constexpr const char* default_vocabulary_file = "orb_k10_l5.ssvoc";
+
+/// Every place looked at, in order (see the header comment).
+inline std::vector<std::filesystem::path> default_vocabulary_candidates() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> out;
+  if (const char* env = std::getenv("SUBSLAM_VOCABULARY"); env != nullptr && *env != '\0')
+    out.emplace_back(env);
+#ifdef SUBSLAM_REPO_DATA_DIR
+  out.push_back(fs::path(SUBSLAM_REPO_DATA_DIR) / "vocabulary" / default_vocabulary_file);
+#endif
+  const fs::path header(__FILE__);
+  if (header.is_absolute()) {
+    const fs::path up2 = header.parent_path().parent_path();
+    out.push_back(up2.parent_path().parent_path() / "data" / "vocabulary" / default_vocabulary_file);
+    out.push_back(up2.parent_path() / "data" / "vocabulary" / default_vocabulary_file);
+  }
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    out.push_back(exe.parent_path() / ".." / ".." / "data" / "vocabulary" / default_vocabulary_file);
+    out.push_back(exe.parent_path() / ".." / "share" / "subslam" / "vocabulary" /
+                  default_vocabulary_file);
+  }
+  out.push_back(fs::path("data") / "vocabulary" / default_vocabulary_file);
+  return out;
+}
+
+/// The first candidate that exists; throws Error(io) listing all of them when none does.
+inline std::filesystem::path default_vocabulary_path() {
+  std::string tried;
+  for (const auto& p : default_vocabulary_candidates()) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(p, ec)) return p.lexically_normal();
+    tried += "\n  " + p.string();
+  }
+  throw Error(ErrorKind::io,
+              std::string("default vocabulary not found (pass --vocabulary or set "
+                          "SUBSLAM_VOCABULARY); looked at:") +
+                  tried);
+}
+
+}  // namespace subslam
+// ---- end subslam/place/default_vocabulary.hpp ----
+// ---- end subslam/place.hpp ----
+
 // ---- begin subslam/io.hpp ----
 // io/: datasets (TUM RGB-D, EuRoC, KITTI odometry, image folders), trajectories (TUM, KITTI,
 // EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images and their prefetching.
@@ -4764,1438 +7569,4 @@ inline double largest_group_fraction(std::span<const int> ids) {
 }  // namespace subslam
 // ---- end subslam/eval/statistics.hpp ----
 // ---- end subslam/eval.hpp ----
-
-// ---- begin subslam/place.hpp ----
-// place/: vocabulary tree, bag-of-words database, place recognizer.
-
-
-// ---- begin subslam/place/bow_database.hpp ----
-// Inverted-index database of bag-of-words vectors: for every word, the keyframes containing it
-// with their weights. A query visits only the posting lists of its own words and accumulates
-// the L1 score as a sum of min(q_i, d_i) (see l1_score), so its cost grows with the number of
-// shared entries, not with the number of keyframes.
-//
-// Thread safety: none; queries reuse internal buffers (one database per thread, or a lock).
-
-#include <algorithm>
-#include <cmath>
-#include <cstddef>
-#include <cstdint>
-#include <string>
-#include <unordered_map>
-#include <vector>
-
-
-// ---- begin subslam/place/bow_vector.hpp ----
-// The two outputs of Vocabulary::transform: a sparse bag-of-words vector (TF-IDF weights of the
-// words an image's descriptors fall into, L1-normalized) and a direct index (for every feature,
-// the vocabulary node it passes through at a chosen level, grouped by node so that a matcher
-// compares only features under the same node).
-
-#include <algorithm>
-#include <cstddef>
-#include <cstdint>
-#include <span>
-#include <vector>
-
-namespace subslam {
-
-/// Index of a leaf (word) of a vocabulary, 0 .. num_words - 1.
-using WordId = std::uint32_t;
-/// Index of a node of a vocabulary tree, 0 (root) .. num_nodes - 1.
-using NodeId = std::uint32_t;
-
-struct BowEntry {
-  WordId word = 0;
-  float weight = 0.0F;  // > 0: words with zero weight are not stored
-  friend bool operator==(const BowEntry&, const BowEntry&) = default;
-};
-
-/// Sparse vector sorted by word, weights summing to 1 (empty for an image without descriptors).
-struct BowVector {
-  std::vector<BowEntry> entries;
-
-  std::size_t size() const { return entries.size(); }
-  bool empty() const { return entries.empty(); }
-  void clear() { entries.clear(); }
-  friend bool operator==(const BowVector&, const BowVector&) = default;
-};
-
-/// L1 similarity of DBoW2 (Gálvez-López & Tardós 2012), s = 1 - |v - w|_1 / 2 for L1-normalized
-/// v, w, in [0, 1] (1 = same distribution over words). For non-negative vectors of unit L1 norm it
-/// equals the sum over shared words of min(v_i, w_i), which is how it is computed (one merge pass).
-inline double l1_score(const BowVector& a, const BowVector& b) {
-  double sum = 0.0;
-  auto ia = a.entries.begin();
-  auto ib = b.entries.begin();
-  while (ia != a.entries.end() && ib != b.entries.end()) {
-    if (ia->word < ib->word) {
-      ++ia;
-    } else if (ib->word < ia->word) {
-      ++ib;
-    } else {
-      sum += std::min(ia->weight, ib->weight);
-      ++ia;
-      ++ib;
-    }
-  }
-  return std::clamp(sum, 0.0, 1.0);
-}
-
-/// Direct index: per feature the node at `level` (depth below the root; a leaf above that depth
-/// stands for itself), and the features grouped by node in CSR form (`nodes` ascending, the
-/// features of nodes[i] are features[offsets[i] .. offsets[i+1]), ascending).
-struct FeatureVector {
-  int level = 0;
-  std::vector<NodeId> node_of_feature;
-  std::vector<NodeId> nodes;
-  std::vector<std::uint32_t> offsets;
-  std::vector<std::uint32_t> features;
-
-  std::size_t num_nodes() const { return nodes.size(); }
-  std::span<const std::uint32_t> features_at(std::size_t i) const {
-    return {features.data() + offsets[i], features.data() + offsets[i + 1]};
-  }
-  /// The features under `node` (empty when none).
-  std::span<const std::uint32_t> features_of(NodeId node) const {
-    const auto it = std::lower_bound(nodes.begin(), nodes.end(), node);
-    if (it == nodes.end() || *it != node) return {};
-    return features_at(static_cast<std::size_t>(it - nodes.begin()));
-  }
-  void clear() {
-    node_of_feature.clear();
-    nodes.clear();
-    offsets.clear();
-    features.clear();
-  }
-  /// Builds the grouping from `node_of_feature` (counting placement; buffers are reused).
-  void group() {
-    nodes.assign(node_of_feature.begin(), node_of_feature.end());
-    std::sort(nodes.begin(), nodes.end());
-    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-    offsets.assign(nodes.size() + 1, 0);
-    for (const NodeId n : node_of_feature) {
-      const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), n) -
-                                              nodes.begin());
-      ++offsets[i + 1];
-    }
-    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
-    features.resize(node_of_feature.size());
-    // A second pass places features in ascending order within each node, using the tail of
-    // `offsets` shifted by one as running cursors.
-    std::vector<std::uint32_t>& cursor = scratch_;
-    cursor.assign(offsets.begin(), offsets.end() - 1);
-    for (std::uint32_t f = 0; f < node_of_feature.size(); ++f) {
-      const auto i = static_cast<std::size_t>(
-          std::lower_bound(nodes.begin(), nodes.end(), node_of_feature[f]) - nodes.begin());
-      features[cursor[i]++] = f;
-    }
-  }
-
-  friend bool operator==(const FeatureVector& a, const FeatureVector& b) {
-    return a.level == b.level && a.node_of_feature == b.node_of_feature && a.nodes == b.nodes &&
-           a.offsets == b.offsets && a.features == b.features;
-  }
-
- private:
-  std::vector<std::uint32_t> scratch_;
-};
-
-}  // namespace subslam
-// ---- end subslam/place/bow_vector.hpp ----
-
-// ---- begin subslam/place/place_recognizer.hpp ----
-// PlaceRecognizer: the policy that finds earlier keyframes looking like the current frame
-// (paper, section III "Place Recognition") and measures appearance distance (keyframe
-// condition (2)). Contract, for a type P, a `Features f`, ids and a count k:
-//
-//   p.add(id, f);                        // store a keyframe (ids unique; any order)
-//   p.query(f, k, newest_allowed)        // -> std::vector<PlaceCandidate>: at most k stored
-//                                        //    keyframes with id <= newest_allowed, best first
-//                                        //    (higher score = more similar; ties by lower id)
-//   p.distance(f, id)                    // -> double in [0, 1]: 0 = same appearance,
-//                                        //    1 = nothing in common; throws for an unknown id
-//   p.remove(id);                        // forget a keyframe (unknown ids are ignored)
-//   p.size()                             // -> number of stored keyframes
-//
-// The index gap of the paper ("far enough from the current frame") is the caller's choice of
-// newest_allowed, e.g. current id - gap. Default implementation: BowPlaceRecognizer.
-
-#include <concepts>
-#include <cstddef>
-#include <vector>
-
-
-// ---- begin subslam/features/features.hpp ----
-// The features of one image, as every front-end policy hands them on: keypoints in the image,
-// one descriptor row per keypoint, and the keypoints' undistorted coordinates.
-
-#include <opencv2/core.hpp>
-#include <vector>
-
-
-namespace subslam {
-
-struct Features {
-  /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
-  /// orientation in degrees, `response` the detector score.
-  std::vector<cv::KeyPoint> keypoints;
-  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
-  cv::Mat descriptors;
-  /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
-  std::vector<Vector2> undistorted;
-  /// Undistorted normalized coordinates (z = 1 plane of the camera), one per keypoint.
-  std::vector<Vector2> normalized;
-  int image_width = 0;
-  int image_height = 0;
-
-  std::size_t size() const { return keypoints.size(); }
-  bool empty() const { return keypoints.empty(); }
-  void clear() {
-    keypoints.clear();
-    descriptors.release();
-    undistorted.clear();
-    normalized.clear();
-    image_width = image_height = 0;
-  }
-};
-
-}  // namespace subslam
-// ---- end subslam/features/features.hpp ----
-
-namespace subslam {
-
-struct PlaceCandidate {
-  KeyframeId id = invalid_id<KeyframeId>;
-  double score = 0.0;
-  friend bool operator==(const PlaceCandidate&, const PlaceCandidate&) = default;
-};
-
-template <typename P>
-concept PlaceRecognizer = requires(P p, const P cp, const Features& f, KeyframeId id,
-                                   std::size_t k) {
-  p.add(id, f);
-  { p.query(f, k, id) } -> std::same_as<std::vector<PlaceCandidate>>;
-  { p.distance(f, id) } -> std::convertible_to<double>;
-  p.remove(id);
-  { cp.size() } -> std::convertible_to<std::size_t>;
-};
-
-}  // namespace subslam
-// ---- end subslam/place/place_recognizer.hpp ----
-
-namespace subslam {
-
-class BowDatabase {
- public:
-  struct Options {
-    /// Divide scores by the best score among stored keyframes newer than `newest_allowed` (the
-    /// recent neighbours the index gap excludes), as DBoW2 normalizes by the previous frame's
-    /// score; left raw when there is no such neighbour. Makes thresholds independent of how
-    /// distinctive a scene is.
-    bool normalize_by_best_neighbour = false;
-    /// Candidates scoring below this (after normalization) are not returned.
-    double min_score = 0.0;
-
-    void validate() const {
-      if (!std::isfinite(min_score) || min_score < 0.0)
-        throw Error(ErrorKind::invalid_argument,
-                    "BowDatabase::Options::min_score must be finite and non-negative");
-    }
-  };
-
-  BowDatabase() = default;
-  explicit BowDatabase(const Options& options) : options_(options) { options_.validate(); }
-
-  /// Stores `bow` under `id`; throws invalid_argument for a duplicate or invalid id or a vector
-  /// that is not sorted by word with positive weights.
-  void add(KeyframeId id, const BowVector& bow) {
-    if (id == invalid_id<KeyframeId>)
-      throw Error(ErrorKind::invalid_argument, "BowDatabase::add: invalid keyframe id");
-    if (slot_of_.count(id) != 0)
-      throw Error(ErrorKind::invalid_argument,
-                  "BowDatabase::add: keyframe " + std::to_string(id) + " is already stored");
-    for (std::size_t i = 0; i < bow.entries.size(); ++i) {
-      const BowEntry& e = bow.entries[i];
-      if (!(e.weight > 0.0F) || !std::isfinite(e.weight) ||
-          (i > 0 && bow.entries[i - 1].word >= e.word))
-        throw Error(ErrorKind::invalid_argument,
-                    "BowDatabase::add: the vector must be sorted by word with positive weights");
-    }
-    std::uint32_t slot = 0;
-    if (!free_slots_.empty()) {
-      slot = free_slots_.back();
-      free_slots_.pop_back();
-      slot_id_[slot] = id;
-      slot_bow_[slot] = bow;
-    } else {
-      slot = static_cast<std::uint32_t>(slot_id_.size());
-      slot_id_.push_back(id);
-      slot_bow_.push_back(bow);
-      accumulator_.push_back(0.0);
-    }
-    slot_of_.emplace(id, slot);
-    if (!bow.entries.empty() && bow.entries.back().word >= postings_.size())
-      postings_.resize(bow.entries.back().word + std::size_t{1});
-    for (const BowEntry& e : bow.entries) postings_[e.word].push_back({slot, e.weight});
-  }
-
-  /// Forgets `id`; returns false when it was not stored.
-  bool remove(KeyframeId id) {
-    const auto it = slot_of_.find(id);
-    if (it == slot_of_.end()) return false;
-    const std::uint32_t slot = it->second;
-    for (const BowEntry& e : slot_bow_[slot].entries) {
-      auto& list = postings_[e.word];
-      const auto p = std::find_if(list.begin(), list.end(),
-                                  [slot](const Posting& q) { return q.slot == slot; });
-      *p = list.back();
-      list.pop_back();
-    }
-    slot_bow_[slot].entries.clear();
-    slot_id_[slot] = invalid_id<KeyframeId>;
-    free_slots_.push_back(slot);
-    slot_of_.erase(it);
-    return true;
-  }
-
-  /// At most k stored keyframes with id <= newest_allowed sharing a word with `bow`, best first
-  /// (ties: lower id first). `out` is overwritten.
-  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
-             std::vector<PlaceCandidate>& out) {
-    out.clear();
-    touched_.clear();
-    for (const BowEntry& e : bow.entries) {
-      if (e.word >= postings_.size()) break;  // entries are sorted: later words are larger
-      const double q = e.weight;
-      for (const Posting& p : postings_[e.word]) {
-        double& a = accumulator_[p.slot];
-        if (a == 0.0) touched_.push_back(p.slot);
-        a += std::min(q, static_cast<double>(p.weight));
-      }
-    }
-    double best_neighbour = 0.0;
-    for (const std::uint32_t slot : touched_) {
-      const double s = accumulator_[slot];
-      accumulator_[slot] = 0.0;
-      if (slot_id_[slot] <= newest_allowed) {
-        out.push_back({slot_id_[slot], s});
-      } else {
-        best_neighbour = std::max(best_neighbour, s);
-      }
-    }
-    const auto better = [](const PlaceCandidate& a, const PlaceCandidate& b) {
-      return a.score > b.score || (a.score == b.score && a.id < b.id);
-    };
-    const std::size_t n = std::min(k, out.size());
-    std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n), out.end(), better);
-    out.resize(n);
-    if (options_.normalize_by_best_neighbour && best_neighbour > 0.0)
-      for (auto& c : out) c.score /= best_neighbour;
-    while (!out.empty() && out.back().score < options_.min_score) out.pop_back();
-  }
-
-  std::vector<PlaceCandidate> query(const BowVector& bow, std::size_t k,
-                                    KeyframeId newest_allowed) {
-    std::vector<PlaceCandidate> out;
-    query(bow, k, newest_allowed, out);
-    return out;
-  }
-
-  /// L1 score of `bow` against stored keyframe `id` (throws for an unknown id).
-  double score(const BowVector& bow, KeyframeId id) const { return l1_score(bow, bow_vector(id)); }
-
-  bool contains(KeyframeId id) const { return slot_of_.count(id) != 0; }
-  const BowVector& bow_vector(KeyframeId id) const {
-    const auto it = slot_of_.find(id);
-    if (it == slot_of_.end())
-      throw Error(ErrorKind::invalid_argument,
-                  "BowDatabase: keyframe " + std::to_string(id) + " is not stored");
-    return slot_bow_[it->second];
-  }
-  std::size_t size() const { return slot_of_.size(); }
-  bool empty() const { return slot_of_.empty(); }
-  const Options& options() const { return options_; }
-
-  void clear() {
-    postings_.clear();
-    slot_id_.clear();
-    slot_bow_.clear();
-    free_slots_.clear();
-    slot_of_.clear();
-    accumulator_.clear();
-    touched_.clear();
-  }
-
- private:
-  struct Posting {
-    std::uint32_t slot;
-    float weight;
-  };
-
-  Options options_;
-  std::vector<std::vector<Posting>> postings_;  // by word
-  std::vector<KeyframeId> slot_id_;             // invalid_id for a free slot
-  std::vector<BowVector> slot_bow_;
-  std::vector<std::uint32_t> free_slots_;
-  std::unordered_map<KeyframeId, std::uint32_t> slot_of_;
-  std::vector<double> accumulator_;  // by slot, all zero between queries
-  std::vector<std::uint32_t> touched_;
-};
-
-}  // namespace subslam
-// ---- end subslam/place/bow_database.hpp ----
-
-// ---- begin subslam/place/bow_place_recognizer.hpp ----
-// BowPlaceRecognizer: the default PlaceRecognizer. It turns a keyframe's descriptors into a
-// TF-IDF bag-of-words vector with a shared Vocabulary, ranks stored keyframes through a
-// BowDatabase (inverted index) and keeps, per keyframe, the direct index (features grouped by
-// vocabulary node) for guided matching: compare only features under the same node.
-//
-// Scores are DBoW2's L1 score in [0, 1] (or normalized, see Options); distance = 1 - score.
-// Thread safety: none (queries reuse buffers); the vocabulary itself may be shared freely.
-
-#include <cmath>
-#include <cstddef>
-#include <memory>
-#include <string>
-#include <unordered_map>
-#include <utility>
-#include <vector>
-
-
-// ---- begin subslam/place/vocabulary.hpp ----
-// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
-// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
-// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
-// their inverse document frequency over the training images.
-//
-// Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
-// concurrently from several threads on one instance.
-//
-// File format (little endian), version 1:
-//   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
-//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
-//   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
-//   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
-//   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
-//   | u64 content hash of all preceding bytes (= checksum()).
-
-#include <opencv2/core.hpp>
-
-#include <algorithm>
-#include <bit>
-#include <cmath>
-#include <cstddef>
-#include <cstdint>
-#include <filesystem>
-#include <fstream>
-#include <functional>
-#include <limits>
-#include <numeric>
-#include <string>
-#include <system_error>
-#include <vector>
-
-
-// ---- begin subslam/place/detail/hamming.hpp ----
-// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
-// content hash for files, and a small deterministic random generator for training.
-//
-// The build must not assume a CPU (no -march=native), yet a software popcount is three times
-// slower than the instruction. The tree descent is therefore compiled twice, once for the
-// baseline target and once with the `popcnt` target attribute, and chosen at run time.
-
-#include <bit>
-#include <cstddef>
-#include <cstdint>
-#include <cstring>
-
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-#define SUBSLAM_PLACE_POPCNT_DISPATCH 1
-#define SUBSLAM_PLACE_TARGET_POPCNT __attribute__((target("popcnt")))
-#define SUBSLAM_PLACE_ALWAYS_INLINE __attribute__((always_inline)) inline
-#else
-#define SUBSLAM_PLACE_POPCNT_DISPATCH 0
-#define SUBSLAM_PLACE_TARGET_POPCNT
-#define SUBSLAM_PLACE_ALWAYS_INLINE inline
-#endif
-
-namespace subslam::detail {
-
-/// Longest descriptor the vocabulary handles, in bytes (1024 bits).
-inline constexpr int max_descriptor_bytes = 128;
-inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
-
-constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
-
-SUBSLAM_PLACE_ALWAYS_INLINE int popcount64(std::uint64_t x) {
-#if defined(__GNUC__)
-  // The builtin, not std::popcount: it must expand inside the caller so that a caller compiled
-  // for `popcnt` gets the instruction.
-  return __builtin_popcountll(x);
-#else
-  return std::popcount(x);
-#endif
-}
-
-/// Hamming distance of two descriptors of `Words` 64-bit words (`Words` = 0: `words` at run time).
-template <int Words>
-SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint64_t* b,
-                                        int words) {
-  if constexpr (Words > 0) {
-    int d = 0;
-    for (int i = 0; i < Words; ++i) d += popcount64(a[i] ^ b[i]);
-    return d;
-  } else {
-    int d = 0;
-    for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
-    return d;
-  }
-}
-
-inline bool cpu_has_popcnt() {
-#if SUBSLAM_PLACE_POPCNT_DISPATCH
-  static const bool has = __builtin_cpu_supports("popcnt") != 0;
-  return has;
-#else
-  return false;
-#endif
-}
-
-/// Copies a descriptor row of `bytes` bytes into zero-padded 64-bit words.
-inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* out) {
-  const int words = descriptor_words(bytes);
-  out[words - 1] = 0;
-  std::memcpy(out, row, static_cast<std::size_t>(bytes));
-}
-
-/// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
-/// vocabulary and detects corrupt files, it is not cryptographic.
-inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
-  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
-  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
-  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
-  std::size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    std::uint64_t w = 0;
-    std::memcpy(&w, data + i, 8);
-    h = std::rotl(h ^ (w * m1), 29) * m2;
-  }
-  std::uint64_t tail = 0;
-  std::memcpy(&tail, data + i, bytes - i);
-  h = std::rotl(h ^ (tail * m1), 29) * m2;
-  h ^= h >> 32;
-  h *= m1;
-  h ^= h >> 29;
-  return h;
-}
-
-/// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
-/// distributions are not), so that training is reproducible from its seed.
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next() {
-    std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  /// Uniform in [0, 1).
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  /// Uniform in [0, n), n > 0.
-  std::size_t below(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)); }
-
- private:
-  std::uint64_t state_;
-};
-
-}  // namespace subslam::detail
-// ---- end subslam/place/detail/hamming.hpp ----
-
-namespace subslam {
-
-struct TrainOptions {
-  /// k: children per node.
-  int branching = 10;
-  /// L: levels below the root; at most branching^depth words.
-  int depth = 5;
-  /// Cap on k-majority iterations per node (it usually converges earlier).
-  int max_iterations = 20;
-  std::uint64_t seed = 1;
-  /// Called after each subtree of the root is built with (descriptors clustered, total).
-  std::function<void(std::size_t, std::size_t)> progress;
-
-  void validate() const {
-    if (branching < 2 || branching > 4096)
-      throw Error(ErrorKind::invalid_argument,
-                  "TrainOptions::branching must be in [2, 4096], got " + std::to_string(branching));
-    if (depth < 1 || depth > 16)
-      throw Error(ErrorKind::invalid_argument,
-                  "TrainOptions::depth must be in [1, 16], got " + std::to_string(depth));
-    if (std::pow(static_cast<double>(branching), depth) > 2.0e9)
-      throw Error(ErrorKind::invalid_argument,
-                  "TrainOptions: branching^depth exceeds 2e9 words");
-    if (max_iterations < 1)
-      throw Error(ErrorKind::invalid_argument, "TrainOptions::max_iterations must be at least 1");
-  }
-};
-
-class Vocabulary {
- public:
-  static constexpr std::uint32_t file_version = 1;
-  /// Direct-index level (depth below the root) when none is given: with k = 10 it groups an
-  /// image's ~500 features into ≤ 100 nodes, a few features each.
-  static constexpr int default_direct_index_level = 2;
-
-  /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
-  Vocabulary() = default;
-
-  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
-  /// Deterministic for a given input and seed.
-  static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
-
-  /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
-  /// file name when it cannot be used.
-  static Vocabulary load(const std::filesystem::path& path);
-  /// Writes atomically: a temporary file next to `path`, then a rename.
-  void save(const std::filesystem::path& path) const;
-
-  /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
-  /// and, when given, `direct_index` the node of every feature at `direct_index_level`
-  /// (0 = root; clamped to the depth). Reuses the buffers of `out` and `direct_index`.
-  void transform(const cv::Mat& descriptors, BowVector& out, FeatureVector* direct_index = nullptr,
-                 int direct_index_level = default_direct_index_level) const;
-  BowVector transform(const cv::Mat& descriptors) const {
-    BowVector out;
-    transform(descriptors, out);
-    return out;
-  }
-  /// The word of one descriptor of `descriptor_bytes()` bytes.
-  WordId quantize(const std::uint8_t* descriptor) const;
-
-  /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
-  static double score(const BowVector& a, const BowVector& b) { return l1_score(a, b); }
-
-  /// 64-bit value identifying this vocabulary (the hash its file ends with), for map files.
-  std::uint64_t checksum() const { return checksum_; }
-
-  bool empty() const { return links_.empty(); }
-  int branching() const { return branching_; }
-  int depth() const { return depth_; }
-  int descriptor_bytes() const { return descriptor_bytes_; }
-  std::size_t num_nodes() const { return links_.size(); }
-  std::size_t num_words() const { return node_of_word_.size(); }
-  float word_weight(WordId word) const { return word_weight_.at(word); }
-  NodeId node_of_word(WordId word) const { return node_of_word_.at(word); }
-  /// Children of `node` are first_child(node) .. first_child(node) + child_count(node) - 1.
-  NodeId first_child(NodeId node) const { return links_.at(node).first_child; }
-  std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
-  /// The node's centre, `descriptor_bytes()` bytes.
-  const std::uint8_t* node_descriptor(NodeId node) const {
-    return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
-                                                 static_cast<std::size_t>(node) * words_);
-  }
-
- private:
-  struct Links {
-    std::uint32_t first_child = 0;
-    std::uint32_t child_count = 0;
-  };
-  static constexpr char magic_[8] = {'S', 'U', 'B', 'S', 'L', 'V', 'O', 'C'};
-  static constexpr std::size_t header_bytes_ = 40;
-
-  template <int Words>
-  SUBSLAM_PLACE_ALWAYS_INLINE void descend_rows(const cv::Mat& descriptors, BowEntry* words,
-                                                NodeId* level_nodes, int level) const;
-  void descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes, int level) const;
-#if SUBSLAM_PLACE_POPCNT_DISPATCH
-  SUBSLAM_PLACE_TARGET_POPCNT void descend_popcnt(const cv::Mat& descriptors, BowEntry* words,
-                                                  NodeId* level_nodes, int level) const;
-#endif
-  void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
-                       int level) const;
-
-  std::vector<std::uint8_t> serialize() const;
-  void finish();  // derives the words from the leaves
-  void check_structure(const std::string& file);  // also derives the words
-
-  int branching_ = 0;
-  int depth_ = 0;
-  int descriptor_bytes_ = 0;
-  int words_ = 0;  // 64-bit words per packed descriptor
-  std::vector<Links> links_;
-  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
-  std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
-  std::vector<NodeId> node_of_word_;
-  std::vector<float> word_weight_;
-  std::uint64_t checksum_ = 0;
-
-  static constexpr WordId invalid_word = std::numeric_limits<WordId>::max();
-};
-
-// ---------------------------------------------------------------------------------------------
-// Transform
-
-template <int Words>
-SUBSLAM_PLACE_ALWAYS_INLINE void Vocabulary::descend_rows(const cv::Mat& descriptors,
-                                                          BowEntry* words, NodeId* level_nodes,
-                                                          int level) const {
-  const int w = Words > 0 ? Words : words_;
-  std::uint64_t q[detail::max_descriptor_words];
-  const Links* links = links_.data();
-  const std::uint64_t* centres = node_descriptors_.data();
-  for (int r = 0; r < descriptors.rows; ++r) {
-    detail::pack_descriptor(descriptors.ptr<std::uint8_t>(r), descriptor_bytes_, q);
-    NodeId node = 0;
-    NodeId at_level = 0;
-    int depth = 0;
-    for (Links l = links[0]; l.child_count != 0; l = links[node]) {
-      const std::uint64_t* c = centres + static_cast<std::size_t>(l.first_child) * w;
-      std::uint32_t best = 0;
-      int best_distance = std::numeric_limits<int>::max();
-      for (std::uint32_t i = 0; i < l.child_count; ++i, c += w) {
-        const int d = detail::hamming<Words>(q, c, w);
-        if (d < best_distance) {
-          best_distance = d;
-          best = i;
-        }
-      }
-      node = l.first_child + best;
-      if (++depth == level) at_level = node;
-    }
-    if (depth < level) at_level = node;  // a leaf above the level stands for itself
-    words[r].word = word_of_node_[node];
-    if (level_nodes != nullptr) level_nodes[r] = at_level;
-  }
-}
-
-#if SUBSLAM_PLACE_POPCNT_DISPATCH
-SUBSLAM_PLACE_TARGET_POPCNT inline void Vocabulary::descend_popcnt(const cv::Mat& descriptors,
-                                                                   BowEntry* words,
-                                                                   NodeId* level_nodes,
-                                                                   int level) const {
-  if (words_ == 4) {
-    descend_rows<4>(descriptors, words, level_nodes, level);
-  } else {
-    descend_rows<0>(descriptors, words, level_nodes, level);
-  }
-}
-#endif
-
-inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* words,
-                                        NodeId* level_nodes, int level) const {
-  if (words_ == 4) {
-    descend_rows<4>(descriptors, words, level_nodes, level);
-  } else {
-    descend_rows<0>(descriptors, words, level_nodes, level);
-  }
-}
-
-inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
-                                int level) const {
-#if SUBSLAM_PLACE_POPCNT_DISPATCH
-  if (detail::cpu_has_popcnt()) {
-    descend_popcnt(descriptors, words, level_nodes, level);
-    return;
-  }
-#endif
-  descend_generic(descriptors, words, level_nodes, level);
-}
-
-inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
-                                  FeatureVector* direct_index, int direct_index_level) const {
-  out.clear();
-  if (direct_index != nullptr) direct_index->clear();
-  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::transform on an empty vocabulary");
-  if (direct_index_level < 0)
-    throw Error(ErrorKind::invalid_argument, "Vocabulary::transform: negative direct-index level");
-  const int level = std::min(direct_index_level, depth_);
-  if (direct_index != nullptr) direct_index->level = level;
-  if (descriptors.empty()) return;
-  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
-    throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
-                    std::to_string(descriptor_bytes_) + " columns, got type " +
-                    std::to_string(descriptors.type()) + " with " +
-                    std::to_string(descriptors.cols) + " columns");
-  const auto rows = static_cast<std::size_t>(descriptors.rows);
-  out.entries.resize(rows);
-  NodeId* level_nodes = nullptr;
-  if (direct_index != nullptr) {
-    direct_index->node_of_feature.resize(rows);
-    level_nodes = direct_index->node_of_feature.data();
-  }
-  descend(descriptors, out.entries.data(), level_nodes, level);
-
-  // Term frequency × IDF, then L1 normalization (the 1/n of the term frequency cancels).
-  auto& e = out.entries;
-  std::sort(e.begin(), e.end(), [](const BowEntry& a, const BowEntry& b) { return a.word < b.word; });
-  std::size_t kept = 0;
-  double total = 0.0;
-  for (std::size_t i = 0; i < e.size();) {
-    std::size_t j = i + 1;
-    while (j < e.size() && e[j].word == e[i].word) ++j;
-    const double weight = static_cast<double>(j - i) * word_weight_[e[i].word];
-    if (weight > 0.0) {
-      e[kept].word = e[i].word;
-      e[kept].weight = static_cast<float>(weight);
-      total += weight;
-      ++kept;
-    }
-    i = j;
-  }
-  e.resize(kept);
-  if (total > 0.0) {
-    const double inv = 1.0 / total;
-    for (auto& entry : e) entry.weight = static_cast<float>(entry.weight * inv);
-  }
-  if (direct_index != nullptr) direct_index->group();
-}
-
-inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
-  if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
-  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
-  BowEntry entry;
-  descend(row, &entry, nullptr, 0);
-  return entry.word;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Training
-
-namespace detail {
-
-/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
-/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
-class KMajorityTree {
- public:
-  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
-      : data_(data), words_(words), options_(options), rng_(options.seed) {}
-
-  struct Result {
-    std::vector<std::uint32_t> first_child;
-    std::vector<std::uint32_t> child_count;
-    std::vector<std::uint64_t> centres;
-  };
-
-  Result build() {
-    const std::size_t n = data_.size() / static_cast<std::size_t>(words_);
-    order_.resize(n);
-    std::iota(order_.begin(), order_.end(), 0U);
-    add_node(nullptr);
-    split(0, 0, n, 0);
-    return std::move(result_);
-  }
-
- private:
-  const std::uint64_t* row(std::uint32_t i) const {
-    return data_.data() + static_cast<std::size_t>(i) * words_;
-  }
-  std::uint32_t add_node(const std::uint64_t* centre) {
-    result_.first_child.push_back(0);
-    result_.child_count.push_back(0);
-    const auto old = result_.centres.size();
-    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
-    if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
-    return static_cast<std::uint32_t>(result_.first_child.size() - 1);
-  }
-
-  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
-    return hamming<0>(a, b, words_);
-  }
-
-  // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
-  // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
-  void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
-               std::vector<std::uint64_t>& centres) {
-    const std::size_t n = end - begin;
-    const std::size_t w = static_cast<std::size_t>(words_);
-    const auto k = static_cast<std::size_t>(options_.branching);
-
-    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
-    centres.clear();
-    std::vector<double>& d2 = d2_;
-    d2.assign(n, std::numeric_limits<double>::max());
-    std::size_t pick = begin + rng_.below(n);
-    for (;;) {
-      const std::uint64_t* c = row(order_[pick]);
-      centres.insert(centres.end(), c, c + w);
-      if (centres.size() / w == k) break;
-      double total = 0.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double d = distance(row(order_[begin + i]), c);
-        d2[i] = std::min(d2[i], d * d);
-        total += d2[i];
-      }
-      if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
-      double target = rng_.uniform() * total;
-      std::size_t i = 0;
-      for (; i + 1 < n; ++i) {
-        target -= d2[i];
-        if (target < 0.0) break;
-      }
-      while (d2[i] <= 0.0 && i > 0) --i;  // rounding at the end must not pick a centre twice
-      pick = begin + i;
-    }
-    const std::size_t m = centres.size() / w;
-
-    // Lloyd iterations with bitwise-majority centres.
-    std::vector<std::uint32_t>& label = label_;
-    label.assign(n, std::numeric_limits<std::uint32_t>::max());
-    auto assign = [&] {
-      bool changed = false;
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
-        std::uint32_t best = 0;
-        int best_d = std::numeric_limits<int>::max();
-        for (std::size_t c = 0; c < m; ++c) {
-          const int d = distance(x, centres.data() + c * w);
-          if (d < best_d) {
-            best_d = d;
-            best = static_cast<std::uint32_t>(c);
-          }
-        }
-        changed = changed || best != label[i];
-        label[i] = best;
-      }
-      return changed;
-    };
-    assign();
-    const std::size_t bits = w * 64;
-    std::vector<std::uint32_t>& votes = votes_;
-    std::vector<std::uint32_t>& size = size_;
-    for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
-      votes.assign(m * bits, 0);
-      size.assign(m, 0);
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
-        std::uint32_t* v = votes.data() + label[i] * bits;
-        ++size[label[i]];
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = x[j];
-          std::uint32_t* vj = v + j * 64;
-          while (word != 0) {
-            ++vj[std::countr_zero(word)];
-            word &= word - 1;
-          }
-        }
-      }
-      for (std::size_t c = 0; c < m; ++c) {
-        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = 0;
-          for (std::size_t b = 0; b < 64; ++b)
-            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
-          centres[c * w + j] = word;
-        }
-      }
-      if (!assign()) break;
-    }
-
-    // Group the range by label (stable), dropping empty clusters.
-    size.assign(m, 0);
-    for (std::size_t i = 0; i < n; ++i) ++size[label[i]];
-    std::vector<std::size_t> start(m + 1, 0);
-    for (std::size_t c = 0; c < m; ++c) start[c + 1] = start[c] + size[c];
-    std::vector<std::uint32_t>& sorted = sorted_;
-    sorted.resize(n);
-    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
-    std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
-    bounds.clear();
-    std::vector<std::uint64_t> kept;
-    for (std::size_t c = 0; c < m; ++c) {
-      if (size[c] == 0) continue;
-      bounds.push_back(begin + start[c + 1]);
-      kept.insert(kept.end(), centres.begin() + static_cast<std::ptrdiff_t>(c * w),
-                  centres.begin() + static_cast<std::ptrdiff_t>((c + 1) * w));
-    }
-    centres.swap(kept);
-  }
-
-  bool all_equal(std::size_t begin, std::size_t end) const {
-    const std::uint64_t* first = row(order_[begin]);
-    for (std::size_t i = begin + 1; i < end; ++i)
-      if (!std::equal(first, first + words_, row(order_[i]))) return false;
-    return true;
-  }
-
-  void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
-    if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
-    std::vector<std::size_t> bounds;
-    std::vector<std::uint64_t> centres;
-    cluster(begin, end, bounds, centres);
-    if (bounds.size() < 2) return;  // no split found: the node stays a leaf
-    const std::uint32_t first = add_node(centres.data());
-    for (std::size_t c = 1; c < bounds.size(); ++c)
-      add_node(centres.data() + c * static_cast<std::size_t>(words_));
-    result_.first_child[node] = first;
-    result_.child_count[node] = static_cast<std::uint32_t>(bounds.size());
-    std::size_t b = begin;
-    for (std::size_t c = 0; c < bounds.size(); ++c) {
-      split(first + static_cast<std::uint32_t>(c), b, bounds[c], level + 1);
-      b = bounds[c];
-      if (level == 0 && options_.progress) options_.progress(b, order_.size());
-    }
-  }
-
-  const std::vector<std::uint64_t>& data_;
-  int words_;
-  const TrainOptions& options_;
-  SplitMix64 rng_;
-  std::vector<std::uint32_t> order_;
-  Result result_;
-  std::vector<double> d2_;
-  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
-};
-
-inline void put_u32(std::uint8_t* out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-inline std::uint32_t get_u32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
-         static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
-}
-inline std::uint64_t get_u64(const std::uint8_t* p) {
-  return static_cast<std::uint64_t>(get_u32(p)) | static_cast<std::uint64_t>(get_u32(p + 4)) << 32;
-}
-inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
-
-}  // namespace detail
-
-inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
-                                    const TrainOptions& options) {
-  options.validate();
-  int bytes = 0;
-  std::size_t total = 0;
-  for (std::size_t i = 0; i < descriptors.size(); ++i) {
-    const cv::Mat& d = descriptors[i];
-    if (d.empty()) continue;
-    if (d.type() != CV_8UC1)
-      throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
-                      " are not CV_8UC1 (binary descriptors)");
-    if (bytes == 0) bytes = d.cols;
-    if (d.cols != bytes)
-      throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
-                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
-    total += static_cast<std::size_t>(d.rows);
-  }
-  if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
-  if (bytes > detail::max_descriptor_bytes)
-    throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
-                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
-  if (total > std::numeric_limits<std::uint32_t>::max())
-    throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
-
-  Vocabulary v;
-  v.branching_ = options.branching;
-  v.depth_ = options.depth;
-  v.descriptor_bytes_ = bytes;
-  v.words_ = detail::descriptor_words(bytes);
-  const auto w = static_cast<std::size_t>(v.words_);
-  std::vector<std::uint64_t> data(total * w);
-  std::size_t r = 0;
-  for (const cv::Mat& d : descriptors)
-    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
-
-  auto tree = detail::KMajorityTree(data, v.words_, options).build();
-  v.links_.resize(tree.first_child.size());
-  for (std::size_t i = 0; i < v.links_.size(); ++i)
-    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
-  v.node_descriptors_ = std::move(tree.centres);
-  v.word_weight_.clear();
-  v.finish();  // words from leaves, provisional weights
-
-  // IDF over the training images: log(N / n_i), n_i = images in which word i occurs (at least
-  // one, so that a word no training image reaches gets the largest weight, not infinity).
-  std::vector<std::uint32_t> images_with(v.num_words(), 0);
-  std::vector<std::uint32_t> last_image(v.num_words(), std::numeric_limits<std::uint32_t>::max());
-  std::uint32_t images = 0;
-  std::vector<BowEntry> words;
-  for (const cv::Mat& d : descriptors) {
-    if (d.empty()) continue;
-    words.resize(static_cast<std::size_t>(d.rows));
-    v.descend(d, words.data(), nullptr, 0);
-    for (const BowEntry& e : words) {
-      if (last_image[e.word] == images) continue;
-      last_image[e.word] = images;
-      ++images_with[e.word];
-    }
-    ++images;
-  }
-  v.word_weight_.resize(v.num_words());
-  for (std::size_t i = 0; i < v.num_words(); ++i)
-    v.word_weight_[i] = static_cast<float>(
-        std::log(static_cast<double>(images) / std::max<std::uint32_t>(1, images_with[i])));
-  const std::vector<std::uint8_t> file = v.serialize();
-  v.checksum_ = detail::get_u64(file.data() + file.size() - 8);
-  return v;
-}
-
-inline void Vocabulary::finish() {
-  word_of_node_.assign(links_.size(), invalid_word);
-  node_of_word_.clear();
-  for (std::size_t i = 0; i < links_.size(); ++i) {
-    if (links_[i].child_count != 0) continue;
-    word_of_node_[i] = static_cast<WordId>(node_of_word_.size());
-    node_of_word_.push_back(static_cast<NodeId>(i));
-  }
-  if (word_weight_.size() != node_of_word_.size()) word_weight_.assign(node_of_word_.size(), 1.0F);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Files
-
-inline std::vector<std::uint8_t> Vocabulary::serialize() const {
-  if (std::endian::native != std::endian::little)
-    throw Error(ErrorKind::unsupported, "vocabulary files are written on little-endian hosts only");
-  const auto nodes = links_.size();
-  const auto bytes = static_cast<std::size_t>(descriptor_bytes_);
-  const std::size_t centres_at = header_bytes_ + nodes * 8;
-  const std::size_t weights_at = centres_at + detail::pad8(nodes * bytes);
-  const std::size_t hash_at = weights_at + detail::pad8(num_words() * 4);
-  // Sized once and filled by offset (also keeps GCC 12's -Wstringop-overflow quiet).
-  std::vector<std::uint8_t> out(hash_at + 8, 0);
-  std::memcpy(out.data(), magic_, sizeof(magic_));
-  std::size_t at = sizeof(magic_);
-  for (const std::uint32_t v :
-       {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
-        static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
-        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
-    detail::put_u32(out.data() + at, v);
-    at += 4;
-  }
-  for (const Links& l : links_) {
-    detail::put_u32(out.data() + at, l.first_child);
-    detail::put_u32(out.data() + at + 4, l.child_count);
-    at += 8;
-  }
-  for (std::size_t i = 0; i < nodes; ++i)
-    std::memcpy(out.data() + centres_at + i * bytes, node_descriptor(static_cast<NodeId>(i)), bytes);
-  std::memcpy(out.data() + weights_at, word_weight_.data(), word_weight_.size() * 4);
-  const std::uint64_t hash = detail::content_hash(out.data(), hash_at);
-  detail::put_u32(out.data() + hash_at, static_cast<std::uint32_t>(hash));
-  detail::put_u32(out.data() + hash_at + 4, static_cast<std::uint32_t>(hash >> 32));
-  return out;
-}
-
-inline void Vocabulary::save(const std::filesystem::path& path) const {
-  if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
-  const std::vector<std::uint8_t> bytes = serialize();
-  std::filesystem::path temp = path;
-  temp += ".tmp";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temp, ignored);
-      throw Error(ErrorKind::io, temp.string(), "write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
-  }
-}
-
-inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
-  const std::string name = path.string();
-  if (std::endian::native != std::endian::little)
-    throw Error(ErrorKind::unsupported, name, "vocabulary files are read on little-endian hosts only");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorKind::io, name, "cannot open the vocabulary file");
-  in.seekg(0, std::ios::end);
-  const auto end = in.tellg();
-  if (end < 0) throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
-  const auto size = static_cast<std::size_t>(end);
-  in.seekg(0, std::ios::beg);
-  std::vector<std::uint8_t> buf(size);
-  if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
-    throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
-
-  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), buf.begin()))
-    throw Error(ErrorKind::corrupt_data, name, "not a subslam vocabulary (no SUBSLVOC signature)");
-  if (size < header_bytes_)
-    throw Error(ErrorKind::corrupt_data, name,
-                "truncated: " + std::to_string(size) + " bytes, the header alone has " +
-                    std::to_string(header_bytes_));
-  const std::uint32_t version = detail::get_u32(buf.data() + 8);
-  if (version != file_version)
-    throw Error(ErrorKind::version_mismatch, name,
-                "vocabulary format version " + std::to_string(version) + ", this build reads " +
-                    std::to_string(file_version));
-  Vocabulary v;
-  const std::uint32_t k = detail::get_u32(buf.data() + 12);
-  const std::uint32_t depth = detail::get_u32(buf.data() + 16);
-  const std::uint32_t bytes = detail::get_u32(buf.data() + 20);
-  const std::uint32_t nodes = detail::get_u32(buf.data() + 24);
-  const std::uint32_t words = detail::get_u32(buf.data() + 28);
-  const std::uint32_t weighting = detail::get_u32(buf.data() + 32);
-  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
-      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
-      words > nodes)
-    throw Error(ErrorKind::corrupt_data, name,
-                "implausible parameters: branching " + std::to_string(k) + ", depth " +
-                    std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
-                    ", nodes " + std::to_string(nodes) + ", words " + std::to_string(words));
-  if (weighting != 0)
-    throw Error(ErrorKind::unsupported, name, "unknown word weighting " + std::to_string(weighting));
-  const std::size_t links_at = header_bytes_;
-  const std::size_t centres_at = links_at + std::size_t{nodes} * 8;
-  const std::size_t weights_at = centres_at + detail::pad8(std::size_t{nodes} * bytes);
-  const std::size_t hash_at = weights_at + detail::pad8(std::size_t{words} * 4);
-  if (size != hash_at + 8)
-    throw Error(ErrorKind::corrupt_data, name,
-                (size < hash_at + 8 ? "truncated: " : "trailing data: ") + std::to_string(size) +
-                    " bytes, expected " + std::to_string(hash_at + 8) + " for " +
-                    std::to_string(nodes) + " nodes");
-  const std::uint64_t stored = detail::get_u64(buf.data() + hash_at);
-  const std::uint64_t actual = detail::content_hash(buf.data(), hash_at);
-  if (stored != actual)
-    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
-
-  v.branching_ = static_cast<int>(k);
-  v.depth_ = static_cast<int>(depth);
-  v.descriptor_bytes_ = static_cast<int>(bytes);
-  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
-  v.links_.resize(nodes);
-  std::memcpy(v.links_.data(), buf.data() + links_at, std::size_t{nodes} * 8);
-  v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
-  if (bytes % 8 == 0) {
-    std::memcpy(v.node_descriptors_.data(), buf.data() + centres_at, std::size_t{nodes} * bytes);
-  } else {
-    for (std::size_t i = 0; i < nodes; ++i)
-      detail::pack_descriptor(buf.data() + centres_at + i * bytes, v.descriptor_bytes_,
-                              v.node_descriptors_.data() + i * static_cast<std::size_t>(v.words_));
-  }
-  v.word_weight_.resize(words);
-  std::memcpy(v.word_weight_.data(), buf.data() + weights_at, std::size_t{words} * 4);
-  v.check_structure(name);
-  v.checksum_ = stored;
-  return v;
-}
-
-// A file that passed its checksum can still be one written by a faulty tool; these checks make
-// sure the descent cannot leave the arrays or loop.
-inline void Vocabulary::check_structure(const std::string& file) {
-  const auto nodes = links_.size();
-  std::size_t leaves = 0;
-  std::vector<std::uint8_t> level(nodes, 0);
-  std::vector<std::uint8_t> seen(nodes, 0);
-  seen[0] = 1;
-  for (std::size_t i = 0; i < nodes; ++i) {
-    const Links l = links_[i];
-    if (l.child_count == 0) {
-      ++leaves;
-      continue;
-    }
-    if (l.child_count > static_cast<std::uint32_t>(branching_) || l.first_child <= i ||
-        l.first_child > nodes || l.child_count > nodes - l.first_child ||
-        level[i] >= static_cast<std::uint32_t>(depth_))
-      throw Error(ErrorKind::corrupt_data, file,
-                  "inconsistent tree at node " + std::to_string(i));
-    for (std::size_t c = l.first_child; c < l.first_child + l.child_count; ++c) {
-      if (seen[c]) throw Error(ErrorKind::corrupt_data, file, "node " + std::to_string(c) + " has two parents");
-      seen[c] = 1;
-      level[c] = static_cast<std::uint8_t>(level[i] + 1);
-    }
-  }
-  if (std::find(seen.begin(), seen.end(), 0) != seen.end())
-    throw Error(ErrorKind::corrupt_data, file, "tree has unreachable nodes");
-  if (leaves != word_weight_.size())
-    throw Error(ErrorKind::corrupt_data, file,
-                "tree has " + std::to_string(leaves) + " leaves but the header says " +
-                    std::to_string(word_weight_.size()) + " words");
-  for (const float w : word_weight_)
-    if (!std::isfinite(w) || w < 0.0F)
-      throw Error(ErrorKind::corrupt_data, file, "a word weight is negative or not finite");
-  finish();
-}
-
-}  // namespace subslam
-// ---- end subslam/place/vocabulary.hpp ----
-
-namespace subslam {
-
-class BowPlaceRecognizer {
- public:
-  struct Options {
-    /// Depth below the root of the direct-index nodes (clamped to the vocabulary's depth).
-    int direct_index_level = Vocabulary::default_direct_index_level;
-    /// See BowDatabase::Options.
-    bool normalize_by_best_neighbour = false;
-    double min_score = 0.0;
-
-    void validate() const {
-      if (direct_index_level < 0)
-        throw Error(ErrorKind::invalid_argument,
-                    "BowPlaceRecognizer::Options::direct_index_level must be non-negative");
-      database().validate();
-    }
-    BowDatabase::Options database() const { return {normalize_by_best_neighbour, min_score}; }
-  };
-
-  explicit BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary)
-      : BowPlaceRecognizer(std::move(vocabulary), Options()) {}
-  BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary, const Options& options)
-      : vocabulary_(std::move(vocabulary)), options_(options) {
-    if (!vocabulary_ || vocabulary_->empty())
-      throw Error(ErrorKind::invalid_argument, "BowPlaceRecognizer needs a non-empty vocabulary");
-    options_.validate();
-    database_ = BowDatabase(options_.database());
-  }
-
-  /// Bag-of-words vector (and direct index) of `features` with this recognizer's vocabulary.
-  void transform(const Features& features, BowVector& bow,
-                 FeatureVector* direct_index = nullptr) const {
-    vocabulary_->transform(features.descriptors, bow, direct_index, options_.direct_index_level);
-  }
-
-  /// Stores a keyframe; throws invalid_argument for an id already stored.
-  void add(KeyframeId id, const Features& features) {
-    BowVector bow;
-    FeatureVector direct_index;
-    transform(features, bow, &direct_index);
-    add(id, std::move(bow), std::move(direct_index));
-  }
-  /// Stores a keyframe whose vector was computed already (by `transform`).
-  void add(KeyframeId id, BowVector bow, FeatureVector direct_index) {
-    database_.add(id, bow);
-    direct_index_.insert_or_assign(id, std::move(direct_index));
-  }
-
-  std::vector<PlaceCandidate> query(const Features& features, std::size_t k,
-                                    KeyframeId newest_allowed) {
-    transform(features, query_bow_);
-    std::vector<PlaceCandidate> out;
-    database_.query(query_bow_, k, newest_allowed, out);
-    return out;
-  }
-  void query(const BowVector& bow, std::size_t k, KeyframeId newest_allowed,
-             std::vector<PlaceCandidate>& out) {
-    database_.query(bow, k, newest_allowed, out);
-  }
-
-  /// Appearance distance 1 - L1 score in [0, 1] (0 = same word distribution); throws for an
-  /// unknown id.
-  double distance(const Features& features, KeyframeId id) {
-    transform(features, query_bow_);
-    return distance(query_bow_, id);
-  }
-  double distance(const BowVector& bow, KeyframeId id) const {
-    return 1.0 - database_.score(bow, id);
-  }
-
-  /// Forgets a keyframe; returns false when it was not stored.
-  bool remove(KeyframeId id) {
-    direct_index_.erase(id);
-    return database_.remove(id);
-  }
-
-  std::size_t size() const { return database_.size(); }
-  bool contains(KeyframeId id) const { return database_.contains(id); }
-  const BowVector& bow_vector(KeyframeId id) const { return database_.bow_vector(id); }
-  /// The stored keyframe's features grouped by vocabulary node (throws for an unknown id).
-  const FeatureVector& direct_index(KeyframeId id) const {
-    const auto it = direct_index_.find(id);
-    if (it == direct_index_.end())
-      throw Error(ErrorKind::invalid_argument,
-                  "BowPlaceRecognizer: keyframe " + std::to_string(id) + " is not stored");
-    return it->second;
-  }
-  const Vocabulary& vocabulary() const { return *vocabulary_; }
-  const std::shared_ptr<const Vocabulary>& shared_vocabulary() const { return vocabulary_; }
-  const Options& options() const { return options_; }
-  const BowDatabase& database() const { return database_; }
-
- private:
-  std::shared_ptr<const Vocabulary> vocabulary_;
-  Options options_;
-  BowDatabase database_;
-  std::unordered_map<KeyframeId, FeatureVector> direct_index_;
-  BowVector query_bow_;
-};
-
-static_assert(PlaceRecognizer<BowPlaceRecognizer>);
-
-}  // namespace subslam
-// ---- end subslam/place/bow_place_recognizer.hpp ----
-
-// ---- begin subslam/place/default_vocabulary.hpp ----
-// Where to find the vocabulary the repository ships (data/vocabulary/), for examples and tools
-// that were given no --vocabulary. The candidates, in order:
-//   1. $SUBSLAM_VOCABULARY, if set (a file);
-//   2. <SUBSLAM_REPO_DATA_DIR>/vocabulary/<file>, when that macro is defined (tests, benches);
-//   3. data/vocabulary/<file> in the source tree this header sits in (include/subslam/place/ or,
-//      amalgamated, single_include/subslam/), for programs compiled against the repository;
-//   4. ../../data/vocabulary/<file> and ../share/subslam/vocabulary/<file> next to the running
-//      executable (build/bin inside the repository; an installed prefix);
-//   5. data/vocabulary/<file> below the current directory.
-
-#include <cstdlib>
-#include <filesystem>
-#include <string>
-#include <system_error>
-#include <vector>
-
-
-namespace subslam {
-
-/// File name of the default vocabulary inside data/vocabulary/.
-inline constexpr const char* default_vocabulary_file = "orb_k10_l5.ssvoc";
-
-/// Every place looked at, in order (see the header comment).
-inline std::vector<std::filesystem::path> default_vocabulary_candidates() {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> out;
-  if (const char* env = std::getenv("SUBSLAM_VOCABULARY"); env != nullptr && *env != '\0')
-    out.emplace_back(env);
-#ifdef SUBSLAM_REPO_DATA_DIR
-  out.push_back(fs::path(SUBSLAM_REPO_DATA_DIR) / "vocabulary" / default_vocabulary_file);
-#endif
-  const fs::path header(__FILE__);
-  if (header.is_absolute()) {
-    const fs::path up2 = header.parent_path().parent_path();
-    out.push_back(up2.parent_path().parent_path() / "data" / "vocabulary" / default_vocabulary_file);
-    out.push_back(up2.parent_path() / "data" / "vocabulary" / default_vocabulary_file);
-  }
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    out.push_back(exe.parent_path() / ".." / ".." / "data" / "vocabulary" / default_vocabulary_file);
-    out.push_back(exe.parent_path() / ".." / "share" / "subslam" / "vocabulary" /
-                  default_vocabulary_file);
-  }
-  out.push_back(fs::path("data") / "vocabulary" / default_vocabulary_file);
-  return out;
-}
-
-/// The first candidate that exists; throws Error(io) listing all of them when none does.
-inline std::filesystem::path default_vocabulary_path() {
-  std::string tried;
-  for (const auto& p : default_vocabulary_candidates()) {
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(p, ec)) return p.lexically_normal();
-    tried += "\n  " + p.string();
-  }
-  throw Error(ErrorKind::io,
-              std::string("default vocabulary not found (pass --vocabulary or set "
-                          "SUBSLAM_VOCABULARY); looked at:") +
-                  tried);
-}
-
-}  // namespace subslam
-// ---- end subslam/place/default_vocabulary.hpp ----
-// ---- end subslam/place.hpp ----
 // ---- end subslam/subslam.hpp ----
