@@ -9,3 +9,4 @@
 #include "subslam/place.hpp"
 #include "subslam/io.hpp"
 #include "subslam/eval.hpp"
+#include "subslam/system.hpp"

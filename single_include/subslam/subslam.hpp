@@ -7569,4 +7569,1402 @@ inline double largest_group_fraction(std::span<const int> ids) {
 }  // namespace subslam
 // ---- end subslam/eval/statistics.hpp ----
 // ---- end subslam/eval.hpp ----
+
+// ---- begin subslam/system.hpp ----
+// system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
+// scheduling, end-condition — and its options.
+
+
+// ---- begin subslam/policies.hpp ----
+// The policy bundle of a System: which detector, matcher, place recognizer and solver it uses.
+// Each member type must satisfy its concept (documented in its own header):
+//
+//   FeatureDetector   features/feature_detector.hpp     default GridOrbDetector
+//   DescriptorMatcher features/descriptor_matcher.hpp   default HammingMatcher
+//   PlaceRecognizer   place/place_recognizer.hpp        default BowPlaceRecognizer
+//   PoseGraphSolver   solver/pose_graph_solver.hpp      default GaussNewtonSolver<CholmodSupernodal>
+//
+// Swap one by deriving from the defaults:
+//   struct MyPolicies : subslam::DefaultPolicies { using Detector = MyDetector; };
+//   subslam::System<MyPolicies> slam(camera, options, place_recognizer);
+
+
+namespace subslam {
+
+struct DefaultPolicies {
+  using Detector = GridOrbDetector;
+  using Matcher = HammingMatcher;
+  using PlaceRecognizer = BowPlaceRecognizer;
+  using Solver = GaussNewtonSolver<CholmodSupernodal>;
+};
+
+/// A policy bundle whose four member types satisfy their concepts.
+template <class P>
+concept SystemPolicies = FeatureDetector<typename P::Detector> &&
+                         DescriptorMatcher<typename P::Matcher> &&
+                         PlaceRecognizer<typename P::PlaceRecognizer> &&
+                         PoseGraphSolver<typename P::Solver>;
+
+}  // namespace subslam
+// ---- end subslam/policies.hpp ----
+
+// ---- begin subslam/system/end_condition.hpp ----
+// The paper's exploration end-condition (section V-A): after each regular optimization (every
+// T_e new edges) the number of new active vertices S_nv is compared with T_e / (k + 1). When the
+// space is densely explored, every new vertex gets its tracking edge and all k loop edges, so few
+// vertices carry many edges; once that holds c times in a row, exploration is complete.
+
+#include <cstddef>
+
+namespace subslam {
+
+class EndCondition {
+ public:
+  EndCondition(std::size_t new_edges_threshold, std::size_t loop_candidates, int required_count)
+      : threshold_(static_cast<double>(new_edges_threshold) /
+                   static_cast<double>(loop_candidates + 1)),
+        required_(required_count) {}
+
+  /// Records one regular optimization's S_nv; returns whether exploration is now complete.
+  bool record(std::size_t new_active_vertices) {
+    if (static_cast<double>(new_active_vertices) <= threshold_) {
+      ++counter_;
+    } else {
+      counter_ = 0;  // the situation must continue for some time: consecutive rounds only
+    }
+    if (counter_ >= required_) complete_ = true;
+    return complete_;
+  }
+
+  bool complete() const { return complete_; }
+  int counter() const { return counter_; }
+  double threshold() const { return threshold_; }
+
+ private:
+  double threshold_;
+  int required_;
+  int counter_ = 0;
+  bool complete_ = false;
+};
+
+}  // namespace subslam
+// ---- end subslam/system/end_condition.hpp ----
+
+// ---- begin subslam/system/frame_result.hpp ----
+// What `System::process` says about one frame.
+
+#include <cstddef>
+#include <string_view>
+
+
+namespace subslam {
+
+enum class FrameStatus {
+  tracked,         ///< pose from the last keyframe; not a keyframe
+  keyframe,        ///< a new keyframe with a tracking edge (and maybe loop edges)
+  relocalized,     ///< a keyframe without a tracking edge, attached by loop edges only
+  new_submap,      ///< lost: the first keyframe of a new submap, at the origin
+  first_frame,     ///< the very first keyframe
+  invalid_input,   ///< the image or timestamp was refused; nothing changed
+};
+
+constexpr std::string_view to_string(FrameStatus status) noexcept {
+  switch (status) {
+    case FrameStatus::tracked: return "tracked";
+    case FrameStatus::keyframe: return "keyframe";
+    case FrameStatus::relocalized: return "relocalized";
+    case FrameStatus::new_submap: return "new_submap";
+    case FrameStatus::first_frame: return "first_frame";
+    case FrameStatus::invalid_input: return "invalid_input";
+  }
+  return "unknown";
+}
+
+struct FrameResult {
+  FrameId frame = invalid_id<FrameId>;
+  FrameStatus status = FrameStatus::invalid_input;
+  bool is_keyframe = false;
+  KeyframeId keyframe = invalid_id<KeyframeId>;   ///< the new keyframe, or the reference keyframe
+  SubmapId submap = invalid_id<SubmapId>;
+  bool tracking_edge = false;
+  std::size_t loops_tried = 0;
+  std::size_t loops_accepted = 0;
+  int inliers = 0;  ///< s of the tracking estimate (0 when none)
+  SE3 pose;         ///< camera-to-world estimate at the time of processing
+  std::string_view message;  ///< why an input was refused (static text)
+};
+
+}  // namespace subslam
+// ---- end subslam/system/frame_result.hpp ----
+
+// ---- begin subslam/system/keyframe.hpp ----
+// A keyframe as the system keeps it: its features (for tracking, loop verification and place
+// recognition), the points triangulated for it (for carrying the scale), and its graph vertex.
+
+#include <cmath>
+#include <cstddef>
+#include <opencv2/core.hpp>
+#include <vector>
+
+
+namespace subslam {
+
+struct Keyframe {
+  KeyframeId id = invalid_id<KeyframeId>;
+  FrameId frame = invalid_id<FrameId>;
+  double timestamp = 0.0;
+  VertexId vertex = invalid_id<VertexId>;
+  SubmapId submap = invalid_id<SubmapId>;
+  Features features;
+  /// Per feature: its 3D point in this keyframe's camera frame at the submap's scale, or NaN
+  /// where no point was triangulated. Used to carry the scale to the next pair (EdgeScale::propagated).
+  std::vector<Vector3> points;
+  /// s of the tracking estimate that created this keyframe (0 when it had none).
+  int tracking_inliers = 0;
+  /// The image, when SystemOptions::keep_keyframe_images is set.
+  cv::Mat image;
+
+  bool has_point(std::size_t feature) const {
+    return feature < points.size() && std::isfinite(points[feature].x());
+  }
+  std::size_t point_count() const {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) n += has_point(i) ? 1 : 0;
+    return n;
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/system/keyframe.hpp ----
+
+// ---- begin subslam/system/options.hpp ----
+// Options of the SLAM system, named after the paper's terms (sections III–V).
+
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+
+namespace subslam {
+
+/// How the translation of an edge is scaled.
+enum class EdgeScale {
+  /// The paper's edges: two-view translation of unit length; the optimizer balances directions.
+  unit,
+  /// Relative scale carried along the tracking chain from points triangulated in consecutive
+  /// keyframe pairs (and estimated for loop edges the same way): edges agree up to one scale per
+  /// submap, and a submap is rescaled to the one it merges into.
+  propagated,
+};
+
+struct SystemOptions {
+  // --- Keyframe selection (section III-A) ---
+  /// Condition (1), motion: rotation from the last keyframe at least this many degrees ...
+  double keyframe_min_rotation_deg = 8.0;
+  /// ... or a median parallax of the tracked points at least this many degrees.
+  double keyframe_min_parallax_deg = 2.0;
+  /// Condition (2), appearance: place-recognizer distance to the last keyframe at least this.
+  double keyframe_min_descriptor_distance = 0.95;
+  /// Also a keyframe when s falls below this share of the best s of any frame tracked from the
+  /// last keyframe, so that tracking is handed on before it breaks.
+  double keyframe_min_inlier_share = 0.5;
+
+  // --- Tracking edges (strict) and loop-closure edges (lax) on s (sections III-B, III-C) ---
+  int tracking_min_inliers = 30;      ///< strict threshold on s
+  int loop_min_inliers = 20;          ///< lax threshold on s
+  std::size_t loop_candidates = 3;    ///< k: place-recognition hits verified per keyframe
+  std::size_t loop_min_index_gap = 8; ///< a candidate is at least this many keyframes back
+  /// When the current frame cannot be tracked from the last keyframe, first promote the last
+  /// frame that was tracked to a keyframe and try again from it (keeps the chain unbroken).
+  bool promote_last_tracked_frame = true;
+
+  /// Frames between keyframes are posed by PnP on the reference keyframe's points
+  /// (EdgeScale::propagated) when at least this many inliers support it.
+  int pnp_min_inliers = 15;
+  double pnp_reprojection_px = 3.0;
+  /// New points are triangulated only where the two rays part by at least this angle.
+  double triangulation_min_parallax_deg = 1.0;
+
+  // --- Edges ---
+  EdgeScale edge_scale = EdgeScale::propagated;
+  double information_scale = 100.0;  ///< Ω = information_scale · s / n (eq. 1)
+  double switch_prior_information = 1.0;
+  std::size_t min_scale_points = 8;  ///< shared points needed to carry the scale to a new pair
+
+  // --- Back-end scheduling (section V-B) ---
+  std::size_t regular_optimization_edges = 20;  ///< T_e
+  int regular_iterations = 5;
+  int free_time_iterations = 10;
+  int final_iterations = 30;
+  /// Switch value below which a loop edge counts as off (merging, discarding, statistics).
+  double switch_off_threshold = 0.5;
+
+  // --- End-condition (section V-A) ---
+  /// c: times in a row that S_nv ≤ T_e / (k + 1) must hold before exploration is complete.
+  int end_condition_count = 10;
+
+  // --- Execution ---
+  /// Everything in the caller's thread, no worker: same input, same output, bit for bit.
+  bool synchronous = false;
+  /// Keep each keyframe's image (the paper keeps complete images for later dense use).
+  bool keep_keyframe_images = false;
+
+  /// Throws Error(invalid_argument) naming the first option that is out of its domain.
+  void validate() const {
+    auto require = [](bool ok, const std::string& what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, "SystemOptions: " + what);
+    };
+    auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+    require(finite_nonnegative(keyframe_min_rotation_deg), "keyframe_min_rotation_deg must be >= 0");
+    require(finite_nonnegative(keyframe_min_parallax_deg), "keyframe_min_parallax_deg must be >= 0");
+    require(finite_nonnegative(keyframe_min_descriptor_distance),
+            "keyframe_min_descriptor_distance must be >= 0");
+    require(std::isfinite(keyframe_min_inlier_share) && keyframe_min_inlier_share >= 0.0 &&
+                keyframe_min_inlier_share <= 1.0,
+            "keyframe_min_inlier_share must be in [0, 1]");
+    require(pnp_min_inliers >= 6, "pnp_min_inliers must be >= 6");
+    require(std::isfinite(pnp_reprojection_px) && pnp_reprojection_px > 0.0,
+            "pnp_reprojection_px must be positive");
+    require(finite_nonnegative(triangulation_min_parallax_deg),
+            "triangulation_min_parallax_deg must be >= 0");
+    require(tracking_min_inliers >= 8, "tracking_min_inliers must be >= 8 (two-view needs 8 points)");
+    require(loop_min_inliers >= 8, "loop_min_inliers must be >= 8 (two-view needs 8 points)");
+    require(loop_min_inliers <= tracking_min_inliers,
+            "loop_min_inliers (lax) must not exceed tracking_min_inliers (strict)");
+    require(loop_min_index_gap >= 1, "loop_min_index_gap must be >= 1");
+    require(std::isfinite(information_scale) && information_scale > 0.0,
+            "information_scale must be positive");
+    require(std::isfinite(switch_prior_information) && switch_prior_information > 0.0,
+            "switch_prior_information must be positive");
+    require(min_scale_points >= 3, "min_scale_points must be >= 3");
+    require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
+    require(regular_iterations >= 1, "regular_iterations must be >= 1");
+    require(free_time_iterations >= 1, "free_time_iterations must be >= 1");
+    require(final_iterations >= 1, "final_iterations must be >= 1");
+    require(switch_off_threshold > 0.0 && switch_off_threshold < 1.0,
+            "switch_off_threshold must be in (0, 1)");
+    require(end_condition_count >= 1, "end_condition_count (c) must be >= 1");
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/system/options.hpp ----
+
+// ---- begin subslam/system/options_yaml.hpp ----
+// SystemOptions from a YAML file (OpenCV FileStorage), beside the camera's `Camera.*` keys:
+// every option may appear as `System.<name>`; absent keys keep their value. Unknown
+// `System.*` keys are refused, so that a typo does not silently leave a default in place.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <set>
+#include <string>
+#include <type_traits>
+
+
+namespace subslam {
+
+/// Reads into `options` only when the whole file is valid; on error `options` is unchanged.
+inline void load_system_options(const std::filesystem::path& path, SystemOptions& target) {
+  SystemOptions options = target;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(ErrorKind::io, path.string(), "no such configuration file");
+  cv::FileStorage storage;
+  try {
+    if (!storage.open(path.string(), cv::FileStorage::READ))
+      throw Error(ErrorKind::io, path.string(), "cannot open the configuration file");
+  } catch (const cv::Exception& e) {
+    throw Error(ErrorKind::parse, path.string(), std::string("not a valid YAML file: ") + e.what());
+  }
+  const cv::FileNode root = storage.root();
+  std::set<std::string> known;
+  auto number = [&](const char* key, auto& field) {
+    known.insert(key);
+    const cv::FileNode node = root[std::string("System.") + key];
+    if (node.empty()) return;
+    if (!node.isReal() && !node.isInt())
+      throw Error(ErrorKind::parse, path.string(),
+                  std::string("System.") + key + " must be a number");
+    using Field = std::decay_t<decltype(field)>;
+    const double value = node.real();
+    if constexpr (std::is_integral_v<Field>) {
+      if (value < 0.0 || value != static_cast<double>(static_cast<long long>(value)))
+        throw Error(ErrorKind::parse, path.string(),
+                    std::string("System.") + key + " must be a non-negative integer");
+    }
+    field = static_cast<Field>(value);
+  };
+  number("keyframe_min_rotation_deg", options.keyframe_min_rotation_deg);
+  number("keyframe_min_parallax_deg", options.keyframe_min_parallax_deg);
+  number("keyframe_min_descriptor_distance", options.keyframe_min_descriptor_distance);
+  number("keyframe_min_inlier_share", options.keyframe_min_inlier_share);
+  number("pnp_min_inliers", options.pnp_min_inliers);
+  number("pnp_reprojection_px", options.pnp_reprojection_px);
+  number("triangulation_min_parallax_deg", options.triangulation_min_parallax_deg);
+  number("tracking_min_inliers", options.tracking_min_inliers);
+  number("loop_min_inliers", options.loop_min_inliers);
+  number("loop_candidates", options.loop_candidates);
+  number("loop_min_index_gap", options.loop_min_index_gap);
+  number("information_scale", options.information_scale);
+  number("switch_prior_information", options.switch_prior_information);
+  number("min_scale_points", options.min_scale_points);
+  number("regular_optimization_edges", options.regular_optimization_edges);
+  number("regular_iterations", options.regular_iterations);
+  number("free_time_iterations", options.free_time_iterations);
+  number("final_iterations", options.final_iterations);
+  number("switch_off_threshold", options.switch_off_threshold);
+  number("end_condition_count", options.end_condition_count);
+
+  auto flag = [&](const char* key, bool& field) {
+    known.insert(key);
+    const cv::FileNode node = root[std::string("System.") + key];
+    if (node.empty()) return;
+    if (!node.isInt())
+      throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be 0 or 1");
+    field = static_cast<int>(node) != 0;
+  };
+  flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
+  flag("synchronous", options.synchronous);
+  flag("keep_keyframe_images", options.keep_keyframe_images);
+
+  known.insert("edge_scale");
+  if (const cv::FileNode node = root["System.edge_scale"]; !node.empty()) {
+    const std::string value = node.isString() ? static_cast<std::string>(node) : std::string();
+    if (value == "unit") options.edge_scale = EdgeScale::unit;
+    else if (value == "propagated") options.edge_scale = EdgeScale::propagated;
+    else throw Error(ErrorKind::parse, path.string(), "System.edge_scale must be unit or propagated");
+  }
+
+  for (const cv::FileNode& node : root) {
+    const std::string name = node.name();
+    if (name.rfind("System.", 0) == 0 && !known.count(name.substr(7)))
+      throw Error(ErrorKind::parse, path.string(), "unknown option " + name);
+  }
+  try {
+    options.validate();
+  } catch (const Error& e) {
+    throw Error(ErrorKind::invalid_argument, path.string(), e.message());
+  }
+  target = options;
+}
+
+}  // namespace subslam
+// ---- end subslam/system/options_yaml.hpp ----
+
+// ---- begin subslam/system/scale.hpp ----
+// Robust relative scale from matched distances: the same points seen at two scales.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+namespace subslam {
+
+/// Median of the finite, positive ratios, or nothing when fewer than `min_count` remain. The
+/// median keeps the estimate sane when some triangulated points are outliers. Reorders `ratios`.
+inline std::optional<double> median_ratio(std::vector<double>& ratios, std::size_t min_count) {
+  ratios.erase(std::remove_if(ratios.begin(), ratios.end(),
+                              [](double r) { return !(std::isfinite(r) && r > 0.0); }),
+               ratios.end());
+  if (ratios.size() < min_count || ratios.empty()) return std::nullopt;
+  const auto middle = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), middle, ratios.end());
+  return *middle;
+}
+
+}  // namespace subslam
+// ---- end subslam/system/scale.hpp ----
+
+// ---- begin subslam/system/system.hpp ----
+// The SLAM system of the paper (sections II–V), generic over its policies.
+//
+// Per frame: features; a two-view estimate from the last keyframe (the tracking edge, strict
+// threshold on s); a keyframe when motion (1) or appearance (2) says so, or when the frame is
+// lost (3). Per keyframe: loop-closure edges to the top-k place-recognition hits far enough back
+// (lax threshold), each with a switchable constraint. A frame with no edge at all starts a new
+// submap at the origin, so the system never stops. The graph is optimized every T_e new edges
+// ("regular") and, on a worker thread, whenever the front-end is idle ("free-time").
+//
+// Threading: `process`, `finish` and the accessors are called from one thread. With
+// `SystemOptions::synchronous = false` a worker optimizes a snapshot of the graph and writes the
+// result back under a lock that the front-end holds only briefly; vertices added meanwhile move
+// with their reference keyframe. With `synchronous = true` there is no worker and the output is
+// the same, bit for bit, for the same input.
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <thread>
+#include <utility>
+#include <vector>
+
+
+namespace subslam {
+
+/// One processed frame, stored relative to its reference keyframe so that it moves with the
+/// optimized graph.
+struct FrameRecord {
+  FrameId id = invalid_id<FrameId>;
+  double timestamp = 0.0;
+  FrameStatus status = FrameStatus::invalid_input;
+  KeyframeId reference = invalid_id<KeyframeId>;
+  SE3 reference_to_frame;  ///< T_ref_frame
+};
+
+struct StampedFramePose {
+  FrameId frame;
+  double timestamp;
+  SE3 pose;  ///< camera-to-world
+  SubmapId submap;
+  bool is_keyframe;
+  bool active;  ///< false when the keyframe's vertex was discarded (its pose was never constrained)
+};
+
+struct SystemStatistics {
+  std::size_t frames = 0;
+  std::size_t invalid_frames = 0;
+  std::size_t keyframes = 0;
+  std::size_t submaps = 0;
+  std::size_t tracking_edges = 0;
+  std::size_t loops_tried = 0;
+  std::size_t loops_accepted = 0;
+  std::size_t promoted_frames = 0;
+  std::size_t submap_rescales = 0;
+  std::size_t regular_optimizations = 0;
+  std::size_t free_time_optimizations = 0;
+  double frontend_seconds = 0.0;
+  double optimization_seconds = 0.0;
+};
+
+template <SystemPolicies Policies = DefaultPolicies>
+class System {
+ public:
+  using Detector = typename Policies::Detector;
+  using Matcher = typename Policies::Matcher;
+  using PlaceRecognizer = typename Policies::PlaceRecognizer;
+  using Solver = typename Policies::Solver;
+
+  System(const Camera& camera, const SystemOptions& options, PlaceRecognizer place_recognizer,
+         Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
+         TwoView two_view = TwoView())
+      : camera_(camera),
+        options_((options.validate(), options)),
+        place_(std::move(place_recognizer)),
+        detector_(std::move(detector)),
+        matcher_(std::move(matcher)),
+        solver_(std::move(solver)),
+        two_view_(std::move(two_view)),
+        end_condition_(options.regular_optimization_edges, options.loop_candidates,
+                       options.end_condition_count) {
+    if (!options_.synchronous) worker_ = std::thread([this] { worker_loop(); });
+  }
+
+  System(const System&) = delete;
+  System& operator=(const System&) = delete;
+
+  ~System() { stop_worker(); }
+
+  /// Processes one image (8-bit gray or BGR, the camera's size) taken at `timestamp` seconds.
+  /// Refused input (empty, wrong size or type, non-increasing or non-finite timestamp) returns
+  /// `FrameStatus::invalid_input` with a message and changes nothing.
+  FrameResult process(const cv::Mat& image, double timestamp) {
+    const auto started = std::chrono::steady_clock::now();
+    busy_.store(true);
+    FrameResult result = process_frame(image, timestamp);
+    busy_.store(false);
+    stats_.frontend_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!options_.synchronous) work_ready_.notify_one();
+    return result;
+  }
+
+  /// Stops the worker and runs the final optimization (SystemOptions::final_iterations).
+  void finish() {
+    stop_worker();
+    std::lock_guard lock(graph_mutex_);
+    optimize_locked(options_.final_iterations);
+    discard_locked();
+  }
+
+  bool exploration_complete() const {
+    std::lock_guard lock(graph_mutex_);
+    return end_condition_.complete();
+  }
+
+  const Camera& camera() const { return camera_; }
+  const SystemOptions& options() const { return options_; }
+  const std::vector<Keyframe>& keyframes() const { return keyframes_; }
+  const std::vector<FrameRecord>& frame_records() const { return frames_; }
+  const SystemStatistics& statistics() const { return stats_; }
+  const PlaceRecognizer& place_recognizer() const { return place_; }
+
+  /// A copy of the graph, consistent at the time of the call.
+  PoseGraph graph() const {
+    std::lock_guard lock(graph_mutex_);
+    return graph_;
+  }
+
+  /// Optimized camera-to-world pose of a keyframe.
+  SE3 keyframe_pose(KeyframeId id) const {
+    std::lock_guard lock(graph_mutex_);
+    return graph_.vertex(keyframes_.at(id).vertex).pose;
+  }
+
+  /// Whether a keyframe's vertex is still active (not discarded by the paper's rule).
+  bool keyframe_active(KeyframeId id) const {
+    std::lock_guard lock(graph_mutex_);
+    return graph_.vertex(keyframes_.at(id).vertex).active;
+  }
+
+  /// A pose for every accepted frame, each through its reference keyframe's optimized pose.
+  std::vector<StampedFramePose> frame_poses() const {
+    std::lock_guard lock(graph_mutex_);
+    std::vector<StampedFramePose> out;
+    out.reserve(frames_.size());
+    for (const FrameRecord& record : frames_) {
+      if (record.reference == invalid_id<KeyframeId>) continue;
+      const Keyframe& kf = keyframes_[record.reference];
+      const Vertex& vertex = graph_.vertex(kf.vertex);
+      out.push_back({record.id, record.timestamp, vertex.pose * record.reference_to_frame,
+                     kf.submap, kf.frame == record.id, vertex.active});
+    }
+    return out;
+  }
+
+  /// Keyframe poses only (same order as `keyframes()`).
+  std::vector<StampedFramePose> keyframe_poses() const {
+    std::lock_guard lock(graph_mutex_);
+    std::vector<StampedFramePose> out;
+    out.reserve(keyframes_.size());
+    for (const Keyframe& kf : keyframes_)
+      out.push_back({kf.frame, kf.timestamp, graph_.vertex(kf.vertex).pose, kf.submap, true,
+                     graph_.vertex(kf.vertex).active});
+    return out;
+  }
+
+  /// Component label per keyframe: keyframes joined by tracking edges or by loop edges whose
+  /// switch is on share a label (the merged submaps).
+  std::vector<std::size_t> keyframe_components() const {
+    std::lock_guard lock(graph_mutex_);
+    const std::vector<std::size_t> by_vertex = vertex_components_locked();
+    std::vector<std::size_t> out;
+    out.reserve(keyframes_.size());
+    for (const Keyframe& kf : keyframes_) out.push_back(by_vertex[kf.vertex]);
+    return out;
+  }
+
+  /// Share of accepted frames whose keyframe lies in the largest merged component.
+  double merged_fraction() const {
+    const std::vector<std::size_t> components = keyframe_components();
+    if (frames_.empty() || components.empty()) return 0.0;
+    std::vector<std::size_t> frames_in(components.size() + 1, 0);
+    std::size_t accepted = 0;
+    for (const FrameRecord& record : frames_) {
+      if (record.reference == invalid_id<KeyframeId>) continue;
+      ++accepted;
+      ++frames_in[components[record.reference]];
+    }
+    if (accepted == 0) return 0.0;
+    return static_cast<double>(*std::max_element(frames_in.begin(), frames_in.end())) /
+           static_cast<double>(accepted);
+  }
+
+ private:
+  // ---------------------------------------------------------------------------------------
+  // Two-view estimates
+
+  /// A relative pose T_ab between a stored keyframe a and new features b, with the evidence.
+  struct PairEstimate {
+    bool ok = false;
+    /// Too little evidence to become a keyframe (too little parallax, or too few points): the
+    /// frame is tracked, its pose is PnP's when `from_pnp`, else the keyframe's.
+    bool low_parallax = false;
+    bool from_pnp = false;  ///< pose from the reference keyframe's points, at their scale
+    SE3 relative;             ///< T_ab with the edge scale applied
+    int inliers = 0;          ///< s
+    int features = 0;         ///< n
+    double parallax_deg = 0.0;
+    bool scale_known = false;  ///< the scale came from shared points, not from a fallback
+    /// Feature index in b → point in b's frame at a's scale (propagated mode only).
+    std::vector<std::pair<int, Vector3>> points_b;
+  };
+
+  PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
+                             double fallback_scale) {
+    PairEstimate estimate;
+    matcher_.match(a.features, b, matches_);
+    if (static_cast<int>(matches_.size()) < min_inliers) {
+      log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, need ",
+                  min_inliers);
+      return estimate;
+    }
+    const TwoViewResult result = two_view_.estimate(a.features, b, matches_, camera_);
+    if (!result.ok) {
+      log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, two-view ",
+                  to_string(result.reason), " (s ", result.relative.inlier_count, ")");
+      if (result.reason == TwoViewFailure::no_parallax) {
+        // Close to the keyframe: tracked (not lost), but not a keyframe.
+        estimate.ok = true;
+        estimate.low_parallax = true;
+        estimate.inliers = static_cast<int>(matches_.size());
+        estimate.features = static_cast<int>(b.size());
+      }
+      return estimate;
+    }
+    const RelativePose& relative = result.relative;
+    if (relative.inlier_count < min_inliers) {
+      log_message(LogLevel::debug, "pair ", a.id, " -> new: s ", relative.inlier_count, " < ",
+                  min_inliers);
+      return estimate;
+    }
+    estimate.ok = true;
+    estimate.inliers = relative.inlier_count;
+    estimate.features = std::max(1, relative.feature_count);
+    estimate.parallax_deg = relative.median_parallax_deg;
+    const bool translation_observable = !relative.rotation_only;
+
+    if (options_.edge_scale == EdgeScale::unit) {
+      estimate.relative = translation_observable
+                              ? relative.pose
+                              : SE3(relative.pose.so3(), Vector3::Zero());
+      estimate.scale_known = true;
+      return estimate;
+    }
+
+    // Propagated scale: the same points seen in a's frame at a's scale and at unit scale.
+    ratios_.clear();
+    for (std::size_t i = 0; i < relative.points.size(); ++i) {
+      const int feature_a = matches_[static_cast<std::size_t>(relative.point_match[i])].query;
+      if (!a.has_point(static_cast<std::size_t>(feature_a))) continue;
+      ratios_.push_back(a.points[static_cast<std::size_t>(feature_a)].norm() /
+                        relative.points[i].norm());
+    }
+    double scale = fallback_scale;
+    if (const auto measured = median_ratio(ratios_, options_.min_scale_points)) {
+      scale = *measured;
+      estimate.scale_known = true;
+    }
+    if (!translation_observable) scale = 0.0;
+    estimate.relative = SE3(relative.pose.so3(), relative.pose.translation() * scale);
+    if (scale > 0.0) {
+      const SE3 b_from_a = estimate.relative.inverse();
+      estimate.points_b.reserve(relative.points.size());
+      for (std::size_t i = 0; i < relative.points.size(); ++i) {
+        const int feature_b = matches_[static_cast<std::size_t>(relative.point_match[i])].train;
+        estimate.points_b.emplace_back(feature_b, b_from_a * (relative.points[i] * scale));
+      }
+    }
+    return estimate;
+  }
+
+  /// Pose of b from a's triangulated points (PnP, RANSAC) over the current `matches_`, at a's
+  /// scale. Used for frames between keyframes, where two views may lack the parallax.
+  bool refine_with_pnp(const Keyframe& a, const Features& b, PairEstimate& estimate) {
+    pnp_object_.clear();
+    pnp_image_.clear();
+    for (const Match& m : matches_) {
+      if (!a.has_point(static_cast<std::size_t>(m.query))) continue;
+      const Vector3& p = a.points[static_cast<std::size_t>(m.query)];
+      const Vector2& uv = b.undistorted[static_cast<std::size_t>(m.train)];
+      pnp_object_.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+      pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+    if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
+    cv::Mat rvec, tvec;
+    const cv::Matx33d k(camera_.fx(), 0, camera_.cx(), 0, camera_.fy(), camera_.cy(), 0, 0, 1);
+    std::vector<int> inliers;
+    bool solved = false;
+    try {
+      solved = cv::solvePnPRansac(pnp_object_, pnp_image_, k, cv::noArray(), rvec, tvec, false, 100,
+                                  static_cast<float>(options_.pnp_reprojection_px), 0.99, inliers,
+                                  cv::SOLVEPNP_EPNP);
+      if (solved && static_cast<int>(inliers.size()) >= options_.pnp_min_inliers) {
+        std::vector<cv::Point3f> object;
+        std::vector<cv::Point2f> image;
+        for (int i : inliers) {
+          object.push_back(pnp_object_[static_cast<std::size_t>(i)]);
+          image.push_back(pnp_image_[static_cast<std::size_t>(i)]);
+        }
+        cv::solvePnPRefineLM(object, image, k, cv::noArray(), rvec, tvec);
+      }
+    } catch (const cv::Exception&) {
+      return false;  // a degenerate configuration: no PnP pose
+    }
+    if (!solved || static_cast<int>(inliers.size()) < options_.pnp_min_inliers) {
+      log_message(LogLevel::debug, "pnp from ", a.id, ": ", inliers.size(), " inliers of ",
+                  pnp_object_.size());
+      return false;
+    }
+    cv::Matx33d r;
+    cv::Rodrigues(rvec, r);
+    Matrix3 rotation;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
+    const SE3 b_from_a(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+    if (!b_from_a.is_finite()) return false;
+    estimate.relative = b_from_a.inverse();
+    estimate.from_pnp = true;
+    estimate.scale_known = true;
+    estimate.ok = true;
+    estimate.inliers = std::max(estimate.inliers, static_cast<int>(inliers.size()));
+    estimate.features = static_cast<int>(std::min(a.features.size(), b.size()));
+    points_from_pose(a, b, estimate);
+    // A keyframe needs the strict s and enough points to hand the scale on.
+    estimate.low_parallax = static_cast<int>(inliers.size()) < options_.tracking_min_inliers ||
+                            estimate.points_b.size() < options_.min_scale_points;
+    return true;
+  }
+
+  /// The points of b (in b's frame) for a known pose T_ab at a's scale: a's own points carried
+  /// over where a has them, new ones triangulated (midpoint) where the rays part enough.
+  /// Keeps only points that reproject within `pnp_reprojection_px`; sets the median parallax.
+  void points_from_pose(const Keyframe& a, const Features& b, PairEstimate& estimate) {
+    const SE3 b_from_a = estimate.relative.inverse();
+    const Matrix3 r_ab = estimate.relative.rotation_matrix();
+    const Vector3 t_ab = estimate.relative.translation();
+    const double max_error = options_.pnp_reprojection_px / std::max(camera_.fx(), camera_.fy());
+    const double min_parallax = options_.triangulation_min_parallax_deg * 3.14159265358979323846 / 180.0;
+    estimate.points_b.clear();
+    ratios_.clear();  // parallax angles
+    auto reprojects = [&](const Vector3& p, const Vector2& xy) {
+      return p.z() > 0.0 && (p.head<2>() / p.z() - xy).norm() <= max_error;
+    };
+    for (const Match& m : matches_) {
+      const auto qa = static_cast<std::size_t>(m.query);
+      const auto tb = static_cast<std::size_t>(m.train);
+      const Vector3 fa(a.features.normalized[qa].x(), a.features.normalized[qa].y(), 1.0);
+      const Vector3 fb(b.normalized[tb].x(), b.normalized[tb].y(), 1.0);
+      const Vector3 fb_in_a = r_ab * fb;
+      const double parallax = std::acos(std::clamp(fa.normalized().dot(fb_in_a.normalized()), -1.0, 1.0));
+      ratios_.push_back(parallax);
+      Vector3 point_a;
+      if (a.has_point(qa)) {
+        point_a = a.points[qa];
+      } else {
+        if (parallax < min_parallax) continue;
+        // Midpoint of the closest approach of λ·fa and t + μ·R·fb.
+        Eigen::Matrix<double, 3, 2> m2;
+        m2.col(0) = fa;
+        m2.col(1) = -fb_in_a;
+        const Eigen::Vector2d lm = (m2.transpose() * m2).ldlt().solve(m2.transpose() * t_ab);
+        if (!(lm.x() > 0.0 && lm.y() > 0.0)) continue;
+        point_a = 0.5 * (lm.x() * fa + t_ab + lm.y() * fb_in_a);
+      }
+      const Vector3 point_b = b_from_a * point_a;
+      if (!point_a.allFinite() || !reprojects(point_a, a.features.normalized[qa]) ||
+          !reprojects(point_b, b.normalized[tb]))
+        continue;
+      estimate.points_b.emplace_back(m.train, point_b);
+    }
+    const auto median = median_ratio(ratios_, 1);
+    estimate.parallax_deg = median ? *median * 180.0 / 3.14159265358979323846 : 0.0;
+  }
+
+  Matrix6 edge_information(int inliers, int features) const {
+    const double omega = options_.information_scale * static_cast<double>(inliers) /
+                         static_cast<double>(std::max(1, features));
+    Matrix6 information = Matrix6::Identity();
+    information.bottomRightCorner<3, 3>() *= omega;
+    return information;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // The per-frame pipeline
+
+  FrameResult refuse(const char* why) {
+    ++stats_.invalid_frames;
+    log_message(LogLevel::warning, "frame refused: ", why);
+    FrameResult result;
+    result.status = FrameStatus::invalid_input;
+    result.message = why;
+    return result;
+  }
+
+  FrameResult process_frame(const cv::Mat& image, double timestamp) {
+    if (image.empty()) return refuse("empty image");
+    if (image.cols != camera_.width() || image.rows != camera_.height())
+      return refuse("image size differs from the camera's");
+    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+      return refuse("image must be 8-bit gray or 8-bit BGR");
+    if (!std::isfinite(timestamp)) return refuse("timestamp is not finite");
+    if (!frames_.empty() && !(timestamp > frames_.back().timestamp))
+      return refuse("timestamp does not increase");
+
+    if (image.channels() == 3) {
+      cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+    } else {
+      gray_ = image;
+    }
+    detector_.detect(gray_, camera_, current_);
+    ++stats_.frames;
+
+    FrameRecord record;
+    record.id = frames_.size();
+    record.timestamp = timestamp;
+
+    if (keyframes_.empty()) {
+      const FrameResult result = start_submap(record, FrameStatus::first_frame);
+      frames_.push_back(record);
+      return result;
+    }
+
+    PairEstimate tracking = track_from_reference();
+    if (!tracking.ok && options_.promote_last_tracked_frame && last_tracked_.valid) {
+      promote_last_tracked();
+      tracking = track_from_reference();
+    }
+
+    FrameResult result;
+    const bool make_keyframe = tracking.ok && needs_keyframe(tracking);
+    if (tracking.ok) {
+      if (!make_keyframe) {
+        result = track_only(record, std::move(tracking));
+      } else {
+        result = add_tracked_keyframe(record, tracking, image);
+      }
+    } else {
+      result = add_untracked_keyframe(record, image);
+    }
+    frames_.push_back(record);
+    return result;
+  }
+
+  /// The tracking estimate of the current frame from the reference keyframe: two views, and
+  /// (EdgeScale::propagated) PnP on the keyframe's points, which gives the pose at the
+  /// submap's scale even where the two views alone cannot (little parallax, forward motion).
+  PairEstimate track_from_reference() {
+    const Keyframe& ref = keyframes_[reference_];
+    PairEstimate tracking =
+        estimate_pair(ref, current_, options_.tracking_min_inliers, reference_scale());
+    if (options_.edge_scale == EdgeScale::propagated &&
+        static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
+        ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
+      refine_with_pnp(ref, current_, tracking);
+    log_message(LogLevel::debug, "track from ", ref.id, " (", ref.point_count(), " points): ",
+                tracking.ok ? "ok" : "failed", tracking.from_pnp ? " pnp" : "",
+                tracking.low_parallax ? " low-parallax" : "", " s ", tracking.inliers, " points ",
+                tracking.points_b.size(), " parallax ", tracking.parallax_deg);
+    return tracking;
+  }
+
+  double reference_scale() const {
+    return reference_ < last_edge_scale_.size() ? last_edge_scale_[reference_] : 1.0;
+  }
+
+  bool needs_keyframe(const PairEstimate& tracking) {
+    if (tracking.low_parallax) return false;  // nothing to triangulate yet
+    const double rotation_deg = tracking.relative.so3().log().norm() * 180.0 / 3.14159265358979323846;
+    if (rotation_deg >= options_.keyframe_min_rotation_deg) return true;          // (1)
+    if (tracking.parallax_deg >= options_.keyframe_min_parallax_deg) return true;  // (1)
+    const Keyframe& ref = keyframes_[reference_];
+    // Hand tracking on while it is still good: once s falls well below the best s any frame
+    // reached from this keyframe, the shared view is shrinking.
+    reference_best_inliers_ = std::max(reference_best_inliers_, tracking.inliers);
+    if (tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
+      return true;
+    const double distance = place_.distance(current_, ref.id);
+    log_message(LogLevel::debug, "descriptor distance to keyframe ", ref.id, ": ", distance);
+    if (distance >= options_.keyframe_min_descriptor_distance) return true;  // (2)
+    return false;
+  }
+
+  FrameResult track_only(FrameRecord& record, PairEstimate tracking) {
+    record.status = FrameStatus::tracked;
+    record.reference = reference_;
+    record.reference_to_frame = tracking.relative;
+
+    // Keep this frame so that it can become a keyframe if the next one cannot be tracked.
+    // Only a frame with a real pose estimate can later become a keyframe.
+    last_tracked_.valid = !tracking.low_parallax || tracking.from_pnp;
+    last_tracked_.record_index = frames_.size();
+    last_tracked_.timestamp = record.timestamp;
+    std::swap(last_tracked_.features, current_);
+    last_tracked_.estimate = std::move(tracking);
+    last_tracked_.image = options_.keep_keyframe_images ? gray_.clone() : cv::Mat();
+    // The features are needed for this frame's result only through last_tracked_ now.
+    FrameResult result = make_result(record, false);
+    result.tracking_edge = false;
+    result.inliers = last_tracked_.estimate.inliers;
+    result.pose = keyframe_pose_unlocked(reference_) * record.reference_to_frame;
+    // The detector reuses current_'s buffers: give it the previous tracked frame's back.
+    return result;
+  }
+
+  /// Turns the last tracked frame into a keyframe (with its tracking edge and loops).
+  void promote_last_tracked() {
+    FrameRecord& record = frames_[last_tracked_.record_index];
+    Features features = std::move(last_tracked_.features);
+    PairEstimate estimate = std::move(last_tracked_.estimate);
+    last_tracked_.valid = false;
+    insert_keyframe(record, std::move(features), estimate, last_tracked_.image,
+                    keyframes_[reference_].submap);
+    record.status = FrameStatus::keyframe;
+    ++stats_.promoted_frames;
+  }
+
+  FrameResult add_tracked_keyframe(FrameRecord& record, const PairEstimate& tracking,
+                                   const cv::Mat& image) {
+    last_tracked_.valid = false;
+    const std::size_t loops_before_tried = stats_.loops_tried;
+    const std::size_t loops_before_accepted = stats_.loops_accepted;
+    insert_keyframe(record, std::move(current_), tracking, image, keyframes_[reference_].submap);
+    current_ = Features();
+    record.status = FrameStatus::keyframe;
+    FrameResult result = make_result(record, true);
+    result.tracking_edge = true;
+    result.inliers = tracking.inliers;
+    result.loops_tried = stats_.loops_tried - loops_before_tried;
+    result.loops_accepted = stats_.loops_accepted - loops_before_accepted;
+    return result;
+  }
+
+  /// The frame could not be tracked: attach it by loop edges alone, or start a new submap.
+  FrameResult add_untracked_keyframe(FrameRecord& record, const cv::Mat& image) {
+    last_tracked_.valid = false;
+    Keyframe probe;
+    probe.id = keyframes_.size();
+    probe.features = std::move(current_);
+    current_ = Features();
+    const std::vector<LoopEstimate> loops = find_loops(probe);
+    stats_.loops_tried += loops_tried_last_;
+    if (loops.empty()) {
+      current_ = std::move(probe.features);
+      FrameResult result = start_submap(record, FrameStatus::new_submap);
+      result.loops_tried = loops_tried_last_;
+      return result;
+    }
+    // Relocalized: the keyframe joins the submap of its best loop, posed from it.
+    const LoopEstimate& best = loops.front();
+    const Keyframe& target = keyframes_[best.candidate];
+    const SE3 initial = vertex_pose_unlocked(target.vertex) * best.estimate.relative;
+    const KeyframeId id = create_keyframe(record, std::move(probe.features), image, target.submap,
+                                          initial, 0);
+    Keyframe& kf = keyframes_[id];
+    // Its points come from the best loop pair, at the target's scale.
+    for (const auto& [feature, point] : best.estimate.points_b)
+      if (static_cast<std::size_t>(feature) < kf.points.size())
+        kf.points[static_cast<std::size_t>(feature)] = point;
+    last_edge_scale_.push_back(std::max(best.estimate.relative.translation().norm(),
+                                        reference_scale()));
+    add_loop_edges(kf, loops);
+    finish_keyframe(kf);
+    record.status = FrameStatus::relocalized;
+    FrameResult result = make_result(record, true);
+    result.loops_tried = loops_tried_last_;
+    result.loops_accepted = loops.size();
+    return result;
+  }
+
+  FrameResult start_submap(FrameRecord& record, FrameStatus status) {
+    last_tracked_.valid = false;
+    SubmapId submap;
+    {
+      std::lock_guard lock(graph_mutex_);
+      submap = graph_.new_submap();
+    }
+    ++stats_.submaps;
+    const KeyframeId id = create_keyframe(record, std::move(current_), gray_, submap, SE3(), 0);
+    current_ = Features();
+    last_edge_scale_.push_back(1.0);
+    finish_keyframe(keyframes_[id]);
+    record.status = status;
+    return make_result(record, true);
+  }
+
+  /// Adds a keyframe reached by `tracking` from the reference keyframe, its tracking edge and
+  /// its loop-closure edges.
+  void insert_keyframe(FrameRecord& record, Features features, const PairEstimate& tracking,
+                       const cv::Mat& image, SubmapId submap) {
+    const KeyframeId parent = reference_;
+    const SE3 initial = vertex_pose_unlocked(keyframes_[parent].vertex) * tracking.relative;
+    const KeyframeId id =
+        create_keyframe(record, std::move(features), image, submap, initial, tracking.inliers);
+    Keyframe& kf = keyframes_[id];
+    for (const auto& [feature, point] : tracking.points_b)
+      if (static_cast<std::size_t>(feature) < kf.points.size())
+        kf.points[static_cast<std::size_t>(feature)] = point;
+    const double length = tracking.relative.translation().norm();
+    last_edge_scale_.push_back(length > 0.0 ? length : reference_scale_of(parent));
+    {
+      std::lock_guard lock(graph_mutex_);
+      graph_.add_edge(EdgeKind::tracking, keyframes_[parent].vertex, kf.vertex,
+                      tracking.relative, edge_information(tracking.inliers, tracking.features));
+      ++new_edges_;
+    }
+    ++stats_.tracking_edges;
+    parent_of_vertex_[kf.vertex] = keyframes_[parent].vertex;
+    const std::vector<LoopEstimate> loops = find_loops(kf);
+    stats_.loops_tried += loops_tried_last_;
+    add_loop_edges(kf, loops);
+    finish_keyframe(kf);
+  }
+
+  double reference_scale_of(KeyframeId id) const {
+    return id < last_edge_scale_.size() ? last_edge_scale_[id] : 1.0;
+  }
+
+  KeyframeId create_keyframe(FrameRecord& record, Features features, const cv::Mat& image,
+                             SubmapId submap, const SE3& initial, int tracking_inliers) {
+    Keyframe kf;
+    kf.id = keyframes_.size();
+    kf.frame = record.id;
+    kf.timestamp = record.timestamp;
+    kf.submap = submap;
+    kf.features = std::move(features);
+    kf.points.assign(kf.features.size(),
+                     Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+    kf.tracking_inliers = tracking_inliers;
+    if (options_.keep_keyframe_images && !image.empty()) kf.image = image.clone();
+    {
+      std::lock_guard lock(graph_mutex_);
+      kf.vertex = graph_.add_vertex(initial, submap, false);
+    }
+    if (parent_of_vertex_.size() <= kf.vertex) parent_of_vertex_.resize(kf.vertex + 1, invalid_id<VertexId>);
+    record.reference = kf.id;
+    record.reference_to_frame = SE3();
+    keyframes_.push_back(std::move(kf));
+    ++stats_.keyframes;
+    return keyframes_.back().id;
+  }
+
+  /// Registers the keyframe for place recognition, makes it the reference and schedules the
+  /// regular optimization.
+  void finish_keyframe(Keyframe& kf) {
+    place_.add(kf.id, kf.features);
+    reference_ = kf.id;
+    reference_best_inliers_ = 0;
+    if (new_edges_ >= options_.regular_optimization_edges) regular_optimization();
+  }
+
+  FrameResult make_result(const FrameRecord& record, bool is_keyframe) const {
+    FrameResult result;
+    result.frame = record.id;
+    result.status = record.status;
+    result.is_keyframe = is_keyframe;
+    result.keyframe = record.reference;
+    result.submap = keyframes_[record.reference].submap;
+    result.pose = vertex_pose_unlocked(keyframes_[record.reference].vertex) * record.reference_to_frame;
+    return result;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Loop closures
+
+  struct LoopEstimate {
+    KeyframeId candidate;
+    PairEstimate estimate;
+  };
+
+  /// Top-k place-recognition hits at least `loop_min_index_gap` keyframes back, verified by the
+  /// two-view check with the lax threshold; best (most inliers) first.
+  std::vector<LoopEstimate> find_loops(const Keyframe& kf) {
+    loops_tried_last_ = 0;
+    std::vector<LoopEstimate> loops;
+    if (kf.id < options_.loop_min_index_gap) return loops;
+    const KeyframeId newest_allowed = kf.id - options_.loop_min_index_gap;
+    const auto candidates = place_.query(kf.features, options_.loop_candidates, newest_allowed);
+    for (const auto& candidate : candidates) {
+      if (candidate.id > newest_allowed || candidate.id >= keyframes_.size()) continue;
+      ++loops_tried_last_;
+      const Keyframe& target = keyframes_[candidate.id];
+      PairEstimate estimate = estimate_pair(target, kf.features, options_.loop_min_inliers,
+                                            reference_scale_of(target.id));
+      if (!estimate.ok) continue;  // a low-parallax result is a loop too: the same place
+      loops.push_back({candidate.id, std::move(estimate)});
+    }
+    std::stable_sort(loops.begin(), loops.end(), [](const LoopEstimate& a, const LoopEstimate& b) {
+      return a.estimate.inliers > b.estimate.inliers;
+    });
+    return loops;
+  }
+
+  void add_loop_edges(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
+    for (const LoopEstimate& loop : loops) {
+      SE3 measurement = loop.estimate.relative;
+      Matrix6 information = edge_information(loop.estimate.inliers, loop.estimate.features);
+      if (options_.edge_scale == EdgeScale::propagated) {
+        if (!loop.estimate.scale_known) {
+          // The target has no points to carry the scale: trust the loop's rotation only.
+          information.topLeftCorner<3, 3>() *= 1e-4;
+        } else {
+          measurement = align_scales(kf, loop, measurement);
+        }
+      }
+      std::lock_guard lock(graph_mutex_);
+      graph_.add_edge(EdgeKind::loop, keyframes_[loop.candidate].vertex, kf.vertex, measurement,
+                      information, Switch{1.0, options_.switch_prior_information});
+      ++new_edges_;
+      ++stats_.loops_accepted;
+    }
+  }
+
+  /// When a loop joins two components that were never merged, their scales differ: rescale the
+  /// smaller one so that both agree, using the points the new keyframe and the loop pair share.
+  /// Returns the loop measurement at the scale that holds afterwards.
+  SE3 align_scales(Keyframe& kf, const LoopEstimate& loop, const SE3& measurement) {
+    std::lock_guard lock(graph_mutex_);
+    const std::vector<std::size_t> components = vertex_components_locked();
+    const VertexId target_vertex = keyframes_[loop.candidate].vertex;
+    if (components[kf.vertex] == components[target_vertex]) return measurement;
+    // factor = (point at the target's scale) / (same point at the new keyframe's scale)
+    ratios_.clear();
+    for (const auto& [feature, point] : loop.estimate.points_b)
+      if (kf.has_point(static_cast<std::size_t>(feature)))
+        ratios_.push_back(point.norm() / kf.points[static_cast<std::size_t>(feature)].norm());
+    const auto factor = median_ratio(ratios_, options_.min_scale_points);
+    if (!factor) return measurement;
+    std::size_t own_size = 0, target_size = 0;
+    for (std::size_t c : components) {
+      own_size += c == components[kf.vertex] ? 1 : 0;
+      target_size += c == components[target_vertex] ? 1 : 0;
+    }
+    if (own_size <= target_size) {
+      rescale_component_locked(components, components[kf.vertex], *factor);
+      return measurement;
+    }
+    rescale_component_locked(components, components[target_vertex], 1.0 / *factor);
+    return SE3(measurement.so3(), measurement.translation() / *factor);
+  }
+
+  /// Scales one component's positions, edges, points and frame offsets by `factor`.
+  void rescale_component_locked(const std::vector<std::size_t>& components, std::size_t component,
+                                double factor) {
+    ++stats_.submap_rescales;
+    ++rescale_epoch_;
+    for (const Vertex& v : graph_.vertices())
+      if (components[v.id] == component) {
+        SE3 pose = v.pose;
+        pose.translation() *= factor;
+        graph_.set_pose(v.id, pose);
+      }
+    for (const Edge& e : graph_.edges())
+      if (components[e.from] == component && components[e.to] == component) {
+        SE3 z = e.measurement;
+        z.translation() *= factor;
+        graph_.set_measurement(e.id, z);
+      }
+    for (Keyframe& kf : keyframes_) {
+      if (components[kf.vertex] != component) continue;
+      for (Vector3& p : kf.points) p *= factor;
+      last_edge_scale_[kf.id] *= factor;
+    }
+    for (FrameRecord& record : frames_)
+      if (record.reference != invalid_id<KeyframeId> &&
+          components[keyframes_[record.reference].vertex] == component)
+        record.reference_to_frame.translation() *= factor;
+    if (last_tracked_.valid &&
+        components[keyframes_[reference_].vertex] == component)
+      last_tracked_.estimate.relative.translation() *= factor;
+  }
+
+  /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
+  std::vector<std::size_t> vertex_components_locked() const {
+    std::vector<std::size_t> parent(graph_.vertex_count());
+    std::iota(parent.begin(), parent.end(), std::size_t{0});
+    auto find = [&](std::size_t x) {
+      while (parent[x] != x) x = parent[x] = parent[parent[x]];
+      return x;
+    };
+    for (const Edge& e : graph_.edges()) {
+      if (e.kind == EdgeKind::loop && e.switch_ &&
+          e.switch_->value < options_.switch_off_threshold)
+        continue;
+      const std::size_t a = find(e.from), b = find(e.to);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = find(i);
+    return parent;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Back-end
+
+  SE3 vertex_pose_unlocked(VertexId id) const {
+    std::lock_guard lock(graph_mutex_);
+    return graph_.vertex(id).pose;
+  }
+  SE3 keyframe_pose_unlocked(KeyframeId id) const { return vertex_pose_unlocked(keyframes_[id].vertex); }
+
+  /// Every T_e new edges: optimize, discard, and feed S_nv to the end-condition.
+  void regular_optimization() {
+    if (options_.synchronous) {
+      std::lock_guard lock(graph_mutex_);
+      run_regular_locked();
+      return;
+    }
+    {
+      std::lock_guard lock(graph_mutex_);
+      regular_requested_ = true;
+    }
+    work_ready_.notify_one();
+  }
+
+  void run_regular_locked() {
+    optimize_locked(options_.regular_iterations);
+    discard_locked();
+    std::size_t new_active = 0;
+    for (const Vertex& v : graph_.vertices())
+      if (v.id >= vertices_at_last_regular_ && v.active) ++new_active;
+    end_condition_.record(new_active);
+    vertices_at_last_regular_ = graph_.vertex_count();
+    new_edges_ = 0;
+    ++stats_.regular_optimizations;
+  }
+
+  void optimize_locked(int iterations) {
+    if (graph_.edge_count() == 0) return;
+    const auto started = std::chrono::steady_clock::now();
+    SolveOptions solve_options;
+    solve_options.max_iterations = iterations;
+    solver_.solve(graph_, solve_options);
+    stats_.optimization_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  }
+
+  /// The paper's rule: vertices whose edges are all switched off are discarded, except the
+  /// newest keyframe, which may still receive its edges.
+  void discard_locked() {
+    graph_.discard_inactive(options_.switch_off_threshold);
+    if (!keyframes_.empty()) graph_.set_active(keyframes_[reference_].vertex, true);
+  }
+
+  // Free-time worker: optimizes a snapshot while the front-end is idle and writes it back.
+  void worker_loop() {
+    std::unique_lock lock(graph_mutex_);
+    while (!stop_) {
+      work_ready_.wait_for(lock, std::chrono::milliseconds(20));
+      if (stop_) break;
+      const bool regular = regular_requested_;
+      const bool idle = !busy_.load();
+      if (!regular && !(idle && graph_version() != optimized_version_)) continue;
+      regular_requested_ = false;
+      PoseGraph snapshot = graph_;
+      const std::size_t snapshot_version = graph_version();
+      const std::size_t snapshot_epoch = rescale_epoch_;
+      const int iterations = regular ? options_.regular_iterations : options_.free_time_iterations;
+      lock.unlock();
+      const auto started = std::chrono::steady_clock::now();
+      SolveOptions solve_options;
+      solve_options.max_iterations = iterations;
+      if (snapshot.edge_count() > 0) solver_.solve(snapshot, solve_options);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      lock.lock();
+      stats_.optimization_seconds += seconds;
+      if (rescale_epoch_ != snapshot_epoch) continue;  // scales changed under us: redo later
+      write_back_locked(snapshot);
+      optimized_version_ = snapshot_version;
+      if (regular) {
+        discard_locked();
+        std::size_t new_active = 0;
+        for (const Vertex& v : graph_.vertices())
+          if (v.id >= vertices_at_last_regular_ && v.active) ++new_active;
+        end_condition_.record(new_active);
+        vertices_at_last_regular_ = graph_.vertex_count();
+        new_edges_ = 0;
+        ++stats_.regular_optimizations;
+      } else {
+        ++stats_.free_time_optimizations;
+      }
+    }
+  }
+
+  std::size_t graph_version() const { return graph_.vertex_count() * 1000003u + graph_.edge_count(); }
+
+  /// Copies optimized poses and switches back; vertices added after the snapshot move with the
+  /// correction of their tracking parent.
+  void write_back_locked(const PoseGraph& snapshot) {
+    const std::size_t known = snapshot.vertex_count();
+    std::vector<SE3> correction(graph_.vertex_count());
+    for (const Vertex& v : snapshot.vertices()) {
+      correction[v.id] = v.pose * graph_.vertex(v.id).pose.inverse();
+      graph_.set_pose(v.id, v.pose);
+      graph_.set_active(v.id, v.active);
+    }
+    for (VertexId id = known; id < graph_.vertex_count(); ++id) {
+      const VertexId parent = id < parent_of_vertex_.size() ? parent_of_vertex_[id] : invalid_id<VertexId>;
+      if (parent == invalid_id<VertexId>) continue;
+      correction[id] = correction[parent];
+      graph_.set_pose(id, correction[id] * graph_.vertex(id).pose);
+    }
+    for (const Edge& e : snapshot.edges())
+      if (e.switch_) graph_.set_switch_value(e.id, e.switch_->value);
+  }
+
+  void stop_worker() {
+    {
+      std::lock_guard lock(graph_mutex_);
+      stop_ = true;
+    }
+    work_ready_.notify_all();
+    if (worker_.joinable()) worker_.join();
+  }
+
+  // ---------------------------------------------------------------------------------------
+
+  struct LastTracked {
+    bool valid = false;
+    std::size_t record_index = 0;
+    double timestamp = 0.0;
+    Features features;
+    PairEstimate estimate;
+    cv::Mat image;
+  };
+
+  Camera camera_;
+  SystemOptions options_;
+  PlaceRecognizer place_;
+  Detector detector_;
+  Matcher matcher_;
+  Solver solver_;
+  TwoView two_view_;
+
+  std::vector<Keyframe> keyframes_;
+  std::vector<FrameRecord> frames_;
+  std::vector<double> last_edge_scale_;     ///< per keyframe: length of the edge that made it
+  std::vector<VertexId> parent_of_vertex_;  ///< tracking parent per vertex
+  KeyframeId reference_ = 0;
+  int reference_best_inliers_ = 0;  ///< best s of a frame tracked from the reference keyframe
+  LastTracked last_tracked_;
+  SystemStatistics stats_;
+
+  // Reused buffers.
+  cv::Mat gray_;
+  Features current_;
+  std::vector<Match> matches_;
+  std::vector<double> ratios_;
+  std::vector<cv::Point3f> pnp_object_;
+  std::vector<cv::Point2f> pnp_image_;
+  std::size_t loops_tried_last_ = 0;
+
+  // Guarded by graph_mutex_.
+  mutable std::mutex graph_mutex_;
+  PoseGraph graph_;
+  std::size_t new_edges_ = 0;
+  std::size_t vertices_at_last_regular_ = 0;
+  std::size_t rescale_epoch_ = 0;
+  std::size_t optimized_version_ = 0;
+  bool regular_requested_ = false;
+  bool stop_ = false;
+  EndCondition end_condition_;
+
+  std::atomic<bool> busy_{false};
+  std::condition_variable work_ready_;
+  std::thread worker_;
+};
+
+}  // namespace subslam
+// ---- end subslam/system/system.hpp ----
+// ---- end subslam/system.hpp ----
 // ---- end subslam/subslam.hpp ----

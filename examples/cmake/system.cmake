@@ -1,0 +1,17 @@
+# subslam_run on the bundled TUM cabinet subset: every frame gets a pose, files are written.
+add_test(NAME examples/run_bundled_sequence
+  COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
+    --synchronous --output "${CMAKE_CURRENT_BINARY_DIR}/run_test_trajectory.txt"
+    --output-keyframes "${CMAKE_CURRENT_BINARY_DIR}/run_test_keyframes.txt"
+    --plot "${CMAKE_CURRENT_BINARY_DIR}/run_test_plot.png" --json)
+set_tests_properties(examples/run_bundled_sequence PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100,")
+# A missing dataset or an unknown option is a clear error, not a crash.
+add_test(NAME examples/run_missing_dataset
+  COMMAND $<TARGET_FILE:subslam_run> --dataset kitti "${PROJECT_SOURCE_DIR}/no/such/sequence")
+set_tests_properties(examples/run_missing_dataset PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*not found")
+add_test(NAME examples/run_unknown_option
+  COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58" --frobnicate)
+set_tests_properties(examples/run_unknown_option PROPERTIES
+  PASS_REGULAR_EXPRESSION "unknown option --frobnicate")

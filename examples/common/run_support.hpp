@@ -1,0 +1,154 @@
+#pragma once
+// What the sequence-running examples share: opening the dataset, camera, options and vocabulary
+// from the command line; progress lines; trajectory files, ATE, plot and the final JSON line.
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/args.hpp"
+#include "subslam/subslam.hpp"
+
+namespace subslam::examples {
+
+struct RunSetup {
+  Sequence sequence;
+  Camera camera;
+  SystemOptions options;
+  std::shared_ptr<const Vocabulary> vocabulary;
+};
+
+/// The vocabulary given by --vocabulary, else the default one shipped in data/.
+inline std::shared_ptr<const Vocabulary> load_vocabulary(const Args& args) {
+  const std::filesystem::path path =
+      args.get("--vocabulary") ? std::filesystem::path(*args.get("--vocabulary"))
+                               : default_vocabulary_path();
+  return std::make_shared<const Vocabulary>(Vocabulary::load(path));
+}
+
+inline RunSetup prepare_run(const Args& args) {
+  const DatasetKind kind = parse_dataset_kind(args.required("--dataset"));
+  std::optional<std::filesystem::path> config;
+  if (auto c = args.get("--config")) config = *c;
+  Sequence sequence =
+      Sequence::open(kind, args.positional().front(), config, args.number("--fps", 30.0));
+  if (sequence.size() == 0)
+    throw Error(ErrorKind::invalid_argument, args.positional().front(), "the sequence has no frames");
+  const std::optional<Camera> camera = sequence.camera();
+  if (!camera)
+    throw Error(ErrorKind::invalid_argument, args.positional().front(),
+                "no camera calibration found: pass --config with ORB-SLAM-style Camera.* keys");
+  SystemOptions options;
+  if (config) load_system_options(*config, options);
+  if (auto scale = args.get("--edge-scale")) {
+    if (*scale == "unit") options.edge_scale = EdgeScale::unit;
+    else if (*scale == "propagated") options.edge_scale = EdgeScale::propagated;
+    else args.fail("--edge-scale must be unit or propagated");
+  }
+  if (args.flag("--synchronous")) options.synchronous = true;
+  options.validate();
+  return RunSetup{std::move(sequence), *camera, options, load_vocabulary(args)};
+}
+
+inline std::size_t frame_limit(const Args& args, std::size_t size) {
+  const double limit = args.number("--max-frames", static_cast<double>(size));
+  if (!(limit >= 1.0)) args.fail("--max-frames must be at least 1");
+  return std::min(size, static_cast<std::size_t>(limit));
+}
+
+template <typename SystemType>
+void print_progress(const SystemType& slam, std::size_t done, std::size_t total,
+                    std::chrono::steady_clock::time_point started) {
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const SystemStatistics& s = slam.statistics();
+  std::fprintf(stderr, "[%zu/%zu] %.1f fps, keyframes %zu, submaps %zu, loops %zu/%zu\n", done,
+               total, seconds > 0 ? static_cast<double>(done) / seconds : 0.0, s.keyframes,
+               s.submaps, s.loops_accepted, s.loops_tried);
+}
+
+inline std::vector<StampedPose> to_stamped(const std::vector<StampedFramePose>& poses,
+                                           bool active_only) {
+  std::vector<StampedPose> out;
+  out.reserve(poses.size());
+  for (const StampedFramePose& p : poses)
+    if (!active_only || p.active) out.push_back({p.timestamp, p.pose});
+  return out;
+}
+
+/// Writes the requested files, evaluates against ground truth when there is one, draws the
+/// plot and prints the final JSON line (or a readable summary without --json).
+template <typename SystemType>
+void report_run(const Args& args, const SystemType& slam, const Sequence& sequence,
+                std::size_t frames_fed, std::size_t unreadable, double seconds) {
+  const std::vector<StampedFramePose> frame_poses = slam.frame_poses();
+  const std::vector<StampedFramePose> keyframe_poses = slam.keyframe_poses();
+  if (auto out = args.get("--output")) write_tum_trajectory(*out, to_stamped(frame_poses, false));
+  if (auto out = args.get("--output-keyframes"))
+    write_tum_trajectory(*out, to_stamped(keyframe_poses, false));
+
+  const SystemStatistics& stats = slam.statistics();
+  const double tracking_percentage =
+      frames_fed == 0 ? 0.0
+                      : 100.0 * static_cast<double>(frame_poses.size()) / static_cast<double>(frames_fed);
+  std::optional<AteResult> ate;
+  const std::vector<StampedPose>& truth = sequence.ground_truth();
+  const std::vector<StampedPose> estimate = to_stamped(frame_poses, true);
+  if (!truth.empty() && estimate.size() >= 3) {
+    try {
+      ate = compute_ate(estimate, truth, AlignmentKind::sim3);
+    } catch (const Error& e) {
+      std::cerr << "warning: no ATE: " << e.what() << '\n';
+    }
+  }
+
+  if (auto png = args.get("--plot")) {
+    PlotInput plot;
+    plot.title = sequence.name() + (ate ? "  ATE (Sim3) " + std::to_string(ate->rmse) : std::string());
+    const Alignment alignment = ate ? ate->alignment : Alignment{};
+    for (const StampedFramePose& p : frame_poses) {
+      if (!p.active) continue;
+      plot.estimate.push_back(alignment.apply(p.pose.translation()));
+      plot.submap.push_back(static_cast<int>(p.submap));
+    }
+    for (const StampedPose& p : truth) plot.ground_truth.push_back(p.pose.translation());
+    const PoseGraph graph = slam.graph();
+    for (const Edge& e : graph.edges()) {
+      if (e.kind != EdgeKind::loop) continue;
+      plot.loops.push_back({alignment.apply(graph.vertex(e.from).pose.translation()),
+                            alignment.apply(graph.vertex(e.to).pose.translation()),
+                            !e.switch_ || e.switch_->value >= slam.options().switch_off_threshold});
+    }
+    plot_trajectories(*png, plot);
+  }
+
+  std::ostringstream json;
+  json.precision(6);
+  json << "{\"dataset\":\"" << sequence.name() << "\",\"frames\":" << frames_fed
+       << ",\"unreadable_frames\":" << unreadable << ",\"keyframes\":" << stats.keyframes
+       << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
+       << ",\"tracking_percentage\":" << tracking_percentage
+       << ",\"loops_accepted\":" << stats.loops_accepted << ",\"loops_tried\":" << stats.loops_tried
+       << ",\"fps\":" << (seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0)
+       << ",\"seconds\":" << seconds;
+  if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count;
+  json << ",\"edge_scale\":\""
+       << (slam.options().edge_scale == EdgeScale::unit ? "unit" : "propagated") << "\"}";
+  if (args.flag("--json")) {
+    std::cout << json.str() << '\n';
+  } else {
+    std::cout << "frames " << frames_fed << ", keyframes " << stats.keyframes << ", submaps "
+              << stats.submaps << ", merged " << 100.0 * slam.merged_fraction() << "%, tracking "
+              << tracking_percentage << "%";
+    if (ate) std::cout << ", ATE (Sim3) " << ate->rmse;
+    std::cout << '\n' << json.str() << '\n';
+  }
+}
+
+}  // namespace subslam::examples

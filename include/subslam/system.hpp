@@ -1,0 +1,12 @@
+#pragma once
+// system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
+// scheduling, end-condition — and its options.
+
+#include "subslam/policies.hpp"
+#include "subslam/system/end_condition.hpp"
+#include "subslam/system/frame_result.hpp"
+#include "subslam/system/keyframe.hpp"
+#include "subslam/system/options.hpp"
+#include "subslam/system/options_yaml.hpp"
+#include "subslam/system/scale.hpp"
+#include "subslam/system/system.hpp"

@@ -1,0 +1,112 @@
+#pragma once
+// Options of the SLAM system, named after the paper's terms (sections III–V).
+
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+#include "subslam/core/error.hpp"
+
+namespace subslam {
+
+/// How the translation of an edge is scaled.
+enum class EdgeScale {
+  /// The paper's edges: two-view translation of unit length; the optimizer balances directions.
+  unit,
+  /// Relative scale carried along the tracking chain from points triangulated in consecutive
+  /// keyframe pairs (and estimated for loop edges the same way): edges agree up to one scale per
+  /// submap, and a submap is rescaled to the one it merges into.
+  propagated,
+};
+
+struct SystemOptions {
+  // --- Keyframe selection (section III-A) ---
+  /// Condition (1), motion: rotation from the last keyframe at least this many degrees ...
+  double keyframe_min_rotation_deg = 8.0;
+  /// ... or a median parallax of the tracked points at least this many degrees.
+  double keyframe_min_parallax_deg = 2.0;
+  /// Condition (2), appearance: place-recognizer distance to the last keyframe at least this.
+  double keyframe_min_descriptor_distance = 0.95;
+  /// Also a keyframe when s falls below this share of the best s of any frame tracked from the
+  /// last keyframe, so that tracking is handed on before it breaks.
+  double keyframe_min_inlier_share = 0.5;
+
+  // --- Tracking edges (strict) and loop-closure edges (lax) on s (sections III-B, III-C) ---
+  int tracking_min_inliers = 30;      ///< strict threshold on s
+  int loop_min_inliers = 20;          ///< lax threshold on s
+  std::size_t loop_candidates = 3;    ///< k: place-recognition hits verified per keyframe
+  std::size_t loop_min_index_gap = 8; ///< a candidate is at least this many keyframes back
+  /// When the current frame cannot be tracked from the last keyframe, first promote the last
+  /// frame that was tracked to a keyframe and try again from it (keeps the chain unbroken).
+  bool promote_last_tracked_frame = true;
+
+  /// Frames between keyframes are posed by PnP on the reference keyframe's points
+  /// (EdgeScale::propagated) when at least this many inliers support it.
+  int pnp_min_inliers = 15;
+  double pnp_reprojection_px = 3.0;
+  /// New points are triangulated only where the two rays part by at least this angle.
+  double triangulation_min_parallax_deg = 1.0;
+
+  // --- Edges ---
+  EdgeScale edge_scale = EdgeScale::propagated;
+  double information_scale = 100.0;  ///< Ω = information_scale · s / n (eq. 1)
+  double switch_prior_information = 1.0;
+  std::size_t min_scale_points = 8;  ///< shared points needed to carry the scale to a new pair
+
+  // --- Back-end scheduling (section V-B) ---
+  std::size_t regular_optimization_edges = 20;  ///< T_e
+  int regular_iterations = 5;
+  int free_time_iterations = 10;
+  int final_iterations = 30;
+  /// Switch value below which a loop edge counts as off (merging, discarding, statistics).
+  double switch_off_threshold = 0.5;
+
+  // --- End-condition (section V-A) ---
+  /// c: times in a row that S_nv ≤ T_e / (k + 1) must hold before exploration is complete.
+  int end_condition_count = 10;
+
+  // --- Execution ---
+  /// Everything in the caller's thread, no worker: same input, same output, bit for bit.
+  bool synchronous = false;
+  /// Keep each keyframe's image (the paper keeps complete images for later dense use).
+  bool keep_keyframe_images = false;
+
+  /// Throws Error(invalid_argument) naming the first option that is out of its domain.
+  void validate() const {
+    auto require = [](bool ok, const std::string& what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, "SystemOptions: " + what);
+    };
+    auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+    require(finite_nonnegative(keyframe_min_rotation_deg), "keyframe_min_rotation_deg must be >= 0");
+    require(finite_nonnegative(keyframe_min_parallax_deg), "keyframe_min_parallax_deg must be >= 0");
+    require(finite_nonnegative(keyframe_min_descriptor_distance),
+            "keyframe_min_descriptor_distance must be >= 0");
+    require(std::isfinite(keyframe_min_inlier_share) && keyframe_min_inlier_share >= 0.0 &&
+                keyframe_min_inlier_share <= 1.0,
+            "keyframe_min_inlier_share must be in [0, 1]");
+    require(pnp_min_inliers >= 6, "pnp_min_inliers must be >= 6");
+    require(std::isfinite(pnp_reprojection_px) && pnp_reprojection_px > 0.0,
+            "pnp_reprojection_px must be positive");
+    require(finite_nonnegative(triangulation_min_parallax_deg),
+            "triangulation_min_parallax_deg must be >= 0");
+    require(tracking_min_inliers >= 8, "tracking_min_inliers must be >= 8 (two-view needs 8 points)");
+    require(loop_min_inliers >= 8, "loop_min_inliers must be >= 8 (two-view needs 8 points)");
+    require(loop_min_inliers <= tracking_min_inliers,
+            "loop_min_inliers (lax) must not exceed tracking_min_inliers (strict)");
+    require(loop_min_index_gap >= 1, "loop_min_index_gap must be >= 1");
+    require(std::isfinite(information_scale) && information_scale > 0.0,
+            "information_scale must be positive");
+    require(std::isfinite(switch_prior_information) && switch_prior_information > 0.0,
+            "switch_prior_information must be positive");
+    require(min_scale_points >= 3, "min_scale_points must be >= 3");
+    require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
+    require(regular_iterations >= 1, "regular_iterations must be >= 1");
+    require(free_time_iterations >= 1, "free_time_iterations must be >= 1");
+    require(final_iterations >= 1, "final_iterations must be >= 1");
+    require(switch_off_threshold > 0.0 && switch_off_threshold < 1.0,
+            "switch_off_threshold must be in (0, 1)");
+    require(end_condition_count >= 1, "end_condition_count (c) must be >= 1");
+  }
+};
+
+}  // namespace subslam

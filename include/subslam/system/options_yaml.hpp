@@ -1,0 +1,102 @@
+#pragma once
+// SystemOptions from a YAML file (OpenCV FileStorage), beside the camera's `Camera.*` keys:
+// every option may appear as `System.<name>`; absent keys keep their value. Unknown
+// `System.*` keys are refused, so that a typo does not silently leave a default in place.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <set>
+#include <string>
+#include <type_traits>
+
+#include "subslam/core/error.hpp"
+#include "subslam/system/options.hpp"
+
+namespace subslam {
+
+/// Reads into `options` only when the whole file is valid; on error `options` is unchanged.
+inline void load_system_options(const std::filesystem::path& path, SystemOptions& target) {
+  SystemOptions options = target;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(ErrorKind::io, path.string(), "no such configuration file");
+  cv::FileStorage storage;
+  try {
+    if (!storage.open(path.string(), cv::FileStorage::READ))
+      throw Error(ErrorKind::io, path.string(), "cannot open the configuration file");
+  } catch (const cv::Exception& e) {
+    throw Error(ErrorKind::parse, path.string(), std::string("not a valid YAML file: ") + e.what());
+  }
+  const cv::FileNode root = storage.root();
+  std::set<std::string> known;
+  auto number = [&](const char* key, auto& field) {
+    known.insert(key);
+    const cv::FileNode node = root[std::string("System.") + key];
+    if (node.empty()) return;
+    if (!node.isReal() && !node.isInt())
+      throw Error(ErrorKind::parse, path.string(),
+                  std::string("System.") + key + " must be a number");
+    using Field = std::decay_t<decltype(field)>;
+    const double value = node.real();
+    if constexpr (std::is_integral_v<Field>) {
+      if (value < 0.0 || value != static_cast<double>(static_cast<long long>(value)))
+        throw Error(ErrorKind::parse, path.string(),
+                    std::string("System.") + key + " must be a non-negative integer");
+    }
+    field = static_cast<Field>(value);
+  };
+  number("keyframe_min_rotation_deg", options.keyframe_min_rotation_deg);
+  number("keyframe_min_parallax_deg", options.keyframe_min_parallax_deg);
+  number("keyframe_min_descriptor_distance", options.keyframe_min_descriptor_distance);
+  number("keyframe_min_inlier_share", options.keyframe_min_inlier_share);
+  number("pnp_min_inliers", options.pnp_min_inliers);
+  number("pnp_reprojection_px", options.pnp_reprojection_px);
+  number("triangulation_min_parallax_deg", options.triangulation_min_parallax_deg);
+  number("tracking_min_inliers", options.tracking_min_inliers);
+  number("loop_min_inliers", options.loop_min_inliers);
+  number("loop_candidates", options.loop_candidates);
+  number("loop_min_index_gap", options.loop_min_index_gap);
+  number("information_scale", options.information_scale);
+  number("switch_prior_information", options.switch_prior_information);
+  number("min_scale_points", options.min_scale_points);
+  number("regular_optimization_edges", options.regular_optimization_edges);
+  number("regular_iterations", options.regular_iterations);
+  number("free_time_iterations", options.free_time_iterations);
+  number("final_iterations", options.final_iterations);
+  number("switch_off_threshold", options.switch_off_threshold);
+  number("end_condition_count", options.end_condition_count);
+
+  auto flag = [&](const char* key, bool& field) {
+    known.insert(key);
+    const cv::FileNode node = root[std::string("System.") + key];
+    if (node.empty()) return;
+    if (!node.isInt())
+      throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be 0 or 1");
+    field = static_cast<int>(node) != 0;
+  };
+  flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
+  flag("synchronous", options.synchronous);
+  flag("keep_keyframe_images", options.keep_keyframe_images);
+
+  known.insert("edge_scale");
+  if (const cv::FileNode node = root["System.edge_scale"]; !node.empty()) {
+    const std::string value = node.isString() ? static_cast<std::string>(node) : std::string();
+    if (value == "unit") options.edge_scale = EdgeScale::unit;
+    else if (value == "propagated") options.edge_scale = EdgeScale::propagated;
+    else throw Error(ErrorKind::parse, path.string(), "System.edge_scale must be unit or propagated");
+  }
+
+  for (const cv::FileNode& node : root) {
+    const std::string name = node.name();
+    if (name.rfind("System.", 0) == 0 && !known.count(name.substr(7)))
+      throw Error(ErrorKind::parse, path.string(), "unknown option " + name);
+  }
+  try {
+    options.validate();
+  } catch (const Error& e) {
+    throw Error(ErrorKind::invalid_argument, path.string(), e.message());
+  }
+  target = options;
+}
+
+}  // namespace subslam

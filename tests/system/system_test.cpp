@@ -1,0 +1,152 @@
+// The whole system on real sequences: the bundled TUM cabinet subset (always present) and the
+// shared KITTI / rendered sequences (skipped when absent).
+#include <doctest/doctest.h>
+
+#include <memory>
+
+#include "subslam/eval/ate.hpp"
+#include "subslam/io/sequence.hpp"
+#include "subslam/place/default_vocabulary.hpp"
+#include "subslam/system.hpp"
+#include "support/data.hpp"
+
+using namespace subslam;
+
+namespace {
+
+std::shared_ptr<const Vocabulary> default_vocabulary() {
+  static const auto vocabulary = std::make_shared<const Vocabulary>(
+      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
+  return vocabulary;
+}
+
+struct RunResult {
+  std::vector<StampedFramePose> poses;
+  SystemStatistics statistics;
+  double merged_fraction = 0.0;
+  std::optional<AteResult> ate;
+};
+
+RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_frames = 100000) {
+  System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(default_vocabulary()));
+  const std::size_t n = std::min(max_frames, sequence.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const FrameResult result = slam.process(sequence.load_gray(i), sequence.frames()[i].timestamp);
+    REQUIRE(result.status != FrameStatus::invalid_input);
+  }
+  slam.finish();
+  RunResult out;
+  out.poses = slam.frame_poses();
+  out.statistics = slam.statistics();
+  out.merged_fraction = slam.merged_fraction();
+  std::vector<StampedPose> estimate;
+  for (const StampedFramePose& p : out.poses)
+    if (p.active) estimate.push_back({p.timestamp, p.pose});
+  if (!sequence.ground_truth().empty() && estimate.size() >= 3)
+    out.ate = compute_ate(estimate, sequence.ground_truth(), AlignmentKind::sim3);
+  return out;
+}
+
+SystemOptions synchronous() {
+  SystemOptions options;
+  options.synchronous = true;
+  return options;
+}
+
+}  // namespace
+
+TEST_CASE("System: every frame of the bundled cabinet sequence gets a pose, deterministically") {
+  const Sequence sequence =
+      Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
+  const RunResult first = run(sequence, synchronous());
+  CHECK(first.poses.size() == sequence.size());  // tracking percentage 100%
+  CHECK(first.statistics.keyframes >= 2);
+  CHECK(first.statistics.submaps >= 1);
+  for (const StampedFramePose& p : first.poses) CHECK(p.pose.is_finite());
+
+  const RunResult second = run(sequence, synchronous());
+  REQUIRE(second.poses.size() == first.poses.size());
+  bool identical = true;
+  for (std::size_t i = 0; i < first.poses.size(); ++i)
+    identical = identical && first.poses[i].pose.matrix() == second.poses[i].pose.matrix() &&
+                first.poses[i].submap == second.poses[i].submap;
+  CHECK(identical);
+  CHECK(first.statistics.loops_accepted == second.statistics.loops_accepted);
+}
+
+TEST_CASE("System: the worker thread (free-time optimization) gives every frame a pose") {
+  const Sequence sequence =
+      Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
+  SystemOptions options;
+  options.synchronous = false;
+  const RunResult result = run(sequence, options);
+  CHECK(result.poses.size() == sequence.size());
+  for (const StampedFramePose& p : result.poses) CHECK(p.pose.is_finite());
+}
+
+TEST_CASE("System: bad input is refused with a status and changes nothing") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  SystemOptions options = synchronous();
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(default_vocabulary()));
+  const Sequence sequence =
+      Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
+  const cv::Mat good = sequence.load_gray(0);
+  CHECK(slam.process(good, 1.0).status == FrameStatus::first_frame);
+
+  const FrameResult empty = slam.process(cv::Mat(), 2.0);
+  CHECK(empty.status == FrameStatus::invalid_input);
+  CHECK(std::string(empty.message).find("empty") != std::string::npos);
+  CHECK(slam.process(cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), 2.0).status ==
+        FrameStatus::invalid_input);
+  CHECK(slam.process(cv::Mat(480, 640, CV_16UC1, cv::Scalar(0)), 2.0).status ==
+        FrameStatus::invalid_input);
+  const FrameResult backwards = slam.process(good, 0.5);
+  CHECK(backwards.status == FrameStatus::invalid_input);
+  CHECK(std::string(backwards.message).find("timestamp") != std::string::npos);
+  CHECK(slam.process(good, std::nan("")).status == FrameStatus::invalid_input);
+  CHECK(slam.statistics().frames == 1);
+  CHECK(slam.statistics().invalid_frames == 5);
+  CHECK(slam.frame_poses().size() == 1);
+
+  cv::Mat color;
+  cv::cvtColor(sequence.load_gray(1), color, cv::COLOR_GRAY2BGR);
+  CHECK(slam.process(color, 2.0).status != FrameStatus::invalid_input);
+}
+
+TEST_CASE("System: options are validated at construction") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  SystemOptions options;
+  options.loop_candidates = 3;
+  options.tracking_min_inliers = 4;
+  CHECK_THROWS_WITH_AS(System<DefaultPolicies>(camera, options, BowPlaceRecognizer(default_vocabulary())),
+                       doctest::Contains("tracking_min_inliers"), Error);
+}
+
+TEST_CASE("System: KITTI 07, first 160 frames (shared data)") {
+  const auto path = test::shared_data("sequences/kitti_07_first160");
+  if (!path) return;
+  const Sequence sequence = Sequence::open(DatasetKind::kitti, *path);
+  const RunResult result = run(sequence, synchronous());
+  CHECK(result.poses.size() == sequence.size());
+  REQUIRE(result.ate.has_value());
+  MESSAGE("KITTI 07/160 propagated: ATE " << result.ate->rmse << " m, keyframes "
+                                          << result.statistics.keyframes << ", submaps "
+                                          << result.statistics.submaps);
+  // Regression guard at the measured level (2.9 m on 91 m); the goal is 0.25 m.
+  CHECK(result.ate->rmse < 4.0);
+  CHECK(result.merged_fraction == doctest::Approx(1.0));
+}
+
+TEST_CASE("System: rendered room, two laps (shared data)") {
+  const auto path = test::shared_data("sequences/rendered_room_loop");
+  if (!path) return;
+  const Sequence sequence = Sequence::open(DatasetKind::tum, *path);
+  const RunResult result = run(sequence, synchronous());
+  CHECK(result.poses.size() == sequence.size());
+  REQUIRE(result.ate.has_value());
+  MESSAGE("rendered room: ATE " << result.ate->rmse << " m over " << result.ate->ground_truth_length
+                                << " m, submaps " << result.statistics.submaps << ", loops "
+                                << result.statistics.loops_accepted);
+  CHECK(result.ate->relative_rmse() < 0.03);
+  CHECK(result.merged_fraction == doctest::Approx(1.0));
+}
