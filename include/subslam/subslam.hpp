@@ -4,3 +4,4 @@
 
 #include "subslam/core.hpp"
 #include "subslam/features.hpp"
+#include "subslam/sim.hpp"

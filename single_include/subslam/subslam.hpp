@@ -2239,4 +2239,497 @@ class TwoView {
 
 // ---- end subslam/features/two_view.hpp ----
 // ---- end subslam/features.hpp ----
+
+// ---- begin subslam/sim.hpp ----
+// sim/: synthetic scenes with exact ground truth — a textured room, a ray-casting renderer and
+// camera trajectories for whole sequences (loops, lost segments, occluders).
+
+
+// ---- begin subslam/sim/renderer.hpp ----
+// Renders a Scene for any camera pose by casting one ray per pixel (so distortion, occlusion
+// and any plane layout come for free), with the exact depth as ground truth. Switches for the
+// hard cases a SLAM front-end meets: flat surfaces (a lost segment), motion blur, a brightness
+// change, sensor noise and occluders in front of the camera.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+// ---- begin subslam/sim/scene.hpp ----
+// A scene of textured rectangles in the world, and the default one: a box-shaped room.
+//
+// World frame of make_room: x to the right, y forward, z up; the floor is z = 0, the room is
+// centred on x = y = 0. Each plane has its own texture (procedural from a seed, or an image the
+// user gives), mapped at `texels_per_meter`, so every place in the room looks different.
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+// ---- begin subslam/sim/texture.hpp ----
+// Procedural textures for the synthetic scenes: blobs, bars and speckle at several scales, so
+// that FAST finds corners at every pyramid level, different for every seed (no repeats that a
+// place recognizer could mistake for a loop).
+
+#include <algorithm>
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+
+namespace subslam::sim {
+
+/// A `width`×`height` CV_8UC1 texture from `seed`.
+inline cv::Mat procedural_texture(int width, int height, std::uint64_t seed) {
+  if (width < 8 || height < 8 || width > 16384 || height > 16384)
+    throw Error(ErrorKind::invalid_argument,
+                "procedural_texture: size must be in [8, 16384], got " + std::to_string(width) +
+                    "x" + std::to_string(height));
+  std::mt19937_64 rng(seed);
+  auto uniform = [&](int lo, int hi) {
+    return lo + static_cast<int>(rng() % static_cast<std::uint64_t>(hi - lo + 1));
+  };
+  cv::Mat texture(height, width, CV_8UC1);
+  // A smooth base so that flat stretches still differ from place to place.
+  cv::Mat coarse(std::max(2, height / 64), std::max(2, width / 64), CV_8UC1);
+  for (int y = 0; y < coarse.rows; ++y)
+    for (int x = 0; x < coarse.cols; ++x) coarse.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(uniform(60, 190));
+  cv::resize(coarse, texture, texture.size(), 0, 0, cv::INTER_CUBIC);
+  const int area = width * height;
+  for (int i = 0; i < area / 400; ++i) {
+    const cv::Point centre(uniform(0, width - 1), uniform(0, height - 1));
+    const int radius = uniform(2, 3 + 40 * (uniform(0, 9) == 0));
+    cv::circle(texture, centre, radius + uniform(0, 8), cv::Scalar(uniform(0, 255)), cv::FILLED, cv::LINE_AA);
+  }
+  for (int i = 0; i < area / 1500; ++i) {
+    const cv::Point corner(uniform(0, width - 1), uniform(0, height - 1));
+    cv::rectangle(texture, cv::Rect(corner.x, corner.y, uniform(3, 30), uniform(3, 30)),
+                  cv::Scalar(uniform(0, 255)), cv::FILLED);
+  }
+  for (int i = 0; i < area / 6000; ++i) {
+    const cv::Point from(uniform(0, width - 1), uniform(0, height - 1));
+    const cv::Point to(from.x + uniform(-60, 60), from.y + uniform(-60, 60));
+    cv::line(texture, from, to, cv::Scalar(uniform(0, 255)), uniform(1, 4), cv::LINE_AA);
+  }
+  cv::GaussianBlur(texture, texture, cv::Size(3, 3), 0.7);
+  return texture;
+}
+
+}  // namespace subslam::sim
+// ---- end subslam/sim/texture.hpp ----
+
+namespace subslam::sim {
+
+/// The rectangle origin + s·u_axis + t·v_axis, s ∈ [0, width], t ∈ [0, height] (metres).
+struct Plane {
+  Vector3 origin = Vector3::Zero();
+  Vector3 u_axis = Vector3::UnitX();  ///< unit, orthogonal to v_axis
+  Vector3 v_axis = Vector3::UnitY();
+  double width = 1.0, height = 1.0;
+  int texture = -1;               ///< index into Scene::textures(); -1: flat `flat_value`
+  double texels_per_meter = 128;  ///< texture scale; the texture tiles if the plane is larger
+  std::uint8_t flat_value = 128;
+
+  Vector3 normal() const { return u_axis.cross(v_axis); }
+};
+
+class Scene {
+ public:
+  /// A gray texture (color is converted); throws Error(invalid_argument) on an empty image or
+  /// one that is not 8-bit.
+  int add_texture(const cv::Mat& image) {
+    if (image.empty()) throw Error(ErrorKind::invalid_argument, "Scene::add_texture: the image is empty");
+    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3 && image.channels() != 4))
+      throw Error(ErrorKind::invalid_argument,
+                  "Scene::add_texture: expects an 8-bit gray or color image, got " +
+                      cv::typeToString(image.type()));
+    cv::Mat gray;
+    if (image.channels() == 1) gray = image.clone();
+    else cv::cvtColor(image, gray, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    // Mip levels (Gaussian pyramid) so that distant surfaces are sampled without aliasing.
+    std::vector<cv::Mat> levels{gray};
+    while (levels.back().cols > 8 && levels.back().rows > 8) {
+      cv::Mat next;
+      cv::pyrDown(levels.back(), next);
+      levels.push_back(next);
+    }
+    textures_.push_back(std::move(levels));
+    return static_cast<int>(textures_.size()) - 1;
+  }
+
+  /// Adds a plane; throws Error(invalid_argument) for non-orthonormal axes, a non-positive size
+  /// or an unknown texture.
+  void add_plane(const Plane& plane) {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "Scene::add_plane: " + what);
+    };
+    if (!plane.origin.allFinite() || !plane.u_axis.allFinite() || !plane.v_axis.allFinite())
+      fail("non-finite geometry");
+    if (std::abs(plane.u_axis.norm() - 1.0) > 1e-6 || std::abs(plane.v_axis.norm() - 1.0) > 1e-6 ||
+        std::abs(plane.u_axis.dot(plane.v_axis)) > 1e-6)
+      fail("u_axis and v_axis must be orthonormal");
+    if (!(plane.width > 0.0) || !(plane.height > 0.0)) fail("width and height must be positive");
+    if (!(plane.texels_per_meter > 0.0)) fail("texels_per_meter must be positive");
+    if (plane.texture >= static_cast<int>(textures_.size())) fail("unknown texture index");
+    planes_.push_back(plane);
+  }
+
+  const std::vector<Plane>& planes() const { return planes_; }
+  /// Mip levels of texture `index` (level 0 is the image).
+  const std::vector<cv::Mat>& texture_levels(int index) const {
+    return textures_.at(static_cast<std::size_t>(index));
+  }
+  int texture_count() const { return static_cast<int>(textures_.size()); }
+
+ private:
+  std::vector<Plane> planes_;
+  std::vector<std::vector<cv::Mat>> textures_;
+};
+
+struct RoomOptions {
+  double width = 8.0;   ///< along x
+  double depth = 6.0;   ///< along y
+  double height = 3.0;  ///< along z
+  double texels_per_meter = 128;
+  std::uint64_t seed = 1;
+  bool textureless_walls = false;  ///< walls flat gray (floor and ceiling keep their texture)
+  /// Images for the six surfaces (walls x−, x+, y−, y+, floor, ceiling), used in turn instead
+  /// of procedural textures when not empty.
+  std::vector<cv::Mat> images;
+
+  void validate() const {
+    if (!(width > 0.0 && depth > 0.0 && height > 0.0) || !std::isfinite(width + depth + height))
+      throw Error(ErrorKind::invalid_argument, "RoomOptions: sizes must be finite and positive");
+    if (!(texels_per_meter > 0.0) || texels_per_meter > 2000.0)
+      throw Error(ErrorKind::invalid_argument, "RoomOptions: texels_per_meter must be in (0, 2000]");
+  }
+};
+
+/// Four walls, a floor and a ceiling, every one with its own texture.
+inline Scene make_room(const RoomOptions& options = {}) {
+  options.validate();
+  Scene scene;
+  const double hx = options.width / 2, hy = options.depth / 2, h = options.height;
+  // Axes chosen so that each normal (u × v) points into the room.
+  const Plane surfaces[] = {
+      {{-hx, -hy, 0}, Vector3::UnitY(), Vector3::UnitZ(), options.depth, h},      // x = −hx
+      {{hx, hy, 0}, -Vector3::UnitY(), Vector3::UnitZ(), options.depth, h},       // x = +hx
+      {{hx, -hy, 0}, -Vector3::UnitX(), Vector3::UnitZ(), options.width, h},      // y = −hy
+      {{-hx, hy, 0}, Vector3::UnitX(), Vector3::UnitZ(), options.width, h},       // y = +hy
+      {{-hx, -hy, 0}, Vector3::UnitX(), Vector3::UnitY(), options.width, options.depth},  // floor
+      {{-hx, hy, h}, Vector3::UnitX(), -Vector3::UnitY(), options.width, options.depth},  // ceiling
+  };
+  for (int i = 0; i < 6; ++i) {
+    Plane plane = surfaces[i];
+    plane.texels_per_meter = options.texels_per_meter;
+    const bool wall = i < 4;
+    if (!(wall && options.textureless_walls)) {
+      if (!options.images.empty()) {
+        plane.texture = scene.add_texture(options.images[static_cast<std::size_t>(i) % options.images.size()]);
+        // Stretch the image over the whole surface.
+        const cv::Mat& image = scene.texture_levels(plane.texture).front();
+        plane.texels_per_meter = std::min(image.cols / plane.width, image.rows / plane.height);
+      } else {
+        plane.texture = scene.add_texture(procedural_texture(
+            static_cast<int>(std::ceil(plane.width * plane.texels_per_meter)),
+            static_cast<int>(std::ceil(plane.height * plane.texels_per_meter)),
+            options.seed * 7919u + static_cast<std::uint64_t>(i)));
+      }
+    } else {
+      plane.flat_value = 150;
+    }
+    scene.add_plane(plane);
+  }
+  return scene;
+}
+
+}  // namespace subslam::sim
+// ---- end subslam/sim/scene.hpp ----
+
+namespace subslam::sim {
+
+struct RenderOptions {
+  double gain = 1.0;         ///< brightness change: value · gain + bias
+  double bias = 0.0;
+  double noise_sigma = 0.0;  ///< Gaussian sensor noise (gray levels)
+  std::uint64_t noise_seed = 0;
+  bool textureless = false;  ///< every surface flat: nothing to track (forces a lost frame)
+  /// Motion blur: when set, the image averages `blur_samples` poses from this one to the pose
+  /// rendered (as a shutter open during the motion).
+  std::optional<SE3> blur_from;
+  int blur_samples = 8;
+  /// Extra planes drawn with the scene (textures from the scene), e.g. panel_in_front().
+  std::vector<Plane> occluders;
+
+  void validate() const {
+    if (!std::isfinite(gain) || !std::isfinite(bias) || !(noise_sigma >= 0.0) || !std::isfinite(noise_sigma))
+      throw Error(ErrorKind::invalid_argument, "RenderOptions: gain, bias and noise_sigma must be finite (noise >= 0)");
+    if (blur_samples < 1 || blur_samples > 256)
+      throw Error(ErrorKind::invalid_argument, "RenderOptions: blur_samples must be in [1, 256]");
+  }
+};
+
+/// A fronto-parallel flat panel `distance` metres in front of the camera at `T_world_cam`,
+/// shifted `offset_x` metres to the camera's right: move `offset_x` over frames for a moving
+/// occluder.
+inline Plane panel_in_front(const SE3& T_world_cam, double distance, double width, double height,
+                            double offset_x = 0.0, std::uint8_t value = 40) {
+  const Matrix3 r = T_world_cam.rotation_matrix();
+  Plane panel;
+  panel.u_axis = r.col(0);
+  panel.v_axis = r.col(1);
+  panel.width = width;
+  panel.height = height;
+  panel.origin = T_world_cam * Vector3(offset_x - width / 2, -height / 2, distance);
+  panel.flat_value = value;
+  return panel;
+}
+
+class Renderer {
+ public:
+  explicit Renderer(Scene scene) : scene_(std::move(scene)) {}
+
+  const Scene& scene() const { return scene_; }
+
+  /// The gray image (CV_8UC1, camera.width()×camera.height()) seen from `T_world_cam`.
+  cv::Mat render(const SE3& T_world_cam, const Camera& camera, const RenderOptions& options = {}) const {
+    cv::Mat image;
+    render(T_world_cam, camera, options, image, nullptr);
+    return image;
+  }
+
+  /// Into `image` (reused); `depth` (optional, CV_64FC1) gets each pixel's depth along the
+  /// camera's z axis, +infinity where no surface is hit.
+  void render(const SE3& T_world_cam, const Camera& camera, const RenderOptions& options,
+              cv::Mat& image, cv::Mat* depth) const {
+    options.validate();
+    if (!T_world_cam.translation().allFinite())
+      throw Error(ErrorKind::invalid_argument, "Renderer::render: the pose is not finite");
+    const int samples = options.blur_from ? options.blur_samples : 1;
+    accumulator_.create(camera.height(), camera.width(), CV_64FC1);
+    accumulator_.setTo(0.0);
+    if (depth != nullptr) depth->create(camera.height(), camera.width(), CV_64FC1);
+    const Vector6 motion = options.blur_from ? options.blur_from->between(T_world_cam).log() : Vector6::Zero();
+    for (int k = 0; k < samples; ++k) {
+      // Poses spread over the shutter time, ending at T_world_cam.
+      const SE3 pose = options.blur_from
+                           ? *options.blur_from * SE3::exp(motion * (samples == 1 ? 1.0 : double(k + 1) / samples))
+                           : T_world_cam;
+      cast(pose, camera, options, k == samples - 1 ? depth : nullptr);
+    }
+    image.create(camera.height(), camera.width(), CV_8UC1);
+    std::mt19937_64 rng(options.noise_seed);
+    std::normal_distribution<double> noise(0.0, options.noise_sigma > 0.0 ? options.noise_sigma : 1.0);
+    for (int y = 0; y < image.rows; ++y) {
+      const double* in = accumulator_.ptr<double>(y);
+      std::uint8_t* out = image.ptr<std::uint8_t>(y);
+      for (int x = 0; x < image.cols; ++x) {
+        double v = in[x] / samples * options.gain + options.bias;
+        if (options.noise_sigma > 0.0) v += noise(rng);
+        out[x] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+      }
+    }
+  }
+
+ private:
+  // Adds one pose's intensities to accumulator_.
+  void cast(const SE3& pose, const Camera& camera, const RenderOptions& options, cv::Mat* depth) const {
+    const Matrix3 r = pose.rotation_matrix();
+    const Vector3 centre = pose.translation();
+    const double pixel_angle = 1.0 / std::sqrt(camera.fx() * camera.fy());
+    const std::size_t count = scene_.planes().size() + options.occluders.size();
+    for (int y = 0; y < camera.height(); ++y) {
+      double* acc = accumulator_.ptr<double>(y);
+      double* z_out = depth != nullptr ? depth->ptr<double>(y) : nullptr;
+      for (int x = 0; x < camera.width(); ++x) {
+        const Vector3 ray_cam = camera.unproject(Vector2(x, y));  // z = 1
+        const Vector3 ray = r * ray_cam;
+        double best_t = std::numeric_limits<double>::infinity();
+        const Plane* hit = nullptr;
+        double hit_s = 0.0, hit_q = 0.0;
+        for (std::size_t p = 0; p < count; ++p) {
+          const Plane& plane = p < scene_.planes().size() ? scene_.planes()[p]
+                                                          : options.occluders[p - scene_.planes().size()];
+          const Vector3 n = plane.normal();
+          const double denom = n.dot(ray);
+          if (std::abs(denom) < 1e-12) continue;
+          const double t = n.dot(plane.origin - centre) / denom;
+          if (!(t > 1e-6) || t >= best_t) continue;
+          const Vector3 local = centre + t * ray - plane.origin;
+          const double s = local.dot(plane.u_axis), q = local.dot(plane.v_axis);
+          if (s < 0.0 || q < 0.0 || s > plane.width || q > plane.height) continue;
+          best_t = t;
+          hit = &plane;
+          hit_s = s;
+          hit_q = q;
+        }
+        if (z_out != nullptr) z_out[x] = best_t;  // ray_cam.z() == 1: t is the depth
+        if (hit == nullptr) continue;             // black outside every surface
+        if (hit->texture < 0 || options.textureless) {
+          acc[x] += hit->flat_value;
+          continue;
+        }
+        // Footprint of the pixel on the surface, in texels, picks the mip level.
+        const double cos_incidence = std::abs(hit->normal().dot(ray)) / ray.norm();
+        const double footprint = best_t * ray.norm() * pixel_angle * hit->texels_per_meter /
+                                 std::max(cos_incidence, 0.2);
+        const std::vector<cv::Mat>& levels = scene_.texture_levels(hit->texture);
+        const int level = std::clamp(static_cast<int>(std::floor(std::log2(std::max(footprint, 1.0)))), 0,
+                                     static_cast<int>(levels.size()) - 1);
+        const double scale = hit->texels_per_meter / std::pow(2.0, level);
+        acc[x] += bilinear(levels[static_cast<std::size_t>(level)], hit_s * scale - 0.5, hit_q * scale - 0.5);
+      }
+    }
+  }
+
+  // Bilinear lookup with wrap-around (textures tile on planes larger than they are).
+  static double bilinear(const cv::Mat& texture, double u, double v) {
+    const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+    const double fx = u - x0, fy = v - y0;
+    auto at = [&](int x, int y) {
+      x %= texture.cols;
+      y %= texture.rows;
+      if (x < 0) x += texture.cols;
+      if (y < 0) y += texture.rows;
+      return static_cast<double>(texture.at<std::uint8_t>(y, x));
+    };
+    return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) +
+           fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
+  }
+
+  Scene scene_;
+  mutable cv::Mat accumulator_;  // scratch: a Renderer is not for concurrent use
+};
+
+}  // namespace subslam::sim
+// ---- end subslam/sim/renderer.hpp ----
+
+// ---- begin subslam/sim/trajectory.hpp ----
+// Camera trajectories for synthetic sequences (poses camera-to-world, camera z forward, x right,
+// y down, in make_room's world: z up), and a sequence description that marks stretches of
+// frames as textureless (to force a lost segment) or occluded.
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+
+namespace subslam::sim {
+
+/// The camera at `position` looking along `forward` (world), its y axis pointing down (−z).
+inline SE3 look_along(const Vector3& position, const Vector3& forward) {
+  const Vector3 z = forward.normalized();
+  Vector3 x = z.cross(Vector3::UnitZ());
+  if (x.norm() < 1e-9)
+    throw Error(ErrorKind::invalid_argument, "look_along: forward must not be vertical");
+  x.normalize();
+  const Vector3 y = z.cross(x);
+  Matrix3 r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = z;
+  return SE3(r, position);
+}
+
+enum class LoopLook { outward, inward, forward };
+
+struct LoopOptions {
+  Vector3 centre{0.0, 0.0, 1.5};
+  double radius_x = 2.0, radius_y = 1.5;  ///< the ellipse
+  int frames_per_lap = 100;
+  double laps = 2.0;               ///< frames = round(frames_per_lap · laps); lap 2 revisits lap 1
+  LoopLook look = LoopLook::outward;
+  double height_wave = 0.1;        ///< metres of up-down motion per lap (not a planar trajectory)
+
+  void validate() const {
+    if (!centre.allFinite() || !(radius_x > 0.0) || !(radius_y > 0.0))
+      throw Error(ErrorKind::invalid_argument, "LoopOptions: radii must be positive");
+    if (frames_per_lap < 4) throw Error(ErrorKind::invalid_argument, "LoopOptions: frames_per_lap must be at least 4");
+    if (!(laps > 0.0) || laps > 1000.0) throw Error(ErrorKind::invalid_argument, "LoopOptions: laps must be in (0, 1000]");
+  }
+};
+
+/// Poses around an ellipse; frame k + frames_per_lap returns to frame k's pose.
+inline std::vector<SE3> loop_trajectory(const LoopOptions& options = {}) {
+  options.validate();
+  const int frames = static_cast<int>(std::lround(options.frames_per_lap * options.laps));
+  std::vector<SE3> poses;
+  poses.reserve(static_cast<std::size_t>(frames));
+  constexpr double kTwoPi = 6.283185307179586;
+  for (int k = 0; k < frames; ++k) {
+    const double phase = kTwoPi * k / options.frames_per_lap;
+    const Vector3 position = options.centre + Vector3(options.radius_x * std::cos(phase),
+                                                      options.radius_y * std::sin(phase),
+                                                      options.height_wave * std::sin(2.0 * phase));
+    const Vector3 tangent(-options.radius_x * std::sin(phase), options.radius_y * std::cos(phase), 0.0);
+    const Vector3 outward(options.radius_y * std::cos(phase), options.radius_x * std::sin(phase), 0.0);
+    const Vector3 forward = options.look == LoopLook::outward  ? outward
+                            : options.look == LoopLook::inward ? Vector3(-outward)
+                                                               : tangent;
+    poses.push_back(look_along(position, forward));
+  }
+  return poses;
+}
+
+/// Frames [first, last).
+struct FrameRange {
+  int first = 0, last = 0;
+  bool contains(int frame) const { return frame >= first && frame < last; }
+};
+
+/// A whole synthetic sequence: poses plus the frames that are textureless, occluded or have a
+/// brightness change; `options_for(k)` gives the RenderOptions of frame k.
+struct Sequence {
+  std::vector<SE3> poses;
+  double fps = 10.0;
+  std::vector<FrameRange> textureless;  ///< lost segments
+  std::vector<FrameRange> occluded;     ///< a flat panel sweeps across the view
+  std::vector<FrameRange> bright;       ///< gain 1.4 (a light switched on)
+  double noise_sigma = 1.0;
+  bool motion_blur = false;             ///< blur from the previous frame's pose
+
+  double timestamp(int frame) const { return frame / fps; }
+
+  RenderOptions options_for(int frame) const {
+    if (frame < 0 || frame >= static_cast<int>(poses.size()))
+      throw Error(ErrorKind::invalid_argument, "Sequence::options_for: frame " + std::to_string(frame) +
+                                                   " outside [0, " + std::to_string(poses.size()) + ")");
+    RenderOptions options;
+    options.noise_sigma = noise_sigma;
+    options.noise_seed = static_cast<std::uint64_t>(frame) + 1;
+    for (const FrameRange& range : textureless) options.textureless |= range.contains(frame);
+    for (const FrameRange& range : bright)
+      if (range.contains(frame)) options.gain = 1.4;
+    for (const FrameRange& range : occluded) {
+      if (!range.contains(frame)) continue;
+      const double progress = double(frame - range.first) / std::max(1, range.last - range.first - 1);
+      options.occluders.push_back(panel_in_front(poses[static_cast<std::size_t>(frame)], 0.8, 0.5, 1.2,
+                                                 -0.8 + 1.6 * progress));
+    }
+    if (motion_blur && frame > 0) options.blur_from = poses[static_cast<std::size_t>(frame) - 1];
+    return options;
+  }
+};
+
+}  // namespace subslam::sim
+// ---- end subslam/sim/trajectory.hpp ----
+// ---- end subslam/sim.hpp ----
 // ---- end subslam/subslam.hpp ----
