@@ -9,4 +9,5 @@
 #include "subslam/place.hpp"
 #include "subslam/io.hpp"
 #include "subslam/eval.hpp"
+#include "subslam/sim.hpp"
 #include "subslam/system.hpp"
