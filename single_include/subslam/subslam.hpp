@@ -1164,162 +1164,13 @@ class PoseGraph {
 // of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
 // without one keeps the pose of its lowest-id vertex.
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cstddef>
 #include <numeric>
+#include <string>
 #include <vector>
 
-
-namespace subslam {
-
-struct ChordalOptions {
-  /// Also re-estimate translations (false: keep them, set rotations only).
-  bool translations = true;
-  void validate() const {}
-};
-
-struct ChordalReport {
-  std::size_t vertices = 0;  // vertices that were re-estimated
-  double seconds = 0.0;
-};
-
-/// Replaces the poses of the graph's free vertices by the chordal estimate. Throws
-/// Error(numeric) when a linear system cannot be solved.
-inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
-  options.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto vertices = graph.vertices();
-  const auto edges = graph.edges();
-  const std::size_t n_all = vertices.size();
-
-  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
-  std::vector<VertexId> parent(n_all);
-  std::iota(parent.begin(), parent.end(), VertexId{0});
-  const auto find = [&](VertexId v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
-  std::vector<char> used(n_all, 0);
-  for (const Edge& e : edges) {
-    if (!vertices[e.from].active || !vertices[e.to].active) continue;
-    used[e.from] = used[e.to] = 1;
-    const VertexId a = find(e.from), b = find(e.to);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<char> anchored(n_all, 0), known(n_all, 0);
-  for (const Vertex& v : vertices)
-    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
-  std::vector<int> index(n_all, -1);
-  int n = 0;
-  for (const Vertex& v : vertices) {
-    if (!used[v.id] || known[v.id]) continue;
-    const VertexId root = find(v.id);
-    if (!anchored[root]) {
-      anchored[root] = known[v.id] = 1;
-      continue;
-    }
-    index[v.id] = n++;
-  }
-  ChordalReport report;
-  report.vertices = static_cast<std::size_t>(n);
-  if (n == 0) return report;
-
-  using Sparse = Eigen::SparseMatrix<double>;
-  using Triplet = Eigen::Triplet<double>;
-  std::vector<Triplet> triplets;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
-  const auto weights = [](const Edge& e, double& rotation, double& translation) {
-    const double psi = e.weight();
-    rotation = psi * psi * e.information.bottomRightCorner<3, 3>().trace() / 3.0;
-    translation = psi * psi * e.information.topLeftCorner<3, 3>().trace() / 3.0;
-  };
-
-  // Rotations: unknown u_i = (row k of R_i)ᵀ, residual u_j − Zᵀ·u_i, for k = 0, 1, 2 at once.
-  triplets.reserve(edges.size() * 24);
-  for (const Edge& e : edges) {
-    if (!vertices[e.from].active || !vertices[e.to].active) continue;
-    double kr, kt;
-    weights(e, kr, kt);
-    if (kr <= 0.0) continue;
-    const Matrix3 z = e.measurement.rotation_matrix();
-    const int i = index[e.from], j = index[e.to];
-    if (i >= 0)
-      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * i + a, 3 * i + a, kr);
-    if (j >= 0)
-      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * j + a, 3 * j + a, kr);
-    if (i >= 0 && j >= 0) {
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) {
-          triplets.emplace_back(3 * i + a, 3 * j + b, -kr * z(a, b));
-          triplets.emplace_back(3 * j + b, 3 * i + a, -kr * z(a, b));
-        }
-    } else if (i < 0 && j >= 0) {
-      const Matrix3 ri = vertices[e.from].pose.rotation_matrix();
-      rhs.middleRows<3>(3 * j) += kr * z.transpose() * ri.transpose();
-    } else if (i >= 0 && j < 0) {
-      const Matrix3 rj = vertices[e.to].pose.rotation_matrix();
-      rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
-    }
-  }
-  Sparse a(3 * n, 3 * n);
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(a);
-  if (ldlt.info() != Eigen::Success)
-    throw Error(ErrorKind::numeric, "chordal_initialization: rotation system is singular");
-  const Eigen::MatrixXd u = ldlt.solve(rhs);
-  std::vector<SO3> rotations(n_all);
-  for (const Vertex& v : vertices) {
-    rotations[v.id] = v.pose.so3();
-    if (index[v.id] >= 0)
-      rotations[v.id] = SO3::from_matrix(u.middleRows<3>(3 * index[v.id]).transpose());
-  }
-
-  std::vector<Vector3> translations(n_all);
-  for (const Vertex& v : vertices) translations[v.id] = v.pose.translation();
-  if (options.translations) {
-    triplets.clear();
-    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
-    for (const Edge& e : edges) {
-      if (!vertices[e.from].active || !vertices[e.to].active) continue;
-      double kr, kt;
-      weights(e, kr, kt);
-      if (kt <= 0.0) continue;
-      const Vector3 d = rotations[e.from] * e.measurement.translation();
-      const int i = index[e.from], j = index[e.to];
-      if (i >= 0) triplets.emplace_back(i, i, kt);
-      if (j >= 0) triplets.emplace_back(j, j, kt);
-      if (i >= 0 && j >= 0) {
-        triplets.emplace_back(i, j, -kt);
-        triplets.emplace_back(j, i, -kt);
-        b.row(i) -= kt * d.transpose();
-        b.row(j) += kt * d.transpose();
-      } else if (j >= 0) {
-        b.row(j) += kt * (translations[e.from] + d).transpose();
-      } else if (i >= 0) {
-        b.row(i) += kt * (translations[e.to] - d).transpose();
-      }
-    }
-    Sparse l(n, n);
-    l.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> lap(l);
-    if (lap.info() != Eigen::Success)
-      throw Error(ErrorKind::numeric, "chordal_initialization: translation system is singular");
-    const Eigen::MatrixXd t = lap.solve(b);
-    for (const Vertex& v : vertices)
-      if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
-  }
-  for (const Vertex& v : vertices)
-    if (index[v.id] >= 0) graph.set_pose(v.id, SE3(rotations[v.id], translations[v.id]));
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return report;
-}
-
-}  // namespace subslam
-// ---- end subslam/solver/chordal_initialization.hpp ----
 
 // ---- begin subslam/solver/cholmod_supernodal.hpp ----
 // CHOLMOD's supernodal Cholesky factorization as a `LinearSolver` (the default policy): AMD
@@ -1483,6 +1334,180 @@ static_assert(LinearSolver<CholmodSupernodal>);
 
 }  // namespace subslam
 // ---- end subslam/solver/cholmod_supernodal.hpp ----
+
+namespace subslam {
+
+struct ChordalOptions {
+  /// Also re-estimate translations (false: keep them, set rotations only).
+  bool translations = true;
+  void validate() const {}
+};
+
+struct ChordalReport {
+  std::size_t vertices = 0;  // vertices that were re-estimated
+  double seconds = 0.0;
+};
+
+namespace detail {
+
+// Solves the symmetric positive definite system given by `triplets` (both triangles or the upper
+// one; entries below the diagonal are dropped) for every column of `rhs`.
+template <LinearSolver Linear>
+Eigen::MatrixXd solve_spd(int n, const std::vector<Eigen::Triplet<double>>& triplets,
+                          const Eigen::MatrixXd& rhs, const char* what) {
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> m(n, n);
+  std::vector<Eigen::Triplet<double>> upper;
+  upper.reserve(triplets.size());
+  for (const auto& t : triplets)
+    if (t.row() <= t.col()) upper.push_back(t);
+  m.setFromTriplets(upper.begin(), upper.end());
+  m.makeCompressed();
+  SparseSymmetric a;
+  a.n = n;
+  a.col_ptr.assign(m.outerIndexPtr(), m.outerIndexPtr() + n + 1);
+  a.row_index.assign(m.innerIndexPtr(), m.innerIndexPtr() + m.nonZeros());
+  a.values.assign(m.valuePtr(), m.valuePtr() + m.nonZeros());
+  Linear linear;
+  linear.analyze(a);
+  if (!linear.factorize(a))
+    throw Error(ErrorKind::numeric, std::string("chordal_initialization: ") + what +
+                                        " system is not positive definite");
+  Eigen::MatrixXd x(n, rhs.cols());
+  Eigen::VectorXd b, col;
+  for (Eigen::Index k = 0; k < rhs.cols(); ++k) {
+    b = rhs.col(k);
+    linear.solve(b, col);
+    x.col(k) = col;
+  }
+  return x;
+}
+
+}  // namespace detail
+
+/// Replaces the poses of the graph's free vertices by the chordal estimate, solving its two
+/// linear systems with the `Linear` policy. Throws Error(numeric) when a system is singular.
+template <LinearSolver Linear = CholmodSupernodal>
+ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto vertices = graph.vertices();
+  const auto edges = graph.edges();
+  const std::size_t n_all = vertices.size();
+
+  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
+  std::vector<VertexId> parent(n_all);
+  std::iota(parent.begin(), parent.end(), VertexId{0});
+  const auto find = [&](VertexId v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::vector<char> used(n_all, 0);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    used[e.from] = used[e.to] = 1;
+    const VertexId a = find(e.from), b = find(e.to);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<char> anchored(n_all, 0), known(n_all, 0);
+  for (const Vertex& v : vertices)
+    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
+  std::vector<int> index(n_all, -1);
+  int n = 0;
+  for (const Vertex& v : vertices) {
+    if (!used[v.id] || known[v.id]) continue;
+    const VertexId root = find(v.id);
+    if (!anchored[root]) {
+      anchored[root] = known[v.id] = 1;
+      continue;
+    }
+    index[v.id] = n++;
+  }
+  ChordalReport report;
+  report.vertices = static_cast<std::size_t>(n);
+  if (n == 0) return report;
+
+  using Triplet = Eigen::Triplet<double>;
+  std::vector<Triplet> triplets;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
+  const auto weights = [](const Edge& e, double& rotation, double& translation) {
+    const double psi = e.weight();
+    rotation = psi * psi * e.information.bottomRightCorner<3, 3>().trace() / 3.0;
+    translation = psi * psi * e.information.topLeftCorner<3, 3>().trace() / 3.0;
+  };
+
+  // Rotations: unknown u_i = (row k of R_i)ᵀ, residual u_j − Zᵀ·u_i, for k = 0, 1, 2 at once.
+  triplets.reserve(edges.size() * 24);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    double kr, kt;
+    weights(e, kr, kt);
+    if (kr <= 0.0) continue;
+    const Matrix3 z = e.measurement.rotation_matrix();
+    const int i = index[e.from], j = index[e.to];
+    if (i >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * i + a, 3 * i + a, kr);
+    if (j >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * j + a, 3 * j + a, kr);
+    if (i >= 0 && j >= 0) {
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          triplets.emplace_back(3 * i + a, 3 * j + b, -kr * z(a, b));
+          triplets.emplace_back(3 * j + b, 3 * i + a, -kr * z(a, b));
+        }
+    } else if (i < 0 && j >= 0) {
+      const Matrix3 ri = vertices[e.from].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * j) += kr * z.transpose() * ri.transpose();
+    } else if (i >= 0 && j < 0) {
+      const Matrix3 rj = vertices[e.to].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
+    }
+  }
+  const Eigen::MatrixXd u = detail::solve_spd<Linear>(3 * n, triplets, rhs, "rotation");
+  std::vector<SO3> rotations(n_all);
+  for (const Vertex& v : vertices) {
+    rotations[v.id] = v.pose.so3();
+    if (index[v.id] >= 0)
+      rotations[v.id] = SO3::from_matrix(u.middleRows<3>(3 * index[v.id]).transpose());
+  }
+
+  std::vector<Vector3> translations(n_all);
+  for (const Vertex& v : vertices) translations[v.id] = v.pose.translation();
+  if (options.translations) {
+    triplets.clear();
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      double kr, kt;
+      weights(e, kr, kt);
+      if (kt <= 0.0) continue;
+      const Vector3 d = rotations[e.from] * e.measurement.translation();
+      const int i = index[e.from], j = index[e.to];
+      if (i >= 0) triplets.emplace_back(i, i, kt);
+      if (j >= 0) triplets.emplace_back(j, j, kt);
+      if (i >= 0 && j >= 0) {
+        triplets.emplace_back(i, j, -kt);
+        triplets.emplace_back(j, i, -kt);
+        b.row(i) -= kt * d.transpose();
+        b.row(j) += kt * d.transpose();
+      } else if (j >= 0) {
+        b.row(j) += kt * (translations[e.from] + d).transpose();
+      } else if (i >= 0) {
+        b.row(i) += kt * (translations[e.to] - d).transpose();
+      }
+    }
+    const Eigen::MatrixXd t = detail::solve_spd<Linear>(n, triplets, b, "translation");
+    for (const Vertex& v : vertices)
+      if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
+  }
+  for (const Vertex& v : vertices)
+    if (index[v.id] >= 0) graph.set_pose(v.id, SE3(rotations[v.id], translations[v.id]));
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/chordal_initialization.hpp ----
 
 // ---- begin subslam/solver/edge_error.hpp ----
 // The error of a pose-graph edge and its Jacobians with respect to right perturbations of the two
@@ -1694,8 +1719,9 @@ struct IterationRow {
 };
 
 struct SolveOptions {
-  /// Gauss–Newton takes the undamped step while it decreases χ², and only damps (as LM would)
-  /// the iterations where it would not; Levenberg–Marquardt damps throughout.
+  /// Gauss–Newton takes the undamped step while it decreases χ²; where it would not, it damps
+  /// as LM does, and lets that damping decay 10× per accepted step back to 0 (below 1e-3 ×
+  /// initial_lambda). Levenberg–Marquardt damps throughout.
   SolveMethod method = SolveMethod::gauss_newton;
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
@@ -1748,7 +1774,8 @@ struct SolveReport {
   int iterations = 0;
   bool converged = false;
   StopReason stop_reason = StopReason::max_iterations;
-  double setup_seconds = 0.0;  // structure and symbolic analysis
+  double setup_seconds = 0.0;    // structure, symbolic analysis and loading the state
+  double analyze_seconds = 0.0;  // the symbolic analysis alone
   double total_seconds = 0.0;
   std::vector<IterationRow> rows;
 
@@ -1772,9 +1799,9 @@ struct SolveReport {
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "\nunknowns %zu, nnz(H) %zu, gauge priors %zu, symbolic analysis %s, setup "
-                  "%.4f s\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
+                  "%.4f s (analysis %.4f s)\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
                   unknowns, hessian_nonzeros, gauge_priors, symbolic_reused ? "reused" : "new",
-                  setup_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
+                  setup_seconds, analyze_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
                   "lin s", "asm s", "fact s", "solve s");
     out += buf;
     for (const IterationRow& r : rows) {
@@ -1820,7 +1847,9 @@ class GaussNewtonSolver {
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) {
       build_structure(graph, options);
+      const auto t_analyze = Clock::now();
       if (unknowns_ > 0) linear_.analyze(h_);
+      report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
     }
@@ -1911,7 +1940,12 @@ class GaussNewtonSolver {
       std::swap(poses_, trial_poses_);
       std::swap(switches_, trial_switches_);
       chi2 = trial_chi2;
-      lambda = lm ? std::max(lambda / 10.0, 1e-15) : 0.0;
+      // LM relaxes its damping; GN returns to the undamped step once the damping it needed has
+      // decayed far below where it started (resetting at once would waste a trial per iteration
+      // on problems where the undamped step keeps failing).
+      lambda /= 10.0;
+      if (lm) lambda = std::max(lambda, 1e-15);
+      else if (lambda < 1e-3 * options.initial_lambda) lambda = 0.0;
       row.chi2 = chi2;
       row.seconds = seconds_since(t_iter);
       report.rows.push_back(row);

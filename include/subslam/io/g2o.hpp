@@ -33,11 +33,21 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/graph/pose_graph.hpp"
 
 namespace subslam {
+
+struct G2oReadOptions {
+  /// Replace a symmetric but not positive definite information matrix by its eigenvalues
+  /// clamped to at least 1e-6 of the largest one (some public files, e.g. cubicle, carry such
+  /// matrices), instead of rejecting the file. Counted in `G2oGraph::repaired_information`.
+  bool repair_information = false;
+  void validate() const {}
+};
 
 /// A pose graph with what it takes to write it back the way the file had it.
 struct G2oGraph {
@@ -48,6 +58,8 @@ struct G2oGraph {
   std::vector<std::int64_t> vertex_ids;
   /// File id of each graph edge's switch variable, -1 for an edge without a switch.
   std::vector<std::int64_t> switch_ids;
+  /// How many information matrices were repaired (G2oReadOptions::repair_information).
+  std::size_t repaired_information = 0;
 
   /// Graph vertex of a file id, or nothing.
   std::optional<VertexId> vertex_of(std::int64_t file_id) const {
@@ -85,8 +97,9 @@ inline Matrix6 g2o_information_scale(const Matrix6& m, bool to_log) {
 
 class G2oLineReader {
  public:
-  G2oLineReader(const std::string& file, std::size_t line, std::string_view text)
-      : file_(file), line_(line), text_(text) {}
+  G2oLineReader(const std::string& file, std::size_t line, std::string_view text,
+                std::size_t* repaired)
+      : file_(file), line_(line), text_(text), repaired_(repaired) {}
 
   [[noreturn]] void fail(const std::string& message, ErrorKind kind = ErrorKind::parse) const {
     throw Error(kind, file_, line_, message);
@@ -167,7 +180,7 @@ class G2oLineReader {
       for (int c = r; c < 3; ++c) m(r, c) = m(c, r) = number("information");
     Eigen::LLT<Eigen::Matrix3d> llt(m);
     if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
-      fail("information is not positive definite");
+      m = repair(m);
     Matrix6 out = Matrix6::Zero();
     const int map[3] = {0, 1, 5};
     for (int r = 0; r < 3; ++r)
@@ -177,8 +190,23 @@ class G2oLineReader {
     return out;
   }
 
-  void check_information(const Matrix6& m) const {
-    if (const char* why = PoseGraph::information_problem(m)) fail(why);
+  void check_information(Matrix6& m) {
+    if (const char* why = PoseGraph::information_problem(m)) {
+      if (repaired_ == nullptr || std::string_view(why) != "information is not positive definite")
+        fail(why);
+      m = repair(m);
+    }
+  }
+
+  template <class M>
+  M repair(const M& m) {
+    if (repaired_ == nullptr) fail("information is not positive definite");
+    Eigen::SelfAdjointEigenSolver<M> eig(m);
+    const double top = eig.eigenvalues().maxCoeff();
+    if (!(top > 0.0)) fail("information has no positive eigenvalue");
+    ++*repaired_;
+    const auto clamped = eig.eigenvalues().cwiseMax(1e-6 * top);
+    return eig.eigenvectors() * clamped.asDiagonal() * eig.eigenvectors().transpose();
   }
 
  private:
@@ -187,6 +215,7 @@ class G2oLineReader {
   const std::string& file_;
   std::size_t line_;
   std::string_view text_;
+  std::size_t* repaired_;
   std::size_t pos_ = 0;
 };
 
@@ -208,7 +237,9 @@ inline void G2oGraph::add_switch(EdgeId edge, double prior_information) {
 }
 
 /// Parses g2o text; `name` is used in error messages.
-inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
+inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
+                          const G2oReadOptions& options = {}) {
+  options.validate();
   G2oGraph out;
   out.graph.new_submap();
   struct PendingEdge {
@@ -235,7 +266,8 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
     const std::string_view line = text.substr(pos, end - pos);
     pos = end + 1;
     ++line_number;
-    detail::G2oLineReader r(name, line_number, line);
+    detail::G2oLineReader r(name, line_number, line,
+                            options.repair_information ? &out.repaired_information : nullptr);
     if (r.at_end()) continue;
     const std::string_view tag = r.token();
     if (tag.front() == '#') continue;
@@ -334,7 +366,7 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
 }
 
 /// Reads a g2o file (see the header comment for what is accepted and which errors it throws).
-inline G2oGraph read_g2o(const std::filesystem::path& path) {
+inline G2oGraph read_g2o(const std::filesystem::path& path, const G2oReadOptions& options = {}) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::io, path.string(), "cannot open g2o file");
   std::ostringstream buffer;
@@ -343,7 +375,7 @@ inline G2oGraph read_g2o(const std::filesystem::path& path) {
   const std::string text = buffer.str();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     throw Error(ErrorKind::parse, path.string(), "empty g2o file");
-  return parse_g2o(text, path.string());
+  return parse_g2o(text, path.string(), options);
 }
 
 /// The g2o text of `g`: vertices, FIX lines, switches, edges, in graph order.

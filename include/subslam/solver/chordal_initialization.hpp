@@ -11,18 +11,19 @@
 // of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
 // without one keeps the pose of its lowest-id vertex.
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cstddef>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/core/so3.hpp"
 #include "subslam/graph/pose_graph.hpp"
+#include "subslam/solver/cholmod_supernodal.hpp"
+#include "subslam/solver/linear_solver.hpp"
 
 namespace subslam {
 
@@ -37,9 +38,46 @@ struct ChordalReport {
   double seconds = 0.0;
 };
 
-/// Replaces the poses of the graph's free vertices by the chordal estimate. Throws
-/// Error(numeric) when a linear system cannot be solved.
-inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
+namespace detail {
+
+// Solves the symmetric positive definite system given by `triplets` (both triangles or the upper
+// one; entries below the diagonal are dropped) for every column of `rhs`.
+template <LinearSolver Linear>
+Eigen::MatrixXd solve_spd(int n, const std::vector<Eigen::Triplet<double>>& triplets,
+                          const Eigen::MatrixXd& rhs, const char* what) {
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> m(n, n);
+  std::vector<Eigen::Triplet<double>> upper;
+  upper.reserve(triplets.size());
+  for (const auto& t : triplets)
+    if (t.row() <= t.col()) upper.push_back(t);
+  m.setFromTriplets(upper.begin(), upper.end());
+  m.makeCompressed();
+  SparseSymmetric a;
+  a.n = n;
+  a.col_ptr.assign(m.outerIndexPtr(), m.outerIndexPtr() + n + 1);
+  a.row_index.assign(m.innerIndexPtr(), m.innerIndexPtr() + m.nonZeros());
+  a.values.assign(m.valuePtr(), m.valuePtr() + m.nonZeros());
+  Linear linear;
+  linear.analyze(a);
+  if (!linear.factorize(a))
+    throw Error(ErrorKind::numeric, std::string("chordal_initialization: ") + what +
+                                        " system is not positive definite");
+  Eigen::MatrixXd x(n, rhs.cols());
+  Eigen::VectorXd b, col;
+  for (Eigen::Index k = 0; k < rhs.cols(); ++k) {
+    b = rhs.col(k);
+    linear.solve(b, col);
+    x.col(k) = col;
+  }
+  return x;
+}
+
+}  // namespace detail
+
+/// Replaces the poses of the graph's free vertices by the chordal estimate, solving its two
+/// linear systems with the `Linear` policy. Throws Error(numeric) when a system is singular.
+template <LinearSolver Linear = CholmodSupernodal>
+ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const auto vertices = graph.vertices();
@@ -78,7 +116,6 @@ inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptio
   report.vertices = static_cast<std::size_t>(n);
   if (n == 0) return report;
 
-  using Sparse = Eigen::SparseMatrix<double>;
   using Triplet = Eigen::Triplet<double>;
   std::vector<Triplet> triplets;
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
@@ -115,12 +152,7 @@ inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptio
       rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
     }
   }
-  Sparse a(3 * n, 3 * n);
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(a);
-  if (ldlt.info() != Eigen::Success)
-    throw Error(ErrorKind::numeric, "chordal_initialization: rotation system is singular");
-  const Eigen::MatrixXd u = ldlt.solve(rhs);
+  const Eigen::MatrixXd u = detail::solve_spd<Linear>(3 * n, triplets, rhs, "rotation");
   std::vector<SO3> rotations(n_all);
   for (const Vertex& v : vertices) {
     rotations[v.id] = v.pose.so3();
@@ -153,12 +185,7 @@ inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptio
         b.row(i) += kt * (translations[e.to] - d).transpose();
       }
     }
-    Sparse l(n, n);
-    l.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> lap(l);
-    if (lap.info() != Eigen::Success)
-      throw Error(ErrorKind::numeric, "chordal_initialization: translation system is singular");
-    const Eigen::MatrixXd t = lap.solve(b);
+    const Eigen::MatrixXd t = detail::solve_spd<Linear>(n, triplets, b, "translation");
     for (const Vertex& v : vertices)
       if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
   }

@@ -56,7 +56,9 @@ class GaussNewtonSolver {
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) {
       build_structure(graph, options);
+      const auto t_analyze = Clock::now();
       if (unknowns_ > 0) linear_.analyze(h_);
+      report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
     }
@@ -147,7 +149,12 @@ class GaussNewtonSolver {
       std::swap(poses_, trial_poses_);
       std::swap(switches_, trial_switches_);
       chi2 = trial_chi2;
-      lambda = lm ? std::max(lambda / 10.0, 1e-15) : 0.0;
+      // LM relaxes its damping; GN returns to the undamped step once the damping it needed has
+      // decayed far below where it started (resetting at once would waste a trial per iteration
+      // on problems where the undamped step keeps failing).
+      lambda /= 10.0;
+      if (lm) lambda = std::max(lambda, 1e-15);
+      else if (lambda < 1e-3 * options.initial_lambda) lambda = 0.0;
       row.chi2 = chi2;
       row.seconds = seconds_since(t_iter);
       report.rows.push_back(row);

@@ -69,8 +69,9 @@ struct IterationRow {
 };
 
 struct SolveOptions {
-  /// Gauss–Newton takes the undamped step while it decreases χ², and only damps (as LM would)
-  /// the iterations where it would not; Levenberg–Marquardt damps throughout.
+  /// Gauss–Newton takes the undamped step while it decreases χ²; where it would not, it damps
+  /// as LM does, and lets that damping decay 10× per accepted step back to 0 (below 1e-3 ×
+  /// initial_lambda). Levenberg–Marquardt damps throughout.
   SolveMethod method = SolveMethod::gauss_newton;
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
@@ -123,7 +124,8 @@ struct SolveReport {
   int iterations = 0;
   bool converged = false;
   StopReason stop_reason = StopReason::max_iterations;
-  double setup_seconds = 0.0;  // structure and symbolic analysis
+  double setup_seconds = 0.0;    // structure, symbolic analysis and loading the state
+  double analyze_seconds = 0.0;  // the symbolic analysis alone
   double total_seconds = 0.0;
   std::vector<IterationRow> rows;
 
@@ -147,9 +149,9 @@ struct SolveReport {
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "\nunknowns %zu, nnz(H) %zu, gauge priors %zu, symbolic analysis %s, setup "
-                  "%.4f s\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
+                  "%.4f s (analysis %.4f s)\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
                   unknowns, hessian_nonzeros, gauge_priors, symbolic_reused ? "reused" : "new",
-                  setup_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
+                  setup_seconds, analyze_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
                   "lin s", "asm s", "fact s", "solve s");
     out += buf;
     for (const IterationRow& r : rows) {

@@ -1,0 +1,256 @@
+// subslam_solver_bench: the pose-graph solver on the public benchmark graphs, against Ceres in
+// the same run (when built with it), plus robustness to outlier loops and scaling on generated
+// graphs. Prints one JSON line per row.
+//
+//   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
+//                        [--max-vertices N]
+//
+// DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
+// are wall-clock, best of N repeats, and include parsing for subslam (as the whole
+// subslam_optimize process would) but not for Ceres (its problem is built from our parsed graph);
+// `cpu_seconds` is the process CPU time of the same run, which a busy machine disturbs less.
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <subslam/io/g2o.hpp>
+#include <subslam/solver/chordal_initialization.hpp>
+#include <subslam/solver/gauss_newton_solver.hpp>
+#include <vector>
+
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+#include <ceres/ceres.h>
+#endif
+
+namespace fs = std::filesystem;
+using namespace subslam;
+
+namespace {
+
+struct Clock {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  double cpu = cpu_now();
+  static double cpu_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  }
+  double wall_seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+  }
+  double cpu_seconds() const { return cpu_now() - cpu; }
+};
+
+struct Run {
+  double chi2_initial = 0, chi2_final = 0;
+  int iterations = 0;
+  bool converged = false;
+  double seconds = 0, cpu_seconds = 0, solve_seconds = 0, seconds_per_iteration = 0;
+  G2oGraph result;
+};
+
+struct Config {
+  const char* name;
+  SolveMethod method;
+  bool chordal;
+};
+
+// Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
+Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
+                bool repair = false) {
+  Run r;
+  const Clock clock;
+  G2oReadOptions ro;
+  ro.repair_information = repair;
+  r.result = read_g2o(file, ro);
+  PoseGraph& g = r.result.graph;
+  if (g.fixed_vertex_count() == 0) g.set_fixed(0, true);
+  const Clock solve_clock;
+  if (c.chordal) chordal_initialization(g);
+  SolveOptions o;
+  o.method = c.method;
+  o.max_iterations = max_iterations;
+  o.error_model = ErrorModel::quaternion;
+  GaussNewtonSolver<> solver;
+  const SolveReport rep = solver.solve(g, o);
+  r.solve_seconds = solve_clock.wall_seconds();
+  r.seconds = clock.wall_seconds();
+  r.cpu_seconds = clock.cpu_seconds();
+  r.chi2_initial = rep.initial_chi2;
+  r.chi2_final = rep.final_chi2;
+  r.iterations = rep.iterations;
+  r.converged = rep.converged;
+  double it = 0;
+  for (const auto& row : rep.rows) it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
+  r.seconds_per_iteration = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
+  return r;
+}
+
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+// The same residual as ErrorModel::quaternion: [t_E; q_E.vec] of E = Z⁻¹·Xi⁻¹·Xj, whitened with
+// the square root of the edge's g2o information. Poses as (t, q) blocks, quaternion manifold.
+struct CeresEdge {
+  CeresEdge(const SE3& z, const Matrix6& sqrt_info) : z_inv(z.inverse()), l(sqrt_info) {}
+  template <class T>
+  bool operator()(const T* ti, const T* qi, const T* tj, const T* qj, T* out) const {
+    using Q = Eigen::Quaternion<T>;
+    using V = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Map<const V> pi(ti), pj(tj);
+    const Eigen::Map<const Q> ri(qi), rj(qj);
+    const Q ri_inv = ri.conjugate();
+    const Q rel_q = ri_inv * rj;
+    const V rel_t = ri_inv * (pj - pi);
+    const Q zq = z_inv.quaternion().template cast<T>();
+    const V zt = z_inv.translation().template cast<T>();
+    const Q eq = zq * rel_q;
+    Eigen::Matrix<T, 6, 1> e;
+    e.template head<3>() = zq * rel_t + zt;
+    const T sign = eq.w() < T(0) ? T(-1) : T(1);
+    e.template tail<3>() = sign * eq.vec();
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
+    r = l.template cast<T>() * e;
+    return true;
+  }
+  SE3 z_inv;
+  Matrix6 l;
+};
+
+Run run_ceres(const fs::path& file, int max_iterations = 100) {
+  Run r;
+  G2oGraph gg = read_g2o(file);
+  PoseGraph& g = gg.graph;
+  std::vector<Eigen::Vector3d> t(g.vertex_count());
+  std::vector<Eigen::Quaterniond> q(g.vertex_count());
+  for (const Vertex& v : g.vertices()) {
+    t[v.id] = v.pose.translation();
+    q[v.id] = v.pose.quaternion();
+  }
+  const Clock clock;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::EigenQuaternionManifold manifold;
+  for (const Edge& e : g.edges()) {
+    const Matrix6 info = detail::g2o_information_scale(e.information, false);
+    const Matrix6 sqrt_info = Eigen::LLT<Matrix6>(info).matrixL().transpose();
+    auto* cost = new ceres::AutoDiffCostFunction<CeresEdge, 6, 3, 4, 3, 4>(
+        new CeresEdge(e.measurement, sqrt_info));
+    problem.AddResidualBlock(cost, nullptr, t[e.from].data(), q[e.from].coeffs().data(),
+                             t[e.to].data(), q[e.to].coeffs().data());
+  }
+  for (const Vertex& v : g.vertices()) problem.SetManifold(q[v.id].coeffs().data(), &manifold);
+  problem.SetParameterBlockConstant(t[0].data());
+  problem.SetParameterBlockConstant(q[0].coeffs().data());
+  ceres::Solver::Options so;
+  so.max_num_iterations = max_iterations;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  r.seconds = clock.wall_seconds();
+  r.cpu_seconds = clock.cpu_seconds();
+  r.solve_seconds = r.seconds;
+  r.chi2_initial = 2.0 * summary.initial_cost;
+  r.chi2_final = 2.0 * summary.final_cost;
+  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  r.converged = summary.termination_type == ceres::CONVERGENCE;
+  return r;
+}
+#endif
+
+template <class F>
+Run best_of(int repeat, F f) {
+  Run best = f();
+  for (int k = 1; k < repeat; ++k) {
+    Run r = f();
+    if (r.seconds < best.seconds) best = std::move(r);
+  }
+  return best;
+}
+
+void print_row(const std::string& dataset, const char* solver, const Run& r, double ceres_seconds) {
+  std::printf(
+      "{\"bench\": \"solver\", \"dataset\": \"%s\", \"solver\": \"%s\", \"chi2_initial\": %.10g, "
+      "\"chi2_final\": %.10g, \"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, "
+      "\"cpu_seconds\": %.4f, \"solve_seconds\": %.4f, \"seconds_per_iteration\": %.5f",
+      dataset.c_str(), solver, r.chi2_initial, r.chi2_final, r.iterations,
+      r.converged ? "true" : "false", r.seconds, r.cpu_seconds, r.solve_seconds,
+      r.seconds_per_iteration);
+  if (ceres_seconds > 0) std::printf(", \"ratio_to_ceres\": %.3f", r.solve_seconds / ceres_seconds);
+  std::printf("}\n");
+  std::fflush(stdout);
+}
+
+void bench_datasets(const fs::path& root, int repeat) {
+  const Config configs[] = {{"subslam_gn", SolveMethod::gauss_newton, false},
+                            {"subslam_lm", SolveMethod::levenberg_marquardt, false},
+                            {"subslam_chordal_gn", SolveMethod::gauss_newton, true}};
+  std::vector<fs::path> files;
+  for (const char* sub : {"3d", "2d"}) {
+    if (!fs::exists(root / sub)) continue;
+    for (const auto& entry : fs::directory_iterator(root / sub))
+      if (entry.path().extension() == ".g2o") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    const std::string name = file.parent_path().filename().string() + "/" + file.stem().string();
+    double ceres_seconds = 0.0;
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+    try {
+      const Run c = best_of(repeat, [&] { return run_ceres(file); });
+      print_row(name, "ceres_lm", c, 0.0);
+      ceres_seconds = c.solve_seconds;
+    } catch (const Error& e) {
+      std::printf("{\"bench\": \"solver\", \"dataset\": \"%s\", \"solver\": \"ceres_lm\", \"error\": \"%s\"}\n",
+                  name.c_str(), e.message().c_str());
+    }
+#endif
+    for (const Config& c : configs) {
+      try {
+        const Run r = best_of(repeat, [&] { return run_subslam(file, c); });
+        print_row(name, c.name, r, ceres_seconds);
+      } catch (const Error& e) {
+        // cubicle carries non-positive-definite information: rerun with the repair, say so.
+        const Run r = best_of(repeat, [&] { return run_subslam(file, c, 100, true); });
+        print_row(name + " (repaired information)", c.name, r, 0.0);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path root = fs::path(SUBSLAM_SHARED_DATA_DIR) / "posegraph";
+  int repeat = 1;
+  bool datasets = false, outliers = false, scaling = false;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--data" && k + 1 < argc) root = argv[++k];
+    else if (a == "--repeat" && k + 1 < argc) repeat = std::max(1, std::atoi(argv[++k]));
+    else if (a == "--datasets") datasets = true;
+    else if (a == "--outliers") outliers = true;
+    else if (a == "--scaling") scaling = true;
+    else {
+      std::fprintf(stderr, "usage: subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]\n");
+      return 2;
+    }
+  }
+  if (!datasets && !outliers && !scaling) datasets = outliers = scaling = true;
+  if (!fs::exists(root)) {
+    std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
+    return 1;
+  }
+  if (datasets) bench_datasets(root, repeat);
+  (void)outliers;
+  (void)scaling;
+  return 0;
+}

@@ -1,0 +1,185 @@
+// subslam_optimize: optimizes a g2o pose graph and writes the result as g2o.
+//
+//   subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] [--max-iterations N]
+//                    [--init odometry|chordal] [--linear cholmod|ldlt]
+//                    [--robust none|switchable] [--error g2o|log] [--repair-information]
+//                    [--json]
+//
+// One progress line per iteration (JSON with --json), then one JSON line with dataset,
+// vertices, edges, chi2_initial, chi2_final, iterations, solve_seconds, total_seconds.
+// `--error g2o` (default) minimizes g2o's own χ² (error [t; q.vec]), `--error log` the library's
+// Log(Z⁻¹·Xi⁻¹·Xj). Without a FIX line the first vertex is held fixed during the solve (as g2o
+// does) and not marked fixed in OUT.g2o. `--robust switchable` gives every loop edge (between
+// non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back.
+// `--repair-information` accepts information matrices that are not positive definite by clamping
+// their eigenvalues (see G2oReadOptions); without it such a file is rejected.
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <subslam/graph/pose_graph.hpp>
+#include <subslam/io/g2o.hpp>
+#include <subslam/solver/chordal_initialization.hpp>
+#include <subslam/solver/eigen_ldlt.hpp>
+#include <subslam/solver/gauss_newton_solver.hpp>
+
+namespace {
+
+struct Arguments {
+  std::string input, output;
+  subslam::SolveOptions solve;
+  bool chordal = false;
+  bool ldlt = false;
+  bool switchable = false;
+  bool json = false;
+  subslam::G2oReadOptions read;
+};
+
+[[noreturn]] void usage(const char* message) {
+  std::fprintf(stderr,
+               "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
+               "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
+               "[--robust none|switchable] [--error g2o|log] [--repair-information] [--json]\n",
+               message);
+  std::exit(2);
+}
+
+Arguments parse(int argc, char** argv) {
+  Arguments a;
+  a.solve.error_model = subslam::ErrorModel::quaternion;
+  a.solve.max_iterations = 100;
+  for (int k = 1; k < argc; ++k) {
+    const std::string arg = argv[k];
+    const auto value = [&]() -> std::string {
+      if (k + 1 >= argc) usage(("missing value after " + arg).c_str());
+      return argv[++k];
+    };
+    const auto choose = [&](const std::string& v, const char* x, const char* y) {
+      if (v == x) return true;
+      if (v == y) return false;
+      usage(("bad value '" + v + "' for " + arg).c_str());
+    };
+    if (arg == "-o" || arg == "--output") {
+      a.output = value();
+    } else if (arg == "--solver") {
+      a.solve.method = choose(value(), "gn", "lm") ? subslam::SolveMethod::gauss_newton
+                                                   : subslam::SolveMethod::levenberg_marquardt;
+    } else if (arg == "--max-iterations") {
+      const std::string v = value();
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (end == v.c_str() || *end != '\0' || n < 0 || n > 1000000)
+        usage(("bad value '" + v + "' for --max-iterations").c_str());
+      a.solve.max_iterations = static_cast<int>(n);
+    } else if (arg == "--init") {
+      a.chordal = !choose(value(), "odometry", "chordal");
+    } else if (arg == "--linear") {
+      a.ldlt = !choose(value(), "cholmod", "ldlt");
+    } else if (arg == "--robust") {
+      a.switchable = !choose(value(), "none", "switchable");
+    } else if (arg == "--error") {
+      a.solve.error_model =
+          choose(value(), "g2o", "log") ? subslam::ErrorModel::quaternion : subslam::ErrorModel::log;
+    } else if (arg == "--repair-information") {
+      a.read.repair_information = true;
+    } else if (arg == "--json") {
+      a.json = true;
+    } else if (arg == "-h" || arg == "--help") {
+      usage("optimizes a g2o pose graph");
+    } else if (!arg.empty() && arg[0] == '-') {
+      usage(("unknown option " + arg).c_str());
+    } else if (a.input.empty()) {
+      a.input = arg;
+    } else {
+      usage(("unexpected argument " + arg).c_str());
+    }
+  }
+  if (a.input.empty()) usage("no input file");
+  if (a.output.empty()) usage("no output file (-o OUT.g2o)");
+  return a;
+}
+
+template <class Solver>
+subslam::SolveReport run(Solver& solver, subslam::PoseGraph& graph, const subslam::SolveOptions& o) {
+  return solver.solve(graph, o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
+  Arguments args = parse(argc, argv);
+  try {
+    subslam::G2oGraph g = subslam::read_g2o(args.input, args.read);
+    const double read_seconds = since(t0);
+    subslam::PoseGraph& graph = g.graph;
+    if (graph.empty()) throw subslam::Error(subslam::ErrorKind::invalid_argument, args.input, "no vertices");
+    const bool auto_fixed = graph.fixed_vertex_count() == 0;
+    if (auto_fixed) graph.set_fixed(0, true);
+    std::size_t added = 0;
+    if (args.switchable) {
+      for (const subslam::Edge& e : graph.edges()) {
+        if (e.kind == subslam::EdgeKind::loop && !e.switch_) {
+          g.add_switch(e.id);
+          ++added;
+        }
+      }
+    }
+    const auto t_solve = std::chrono::steady_clock::now();
+    double init_seconds = 0.0;
+    if (args.chordal) init_seconds = subslam::chordal_initialization(graph).seconds;
+    const bool json = args.json;
+    args.solve.callback = [json](const subslam::IterationRow& r) {
+      if (json)
+        std::printf("{\"iteration\": %d, \"chi2\": %.10g, \"relative_decrease\": %.3e, \"lambda\": %.3g, \"seconds\": %.5f}\n",
+                    r.iteration, r.chi2, r.relative_decrease, r.lambda, r.seconds);
+      else
+        std::printf("iteration %3d  chi2 %.10g  rel.decrease %.3e  |dx| %.3e  lambda %.2g  %.3f s\n",
+                    r.iteration, r.chi2, r.relative_decrease, r.step_max, r.lambda, r.seconds);
+      std::fflush(stdout);
+      return true;
+    };
+    subslam::SolveReport report;
+    if (args.ldlt) {
+      subslam::GaussNewtonSolver<subslam::EigenLDLT> solver;
+      report = run(solver, graph, args.solve);
+    } else {
+      subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver;
+      report = run(solver, graph, args.solve);
+    }
+    const double solve_seconds = since(t_solve);
+    if (!json) std::fprintf(stderr, "%s", report.full_report().c_str());
+    if (auto_fixed) graph.set_fixed(0, false);
+    subslam::write_g2o(args.output, g);
+    std::size_t off = 0, switches = 0;
+    for (const subslam::Edge& e : graph.edges())
+      if (e.switch_) {
+        ++switches;
+        off += e.switch_->value < 0.5 ? 1 : 0;
+      }
+    const std::string dataset = std::filesystem::path(args.input).stem().string();
+    std::printf(
+        "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
+        "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"solver\": \"%s\", \"linear\": \"%s\", "
+        "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
+        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"read_seconds\": %.4f, "
+        "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
+        dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
+        g.repaired_information,
+        args.solve.method == subslam::SolveMethod::gauss_newton ? "gn" : "lm",
+        report.linear_solver, args.chordal ? "chordal" : "odometry",
+        args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
+        report.initial_chi2, report.final_chi2, report.iterations,
+        report.converged ? "true" : "false", subslam::to_string(report.stop_reason),
+        read_seconds, init_seconds, solve_seconds, since(t0));
+    return report.converged ? 0 : 3;
+  } catch (const subslam::Error& e) {
+    std::fprintf(stderr, "subslam_optimize: %s\n", e.what());
+    return 1;
+  }
+}
