@@ -20,9 +20,11 @@
 #include <map>
 #include <random>
 #include <string>
+#include <subslam/graph/synthetic.hpp>
 #include <subslam/io/g2o.hpp>
 #include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
+#include <subslam/solver/switch_prior.hpp>
 #include <vector>
 
 #ifdef SUBSLAM_BENCH_HAVE_CERES
@@ -60,6 +62,7 @@ struct Config {
   const char* name;
   SolveMethod method;
   bool chordal;
+  bool chi2_switch_prior = false;
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
@@ -78,7 +81,9 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
   o.method = c.method;
   o.max_iterations = max_iterations;
   o.error_model = ErrorModel::quaternion;
+  o.planar = r.result.planar;
   GaussNewtonSolver<> solver;
+  if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
   const SolveReport rep = solver.solve(g, o);
   r.solve_seconds = solve_clock.wall_seconds();
   r.seconds = clock.wall_seconds();
@@ -226,16 +231,136 @@ void bench_datasets(const fs::path& root, int repeat) {
   }
 }
 
+// Translation RMSE between two solutions with the same gauge (vertex 0 fixed in both).
+double rmse(const PoseGraph& a, const PoseGraph& b) {
+  double sum = 0.0;
+  for (const Vertex& v : a.vertices())
+    sum += (v.pose.translation() - b.vertex(v.id).pose.translation()).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(a.vertex_count()));
+}
+
+struct Reference {
+  G2oGraph solved;
+  std::map<std::pair<std::int64_t, std::int64_t>, int> pairs;  // true edges by file ids
+};
+
+void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations) {
+  const std::map<std::string, fs::path> originals = {
+      {"manhattan", root / "2d/manhattanOlson3500.g2o"},
+      {"sphere2500", root / "3d/sphere2500.g2o"},
+      {"city10000", root / "2d/city10000.g2o"}};
+  std::map<std::string, Reference> references;
+  std::vector<fs::path> files;
+  if (fs::exists(root / "outliers"))
+    for (const auto& entry : fs::directory_iterator(root / "outliers"))
+      if (entry.path().extension() == ".g2o") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    const std::string stem = file.stem().string();
+    if (!only.empty() && stem.find(only) == std::string::npos) continue;
+    const std::string base = stem.substr(0, stem.find('_'));
+    const auto original = originals.find(base);
+    if (original == originals.end() || !fs::exists(original->second)) continue;
+    if (!references.count(base)) {
+      Reference ref;
+      ref.solved = run_subslam(original->second, {"ref", SolveMethod::gauss_newton, true}).result;
+      for (const Edge& e : ref.solved.graph.edges())
+        ++ref.pairs[{ref.solved.vertex_ids[e.from], ref.solved.vertex_ids[e.to]}];
+      references[base] = std::move(ref);
+    }
+    const Reference& ref = references[base];
+    const bool switchable = stem.find("_switchable") != std::string::npos;
+    std::vector<Config> configs;
+    if (switchable) {
+      configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false});
+      configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true});
+    } else {
+      configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
+    }
+    for (const Config& config : configs) {
+    const Run r = best_of(repeat, [&] { return run_subslam(file, config, max_iterations); });
+    const PoseGraph& g = r.result.graph;
+    std::size_t outliers = 0, off = 0, true_off = 0;
+    for (const Edge& e : g.edges()) {
+      const bool outlier = !ref.pairs.count({r.result.vertex_ids[e.from], r.result.vertex_ids[e.to]});
+      outliers += outlier;
+      if (e.switch_ && e.switch_->value < 0.5) {
+        ++off;
+        true_off += outlier;
+      }
+    }
+    std::printf(
+        "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
+        "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
+        "\"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, "
+        "\"cpu_seconds\": %.4f}\n",
+        stem.c_str(), config.name, outliers, off,
+        off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
+        outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
+        rmse(g, ref.solved.graph), r.chi2_final, r.iterations, r.converged ? "true" : "false",
+        r.seconds, r.cpu_seconds);
+    std::fflush(stdout);
+    }
+  }
+}
+
+// Time per iteration against size on generated sphere graphs; the exponent is the slope of
+// log(time per iteration) over log(vertices) between the smallest and the largest size.
+void bench_scaling(std::size_t max_vertices) {
+  std::vector<std::pair<double, double>> points;
+  for (std::size_t n = 1000; n <= max_vertices; n *= (n < 10000 ? 3 : 2)) {
+    SyntheticOptions so;
+    so.vertices = n;
+    so.seed = 1;
+    SyntheticGraph s = make_synthetic_graph(so);
+    PoseGraph& g = s.graph;
+    const Clock clock;
+    SolveOptions o;
+    o.max_iterations = 20;
+    GaussNewtonSolver<> solver;
+    const SolveReport rep = solver.solve(g, o);
+    double it = 0, factorize = 0;
+    for (const auto& row : rep.rows) {
+      it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
+      factorize += row.factorize_seconds;
+    }
+    const double per = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
+    double worst = 0.0;
+    for (const Vertex& v : g.vertices())
+      worst = std::max(worst, (v.pose.translation() - s.truth[v.id].translation()).norm());
+    std::printf("{\"bench\": \"scaling\", \"shape\": \"sphere\", \"vertices\": %zu, \"edges\": %zu, "
+                "\"unknowns\": %zu, \"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, "
+                "\"seconds\": %.4f, \"cpu_seconds\": %.4f, \"setup_seconds\": %.4f, "
+                "\"seconds_per_iteration\": %.5f, \"factorize_share\": %.3f, \"max_error_to_truth\": %.4g}\n",
+                g.vertex_count(), g.edge_count(), rep.unknowns, rep.final_chi2, rep.iterations,
+                rep.converged ? "true" : "false", clock.wall_seconds(), clock.cpu_seconds(),
+                rep.setup_seconds, per, it > 0 ? factorize / it : 0.0, worst);
+    std::fflush(stdout);
+    points.emplace_back(std::log(static_cast<double>(g.vertex_count())), std::log(per));
+  }
+  if (points.size() >= 2) {
+    const double exponent = (points.back().second - points.front().second) /
+                            (points.back().first - points.front().first);
+    std::printf("{\"bench\": \"scaling_exponent\", \"shape\": \"sphere\", \"exponent\": %.3f}\n", exponent);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   fs::path root = fs::path(SUBSLAM_SHARED_DATA_DIR) / "posegraph";
   int repeat = 1;
   bool datasets = false, outliers = false, scaling = false;
+  std::string only;
+  int max_iterations = 50;
+  std::size_t max_vertices = 100000;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--data" && k + 1 < argc) root = argv[++k];
     else if (a == "--repeat" && k + 1 < argc) repeat = std::max(1, std::atoi(argv[++k]));
+    else if (a == "--only" && k + 1 < argc) only = argv[++k];
+    else if (a == "--max-iterations" && k + 1 < argc) max_iterations = std::max(1, std::atoi(argv[++k]));
+    else if (a == "--max-vertices" && k + 1 < argc) max_vertices = std::strtoul(argv[++k], nullptr, 10);
     else if (a == "--datasets") datasets = true;
     else if (a == "--outliers") outliers = true;
     else if (a == "--scaling") scaling = true;
@@ -245,12 +370,12 @@ int main(int argc, char** argv) {
     }
   }
   if (!datasets && !outliers && !scaling) datasets = outliers = scaling = true;
-  if (!fs::exists(root)) {
+  if (!fs::exists(root) && (datasets || outliers)) {
     std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
     return 1;
   }
   if (datasets) bench_datasets(root, repeat);
-  (void)outliers;
-  (void)scaling;
+  if (outliers) bench_outliers(root, repeat, only, max_iterations);
+  if (scaling) bench_scaling(max_vertices);
   return 0;
 }

@@ -2,8 +2,8 @@
 //
 //   subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] [--max-iterations N]
 //                    [--init odometry|chordal] [--linear cholmod|ldlt]
-//                    [--robust none|switchable] [--error g2o|log] [--repair-information]
-//                    [--json]
+//                    [--robust none|switchable] [--error g2o|log]
+//                    [--switch-prior file|chi2|X] [--repair-information] [--json]
 //
 // One progress line per iteration (JSON with --json), then one JSON line with dataset,
 // vertices, edges, chi2_initial, chi2_final, iterations, solve_seconds, total_seconds.
@@ -11,6 +11,10 @@
 // Log(Z⁻¹·Xi⁻¹·Xj). Without a FIX line the first vertex is held fixed during the solve (as g2o
 // does) and not marked fixed in OUT.g2o. `--robust switchable` gives every loop edge (between
 // non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back.
+// `--switch-prior` sets the information λ of every switch prior: `file` keeps the file's
+// (default), `chi2` uses the 99.9% χ² quantile of the edge's degrees of freedom (see
+// solver/switch_prior.hpp), a number sets it. Switches added by `--robust switchable` get the
+// χ² rule unless a number is given.
 // `--repair-information` accepts information matrices that are not positive definite by clamping
 // their eigenvalues (see G2oReadOptions); without it such a file is rejected.
 
@@ -24,6 +28,7 @@
 #include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/eigen_ldlt.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
+#include <subslam/solver/switch_prior.hpp>
 
 namespace {
 
@@ -34,6 +39,7 @@ struct Arguments {
   bool ldlt = false;
   bool switchable = false;
   bool json = false;
+  double switch_prior = 0.0;  // 0: the file's (added switches: the χ² rule)
   subslam::G2oReadOptions read;
 };
 
@@ -41,7 +47,7 @@ struct Arguments {
   std::fprintf(stderr,
                "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
                "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
-               "[--robust none|switchable] [--error g2o|log] [--repair-information] [--json]\n",
+               "[--robust none|switchable] [--error g2o|log] [--switch-prior file|chi2|X] [--repair-information] [--json]\n",
                message);
   std::exit(2);
 }
@@ -82,6 +88,18 @@ Arguments parse(int argc, char** argv) {
     } else if (arg == "--error") {
       a.solve.error_model =
           choose(value(), "g2o", "log") ? subslam::ErrorModel::quaternion : subslam::ErrorModel::log;
+    } else if (arg == "--switch-prior") {
+      const std::string v = value();
+      if (v == "file") {
+        a.switch_prior = 0.0;
+      } else if (v == "chi2") {
+        a.switch_prior = -1.0;
+      } else {
+        char* end = nullptr;
+        a.switch_prior = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end != '\0' || !(a.switch_prior > 0.0))
+          usage(("bad value '" + v + "' for --switch-prior").c_str());
+      }
     } else if (arg == "--repair-information") {
       a.read.repair_information = true;
     } else if (arg == "--json") {
@@ -119,17 +137,22 @@ int main(int argc, char** argv) {
     const double read_seconds = since(t0);
     subslam::PoseGraph& graph = g.graph;
     if (graph.empty()) throw subslam::Error(subslam::ErrorKind::invalid_argument, args.input, "no vertices");
+    args.solve.planar = g.planar;
     const bool auto_fixed = graph.fixed_vertex_count() == 0;
     if (auto_fixed) graph.set_fixed(0, true);
     std::size_t added = 0;
     if (args.switchable) {
       for (const subslam::Edge& e : graph.edges()) {
         if (e.kind == subslam::EdgeKind::loop && !e.switch_) {
-          g.add_switch(e.id);
+          g.add_switch(e.id, args.switch_prior > 0.0 ? args.switch_prior
+                                                     : subslam::chi2_switch_prior(g.planar ? 3 : 6));
           ++added;
         }
       }
     }
+    if (args.switch_prior != 0.0)
+      subslam::set_switch_priors(graph, args.switch_prior > 0.0 ? args.switch_prior
+                                                         : subslam::chi2_switch_prior(g.planar ? 3 : 6));
     const auto t_solve = std::chrono::steady_clock::now();
     double init_seconds = 0.0;
     if (args.chordal) init_seconds = subslam::chordal_initialization(graph).seconds;

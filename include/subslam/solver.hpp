@@ -9,3 +9,4 @@
 #include "subslam/solver/gauss_newton_solver.hpp"
 #include "subslam/solver/linear_solver.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
+#include "subslam/solver/switch_prior.hpp"

@@ -52,7 +52,7 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model};
+                  options.error_model, options.planar};
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) {
       build_structure(graph, options);
@@ -193,6 +193,7 @@ class GaussNewtonSolver {
     std::uint64_t version = 0;
     bool switches = true;
     ErrorModel model = ErrorModel::log;
+    bool planar = false;
     bool operator==(const Key&) const = default;
   };
 
@@ -228,9 +229,10 @@ class GaussNewtonSolver {
     Slot slot;
   };
 
-  static int block_size(int b, int vertex_blocks) { return b < vertex_blocks ? 6 : 1; }
+  int block_size(int b, int vertex_blocks) const { return b < vertex_blocks ? dof_ : 1; }
 
   void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+    dof_ = options.planar ? 3 : 6;
     const auto vertices = graph.vertices();
     const auto edges = graph.edges();
     terms_.clear();
@@ -335,12 +337,12 @@ class GaussNewtonSolver {
     column_start_[static_cast<std::size_t>(nblocks)] = total;
     row_blocks_ = std::move(rows);
 
-    unknowns_ = 6 * nv + static_cast<int>(switch_terms_.size());
+    unknowns_ = dof_ * nv + static_cast<int>(switch_terms_.size());
     h_.n = unknowns_;
     h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
     h_.row_index.resize(static_cast<std::size_t>(total));
     h_.values.assign(static_cast<std::size_t>(total), 0.0);
-    const auto offset = [&](int b) { return b < nv ? 6 * b : 6 * nv + (b - nv); };
+    const auto offset = [&](int b) { return b < nv ? dof_ * b : dof_ * nv + (b - nv); };
     diagonal_index_.clear();
     for (int c = 0; c < nblocks; ++c) {
       const int size = block_size(c, nv);
@@ -450,7 +452,30 @@ class GaussNewtonSolver {
     }
   }
 
+  // The columns of a 6-column Jacobian that a vertex's D unknowns perturb: all of them, or
+  // [υx, υy, ωz] for planar solves.
+  template <int D>
+  static Eigen::Matrix<double, 6, D> reduce(const Matrix6& j) {
+    if constexpr (D == 6) {
+      return j;
+    } else {
+      Eigen::Matrix<double, 6, 3> r;
+      r.col(0) = j.col(0);
+      r.col(1) = j.col(1);
+      r.col(2) = j.col(5);
+      return r;
+    }
+  }
+
   void assemble() {
+    if (dof_ == 6) assemble_blocks<6>();
+    else assemble_blocks<3>();
+  }
+
+  template <int D>
+  void assemble_blocks() {
+    using MatrixD = Eigen::Matrix<double, D, D>;
+    using VectorD = Eigen::Matrix<double, D, 1>;
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
@@ -461,32 +486,34 @@ class GaussNewtonSolver {
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
       const Vector6 we = t.w * l.e;
-      Matrix6 ai, aj;
+      const Eigen::Matrix<double, 6, D> ji = reduce<D>(l.ji), jj = reduce<D>(l.jj);
+      Eigen::Matrix<double, D, 6> ai, aj;
       if (t.bi >= 0) {
-        ai.noalias() = l.ji.transpose() * t.w;
-        add<6, 6>(t.ii, Matrix6(psi2 * ai * l.ji));
-        g.segment<6>(6 * t.bi) += psi2 * (l.ji.transpose() * we);
+        ai.noalias() = ji.transpose() * t.w;
+        add<D, D>(t.ii, MatrixD(psi2 * ai * ji));
+        g.template segment<D>(D * t.bi) += psi2 * (ji.transpose() * we);
       }
       if (t.bj >= 0) {
-        aj.noalias() = l.jj.transpose() * t.w;
-        add<6, 6>(t.jj, Matrix6(psi2 * aj * l.jj));
-        g.segment<6>(6 * t.bj) += psi2 * (l.jj.transpose() * we);
+        aj.noalias() = jj.transpose() * t.w;
+        add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
+        g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<6, 6>(t.ij, Matrix6(psi2 * ai * l.jj));
+      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
-        const int s = 6 * nv + t.sw;
+        const int s = D * nv + t.sw;
         add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
         g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.bi >= 0) add<6, 1>(t.is, Vector6(psi * (l.ji.transpose() * we)));
-        if (t.bj >= 0) add<6, 1>(t.js, Vector6(psi * (l.jj.transpose() * we)));
+        if (t.bi >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
+        if (t.bj >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
       }
     }
     for (const Prior& p : priors_) {
-      Matrix6 j;
-      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j);
-      add<6, 6>(p.slot, Matrix6(prior_information_ * j.transpose() * j));
-      g.segment<6>(6 * p.block) += prior_information_ * (j.transpose() * e);
+      Matrix6 j6;
+      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j6);
+      const Eigen::Matrix<double, 6, D> j = reduce<D>(j6);
+      add<D, D>(p.slot, MatrixD(prior_information_ * j.transpose() * j));
+      g.template segment<D>(D * p.block) += prior_information_ * (j.transpose() * e);
     }
     g = -g;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
@@ -503,11 +530,16 @@ class GaussNewtonSolver {
 
   void apply_step(const Eigen::VectorXd& dx) {
     trial_poses_ = poses_;
-    for (VertexId v : free_vertices_)
-      trial_poses_[v] = poses_[v] * SE3::exp(dx.segment<6>(6 * vertex_block_[v]));
+    for (VertexId v : free_vertices_) {
+      Vector6 d;
+      const Eigen::Index o = dof_ * vertex_block_[v];
+      if (dof_ == 6) d = dx.segment<6>(o);
+      else d << dx[o], dx[o + 1], 0.0, 0.0, 0.0, dx[o + 2];
+      trial_poses_[v] = poses_[v] * SE3::exp(d);
+    }
     for (std::size_t k = 0; k < switches_.size(); ++k)
       trial_switches_[k] = std::clamp(
-          switches_[k] + dx[static_cast<Eigen::Index>(6 * vertex_count_ + static_cast<int>(k))],
+          switches_[k] + dx[static_cast<Eigen::Index>(dof_ * vertex_count_ + static_cast<int>(k))],
           0.0, 1.0);
   }
 
@@ -517,6 +549,7 @@ class GaussNewtonSolver {
   ErrorModel model_ = ErrorModel::log;
   double prior_information_ = 1e-6;
   int vertex_count_ = 0;
+  int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
   int unknowns_ = 0;
   std::vector<Term> terms_;
   std::vector<VertexId> free_vertices_;

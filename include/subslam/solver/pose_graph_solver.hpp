@@ -90,6 +90,10 @@ struct SolveOptions {
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
   double gauge_prior_information = 1e-6;
   ErrorModel error_model = ErrorModel::log;
+  /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
+  /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
+  /// 8× fewer factorization flops than the full problem, the same optimum.
+  bool planar = false;
   /// Called after every iteration; return false to stop the solve.
   std::function<bool(const IterationRow&)> callback;
 

@@ -1,0 +1,36 @@
+#pragma once
+// Choosing the information λ of the switch priors. With prior (1 − s)·√λ, a loop whose own
+// χ² contribution q = eᵀΩe exceeds λ ends with s = λ/(λ + q) < 0.5, i.e. switched off. So λ is
+// the χ² level beyond which a loop counts as wrong, and a natural choice is a high quantile of
+// the χ² distribution with the edge's degrees of freedom: 99.9% gives 22.46 for SE(3) edges and
+// 16.27 for planar (x, y, θ) ones. Vertigo's files carry λ = 1, which is below the χ² of many
+// true loops: on sphere2500 without any outlier, 66 of its 2450 loops end switched off at the
+// optimum of that objective.
+
+#include <cstddef>
+
+#include "subslam/core/error.hpp"
+#include "subslam/graph/pose_graph.hpp"
+
+namespace subslam {
+
+/// The 99.9% quantile of χ² with `dof` degrees of freedom, for dof 1 … 6.
+inline double chi2_switch_prior(int dof) {
+  static constexpr double quantile_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458};
+  if (dof < 1 || dof > 6)
+    throw Error(ErrorKind::invalid_argument, "chi2_switch_prior: dof must be in 1..6");
+  return quantile_999[dof - 1];
+}
+
+/// Sets the prior information of every switch in `graph` to `information`; returns how many.
+inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
+  std::size_t n = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    graph.set_switch(e.id, Switch{e.switch_->value, information});
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace subslam
