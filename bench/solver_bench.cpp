@@ -3,7 +3,8 @@
 // graphs. Prints one JSON line per row.
 //
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
-//                        [--max-vertices N]
+//                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
+//                        [--switch-prior file|chi2|both]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
 // are wall-clock, best of N repeats, and include parsing for subslam (as the whole
@@ -194,7 +195,7 @@ void print_row(const std::string& dataset, const char* solver, const Run& r, dou
   std::fflush(stdout);
 }
 
-void bench_datasets(const fs::path& root, int repeat) {
+void bench_datasets(const fs::path& root, int repeat, const std::string& only) {
   const Config configs[] = {{"subslam_gn", SolveMethod::gauss_newton, false},
                             {"subslam_lm", SolveMethod::levenberg_marquardt, false},
                             {"subslam_chordal_gn", SolveMethod::gauss_newton, true}};
@@ -207,6 +208,7 @@ void bench_datasets(const fs::path& root, int repeat) {
   std::sort(files.begin(), files.end());
   for (const fs::path& file : files) {
     const std::string name = file.parent_path().filename().string() + "/" + file.stem().string();
+    if (!only.empty() && name.find(only) == std::string::npos) continue;
     double ceres_seconds = 0.0;
 #ifdef SUBSLAM_BENCH_HAVE_CERES
     try {
@@ -244,7 +246,8 @@ struct Reference {
   std::map<std::pair<std::int64_t, std::int64_t>, int> pairs;  // true edges by file ids
 };
 
-void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations) {
+void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
+                    const std::string& priors) {
   const std::map<std::string, fs::path> originals = {
       {"manhattan", root / "2d/manhattanOlson3500.g2o"},
       {"sphere2500", root / "3d/sphere2500.g2o"},
@@ -272,8 +275,10 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     const bool switchable = stem.find("_switchable") != std::string::npos;
     std::vector<Config> configs;
     if (switchable) {
-      configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false});
-      configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true});
+      if (priors != "chi2")
+        configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false});
+      if (priors != "file")
+        configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true});
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
     }
@@ -353,6 +358,7 @@ int main(int argc, char** argv) {
   bool datasets = false, outliers = false, scaling = false;
   std::string only;
   int max_iterations = 50;
+  std::string priors = "both";
   std::size_t max_vertices = 100000;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -361,6 +367,7 @@ int main(int argc, char** argv) {
     else if (a == "--only" && k + 1 < argc) only = argv[++k];
     else if (a == "--max-iterations" && k + 1 < argc) max_iterations = std::max(1, std::atoi(argv[++k]));
     else if (a == "--max-vertices" && k + 1 < argc) max_vertices = std::strtoul(argv[++k], nullptr, 10);
+    else if (a == "--switch-prior" && k + 1 < argc) priors = argv[++k];
     else if (a == "--datasets") datasets = true;
     else if (a == "--outliers") outliers = true;
     else if (a == "--scaling") scaling = true;
@@ -374,8 +381,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
     return 1;
   }
-  if (datasets) bench_datasets(root, repeat);
-  if (outliers) bench_outliers(root, repeat, only, max_iterations);
+  if (datasets) bench_datasets(root, repeat, only);
+  if (outliers) bench_outliers(root, repeat, only, max_iterations, priors);
   if (scaling) bench_scaling(max_vertices);
   return 0;
 }
