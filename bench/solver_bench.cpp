@@ -233,11 +233,14 @@ void bench_datasets(const fs::path& root, int repeat, const std::string& only) {
   }
 }
 
-// Translation RMSE between two solutions with the same gauge (vertex 0 fixed in both).
+// Translation RMSE of solution `a` against reference `b`, in b's gauge: a is moved rigidly so
+// that vertex 0 coincides (both were solved with vertex 0 fixed, but the files may start it at
+// different poses).
 double rmse(const PoseGraph& a, const PoseGraph& b) {
+  const SE3 align = b.vertex(0).pose * a.vertex(0).pose.inverse();
   double sum = 0.0;
   for (const Vertex& v : a.vertices())
-    sum += (v.pose.translation() - b.vertex(v.id).pose.translation()).squaredNorm();
+    sum += ((align * v.pose).translation() - b.vertex(v.id).pose.translation()).squaredNorm();
   return std::sqrt(sum / static_cast<double>(a.vertex_count()));
 }
 
@@ -272,6 +275,26 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       references[base] = std::move(ref);
     }
     const Reference& ref = references[base];
+    // The outlier-free solution: this file without its wrong loops (the loops of the original
+    // file are the true ones), switches dropped, solved by chordal initialization + GN. Vertigo's
+    // files may differ from the originals in initial values and measurements, so the original's
+    // own solution is not the reference.
+    PoseGraph clean;
+    {
+      const G2oGraph spoiled = read_g2o(file);
+      clean.new_submap();
+      for (const Vertex& v : spoiled.graph.vertices()) clean.add_vertex(v.pose, 0, v.id == 0);
+      for (const Edge& e : spoiled.graph.edges())
+        if (ref.pairs.count({spoiled.vertex_ids[e.from], spoiled.vertex_ids[e.to]}))
+          clean.add_edge(e.kind, e.from, e.to, e.measurement, e.information);
+      chordal_initialization(clean);
+      SolveOptions o;
+      o.error_model = ErrorModel::quaternion;
+      o.planar = spoiled.planar;
+      o.max_iterations = 100;
+      GaussNewtonSolver<> solver;
+      solver.solve(clean, o);
+    }
     const bool switchable = stem.find("_switchable") != std::string::npos;
     std::vector<Config> configs;
     if (switchable) {
@@ -302,7 +325,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, ref.solved.graph), r.chi2_final, r.iterations, r.converged ? "true" : "false",
+        rmse(g, clean), r.chi2_final, r.iterations, r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);
     }
@@ -313,7 +336,8 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
 // log(time per iteration) over log(vertices) between the smallest and the largest size.
 void bench_scaling(std::size_t max_vertices) {
   std::vector<std::pair<double, double>> points;
-  for (std::size_t n = 1000; n <= max_vertices; n *= (n < 10000 ? 3 : 2)) {
+  for (std::size_t n : {1000, 3000, 10000, 30000, 100000}) {
+    if (n > max_vertices) break;
     SyntheticOptions so;
     so.vertices = n;
     so.seed = 1;
@@ -321,7 +345,7 @@ void bench_scaling(std::size_t max_vertices) {
     PoseGraph& g = s.graph;
     const Clock clock;
     SolveOptions o;
-    o.max_iterations = 20;
+    o.max_iterations = 5;  // enough to time an iteration; the rows say whether it converged
     GaussNewtonSolver<> solver;
     const SolveReport rep = solver.solve(g, o);
     double it = 0, factorize = 0;
