@@ -1170,162 +1170,13 @@ class PoseGraph {
 // of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
 // without one keeps the pose of its lowest-id vertex.
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cstddef>
 #include <numeric>
+#include <string>
 #include <vector>
 
-
-namespace subslam {
-
-struct ChordalOptions {
-  /// Also re-estimate translations (false: keep them, set rotations only).
-  bool translations = true;
-  void validate() const {}
-};
-
-struct ChordalReport {
-  std::size_t vertices = 0;  // vertices that were re-estimated
-  double seconds = 0.0;
-};
-
-/// Replaces the poses of the graph's free vertices by the chordal estimate. Throws
-/// Error(numeric) when a linear system cannot be solved.
-inline ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
-  options.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto vertices = graph.vertices();
-  const auto edges = graph.edges();
-  const std::size_t n_all = vertices.size();
-
-  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
-  std::vector<VertexId> parent(n_all);
-  std::iota(parent.begin(), parent.end(), VertexId{0});
-  const auto find = [&](VertexId v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
-  std::vector<char> used(n_all, 0);
-  for (const Edge& e : edges) {
-    if (!vertices[e.from].active || !vertices[e.to].active) continue;
-    used[e.from] = used[e.to] = 1;
-    const VertexId a = find(e.from), b = find(e.to);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<char> anchored(n_all, 0), known(n_all, 0);
-  for (const Vertex& v : vertices)
-    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
-  std::vector<int> index(n_all, -1);
-  int n = 0;
-  for (const Vertex& v : vertices) {
-    if (!used[v.id] || known[v.id]) continue;
-    const VertexId root = find(v.id);
-    if (!anchored[root]) {
-      anchored[root] = known[v.id] = 1;
-      continue;
-    }
-    index[v.id] = n++;
-  }
-  ChordalReport report;
-  report.vertices = static_cast<std::size_t>(n);
-  if (n == 0) return report;
-
-  using Sparse = Eigen::SparseMatrix<double>;
-  using Triplet = Eigen::Triplet<double>;
-  std::vector<Triplet> triplets;
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
-  const auto weights = [](const Edge& e, double& rotation, double& translation) {
-    const double psi = e.weight();
-    rotation = psi * psi * e.information.bottomRightCorner<3, 3>().trace() / 3.0;
-    translation = psi * psi * e.information.topLeftCorner<3, 3>().trace() / 3.0;
-  };
-
-  // Rotations: unknown u_i = (row k of R_i)ᵀ, residual u_j − Zᵀ·u_i, for k = 0, 1, 2 at once.
-  triplets.reserve(edges.size() * 24);
-  for (const Edge& e : edges) {
-    if (!vertices[e.from].active || !vertices[e.to].active) continue;
-    double kr, kt;
-    weights(e, kr, kt);
-    if (kr <= 0.0) continue;
-    const Matrix3 z = e.measurement.rotation_matrix();
-    const int i = index[e.from], j = index[e.to];
-    if (i >= 0)
-      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * i + a, 3 * i + a, kr);
-    if (j >= 0)
-      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * j + a, 3 * j + a, kr);
-    if (i >= 0 && j >= 0) {
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) {
-          triplets.emplace_back(3 * i + a, 3 * j + b, -kr * z(a, b));
-          triplets.emplace_back(3 * j + b, 3 * i + a, -kr * z(a, b));
-        }
-    } else if (i < 0 && j >= 0) {
-      const Matrix3 ri = vertices[e.from].pose.rotation_matrix();
-      rhs.middleRows<3>(3 * j) += kr * z.transpose() * ri.transpose();
-    } else if (i >= 0 && j < 0) {
-      const Matrix3 rj = vertices[e.to].pose.rotation_matrix();
-      rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
-    }
-  }
-  Sparse a(3 * n, 3 * n);
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt(a);
-  if (ldlt.info() != Eigen::Success)
-    throw Error(ErrorKind::numeric, "chordal_initialization: rotation system is singular");
-  const Eigen::MatrixXd u = ldlt.solve(rhs);
-  std::vector<SO3> rotations(n_all);
-  for (const Vertex& v : vertices) {
-    rotations[v.id] = v.pose.so3();
-    if (index[v.id] >= 0)
-      rotations[v.id] = SO3::from_matrix(u.middleRows<3>(3 * index[v.id]).transpose());
-  }
-
-  std::vector<Vector3> translations(n_all);
-  for (const Vertex& v : vertices) translations[v.id] = v.pose.translation();
-  if (options.translations) {
-    triplets.clear();
-    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
-    for (const Edge& e : edges) {
-      if (!vertices[e.from].active || !vertices[e.to].active) continue;
-      double kr, kt;
-      weights(e, kr, kt);
-      if (kt <= 0.0) continue;
-      const Vector3 d = rotations[e.from] * e.measurement.translation();
-      const int i = index[e.from], j = index[e.to];
-      if (i >= 0) triplets.emplace_back(i, i, kt);
-      if (j >= 0) triplets.emplace_back(j, j, kt);
-      if (i >= 0 && j >= 0) {
-        triplets.emplace_back(i, j, -kt);
-        triplets.emplace_back(j, i, -kt);
-        b.row(i) -= kt * d.transpose();
-        b.row(j) += kt * d.transpose();
-      } else if (j >= 0) {
-        b.row(j) += kt * (translations[e.from] + d).transpose();
-      } else if (i >= 0) {
-        b.row(i) += kt * (translations[e.to] - d).transpose();
-      }
-    }
-    Sparse l(n, n);
-    l.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::AMDOrdering<int>> lap(l);
-    if (lap.info() != Eigen::Success)
-      throw Error(ErrorKind::numeric, "chordal_initialization: translation system is singular");
-    const Eigen::MatrixXd t = lap.solve(b);
-    for (const Vertex& v : vertices)
-      if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
-  }
-  for (const Vertex& v : vertices)
-    if (index[v.id] >= 0) graph.set_pose(v.id, SE3(rotations[v.id], translations[v.id]));
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return report;
-}
-
-}  // namespace subslam
-// ---- end subslam/solver/chordal_initialization.hpp ----
 
 // ---- begin subslam/solver/cholmod_supernodal.hpp ----
 // CHOLMOD's supernodal Cholesky factorization as a `LinearSolver` (the default policy): AMD
@@ -1489,6 +1340,180 @@ static_assert(LinearSolver<CholmodSupernodal>);
 
 }  // namespace subslam
 // ---- end subslam/solver/cholmod_supernodal.hpp ----
+
+namespace subslam {
+
+struct ChordalOptions {
+  /// Also re-estimate translations (false: keep them, set rotations only).
+  bool translations = true;
+  void validate() const {}
+};
+
+struct ChordalReport {
+  std::size_t vertices = 0;  // vertices that were re-estimated
+  double seconds = 0.0;
+};
+
+namespace detail {
+
+// Solves the symmetric positive definite system given by `triplets` (both triangles or the upper
+// one; entries below the diagonal are dropped) for every column of `rhs`.
+template <LinearSolver Linear>
+Eigen::MatrixXd solve_spd(int n, const std::vector<Eigen::Triplet<double>>& triplets,
+                          const Eigen::MatrixXd& rhs, const char* what) {
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> m(n, n);
+  std::vector<Eigen::Triplet<double>> upper;
+  upper.reserve(triplets.size());
+  for (const auto& t : triplets)
+    if (t.row() <= t.col()) upper.push_back(t);
+  m.setFromTriplets(upper.begin(), upper.end());
+  m.makeCompressed();
+  SparseSymmetric a;
+  a.n = n;
+  a.col_ptr.assign(m.outerIndexPtr(), m.outerIndexPtr() + n + 1);
+  a.row_index.assign(m.innerIndexPtr(), m.innerIndexPtr() + m.nonZeros());
+  a.values.assign(m.valuePtr(), m.valuePtr() + m.nonZeros());
+  Linear linear;
+  linear.analyze(a);
+  if (!linear.factorize(a))
+    throw Error(ErrorKind::numeric, std::string("chordal_initialization: ") + what +
+                                        " system is not positive definite");
+  Eigen::MatrixXd x(n, rhs.cols());
+  Eigen::VectorXd b, col;
+  for (Eigen::Index k = 0; k < rhs.cols(); ++k) {
+    b = rhs.col(k);
+    linear.solve(b, col);
+    x.col(k) = col;
+  }
+  return x;
+}
+
+}  // namespace detail
+
+/// Replaces the poses of the graph's free vertices by the chordal estimate, solving its two
+/// linear systems with the `Linear` policy. Throws Error(numeric) when a system is singular.
+template <LinearSolver Linear = CholmodSupernodal>
+ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& options = {}) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto vertices = graph.vertices();
+  const auto edges = graph.edges();
+  const std::size_t n_all = vertices.size();
+
+  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
+  std::vector<VertexId> parent(n_all);
+  std::iota(parent.begin(), parent.end(), VertexId{0});
+  const auto find = [&](VertexId v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::vector<char> used(n_all, 0);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    used[e.from] = used[e.to] = 1;
+    const VertexId a = find(e.from), b = find(e.to);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<char> anchored(n_all, 0), known(n_all, 0);
+  for (const Vertex& v : vertices)
+    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
+  std::vector<int> index(n_all, -1);
+  int n = 0;
+  for (const Vertex& v : vertices) {
+    if (!used[v.id] || known[v.id]) continue;
+    const VertexId root = find(v.id);
+    if (!anchored[root]) {
+      anchored[root] = known[v.id] = 1;
+      continue;
+    }
+    index[v.id] = n++;
+  }
+  ChordalReport report;
+  report.vertices = static_cast<std::size_t>(n);
+  if (n == 0) return report;
+
+  using Triplet = Eigen::Triplet<double>;
+  std::vector<Triplet> triplets;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * n, 3);
+  const auto weights = [](const Edge& e, double& rotation, double& translation) {
+    const double psi = e.weight();
+    rotation = psi * psi * e.information.bottomRightCorner<3, 3>().trace() / 3.0;
+    translation = psi * psi * e.information.topLeftCorner<3, 3>().trace() / 3.0;
+  };
+
+  // Rotations: unknown u_i = (row k of R_i)ᵀ, residual u_j − Zᵀ·u_i, for k = 0, 1, 2 at once.
+  triplets.reserve(edges.size() * 24);
+  for (const Edge& e : edges) {
+    if (!vertices[e.from].active || !vertices[e.to].active) continue;
+    double kr, kt;
+    weights(e, kr, kt);
+    if (kr <= 0.0) continue;
+    const Matrix3 z = e.measurement.rotation_matrix();
+    const int i = index[e.from], j = index[e.to];
+    if (i >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * i + a, 3 * i + a, kr);
+    if (j >= 0)
+      for (int a = 0; a < 3; ++a) triplets.emplace_back(3 * j + a, 3 * j + a, kr);
+    if (i >= 0 && j >= 0) {
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          triplets.emplace_back(3 * i + a, 3 * j + b, -kr * z(a, b));
+          triplets.emplace_back(3 * j + b, 3 * i + a, -kr * z(a, b));
+        }
+    } else if (i < 0 && j >= 0) {
+      const Matrix3 ri = vertices[e.from].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * j) += kr * z.transpose() * ri.transpose();
+    } else if (i >= 0 && j < 0) {
+      const Matrix3 rj = vertices[e.to].pose.rotation_matrix();
+      rhs.middleRows<3>(3 * i) += kr * z * rj.transpose();
+    }
+  }
+  const Eigen::MatrixXd u = detail::solve_spd<Linear>(3 * n, triplets, rhs, "rotation");
+  std::vector<SO3> rotations(n_all);
+  for (const Vertex& v : vertices) {
+    rotations[v.id] = v.pose.so3();
+    if (index[v.id] >= 0)
+      rotations[v.id] = SO3::from_matrix(u.middleRows<3>(3 * index[v.id]).transpose());
+  }
+
+  std::vector<Vector3> translations(n_all);
+  for (const Vertex& v : vertices) translations[v.id] = v.pose.translation();
+  if (options.translations) {
+    triplets.clear();
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
+    for (const Edge& e : edges) {
+      if (!vertices[e.from].active || !vertices[e.to].active) continue;
+      double kr, kt;
+      weights(e, kr, kt);
+      if (kt <= 0.0) continue;
+      const Vector3 d = rotations[e.from] * e.measurement.translation();
+      const int i = index[e.from], j = index[e.to];
+      if (i >= 0) triplets.emplace_back(i, i, kt);
+      if (j >= 0) triplets.emplace_back(j, j, kt);
+      if (i >= 0 && j >= 0) {
+        triplets.emplace_back(i, j, -kt);
+        triplets.emplace_back(j, i, -kt);
+        b.row(i) -= kt * d.transpose();
+        b.row(j) += kt * d.transpose();
+      } else if (j >= 0) {
+        b.row(j) += kt * (translations[e.from] + d).transpose();
+      } else if (i >= 0) {
+        b.row(i) += kt * (translations[e.to] - d).transpose();
+      }
+    }
+    const Eigen::MatrixXd t = detail::solve_spd<Linear>(n, triplets, b, "translation");
+    for (const Vertex& v : vertices)
+      if (index[v.id] >= 0) translations[v.id] = t.row(index[v.id]).transpose();
+  }
+  for (const Vertex& v : vertices)
+    if (index[v.id] >= 0) graph.set_pose(v.id, SE3(rotations[v.id], translations[v.id]));
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/chordal_initialization.hpp ----
 
 // ---- begin subslam/solver/edge_error.hpp ----
 // The error of a pose-graph edge and its Jacobians with respect to right perturbations of the two
@@ -1700,8 +1725,9 @@ struct IterationRow {
 };
 
 struct SolveOptions {
-  /// Gauss–Newton takes the undamped step while it decreases χ², and only damps (as LM would)
-  /// the iterations where it would not; Levenberg–Marquardt damps throughout.
+  /// Gauss–Newton takes the undamped step while it decreases χ²; where it would not, it damps
+  /// as LM does, and lets that damping decay 10× per accepted step back to 0 (below 1e-3 ×
+  /// initial_lambda). Levenberg–Marquardt damps throughout.
   SolveMethod method = SolveMethod::gauss_newton;
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
@@ -1720,6 +1746,10 @@ struct SolveOptions {
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
   double gauge_prior_information = 1e-6;
   ErrorModel error_model = ErrorModel::log;
+  /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
+  /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
+  /// 8× fewer factorization flops than the full problem, the same optimum.
+  bool planar = false;
   /// Called after every iteration; return false to stop the solve.
   std::function<bool(const IterationRow&)> callback;
 
@@ -1754,7 +1784,8 @@ struct SolveReport {
   int iterations = 0;
   bool converged = false;
   StopReason stop_reason = StopReason::max_iterations;
-  double setup_seconds = 0.0;  // structure and symbolic analysis
+  double setup_seconds = 0.0;    // structure, symbolic analysis and loading the state
+  double analyze_seconds = 0.0;  // the symbolic analysis alone
   double total_seconds = 0.0;
   std::vector<IterationRow> rows;
 
@@ -1778,9 +1809,9 @@ struct SolveReport {
     char buf[320];
     std::snprintf(buf, sizeof buf,
                   "\nunknowns %zu, nnz(H) %zu, gauge priors %zu, symbolic analysis %s, setup "
-                  "%.4f s\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
+                  "%.4f s (analysis %.4f s)\n%4s %16s %10s %10s %10s %9s %3s %9s %9s %9s %9s\n",
                   unknowns, hessian_nonzeros, gauge_priors, symbolic_reused ? "reused" : "new",
-                  setup_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
+                  setup_seconds, analyze_seconds, "it", "chi2", "rel.decr", "|g|max", "|dx|max", "lambda", "tr",
                   "lin s", "asm s", "fact s", "solve s");
     out += buf;
     for (const IterationRow& r : rows) {
@@ -1822,11 +1853,13 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model};
+                  options.error_model, options.planar};
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) {
       build_structure(graph, options);
+      const auto t_analyze = Clock::now();
       if (unknowns_ > 0) linear_.analyze(h_);
+      report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
     }
@@ -1917,7 +1950,12 @@ class GaussNewtonSolver {
       std::swap(poses_, trial_poses_);
       std::swap(switches_, trial_switches_);
       chi2 = trial_chi2;
-      lambda = lm ? std::max(lambda / 10.0, 1e-15) : 0.0;
+      // LM relaxes its damping; GN returns to the undamped step once the damping it needed has
+      // decayed far below where it started (resetting at once would waste a trial per iteration
+      // on problems where the undamped step keeps failing).
+      lambda /= 10.0;
+      if (lm) lambda = std::max(lambda, 1e-15);
+      else if (lambda < 1e-3 * options.initial_lambda) lambda = 0.0;
       row.chi2 = chi2;
       row.seconds = seconds_since(t_iter);
       report.rows.push_back(row);
@@ -1956,6 +1994,7 @@ class GaussNewtonSolver {
     std::uint64_t version = 0;
     bool switches = true;
     ErrorModel model = ErrorModel::log;
+    bool planar = false;
     bool operator==(const Key&) const = default;
   };
 
@@ -1991,9 +2030,10 @@ class GaussNewtonSolver {
     Slot slot;
   };
 
-  static int block_size(int b, int vertex_blocks) { return b < vertex_blocks ? 6 : 1; }
+  int block_size(int b, int vertex_blocks) const { return b < vertex_blocks ? dof_ : 1; }
 
   void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+    dof_ = options.planar ? 3 : 6;
     const auto vertices = graph.vertices();
     const auto edges = graph.edges();
     terms_.clear();
@@ -2098,12 +2138,12 @@ class GaussNewtonSolver {
     column_start_[static_cast<std::size_t>(nblocks)] = total;
     row_blocks_ = std::move(rows);
 
-    unknowns_ = 6 * nv + static_cast<int>(switch_terms_.size());
+    unknowns_ = dof_ * nv + static_cast<int>(switch_terms_.size());
     h_.n = unknowns_;
     h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
     h_.row_index.resize(static_cast<std::size_t>(total));
     h_.values.assign(static_cast<std::size_t>(total), 0.0);
-    const auto offset = [&](int b) { return b < nv ? 6 * b : 6 * nv + (b - nv); };
+    const auto offset = [&](int b) { return b < nv ? dof_ * b : dof_ * nv + (b - nv); };
     diagonal_index_.clear();
     for (int c = 0; c < nblocks; ++c) {
       const int size = block_size(c, nv);
@@ -2213,7 +2253,30 @@ class GaussNewtonSolver {
     }
   }
 
+  // The columns of a 6-column Jacobian that a vertex's D unknowns perturb: all of them, or
+  // [υx, υy, ωz] for planar solves.
+  template <int D>
+  static Eigen::Matrix<double, 6, D> reduce(const Matrix6& j) {
+    if constexpr (D == 6) {
+      return j;
+    } else {
+      Eigen::Matrix<double, 6, 3> r;
+      r.col(0) = j.col(0);
+      r.col(1) = j.col(1);
+      r.col(2) = j.col(5);
+      return r;
+    }
+  }
+
   void assemble() {
+    if (dof_ == 6) assemble_blocks<6>();
+    else assemble_blocks<3>();
+  }
+
+  template <int D>
+  void assemble_blocks() {
+    using MatrixD = Eigen::Matrix<double, D, D>;
+    using VectorD = Eigen::Matrix<double, D, 1>;
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
@@ -2224,32 +2287,34 @@ class GaussNewtonSolver {
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
       const Vector6 we = t.w * l.e;
-      Matrix6 ai, aj;
+      const Eigen::Matrix<double, 6, D> ji = reduce<D>(l.ji), jj = reduce<D>(l.jj);
+      Eigen::Matrix<double, D, 6> ai, aj;
       if (t.bi >= 0) {
-        ai.noalias() = l.ji.transpose() * t.w;
-        add<6, 6>(t.ii, Matrix6(psi2 * ai * l.ji));
-        g.segment<6>(6 * t.bi) += psi2 * (l.ji.transpose() * we);
+        ai.noalias() = ji.transpose() * t.w;
+        add<D, D>(t.ii, MatrixD(psi2 * ai * ji));
+        g.template segment<D>(D * t.bi) += psi2 * (ji.transpose() * we);
       }
       if (t.bj >= 0) {
-        aj.noalias() = l.jj.transpose() * t.w;
-        add<6, 6>(t.jj, Matrix6(psi2 * aj * l.jj));
-        g.segment<6>(6 * t.bj) += psi2 * (l.jj.transpose() * we);
+        aj.noalias() = jj.transpose() * t.w;
+        add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
+        g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<6, 6>(t.ij, Matrix6(psi2 * ai * l.jj));
+      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
-        const int s = 6 * nv + t.sw;
+        const int s = D * nv + t.sw;
         add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
         g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.bi >= 0) add<6, 1>(t.is, Vector6(psi * (l.ji.transpose() * we)));
-        if (t.bj >= 0) add<6, 1>(t.js, Vector6(psi * (l.jj.transpose() * we)));
+        if (t.bi >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
+        if (t.bj >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
       }
     }
     for (const Prior& p : priors_) {
-      Matrix6 j;
-      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j);
-      add<6, 6>(p.slot, Matrix6(prior_information_ * j.transpose() * j));
-      g.segment<6>(6 * p.block) += prior_information_ * (j.transpose() * e);
+      Matrix6 j6;
+      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j6);
+      const Eigen::Matrix<double, 6, D> j = reduce<D>(j6);
+      add<D, D>(p.slot, MatrixD(prior_information_ * j.transpose() * j));
+      g.template segment<D>(D * p.block) += prior_information_ * (j.transpose() * e);
     }
     g = -g;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
@@ -2266,11 +2331,16 @@ class GaussNewtonSolver {
 
   void apply_step(const Eigen::VectorXd& dx) {
     trial_poses_ = poses_;
-    for (VertexId v : free_vertices_)
-      trial_poses_[v] = poses_[v] * SE3::exp(dx.segment<6>(6 * vertex_block_[v]));
+    for (VertexId v : free_vertices_) {
+      Vector6 d;
+      const Eigen::Index o = dof_ * vertex_block_[v];
+      if (dof_ == 6) d = dx.segment<6>(o);
+      else d << dx[o], dx[o + 1], 0.0, 0.0, 0.0, dx[o + 2];
+      trial_poses_[v] = poses_[v] * SE3::exp(d);
+    }
     for (std::size_t k = 0; k < switches_.size(); ++k)
       trial_switches_[k] = std::clamp(
-          switches_[k] + dx[static_cast<Eigen::Index>(6 * vertex_count_ + static_cast<int>(k))],
+          switches_[k] + dx[static_cast<Eigen::Index>(dof_ * vertex_count_ + static_cast<int>(k))],
           0.0, 1.0);
   }
 
@@ -2280,6 +2350,7 @@ class GaussNewtonSolver {
   ErrorModel model_ = ErrorModel::log;
   double prior_information_ = 1e-6;
   int vertex_count_ = 0;
+  int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
   int unknowns_ = 0;
   std::vector<Term> terms_;
   std::vector<VertexId> free_vertices_;
@@ -2304,6 +2375,42 @@ static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
 
 }  // namespace subslam
 // ---- end subslam/solver/gauss_newton_solver.hpp ----
+
+// ---- begin subslam/solver/switch_prior.hpp ----
+// Choosing the information λ of the switch priors. With prior (1 − s)·√λ, a loop whose own
+// χ² contribution q = eᵀΩe exceeds λ ends with s = λ/(λ + q) < 0.5, i.e. switched off. So λ is
+// the χ² level beyond which a loop counts as wrong, and a natural choice is a high quantile of
+// the χ² distribution with the edge's degrees of freedom: 99.9% gives 22.46 for SE(3) edges and
+// 16.27 for planar (x, y, θ) ones. Vertigo's files carry λ = 1, which is below the χ² of many
+// true loops: on sphere2500 without any outlier, 66 of its 2450 loops end switched off at the
+// optimum of that objective.
+
+#include <cstddef>
+
+
+namespace subslam {
+
+/// The 99.9% quantile of χ² with `dof` degrees of freedom, for dof 1 … 6.
+inline double chi2_switch_prior(int dof) {
+  static constexpr double quantile_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458};
+  if (dof < 1 || dof > 6)
+    throw Error(ErrorKind::invalid_argument, "chi2_switch_prior: dof must be in 1..6");
+  return quantile_999[dof - 1];
+}
+
+/// Sets the prior information of every switch in `graph` to `information`; returns how many.
+inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
+  std::size_t n = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    graph.set_switch(e.id, Switch{e.switch_->value, information});
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/switch_prior.hpp ----
 // ---- end subslam/solver.hpp ----
 
 // ---- begin subslam/features.hpp ----
@@ -5960,8 +6067,18 @@ inline SequenceData read_euroc_sequence(const std::filesystem::path& folder) {
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 
 namespace subslam {
+
+struct G2oReadOptions {
+  /// Replace a symmetric but not positive definite information matrix by its eigenvalues
+  /// clamped to at least 1e-6 of the largest one (some public files, e.g. cubicle, carry such
+  /// matrices), instead of rejecting the file. Counted in `G2oGraph::repaired_information`.
+  bool repair_information = false;
+  void validate() const {}
+};
 
 /// A pose graph with what it takes to write it back the way the file had it.
 struct G2oGraph {
@@ -5972,6 +6089,8 @@ struct G2oGraph {
   std::vector<std::int64_t> vertex_ids;
   /// File id of each graph edge's switch variable, -1 for an edge without a switch.
   std::vector<std::int64_t> switch_ids;
+  /// How many information matrices were repaired (G2oReadOptions::repair_information).
+  std::size_t repaired_information = 0;
 
   /// Graph vertex of a file id, or nothing.
   std::optional<VertexId> vertex_of(std::int64_t file_id) const {
@@ -6009,8 +6128,9 @@ inline Matrix6 g2o_information_scale(const Matrix6& m, bool to_log) {
 
 class G2oLineReader {
  public:
-  G2oLineReader(const std::string& file, std::size_t line, std::string_view text)
-      : file_(file), line_(line), text_(text) {}
+  G2oLineReader(const std::string& file, std::size_t line, std::string_view text,
+                std::size_t* repaired)
+      : file_(file), line_(line), text_(text), repaired_(repaired) {}
 
   [[noreturn]] void fail(const std::string& message, ErrorKind kind = ErrorKind::parse) const {
     throw Error(kind, file_, line_, message);
@@ -6091,7 +6211,7 @@ class G2oLineReader {
       for (int c = r; c < 3; ++c) m(r, c) = m(c, r) = number("information");
     Eigen::LLT<Eigen::Matrix3d> llt(m);
     if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
-      fail("information is not positive definite");
+      m = repair(m);
     Matrix6 out = Matrix6::Zero();
     const int map[3] = {0, 1, 5};
     for (int r = 0; r < 3; ++r)
@@ -6101,8 +6221,23 @@ class G2oLineReader {
     return out;
   }
 
-  void check_information(const Matrix6& m) const {
-    if (const char* why = PoseGraph::information_problem(m)) fail(why);
+  void check_information(Matrix6& m) {
+    if (const char* why = PoseGraph::information_problem(m)) {
+      if (repaired_ == nullptr || std::string_view(why) != "information is not positive definite")
+        fail(why);
+      m = repair(m);
+    }
+  }
+
+  template <class M>
+  M repair(const M& m) {
+    if (repaired_ == nullptr) fail("information is not positive definite");
+    Eigen::SelfAdjointEigenSolver<M> eig(m);
+    const double top = eig.eigenvalues().maxCoeff();
+    if (!(top > 0.0)) fail("information has no positive eigenvalue");
+    ++*repaired_;
+    const auto clamped = eig.eigenvalues().cwiseMax(1e-6 * top);
+    return eig.eigenvectors() * clamped.asDiagonal() * eig.eigenvectors().transpose();
   }
 
  private:
@@ -6111,6 +6246,7 @@ class G2oLineReader {
   const std::string& file_;
   std::size_t line_;
   std::string_view text_;
+  std::size_t* repaired_;
   std::size_t pos_ = 0;
 };
 
@@ -6132,7 +6268,9 @@ inline void G2oGraph::add_switch(EdgeId edge, double prior_information) {
 }
 
 /// Parses g2o text; `name` is used in error messages.
-inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
+inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
+                          const G2oReadOptions& options = {}) {
+  options.validate();
   G2oGraph out;
   out.graph.new_submap();
   struct PendingEdge {
@@ -6159,7 +6297,8 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
     const std::string_view line = text.substr(pos, end - pos);
     pos = end + 1;
     ++line_number;
-    detail::G2oLineReader r(name, line_number, line);
+    detail::G2oLineReader r(name, line_number, line,
+                            options.repair_information ? &out.repaired_information : nullptr);
     if (r.at_end()) continue;
     const std::string_view tag = r.token();
     if (tag.front() == '#') continue;
@@ -6258,7 +6397,7 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name) {
 }
 
 /// Reads a g2o file (see the header comment for what is accepted and which errors it throws).
-inline G2oGraph read_g2o(const std::filesystem::path& path) {
+inline G2oGraph read_g2o(const std::filesystem::path& path, const G2oReadOptions& options = {}) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::io, path.string(), "cannot open g2o file");
   std::ostringstream buffer;
@@ -6267,7 +6406,7 @@ inline G2oGraph read_g2o(const std::filesystem::path& path) {
   const std::string text = buffer.str();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     throw Error(ErrorKind::parse, path.string(), "empty g2o file");
-  return parse_g2o(text, path.string());
+  return parse_g2o(text, path.string(), options);
 }
 
 /// The g2o text of `g`: vertices, FIX lines, switches, edges, in graph order.

@@ -1,0 +1,412 @@
+// subslam_solver_bench: the pose-graph solver on the public benchmark graphs, against Ceres in
+// the same run (when built with it), plus robustness to outlier loops and scaling on generated
+// graphs. Prints one JSON line per row.
+//
+//   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
+//                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
+//                        [--switch-prior file|chi2|both]
+//
+// DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
+// are wall-clock, best of N repeats, and include parsing for subslam (as the whole
+// subslam_optimize process would) but not for Ceres (its problem is built from our parsed graph);
+// `cpu_seconds` is the process CPU time of the same run, which a busy machine disturbs less.
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <subslam/graph/synthetic.hpp>
+#include <subslam/io/g2o.hpp>
+#include <subslam/solver/chordal_initialization.hpp>
+#include <subslam/solver/gauss_newton_solver.hpp>
+#include <subslam/solver/switch_prior.hpp>
+#include <vector>
+
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+#include <ceres/ceres.h>
+#endif
+
+namespace fs = std::filesystem;
+using namespace subslam;
+
+namespace {
+
+struct Clock {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  double cpu = cpu_now();
+  static double cpu_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  }
+  double wall_seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+  }
+  double cpu_seconds() const { return cpu_now() - cpu; }
+};
+
+struct Run {
+  double chi2_initial = 0, chi2_final = 0;
+  int iterations = 0;
+  bool converged = false;
+  double seconds = 0, cpu_seconds = 0, solve_seconds = 0, seconds_per_iteration = 0;
+  G2oGraph result;
+};
+
+struct Config {
+  const char* name;
+  SolveMethod method;
+  bool chordal;
+  bool chi2_switch_prior = false;
+};
+
+// Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
+Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
+                bool repair = false) {
+  Run r;
+  const Clock clock;
+  G2oReadOptions ro;
+  ro.repair_information = repair;
+  r.result = read_g2o(file, ro);
+  PoseGraph& g = r.result.graph;
+  if (g.fixed_vertex_count() == 0) g.set_fixed(0, true);
+  const Clock solve_clock;
+  if (c.chordal) chordal_initialization(g);
+  SolveOptions o;
+  o.method = c.method;
+  o.max_iterations = max_iterations;
+  o.error_model = ErrorModel::quaternion;
+  o.planar = r.result.planar;
+  GaussNewtonSolver<> solver;
+  if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
+  const SolveReport rep = solver.solve(g, o);
+  r.solve_seconds = solve_clock.wall_seconds();
+  r.seconds = clock.wall_seconds();
+  r.cpu_seconds = clock.cpu_seconds();
+  r.chi2_initial = rep.initial_chi2;
+  r.chi2_final = rep.final_chi2;
+  r.iterations = rep.iterations;
+  r.converged = rep.converged;
+  double it = 0;
+  for (const auto& row : rep.rows) it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
+  r.seconds_per_iteration = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
+  return r;
+}
+
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+// The same residual as ErrorModel::quaternion: [t_E; q_E.vec] of E = Z⁻¹·Xi⁻¹·Xj, whitened with
+// the square root of the edge's g2o information. Poses as (t, q) blocks, quaternion manifold.
+struct CeresEdge {
+  CeresEdge(const SE3& z, const Matrix6& sqrt_info) : z_inv(z.inverse()), l(sqrt_info) {}
+  template <class T>
+  bool operator()(const T* ti, const T* qi, const T* tj, const T* qj, T* out) const {
+    using Q = Eigen::Quaternion<T>;
+    using V = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Map<const V> pi(ti), pj(tj);
+    const Eigen::Map<const Q> ri(qi), rj(qj);
+    const Q ri_inv = ri.conjugate();
+    const Q rel_q = ri_inv * rj;
+    const V rel_t = ri_inv * (pj - pi);
+    const Q zq = z_inv.quaternion().template cast<T>();
+    const V zt = z_inv.translation().template cast<T>();
+    const Q eq = zq * rel_q;
+    Eigen::Matrix<T, 6, 1> e;
+    e.template head<3>() = zq * rel_t + zt;
+    const T sign = eq.w() < T(0) ? T(-1) : T(1);
+    e.template tail<3>() = sign * eq.vec();
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(out);
+    r = l.template cast<T>() * e;
+    return true;
+  }
+  SE3 z_inv;
+  Matrix6 l;
+};
+
+Run run_ceres(const fs::path& file, int max_iterations = 100) {
+  Run r;
+  G2oGraph gg = read_g2o(file);
+  PoseGraph& g = gg.graph;
+  std::vector<Eigen::Vector3d> t(g.vertex_count());
+  std::vector<Eigen::Quaterniond> q(g.vertex_count());
+  for (const Vertex& v : g.vertices()) {
+    t[v.id] = v.pose.translation();
+    q[v.id] = v.pose.quaternion();
+  }
+  const Clock clock;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::EigenQuaternionManifold manifold;
+  for (const Edge& e : g.edges()) {
+    const Matrix6 info = detail::g2o_information_scale(e.information, false);
+    const Matrix6 sqrt_info = Eigen::LLT<Matrix6>(info).matrixL().transpose();
+    auto* cost = new ceres::AutoDiffCostFunction<CeresEdge, 6, 3, 4, 3, 4>(
+        new CeresEdge(e.measurement, sqrt_info));
+    problem.AddResidualBlock(cost, nullptr, t[e.from].data(), q[e.from].coeffs().data(),
+                             t[e.to].data(), q[e.to].coeffs().data());
+  }
+  for (const Vertex& v : g.vertices()) problem.SetManifold(q[v.id].coeffs().data(), &manifold);
+  problem.SetParameterBlockConstant(t[0].data());
+  problem.SetParameterBlockConstant(q[0].coeffs().data());
+  ceres::Solver::Options so;
+  so.max_num_iterations = max_iterations;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  r.seconds = clock.wall_seconds();
+  r.cpu_seconds = clock.cpu_seconds();
+  r.solve_seconds = r.seconds;
+  r.chi2_initial = 2.0 * summary.initial_cost;
+  r.chi2_final = 2.0 * summary.final_cost;
+  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  r.converged = summary.termination_type == ceres::CONVERGENCE;
+  return r;
+}
+#endif
+
+template <class F>
+Run best_of(int repeat, F f) {
+  Run best = f();
+  for (int k = 1; k < repeat; ++k) {
+    Run r = f();
+    if (r.seconds < best.seconds) best = std::move(r);
+  }
+  return best;
+}
+
+void print_row(const std::string& dataset, const char* solver, const Run& r, double ceres_seconds) {
+  std::printf(
+      "{\"bench\": \"solver\", \"dataset\": \"%s\", \"solver\": \"%s\", \"chi2_initial\": %.10g, "
+      "\"chi2_final\": %.10g, \"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, "
+      "\"cpu_seconds\": %.4f, \"solve_seconds\": %.4f, \"seconds_per_iteration\": %.5f",
+      dataset.c_str(), solver, r.chi2_initial, r.chi2_final, r.iterations,
+      r.converged ? "true" : "false", r.seconds, r.cpu_seconds, r.solve_seconds,
+      r.seconds_per_iteration);
+  if (ceres_seconds > 0) std::printf(", \"ratio_to_ceres\": %.3f", r.solve_seconds / ceres_seconds);
+  std::printf("}\n");
+  std::fflush(stdout);
+}
+
+void bench_datasets(const fs::path& root, int repeat, const std::string& only) {
+  const Config configs[] = {{"subslam_gn", SolveMethod::gauss_newton, false},
+                            {"subslam_lm", SolveMethod::levenberg_marquardt, false},
+                            {"subslam_chordal_gn", SolveMethod::gauss_newton, true}};
+  std::vector<fs::path> files;
+  for (const char* sub : {"3d", "2d"}) {
+    if (!fs::exists(root / sub)) continue;
+    for (const auto& entry : fs::directory_iterator(root / sub))
+      if (entry.path().extension() == ".g2o") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    const std::string name = file.parent_path().filename().string() + "/" + file.stem().string();
+    if (!only.empty() && name.find(only) == std::string::npos) continue;
+    double ceres_seconds = 0.0;
+#ifdef SUBSLAM_BENCH_HAVE_CERES
+    try {
+      const Run c = best_of(repeat, [&] { return run_ceres(file); });
+      print_row(name, "ceres_lm", c, 0.0);
+      ceres_seconds = c.solve_seconds;
+    } catch (const Error& e) {
+      std::printf("{\"bench\": \"solver\", \"dataset\": \"%s\", \"solver\": \"ceres_lm\", \"error\": \"%s\"}\n",
+                  name.c_str(), e.message().c_str());
+    }
+#endif
+    for (const Config& c : configs) {
+      try {
+        const Run r = best_of(repeat, [&] { return run_subslam(file, c); });
+        print_row(name, c.name, r, ceres_seconds);
+      } catch (const Error& e) {
+        // cubicle carries non-positive-definite information: rerun with the repair, say so.
+        const Run r = best_of(repeat, [&] { return run_subslam(file, c, 100, true); });
+        print_row(name + " (repaired information)", c.name, r, 0.0);
+      }
+    }
+  }
+}
+
+// Translation RMSE of solution `a` against reference `b`, in b's gauge: a is moved rigidly so
+// that vertex 0 coincides (both were solved with vertex 0 fixed, but the files may start it at
+// different poses).
+double rmse(const PoseGraph& a, const PoseGraph& b) {
+  const SE3 align = b.vertex(0).pose * a.vertex(0).pose.inverse();
+  double sum = 0.0;
+  for (const Vertex& v : a.vertices())
+    sum += ((align * v.pose).translation() - b.vertex(v.id).pose.translation()).squaredNorm();
+  return std::sqrt(sum / static_cast<double>(a.vertex_count()));
+}
+
+struct Reference {
+  G2oGraph solved;
+  std::map<std::pair<std::int64_t, std::int64_t>, int> pairs;  // true edges by file ids
+};
+
+void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
+                    const std::string& priors) {
+  const std::map<std::string, fs::path> originals = {
+      {"manhattan", root / "2d/manhattanOlson3500.g2o"},
+      {"sphere2500", root / "3d/sphere2500.g2o"},
+      {"city10000", root / "2d/city10000.g2o"}};
+  std::map<std::string, Reference> references;
+  std::vector<fs::path> files;
+  if (fs::exists(root / "outliers"))
+    for (const auto& entry : fs::directory_iterator(root / "outliers"))
+      if (entry.path().extension() == ".g2o") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    const std::string stem = file.stem().string();
+    if (!only.empty() && stem.find(only) == std::string::npos) continue;
+    const std::string base = stem.substr(0, stem.find('_'));
+    const auto original = originals.find(base);
+    if (original == originals.end() || !fs::exists(original->second)) continue;
+    if (!references.count(base)) {
+      Reference ref;
+      ref.solved = run_subslam(original->second, {"ref", SolveMethod::gauss_newton, true}).result;
+      for (const Edge& e : ref.solved.graph.edges())
+        ++ref.pairs[{ref.solved.vertex_ids[e.from], ref.solved.vertex_ids[e.to]}];
+      references[base] = std::move(ref);
+    }
+    const Reference& ref = references[base];
+    // The outlier-free solution: this file without its wrong loops (the loops of the original
+    // file are the true ones), switches dropped, solved by chordal initialization + GN. Vertigo's
+    // files may differ from the originals in initial values and measurements, so the original's
+    // own solution is not the reference.
+    PoseGraph clean;
+    {
+      const G2oGraph spoiled = read_g2o(file);
+      clean.new_submap();
+      for (const Vertex& v : spoiled.graph.vertices()) clean.add_vertex(v.pose, 0, v.id == 0);
+      for (const Edge& e : spoiled.graph.edges())
+        if (ref.pairs.count({spoiled.vertex_ids[e.from], spoiled.vertex_ids[e.to]}))
+          clean.add_edge(e.kind, e.from, e.to, e.measurement, e.information);
+      chordal_initialization(clean);
+      SolveOptions o;
+      o.error_model = ErrorModel::quaternion;
+      o.planar = spoiled.planar;
+      o.max_iterations = 100;
+      GaussNewtonSolver<> solver;
+      solver.solve(clean, o);
+    }
+    const bool switchable = stem.find("_switchable") != std::string::npos;
+    std::vector<Config> configs;
+    if (switchable) {
+      if (priors != "chi2")
+        configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false});
+      if (priors != "file")
+        configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true});
+    } else {
+      configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
+    }
+    for (const Config& config : configs) {
+    const Run r = best_of(repeat, [&] { return run_subslam(file, config, max_iterations); });
+    const PoseGraph& g = r.result.graph;
+    std::size_t outliers = 0, off = 0, true_off = 0;
+    for (const Edge& e : g.edges()) {
+      const bool outlier = !ref.pairs.count({r.result.vertex_ids[e.from], r.result.vertex_ids[e.to]});
+      outliers += outlier;
+      if (e.switch_ && e.switch_->value < 0.5) {
+        ++off;
+        true_off += outlier;
+      }
+    }
+    std::printf(
+        "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
+        "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
+        "\"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, "
+        "\"cpu_seconds\": %.4f}\n",
+        stem.c_str(), config.name, outliers, off,
+        off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
+        outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
+        rmse(g, clean), r.chi2_final, r.iterations, r.converged ? "true" : "false",
+        r.seconds, r.cpu_seconds);
+    std::fflush(stdout);
+    }
+  }
+}
+
+// Time per iteration against size on generated sphere graphs; the exponent is the slope of
+// log(time per iteration) over log(vertices) between the smallest and the largest size.
+void bench_scaling(std::size_t max_vertices) {
+  std::vector<std::pair<double, double>> points;
+  for (std::size_t n : {1000, 3000, 10000, 30000, 100000}) {
+    if (n > max_vertices) break;
+    SyntheticOptions so;
+    so.vertices = n;
+    so.seed = 1;
+    SyntheticGraph s = make_synthetic_graph(so);
+    PoseGraph& g = s.graph;
+    const Clock clock;
+    SolveOptions o;
+    o.max_iterations = 5;  // enough to time an iteration; the rows say whether it converged
+    GaussNewtonSolver<> solver;
+    const SolveReport rep = solver.solve(g, o);
+    double it = 0, factorize = 0;
+    for (const auto& row : rep.rows) {
+      it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
+      factorize += row.factorize_seconds;
+    }
+    const double per = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
+    double worst = 0.0;
+    for (const Vertex& v : g.vertices())
+      worst = std::max(worst, (v.pose.translation() - s.truth[v.id].translation()).norm());
+    std::printf("{\"bench\": \"scaling\", \"shape\": \"sphere\", \"vertices\": %zu, \"edges\": %zu, "
+                "\"unknowns\": %zu, \"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, "
+                "\"seconds\": %.4f, \"cpu_seconds\": %.4f, \"setup_seconds\": %.4f, "
+                "\"seconds_per_iteration\": %.5f, \"factorize_share\": %.3f, \"max_error_to_truth\": %.4g}\n",
+                g.vertex_count(), g.edge_count(), rep.unknowns, rep.final_chi2, rep.iterations,
+                rep.converged ? "true" : "false", clock.wall_seconds(), clock.cpu_seconds(),
+                rep.setup_seconds, per, it > 0 ? factorize / it : 0.0, worst);
+    std::fflush(stdout);
+    points.emplace_back(std::log(static_cast<double>(g.vertex_count())), std::log(per));
+  }
+  if (points.size() >= 2) {
+    const double exponent = (points.back().second - points.front().second) /
+                            (points.back().first - points.front().first);
+    std::printf("{\"bench\": \"scaling_exponent\", \"shape\": \"sphere\", \"exponent\": %.3f}\n", exponent);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path root = fs::path(SUBSLAM_SHARED_DATA_DIR) / "posegraph";
+  int repeat = 1;
+  bool datasets = false, outliers = false, scaling = false;
+  std::string only;
+  int max_iterations = 50;
+  std::string priors = "both";
+  std::size_t max_vertices = 100000;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--data" && k + 1 < argc) root = argv[++k];
+    else if (a == "--repeat" && k + 1 < argc) repeat = std::max(1, std::atoi(argv[++k]));
+    else if (a == "--only" && k + 1 < argc) only = argv[++k];
+    else if (a == "--max-iterations" && k + 1 < argc) max_iterations = std::max(1, std::atoi(argv[++k]));
+    else if (a == "--max-vertices" && k + 1 < argc) max_vertices = std::strtoul(argv[++k], nullptr, 10);
+    else if (a == "--switch-prior" && k + 1 < argc) priors = argv[++k];
+    else if (a == "--datasets") datasets = true;
+    else if (a == "--outliers") outliers = true;
+    else if (a == "--scaling") scaling = true;
+    else {
+      std::fprintf(stderr, "usage: subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]\n");
+      return 2;
+    }
+  }
+  if (!datasets && !outliers && !scaling) datasets = outliers = scaling = true;
+  if (!fs::exists(root) && (datasets || outliers)) {
+    std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
+    return 1;
+  }
+  if (datasets) bench_datasets(root, repeat, only);
+  if (outliers) bench_outliers(root, repeat, only, max_iterations, priors);
+  if (scaling) bench_scaling(max_vertices);
+  return 0;
+}
