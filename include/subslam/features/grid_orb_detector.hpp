@@ -194,49 +194,62 @@ class GridOrbDetector {
       ++cell_count_[static_cast<std::size_t>(kp.class_id)];
       candidates_.push_back(kp);
     }
-    // Cells short of their share search again with the lower threshold; their strong corners
-    // are found again (FAST scores do not depend on the threshold) and replace the first ones.
+    // Cells short of their share search again with the lower threshold, one FAST call per
+    // run of short cells in a row of the grid; their strong corners are found again
+    // (FAST scores do not depend on the threshold) and replace the first ones.
     if (options_.min_fast_threshold < options_.fast_threshold) {
-      const std::size_t strong = candidates_.size();
+      short_.assign(static_cast<std::size_t>(cells), 0);
+      bool any = false;
       for (int c = 0; c < cells; ++c) {
-        if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
-        const int cx = c % nx, cy = c / nx;
-        const cv::Rect rect(cell_x(cx) - kFastRing, cell_y(cy) - kFastRing,
-                            cell_x(cx + 1) - cell_x(cx) + 2 * kFastRing,
-                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
-        cv::FAST(image(rect), fast_, options_.min_fast_threshold, true);
-        cell_count_[static_cast<std::size_t>(c)] = -1;  // marks "replaced"
-        for (cv::KeyPoint kp : fast_) {
-          kp.pt.x += static_cast<float>(rect.x);
-          kp.pt.y += static_cast<float>(rect.y);
-          kp.class_id = c;
-          candidates_.push_back(kp);
+        short_[static_cast<std::size_t>(c)] = cell_count_[static_cast<std::size_t>(c)] < per_cell;
+        any |= short_[static_cast<std::size_t>(c)] != 0;
+      }
+      if (any) {
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < candidates_.size(); ++i)
+          if (!short_[static_cast<std::size_t>(candidates_[i].class_id)]) candidates_[kept++] = candidates_[i];
+        candidates_.resize(kept);
+        for (int c = 0; c < cells; ++c) {
+          if (!short_[static_cast<std::size_t>(c)]) continue;
+          // A run of short cells in one row of the grid: one FAST call.
+          const int cy = c / nx, first = c % nx;
+          int last = first;
+          while (last + 1 < nx && short_[static_cast<std::size_t>(cy * nx + last + 1)]) ++last;
+          c = cy * nx + last;
+          const cv::Rect band(cell_x(first) - kFastRing, cell_y(cy) - kFastRing,
+                              cell_x(last + 1) - cell_x(first) + 2 * kFastRing,
+                              cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+          cv::FAST(image(band), fast_, options_.min_fast_threshold, true);
+          for (cv::KeyPoint kp : fast_) {
+            kp.pt.x += static_cast<float>(band.x);
+            kp.pt.y += static_cast<float>(band.y);
+            if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+            kp.class_id = cell_of(kp.pt);
+            if (kp.class_id / nx != cy || !short_[static_cast<std::size_t>(kp.class_id)]) continue;
+            candidates_.push_back(kp);
+          }
         }
       }
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < candidates_.size(); ++i) {
-        const bool replaced = cell_count_[static_cast<std::size_t>(candidates_[i].class_id)] < 0;
-        if (i < strong && replaced) continue;
-        candidates_[kept++] = candidates_[i];
-      }
-      candidates_.resize(kept);
     }
 
-    // Group by cell, best response first within a cell.
-    std::sort(candidates_.begin(), candidates_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
-      return p.class_id != q.class_id ? p.class_id < q.class_id : p.response > q.response;
-    });
+    // Group by cell (counting sort).
     cell_begin_.assign(static_cast<std::size_t>(cells) + 1, 0);
     for (const cv::KeyPoint& kp : candidates_) ++cell_begin_[static_cast<std::size_t>(kp.class_id) + 1];
     for (int c = 0; c < cells; ++c)
       cell_begin_[static_cast<std::size_t>(c) + 1] += cell_begin_[static_cast<std::size_t>(c)];
+    bucketed_.resize(candidates_.size());
+    cell_count_.assign(cell_begin_.begin(), cell_begin_.end() - 1);  // reused as write cursors
+    for (const cv::KeyPoint& kp : candidates_)
+      bucketed_[static_cast<std::size_t>(cell_count_[static_cast<std::size_t>(kp.class_id)]++)] = kp;
 
     // Round-robin fill: the largest per-cell cap k whose total fits the share, then the
     // (k+1)-th best of the fuller cells by response for what is left.
+    auto count_of = [&](int c) {
+      return cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)];
+    };
     auto total_with_cap = [&](int k) {
       int total = 0;
-      for (int c = 0; c < cells; ++c)
-        total += std::min(k, cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)]);
+      for (int c = 0; c < cells; ++c) total += std::min(k, count_of(c));
       return total;
     };
     int lo = 0, hi = share;
@@ -245,22 +258,21 @@ class GridOrbDetector {
       if (total_with_cap(mid) <= share) lo = mid; else hi = mid - 1;
     }
     const int cap = lo;
+    const auto stronger = [](const cv::KeyPoint& p, const cv::KeyPoint& q) { return p.response > q.response; };
     selected_.clear();
     extra_.clear();
     for (int c = 0; c < cells; ++c) {
-      const int begin = cell_begin_[static_cast<std::size_t>(c)];
-      const int count = cell_begin_[static_cast<std::size_t>(c) + 1] - begin;
-      for (int i = 0; i < std::min(cap, count); ++i)
-        selected_.push_back(candidates_[static_cast<std::size_t>(begin + i)]);
-      if (count > cap) extra_.push_back(candidates_[static_cast<std::size_t>(begin + cap)]);
+      const auto begin = bucketed_.begin() + cell_begin_[static_cast<std::size_t>(c)];
+      const int count = count_of(c);
+      if (count > cap) std::nth_element(begin, begin + cap, begin + count, stronger);
+      selected_.insert(selected_.end(), begin, begin + std::min(cap, count));
+      if (count > cap) extra_.push_back(*(begin + cap));
     }
     const std::size_t left = static_cast<std::size_t>(share) - selected_.size();
     if (left > 0 && !extra_.empty()) {
       const std::size_t take = std::min(left, extra_.size());
       std::nth_element(extra_.begin(), extra_.begin() + static_cast<std::ptrdiff_t>(take - 1),
-                       extra_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
-                         return p.response > q.response;
-                       });
+                       extra_.end(), stronger);
       selected_.insert(selected_.end(), extra_.begin(),
                        extra_.begin() + static_cast<std::ptrdiff_t>(take));
     }
@@ -300,8 +312,9 @@ class GridOrbDetector {
   std::array<int, kPatchRadius + 1> umax_{};
   // Scratch, reused across calls.
   std::vector<cv::Mat> pyramid_;
-  std::vector<cv::KeyPoint> fast_, candidates_, selected_, extra_;
+  std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
   std::vector<int> cell_count_, cell_begin_;
+  std::vector<char> short_;
 };
 
 static_assert(FeatureDetector<GridOrbDetector>);

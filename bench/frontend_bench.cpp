@@ -1,0 +1,217 @@
+// Front-end stages on the real images of the shared data folder, one thread, against OpenCV
+// in the same run: detect+describe (GridOrbDetector vs cv::ORB), match (HammingMatcher vs
+// cv::BFMatcher with cross-check), two-view (TwoView vs cv::findFundamentalMat +
+// cv::findHomography RANSAC). One JSON line per stage and dataset, each with `name` and
+// `median_ms`.
+//
+//     build/bin/subslam_frontend_bench [data folder] [max frames per dataset]
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "subslam/features.hpp"
+
+namespace fs = std::filesystem;
+using namespace subslam;
+
+namespace {
+
+struct Dataset {
+  std::string name;
+  Camera camera;
+  std::vector<fs::path> images;
+  int pair_gap = 1;  // frames between the two views of a pair
+};
+
+std::vector<fs::path> list_from(const fs::path& index, const fs::path& base, int column, char separator) {
+  std::vector<fs::path> out;
+  std::ifstream in(index);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> fields;
+    std::string field;
+    for (char c : line) {
+      if (c == separator) {
+        if (!field.empty()) fields.push_back(field);
+        field.clear();
+      } else if (c != '\r') {
+        field += c;
+      }
+    }
+    if (!field.empty()) fields.push_back(field);
+    if (static_cast<int>(fields.size()) > column) out.push_back(base / fields[static_cast<std::size_t>(column)]);
+  }
+  return out;
+}
+
+std::vector<Dataset> datasets(const fs::path& root) {
+  std::vector<Dataset> out;
+  const fs::path kitti = root / "sequences/kitti_07_first160/sequences/07/image_0";
+  if (fs::exists(kitti)) {
+    Dataset d{"kitti_07", Camera(707.0912, 707.0912, 601.8873, 183.1104, 1226, 370), {}, 3};
+    for (const auto& entry : fs::directory_iterator(kitti)) d.images.push_back(entry.path());
+    std::sort(d.images.begin(), d.images.end());
+    out.push_back(d);
+  }
+  const fs::path tum = root / "sequences/tum_fr3_cabinet_sub58";
+  if (fs::exists(tum))
+    out.push_back({"tum_fr3_cabinet", Camera(535.4, 539.2, 320.1, 247.6, 640, 480),
+                   list_from(tum / "rgb.txt", tum, 1, ' '), 1});
+  const fs::path room = root / "sequences/rendered_room_loop";
+  if (fs::exists(room))
+    out.push_back({"rendered_room", Camera(500, 500, 319.5, 239.5, 640, 480),
+                   list_from(room / "rgb.txt", room, 1, ' '), 1});
+  const fs::path euroc = root / "sequences/euroc_v101_first20/mav0/cam0";
+  if (fs::exists(euroc))
+    out.push_back({"euroc_v101", Camera(458.654, 457.296, 367.215, 248.375, 752, 480,
+                                        Distortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0}),
+                   list_from(euroc / "data.csv", euroc / "data", 1, ','), 1});
+  return out;
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
+template <class F>
+double time_ms(F&& f) {
+  const auto start = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+void emit(const std::string& name, const std::string& dataset, const std::vector<double>& times,
+          const std::string& extra = "") {
+  std::printf("{\"name\": \"%s\", \"dataset\": \"%s\", \"median_ms\": %.4f, \"runs\": %zu%s%s}\n",
+              name.c_str(), dataset.c_str(), median(times), times.size(), extra.empty() ? "" : ", ",
+              extra.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const fs::path root = argc > 1 ? fs::path(argv[1]) : fs::path(SUBSLAM_SHARED_DATA_DIR);
+  const std::size_t max_frames = argc > 2 ? static_cast<std::size_t>(std::stoul(argv[2])) : 60;
+  cv::setNumThreads(1);
+  const std::vector<Dataset> all = datasets(root);
+  if (all.empty()) {
+    std::fprintf(stderr, "no datasets under %s\n", root.string().c_str());
+    return 1;
+  }
+  for (const Dataset& d : all) {
+    std::vector<cv::Mat> images;
+    for (std::size_t i = 0; i < d.images.size() && images.size() < max_frames; ++i) {
+      cv::Mat gray = cv::imread(d.images[i].string(), cv::IMREAD_GRAYSCALE);
+      if (!gray.empty()) images.push_back(gray);
+    }
+    if (images.size() < static_cast<std::size_t>(d.pair_gap) + 1) continue;
+    const std::string size = "\"image\": \"" + std::to_string(images[0].cols) + "x" + std::to_string(images[0].rows) + "\"";
+
+    // Detect + describe; every image twice, the first as a warm-up.
+    GridOrbDetector detector;
+    cv::Ptr<cv::ORB> orb = cv::ORB::create(500);
+    std::vector<Features> features(images.size());
+    std::vector<double> ours_ms, orb_ms;
+    double ours_coverage = 0.0, orb_coverage = 0.0, ours_count = 0.0, orb_count = 0.0;
+    std::vector<cv::KeyPoint> orb_keypoints;
+    std::vector<cv::Mat> orb_descriptors(images.size());
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      detector.detect(images[i], d.camera, features[i]);
+      ours_ms.push_back(time_ms([&] { detector.detect(images[i], d.camera, features[i]); }));
+      orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]);
+      orb_ms.push_back(time_ms([&] { orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]); }));
+      ours_coverage += grid_coverage(features[i].keypoints, images[i].cols, images[i].rows);
+      orb_coverage += grid_coverage(orb_keypoints, images[i].cols, images[i].rows);
+      ours_count += static_cast<double>(features[i].size());
+      orb_count += static_cast<double>(orb_keypoints.size());
+    }
+    const double n = static_cast<double>(images.size());
+    char extra[256];
+    std::snprintf(extra, sizeof extra, "%s, \"features\": %.1f, \"grid_coverage_16x12\": %.3f", size.c_str(),
+                  ours_count / n, ours_coverage / n);
+    emit("GridOrbDetector", d.name, ours_ms, extra);
+    std::snprintf(extra, sizeof extra, "%s, \"features\": %.1f, \"grid_coverage_16x12\": %.3f", size.c_str(),
+                  orb_count / n, orb_coverage / n);
+    emit("cv::ORB", d.name, orb_ms, extra);
+    std::snprintf(extra, sizeof extra, "\"ratio_to_cv_orb\": %.3f", median(ours_ms) / median(orb_ms));
+    emit("detect_describe_ratio", d.name, {median(ours_ms) / median(orb_ms)}, extra);
+
+    // Match consecutive pairs (pair_gap apart).
+    HammingMatcher matcher;
+    TwoView two_view;
+    cv::BFMatcher bf(cv::NORM_HAMMING, true);
+    std::vector<Match> matches;
+    std::vector<cv::DMatch> cv_matches;
+    std::vector<double> match_ms, bf_ms, two_view_ms, f_ms, h_ms, sizes;
+    int solved = 0, pairs = 0;
+    for (std::size_t i = 0; i + static_cast<std::size_t>(d.pair_gap) < images.size(); ++i) {
+      const Features& a = features[i];
+      const Features& b = features[i + static_cast<std::size_t>(d.pair_gap)];
+      match_ms.push_back(time_ms([&] { matcher.match(a, b, matches); }));
+      sizes.push_back(static_cast<double>(a.size() * b.size()));
+      bf_ms.push_back(time_ms([&] { bf.match(a.descriptors, b.descriptors, cv_matches); }));
+      TwoViewResult result;
+      two_view_ms.push_back(time_ms([&] { result = two_view.estimate(a, b, matches, d.camera); }));
+      ++pairs;
+      solved += result.ok;
+      if (matches.size() >= 8) {
+        std::vector<cv::Point2f> pa, pb;
+        for (const Match& m : matches) {
+          pa.emplace_back(static_cast<float>(a.undistorted[static_cast<std::size_t>(m.query)].x()),
+                          static_cast<float>(a.undistorted[static_cast<std::size_t>(m.query)].y()));
+          pb.emplace_back(static_cast<float>(b.undistorted[static_cast<std::size_t>(m.train)].x()),
+                          static_cast<float>(b.undistorted[static_cast<std::size_t>(m.train)].y()));
+        }
+        f_ms.push_back(time_ms([&] { cv::findFundamentalMat(pa, pb, cv::FM_RANSAC, 1.0, 0.999); }));
+        h_ms.push_back(time_ms([&] { cv::findHomography(pa, pb, cv::RANSAC, 2.45); }));
+      }
+    }
+    std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"median_candidates\": %.0f", pairs, median(sizes));
+    emit("HammingMatcher", d.name, match_ms, extra);
+    emit("cv::BFMatcher_crosscheck", d.name, bf_ms, extra);
+    std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"solved\": %d, \"pair_gap\": %d", pairs, solved, d.pair_gap);
+    emit("TwoView", d.name, two_view_ms, extra);
+    emit("cv::findFundamentalMat_RANSAC", d.name, f_ms);
+    emit("cv::findHomography_RANSAC", d.name, h_ms);
+  }
+
+  // Matching at exactly 500 × 500 descriptors (random bits), the target size.
+  {
+    Features a, b;
+    cv::RNG rng(1);
+    for (Features* f : {&a, &b}) {
+      f->keypoints.assign(500, cv::KeyPoint());
+      f->descriptors.create(500, 32, CV_8U);
+      rng.fill(f->descriptors, cv::RNG::UNIFORM, 0, 256);
+    }
+    HammingMatcher matcher;
+    std::vector<Match> matches;
+    std::vector<double> times;
+    for (int i = 0; i < 200; ++i) times.push_back(time_ms([&] { matcher.match(a, b, matches); }));
+    emit("HammingMatcher", "random_500x500", times);
+    HammingMatcher::Options guided_options;
+    std::vector<std::uint32_t> nodes_a(500), nodes_b(500);
+    for (int i = 0; i < 500; ++i) {
+      nodes_a[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(i % 64);
+      nodes_b[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>((i * 7) % 64);
+    }
+    times.clear();
+    for (int i = 0; i < 200; ++i) times.push_back(time_ms([&] { matcher.match(a, b, nodes_a, nodes_b, matches); }));
+    emit("HammingMatcher_guided_64_nodes", "random_500x500", times);
+  }
+  return 0;
+}
