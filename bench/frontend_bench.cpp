@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -86,18 +87,32 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-template <class F>
-double time_ms(F&& f) {
-  const auto start = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
-void emit(const std::string& name, const std::string& dataset, const std::vector<double>& times,
+// Wall and thread CPU time of each timed call: on a shared machine the CPU time is steadier.
+struct Timings {
+  std::vector<double> wall, cpu;
+
+  template <class F>
+  void add(F&& f) {
+    const double cpu_start = thread_cpu_ms();
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    cpu.push_back(thread_cpu_ms() - cpu_start);
+  }
+};
+
+void emit(const std::string& name, const std::string& dataset, const Timings& t,
           const std::string& extra = "") {
-  std::printf("{\"name\": \"%s\", \"dataset\": \"%s\", \"median_ms\": %.4f, \"runs\": %zu%s%s}\n",
-              name.c_str(), dataset.c_str(), median(times), times.size(), extra.empty() ? "" : ", ",
-              extra.c_str());
+  std::printf("{\"name\": \"%s\", \"dataset\": \"%s\", \"median_ms\": %.4f, \"median_cpu_ms\": %.4f, "
+              "\"runs\": %zu%s%s}\n",
+              name.c_str(), dataset.c_str(), median(t.wall), median(t.cpu), t.wall.size(),
+              extra.empty() ? "" : ", ", extra.c_str());
   std::fflush(stdout);
 }
 
@@ -125,15 +140,15 @@ int main(int argc, char** argv) {
     GridOrbDetector detector;
     cv::Ptr<cv::ORB> orb = cv::ORB::create(500);
     std::vector<Features> features(images.size());
-    std::vector<double> ours_ms, orb_ms;
+    Timings ours_ms, orb_ms;
     double ours_coverage = 0.0, orb_coverage = 0.0, ours_count = 0.0, orb_count = 0.0;
     std::vector<cv::KeyPoint> orb_keypoints;
     std::vector<cv::Mat> orb_descriptors(images.size());
     for (std::size_t i = 0; i < images.size(); ++i) {
       detector.detect(images[i], d.camera, features[i]);
-      ours_ms.push_back(time_ms([&] { detector.detect(images[i], d.camera, features[i]); }));
+      ours_ms.add([&] { detector.detect(images[i], d.camera, features[i]); });
       orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]);
-      orb_ms.push_back(time_ms([&] { orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]); }));
+      orb_ms.add([&] { orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]); });
       ours_coverage += grid_coverage(features[i].keypoints, images[i].cols, images[i].rows);
       orb_coverage += grid_coverage(orb_keypoints, images[i].cols, images[i].rows);
       ours_count += static_cast<double>(features[i].size());
@@ -147,8 +162,8 @@ int main(int argc, char** argv) {
     std::snprintf(extra, sizeof extra, "%s, \"features\": %.1f, \"grid_coverage_16x12\": %.3f", size.c_str(),
                   orb_count / n, orb_coverage / n);
     emit("cv::ORB", d.name, orb_ms, extra);
-    std::snprintf(extra, sizeof extra, "\"ratio_to_cv_orb\": %.3f", median(ours_ms) / median(orb_ms));
-    emit("detect_describe_ratio", d.name, {median(ours_ms) / median(orb_ms)}, extra);
+    std::printf("{\"name\": \"detect_describe_ratio_to_cv::ORB\", \"dataset\": \"%s\", \"wall\": %.3f, \"cpu\": %.3f}\n",
+                d.name.c_str(), median(ours_ms.wall) / median(orb_ms.wall), median(ours_ms.cpu) / median(orb_ms.cpu));
 
     // Match consecutive pairs (pair_gap apart).
     HammingMatcher matcher;
@@ -156,16 +171,17 @@ int main(int argc, char** argv) {
     cv::BFMatcher bf(cv::NORM_HAMMING, true);
     std::vector<Match> matches;
     std::vector<cv::DMatch> cv_matches;
-    std::vector<double> match_ms, bf_ms, two_view_ms, f_ms, h_ms, sizes;
+    Timings match_ms, bf_ms, two_view_ms, f_ms, h_ms;
+    std::vector<double> sizes;
     int solved = 0, pairs = 0;
     for (std::size_t i = 0; i + static_cast<std::size_t>(d.pair_gap) < images.size(); ++i) {
       const Features& a = features[i];
       const Features& b = features[i + static_cast<std::size_t>(d.pair_gap)];
-      match_ms.push_back(time_ms([&] { matcher.match(a, b, matches); }));
+      match_ms.add([&] { matcher.match(a, b, matches); });
       sizes.push_back(static_cast<double>(a.size() * b.size()));
-      bf_ms.push_back(time_ms([&] { bf.match(a.descriptors, b.descriptors, cv_matches); }));
+      bf_ms.add([&] { bf.match(a.descriptors, b.descriptors, cv_matches); });
       TwoViewResult result;
-      two_view_ms.push_back(time_ms([&] { result = two_view.estimate(a, b, matches, d.camera); }));
+      two_view_ms.add([&] { result = two_view.estimate(a, b, matches, d.camera); });
       ++pairs;
       solved += result.ok;
       if (matches.size() >= 8) {
@@ -176,8 +192,8 @@ int main(int argc, char** argv) {
           pb.emplace_back(static_cast<float>(b.undistorted[static_cast<std::size_t>(m.train)].x()),
                           static_cast<float>(b.undistorted[static_cast<std::size_t>(m.train)].y()));
         }
-        f_ms.push_back(time_ms([&] { cv::findFundamentalMat(pa, pb, cv::FM_RANSAC, 1.0, 0.999); }));
-        h_ms.push_back(time_ms([&] { cv::findHomography(pa, pb, cv::RANSAC, 2.45); }));
+        f_ms.add([&] { cv::findFundamentalMat(pa, pb, cv::FM_RANSAC, 1.0, 0.999); });
+        h_ms.add([&] { cv::findHomography(pa, pb, cv::RANSAC, 2.45); });
       }
     }
     std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"median_candidates\": %.0f", pairs, median(sizes));
@@ -200,18 +216,17 @@ int main(int argc, char** argv) {
     }
     HammingMatcher matcher;
     std::vector<Match> matches;
-    std::vector<double> times;
-    for (int i = 0; i < 200; ++i) times.push_back(time_ms([&] { matcher.match(a, b, matches); }));
+    Timings times;
+    for (int i = 0; i < 200; ++i) times.add([&] { matcher.match(a, b, matches); });
     emit("HammingMatcher", "random_500x500", times);
-    HammingMatcher::Options guided_options;
     std::vector<std::uint32_t> nodes_a(500), nodes_b(500);
     for (int i = 0; i < 500; ++i) {
       nodes_a[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>(i % 64);
       nodes_b[static_cast<std::size_t>(i)] = static_cast<std::uint32_t>((i * 7) % 64);
     }
-    times.clear();
-    for (int i = 0; i < 200; ++i) times.push_back(time_ms([&] { matcher.match(a, b, nodes_a, nodes_b, matches); }));
-    emit("HammingMatcher_guided_64_nodes", "random_500x500", times);
+    Timings guided;
+    for (int i = 0; i < 200; ++i) guided.add([&] { matcher.match(a, b, nodes_a, nodes_b, matches); });
+    emit("HammingMatcher_guided_64_nodes", "random_500x500", guided);
   }
   return 0;
 }
