@@ -2563,51 +2563,81 @@ class Renderer {
   }
 
  private:
+  struct PlaneRay {
+    const Plane* plane;
+    Vector3 normal;
+    double offset;  // normal · (origin − camera centre)
+  };
+
+  // Rays (z = 1, camera frame) of every pixel, computed once per camera.
+  void prepare_rays(const Camera& camera) const {
+    const bool same = ray_camera_ && ray_camera_->fx() == camera.fx() && ray_camera_->fy() == camera.fy() &&
+                      ray_camera_->cx() == camera.cx() && ray_camera_->cy() == camera.cy() &&
+                      ray_camera_->width() == camera.width() && ray_camera_->height() == camera.height() &&
+                      ray_camera_->distortion().k1 == camera.distortion().k1 &&
+                      ray_camera_->distortion().k2 == camera.distortion().k2 &&
+                      ray_camera_->distortion().k3 == camera.distortion().k3 &&
+                      ray_camera_->distortion().p1 == camera.distortion().p1 &&
+                      ray_camera_->distortion().p2 == camera.distortion().p2;
+    if (same) return;
+    rays_.resize(static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height()));
+    for (int y = 0; y < camera.height(); ++y)
+      for (int x = 0; x < camera.width(); ++x)
+        rays_[static_cast<std::size_t>(y) * static_cast<std::size_t>(camera.width()) + static_cast<std::size_t>(x)] =
+            camera.unproject(Vector2(x, y));
+    ray_camera_ = camera;
+  }
+
   // Adds one pose's intensities to accumulator_.
   void cast(const SE3& pose, const Camera& camera, const RenderOptions& options, cv::Mat* depth) const {
+    prepare_rays(camera);
     const Matrix3 r = pose.rotation_matrix();
     const Vector3 centre = pose.translation();
     const double pixel_angle = 1.0 / std::sqrt(camera.fx() * camera.fy());
-    const std::size_t count = scene_.planes().size() + options.occluders.size();
+    planes_.clear();
+    for (const std::vector<Plane>* list : {&scene_.planes(), &options.occluders})
+      for (const Plane& plane : *list) {
+        const Vector3 n = plane.normal();
+        planes_.push_back({&plane, n, n.dot(plane.origin - centre)});
+      }
     for (int y = 0; y < camera.height(); ++y) {
       double* acc = accumulator_.ptr<double>(y);
       double* z_out = depth != nullptr ? depth->ptr<double>(y) : nullptr;
+      const Vector3* row_rays = rays_.data() + static_cast<std::ptrdiff_t>(y) * camera.width();
       for (int x = 0; x < camera.width(); ++x) {
-        const Vector3 ray_cam = camera.unproject(Vector2(x, y));  // z = 1
-        const Vector3 ray = r * ray_cam;
+        const Vector3 ray = r * row_rays[x];  // camera ray has z = 1
         double best_t = std::numeric_limits<double>::infinity();
-        const Plane* hit = nullptr;
+        const PlaneRay* hit = nullptr;
         double hit_s = 0.0, hit_q = 0.0;
-        for (std::size_t p = 0; p < count; ++p) {
-          const Plane& plane = p < scene_.planes().size() ? scene_.planes()[p]
-                                                          : options.occluders[p - scene_.planes().size()];
-          const Vector3 n = plane.normal();
-          const double denom = n.dot(ray);
+        for (const PlaneRay& p : planes_) {
+          const double denom = p.normal.dot(ray);
           if (std::abs(denom) < 1e-12) continue;
-          const double t = n.dot(plane.origin - centre) / denom;
+          const double t = p.offset / denom;
           if (!(t > 1e-6) || t >= best_t) continue;
-          const Vector3 local = centre + t * ray - plane.origin;
-          const double s = local.dot(plane.u_axis), q = local.dot(plane.v_axis);
-          if (s < 0.0 || q < 0.0 || s > plane.width || q > plane.height) continue;
+          const Vector3 local = centre + t * ray - p.plane->origin;
+          const double s = local.dot(p.plane->u_axis), q = local.dot(p.plane->v_axis);
+          if (s < 0.0 || q < 0.0 || s > p.plane->width || q > p.plane->height) continue;
           best_t = t;
-          hit = &plane;
+          hit = &p;
           hit_s = s;
           hit_q = q;
         }
-        if (z_out != nullptr) z_out[x] = best_t;  // ray_cam.z() == 1: t is the depth
+        if (z_out != nullptr) z_out[x] = best_t;  // the ray's z is 1: t is the depth
         if (hit == nullptr) continue;             // black outside every surface
-        if (hit->texture < 0 || options.textureless) {
-          acc[x] += hit->flat_value;
+        const Plane& plane = *hit->plane;
+        if (plane.texture < 0 || options.textureless) {
+          acc[x] += plane.flat_value;
           continue;
         }
         // Footprint of the pixel on the surface, in texels, picks the mip level.
-        const double cos_incidence = std::abs(hit->normal().dot(ray)) / ray.norm();
-        const double footprint = best_t * ray.norm() * pixel_angle * hit->texels_per_meter /
+        const double ray_norm = ray.norm();
+        const double cos_incidence = std::abs(hit->normal.dot(ray)) / ray_norm;
+        const double footprint = best_t * ray_norm * pixel_angle * plane.texels_per_meter /
                                  std::max(cos_incidence, 0.2);
-        const std::vector<cv::Mat>& levels = scene_.texture_levels(hit->texture);
-        const int level = std::clamp(static_cast<int>(std::floor(std::log2(std::max(footprint, 1.0)))), 0,
-                                     static_cast<int>(levels.size()) - 1);
-        const double scale = hit->texels_per_meter / std::pow(2.0, level);
+        const std::vector<cv::Mat>& levels = scene_.texture_levels(plane.texture);
+        const int level = footprint < 2.0 ? 0
+                                          : std::min(std::ilogb(footprint), static_cast<int>(levels.size()) - 1);
+        const double scale = std::ldexp(plane.texels_per_meter, -level);
         acc[x] += bilinear(levels[static_cast<std::size_t>(level)], hit_s * scale - 0.5, hit_q * scale - 0.5);
       }
     }
@@ -2629,7 +2659,11 @@ class Renderer {
   }
 
   Scene scene_;
-  mutable cv::Mat accumulator_;  // scratch: a Renderer is not for concurrent use
+  // Scratch: a Renderer is not for concurrent use.
+  mutable cv::Mat accumulator_;
+  mutable std::vector<Vector3> rays_;
+  mutable std::optional<Camera> ray_camera_;
+  mutable std::vector<PlaneRay> planes_;
 };
 
 }  // namespace subslam::sim
