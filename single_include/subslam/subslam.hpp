@@ -2735,49 +2735,62 @@ class GridOrbDetector {
       ++cell_count_[static_cast<std::size_t>(kp.class_id)];
       candidates_.push_back(kp);
     }
-    // Cells short of their share search again with the lower threshold; their strong corners
-    // are found again (FAST scores do not depend on the threshold) and replace the first ones.
+    // Cells short of their share search again with the lower threshold, one FAST call per
+    // run of short cells in a row of the grid; their strong corners are found again
+    // (FAST scores do not depend on the threshold) and replace the first ones.
     if (options_.min_fast_threshold < options_.fast_threshold) {
-      const std::size_t strong = candidates_.size();
+      short_.assign(static_cast<std::size_t>(cells), 0);
+      bool any = false;
       for (int c = 0; c < cells; ++c) {
-        if (cell_count_[static_cast<std::size_t>(c)] >= per_cell) continue;
-        const int cx = c % nx, cy = c / nx;
-        const cv::Rect rect(cell_x(cx) - kFastRing, cell_y(cy) - kFastRing,
-                            cell_x(cx + 1) - cell_x(cx) + 2 * kFastRing,
-                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
-        cv::FAST(image(rect), fast_, options_.min_fast_threshold, true);
-        cell_count_[static_cast<std::size_t>(c)] = -1;  // marks "replaced"
-        for (cv::KeyPoint kp : fast_) {
-          kp.pt.x += static_cast<float>(rect.x);
-          kp.pt.y += static_cast<float>(rect.y);
-          kp.class_id = c;
-          candidates_.push_back(kp);
+        short_[static_cast<std::size_t>(c)] = cell_count_[static_cast<std::size_t>(c)] < per_cell;
+        any |= short_[static_cast<std::size_t>(c)] != 0;
+      }
+      if (any) {
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < candidates_.size(); ++i)
+          if (!short_[static_cast<std::size_t>(candidates_[i].class_id)]) candidates_[kept++] = candidates_[i];
+        candidates_.resize(kept);
+        for (int c = 0; c < cells; ++c) {
+          if (!short_[static_cast<std::size_t>(c)]) continue;
+          // A run of short cells in one row of the grid: one FAST call.
+          const int cy = c / nx, first = c % nx;
+          int last = first;
+          while (last + 1 < nx && short_[static_cast<std::size_t>(cy * nx + last + 1)]) ++last;
+          c = cy * nx + last;
+          const cv::Rect band(cell_x(first) - kFastRing, cell_y(cy) - kFastRing,
+                              cell_x(last + 1) - cell_x(first) + 2 * kFastRing,
+                              cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+          cv::FAST(image(band), fast_, options_.min_fast_threshold, true);
+          for (cv::KeyPoint kp : fast_) {
+            kp.pt.x += static_cast<float>(band.x);
+            kp.pt.y += static_cast<float>(band.y);
+            if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+            kp.class_id = cell_of(kp.pt);
+            if (kp.class_id / nx != cy || !short_[static_cast<std::size_t>(kp.class_id)]) continue;
+            candidates_.push_back(kp);
+          }
         }
       }
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < candidates_.size(); ++i) {
-        const bool replaced = cell_count_[static_cast<std::size_t>(candidates_[i].class_id)] < 0;
-        if (i < strong && replaced) continue;
-        candidates_[kept++] = candidates_[i];
-      }
-      candidates_.resize(kept);
     }
 
-    // Group by cell, best response first within a cell.
-    std::sort(candidates_.begin(), candidates_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
-      return p.class_id != q.class_id ? p.class_id < q.class_id : p.response > q.response;
-    });
+    // Group by cell (counting sort).
     cell_begin_.assign(static_cast<std::size_t>(cells) + 1, 0);
     for (const cv::KeyPoint& kp : candidates_) ++cell_begin_[static_cast<std::size_t>(kp.class_id) + 1];
     for (int c = 0; c < cells; ++c)
       cell_begin_[static_cast<std::size_t>(c) + 1] += cell_begin_[static_cast<std::size_t>(c)];
+    bucketed_.resize(candidates_.size());
+    cell_count_.assign(cell_begin_.begin(), cell_begin_.end() - 1);  // reused as write cursors
+    for (const cv::KeyPoint& kp : candidates_)
+      bucketed_[static_cast<std::size_t>(cell_count_[static_cast<std::size_t>(kp.class_id)]++)] = kp;
 
     // Round-robin fill: the largest per-cell cap k whose total fits the share, then the
     // (k+1)-th best of the fuller cells by response for what is left.
+    auto count_of = [&](int c) {
+      return cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)];
+    };
     auto total_with_cap = [&](int k) {
       int total = 0;
-      for (int c = 0; c < cells; ++c)
-        total += std::min(k, cell_begin_[static_cast<std::size_t>(c) + 1] - cell_begin_[static_cast<std::size_t>(c)]);
+      for (int c = 0; c < cells; ++c) total += std::min(k, count_of(c));
       return total;
     };
     int lo = 0, hi = share;
@@ -2786,22 +2799,21 @@ class GridOrbDetector {
       if (total_with_cap(mid) <= share) lo = mid; else hi = mid - 1;
     }
     const int cap = lo;
+    const auto stronger = [](const cv::KeyPoint& p, const cv::KeyPoint& q) { return p.response > q.response; };
     selected_.clear();
     extra_.clear();
     for (int c = 0; c < cells; ++c) {
-      const int begin = cell_begin_[static_cast<std::size_t>(c)];
-      const int count = cell_begin_[static_cast<std::size_t>(c) + 1] - begin;
-      for (int i = 0; i < std::min(cap, count); ++i)
-        selected_.push_back(candidates_[static_cast<std::size_t>(begin + i)]);
-      if (count > cap) extra_.push_back(candidates_[static_cast<std::size_t>(begin + cap)]);
+      const auto begin = bucketed_.begin() + cell_begin_[static_cast<std::size_t>(c)];
+      const int count = count_of(c);
+      if (count > cap) std::nth_element(begin, begin + cap, begin + count, stronger);
+      selected_.insert(selected_.end(), begin, begin + std::min(cap, count));
+      if (count > cap) extra_.push_back(*(begin + cap));
     }
     const std::size_t left = static_cast<std::size_t>(share) - selected_.size();
     if (left > 0 && !extra_.empty()) {
       const std::size_t take = std::min(left, extra_.size());
       std::nth_element(extra_.begin(), extra_.begin() + static_cast<std::ptrdiff_t>(take - 1),
-                       extra_.end(), [](const cv::KeyPoint& p, const cv::KeyPoint& q) {
-                         return p.response > q.response;
-                       });
+                       extra_.end(), stronger);
       selected_.insert(selected_.end(), extra_.begin(),
                        extra_.begin() + static_cast<std::ptrdiff_t>(take));
     }
@@ -2841,8 +2853,9 @@ class GridOrbDetector {
   std::array<int, kPatchRadius + 1> umax_{};
   // Scratch, reused across calls.
   std::vector<cv::Mat> pyramid_;
-  std::vector<cv::KeyPoint> fast_, candidates_, selected_, extra_;
+  std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
   std::vector<int> cell_count_, cell_begin_;
+  std::vector<char> short_;
 };
 
 static_assert(FeatureDetector<GridOrbDetector>);
@@ -8019,51 +8032,81 @@ class Renderer {
   }
 
  private:
+  struct PlaneRay {
+    const Plane* plane;
+    Vector3 normal;
+    double offset;  // normal · (origin − camera centre)
+  };
+
+  // Rays (z = 1, camera frame) of every pixel, computed once per camera.
+  void prepare_rays(const Camera& camera) const {
+    const bool same = ray_camera_ && ray_camera_->fx() == camera.fx() && ray_camera_->fy() == camera.fy() &&
+                      ray_camera_->cx() == camera.cx() && ray_camera_->cy() == camera.cy() &&
+                      ray_camera_->width() == camera.width() && ray_camera_->height() == camera.height() &&
+                      ray_camera_->distortion().k1 == camera.distortion().k1 &&
+                      ray_camera_->distortion().k2 == camera.distortion().k2 &&
+                      ray_camera_->distortion().k3 == camera.distortion().k3 &&
+                      ray_camera_->distortion().p1 == camera.distortion().p1 &&
+                      ray_camera_->distortion().p2 == camera.distortion().p2;
+    if (same) return;
+    rays_.resize(static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height()));
+    for (int y = 0; y < camera.height(); ++y)
+      for (int x = 0; x < camera.width(); ++x)
+        rays_[static_cast<std::size_t>(y) * static_cast<std::size_t>(camera.width()) + static_cast<std::size_t>(x)] =
+            camera.unproject(Vector2(x, y));
+    ray_camera_ = camera;
+  }
+
   // Adds one pose's intensities to accumulator_.
   void cast(const SE3& pose, const Camera& camera, const RenderOptions& options, cv::Mat* depth) const {
+    prepare_rays(camera);
     const Matrix3 r = pose.rotation_matrix();
     const Vector3 centre = pose.translation();
     const double pixel_angle = 1.0 / std::sqrt(camera.fx() * camera.fy());
-    const std::size_t count = scene_.planes().size() + options.occluders.size();
+    planes_.clear();
+    for (const std::vector<Plane>* list : {&scene_.planes(), &options.occluders})
+      for (const Plane& plane : *list) {
+        const Vector3 n = plane.normal();
+        planes_.push_back({&plane, n, n.dot(plane.origin - centre)});
+      }
     for (int y = 0; y < camera.height(); ++y) {
       double* acc = accumulator_.ptr<double>(y);
       double* z_out = depth != nullptr ? depth->ptr<double>(y) : nullptr;
+      const Vector3* row_rays = rays_.data() + static_cast<std::ptrdiff_t>(y) * camera.width();
       for (int x = 0; x < camera.width(); ++x) {
-        const Vector3 ray_cam = camera.unproject(Vector2(x, y));  // z = 1
-        const Vector3 ray = r * ray_cam;
+        const Vector3 ray = r * row_rays[x];  // camera ray has z = 1
         double best_t = std::numeric_limits<double>::infinity();
-        const Plane* hit = nullptr;
+        const PlaneRay* hit = nullptr;
         double hit_s = 0.0, hit_q = 0.0;
-        for (std::size_t p = 0; p < count; ++p) {
-          const Plane& plane = p < scene_.planes().size() ? scene_.planes()[p]
-                                                          : options.occluders[p - scene_.planes().size()];
-          const Vector3 n = plane.normal();
-          const double denom = n.dot(ray);
+        for (const PlaneRay& p : planes_) {
+          const double denom = p.normal.dot(ray);
           if (std::abs(denom) < 1e-12) continue;
-          const double t = n.dot(plane.origin - centre) / denom;
+          const double t = p.offset / denom;
           if (!(t > 1e-6) || t >= best_t) continue;
-          const Vector3 local = centre + t * ray - plane.origin;
-          const double s = local.dot(plane.u_axis), q = local.dot(plane.v_axis);
-          if (s < 0.0 || q < 0.0 || s > plane.width || q > plane.height) continue;
+          const Vector3 local = centre + t * ray - p.plane->origin;
+          const double s = local.dot(p.plane->u_axis), q = local.dot(p.plane->v_axis);
+          if (s < 0.0 || q < 0.0 || s > p.plane->width || q > p.plane->height) continue;
           best_t = t;
-          hit = &plane;
+          hit = &p;
           hit_s = s;
           hit_q = q;
         }
-        if (z_out != nullptr) z_out[x] = best_t;  // ray_cam.z() == 1: t is the depth
+        if (z_out != nullptr) z_out[x] = best_t;  // the ray's z is 1: t is the depth
         if (hit == nullptr) continue;             // black outside every surface
-        if (hit->texture < 0 || options.textureless) {
-          acc[x] += hit->flat_value;
+        const Plane& plane = *hit->plane;
+        if (plane.texture < 0 || options.textureless) {
+          acc[x] += plane.flat_value;
           continue;
         }
         // Footprint of the pixel on the surface, in texels, picks the mip level.
-        const double cos_incidence = std::abs(hit->normal().dot(ray)) / ray.norm();
-        const double footprint = best_t * ray.norm() * pixel_angle * hit->texels_per_meter /
+        const double ray_norm = ray.norm();
+        const double cos_incidence = std::abs(hit->normal.dot(ray)) / ray_norm;
+        const double footprint = best_t * ray_norm * pixel_angle * plane.texels_per_meter /
                                  std::max(cos_incidence, 0.2);
-        const std::vector<cv::Mat>& levels = scene_.texture_levels(hit->texture);
-        const int level = std::clamp(static_cast<int>(std::floor(std::log2(std::max(footprint, 1.0)))), 0,
-                                     static_cast<int>(levels.size()) - 1);
-        const double scale = hit->texels_per_meter / std::pow(2.0, level);
+        const std::vector<cv::Mat>& levels = scene_.texture_levels(plane.texture);
+        const int level = footprint < 2.0 ? 0
+                                          : std::min(std::ilogb(footprint), static_cast<int>(levels.size()) - 1);
+        const double scale = std::ldexp(plane.texels_per_meter, -level);
         acc[x] += bilinear(levels[static_cast<std::size_t>(level)], hit_s * scale - 0.5, hit_q * scale - 0.5);
       }
     }
@@ -8085,7 +8128,11 @@ class Renderer {
   }
 
   Scene scene_;
-  mutable cv::Mat accumulator_;  // scratch: a Renderer is not for concurrent use
+  // Scratch: a Renderer is not for concurrent use.
+  mutable cv::Mat accumulator_;
+  mutable std::vector<Vector3> rays_;
+  mutable std::optional<Camera> ray_camera_;
+  mutable std::vector<PlaneRay> planes_;
 };
 
 }  // namespace subslam::sim
