@@ -1338,24 +1338,53 @@ inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* o
 }
 
 /// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
-/// vocabulary and detects corrupt files, it is not cryptographic.
-inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
-  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
-  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
-  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
-  std::size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    std::uint64_t w = 0;
-    std::memcpy(&w, data + i, 8);
-    h = std::rotl(h ^ (w * m1), 29) * m2;
+/// vocabulary and detects corrupt files, it is not cryptographic. Streaming: feeding the bytes in
+/// pieces gives the same value as feeding them at once.
+class ContentHash {
+ public:
+  void update(const std::uint8_t* data, std::size_t bytes) {
+    total_ += bytes;
+    while (bytes > 0 && pending_size_ > 0) {
+      pending_ |= static_cast<std::uint64_t>(*data++) << (8 * pending_size_);
+      --bytes;
+      if (++pending_size_ == 8) {
+        mix(pending_);
+        pending_ = 0;
+        pending_size_ = 0;
+      }
+    }
+    for (; bytes >= 8; bytes -= 8, data += 8) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, data, 8);
+      mix(w);
+    }
+    for (; bytes > 0; --bytes) pending_ |= static_cast<std::uint64_t>(*data++) << (8 * pending_size_++);
   }
-  std::uint64_t tail = 0;
-  std::memcpy(&tail, data + i, bytes - i);
-  h = std::rotl(h ^ (tail * m1), 29) * m2;
-  h ^= h >> 32;
-  h *= m1;
-  h ^= h >> 29;
-  return h;
+  std::uint64_t value() const {
+    std::uint64_t h = h_;
+    h = std::rotl(h ^ (pending_ * m1), 29) * m2;
+    h ^= total_ * m2;
+    h ^= h >> 32;
+    h *= m1;
+    h ^= h >> 29;
+    return h;
+  }
+
+ private:
+  static constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
+  static constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
+  void mix(std::uint64_t w) { h_ = std::rotl(h_ ^ (w * m1), 29) * m2; }
+
+  std::uint64_t h_ = 0x243f6a8885a308d3ULL;
+  std::uint64_t pending_ = 0;
+  std::size_t pending_size_ = 0;
+  std::size_t total_ = 0;
+};
+
+inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
+  ContentHash h;
+  h.update(data, bytes);
+  return h.value();
 }
 
 /// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
@@ -1987,28 +2016,35 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   if (end < 0) throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
   const auto size = static_cast<std::size_t>(end);
   in.seekg(0, std::ios::beg);
-  std::vector<std::uint8_t> buf(size);
-  if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(size)))
-    throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+  // Sections are read straight into their arrays: no second copy of the file in memory (the
+  // page faults of fresh memory dominate the load time).
+  detail::ContentHash hash;
+  auto read = [&](void* into, std::size_t bytes) {
+    if (!in.read(static_cast<char*>(into), static_cast<std::streamsize>(bytes)))
+      throw Error(ErrorKind::io, name, "cannot read the vocabulary file");
+    hash.update(static_cast<const std::uint8_t*>(into), bytes);
+  };
 
-  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), buf.begin()))
+  std::uint8_t header[header_bytes_] = {};
+  const std::size_t head = std::min(size, header_bytes_);
+  read(header, head);
+  if (size < sizeof(magic_) || !std::equal(std::begin(magic_), std::end(magic_), header))
     throw Error(ErrorKind::corrupt_data, name, "not a subslam vocabulary (no SUBSLVOC signature)");
   if (size < header_bytes_)
     throw Error(ErrorKind::corrupt_data, name,
                 "truncated: " + std::to_string(size) + " bytes, the header alone has " +
                     std::to_string(header_bytes_));
-  const std::uint32_t version = detail::get_u32(buf.data() + 8);
+  const std::uint32_t version = detail::get_u32(header + 8);
   if (version != file_version)
     throw Error(ErrorKind::version_mismatch, name,
                 "vocabulary format version " + std::to_string(version) + ", this build reads " +
                     std::to_string(file_version));
-  Vocabulary v;
-  const std::uint32_t k = detail::get_u32(buf.data() + 12);
-  const std::uint32_t depth = detail::get_u32(buf.data() + 16);
-  const std::uint32_t bytes = detail::get_u32(buf.data() + 20);
-  const std::uint32_t nodes = detail::get_u32(buf.data() + 24);
-  const std::uint32_t words = detail::get_u32(buf.data() + 28);
-  const std::uint32_t weighting = detail::get_u32(buf.data() + 32);
+  const std::uint32_t k = detail::get_u32(header + 12);
+  const std::uint32_t depth = detail::get_u32(header + 16);
+  const std::uint32_t bytes = detail::get_u32(header + 20);
+  const std::uint32_t nodes = detail::get_u32(header + 24);
+  const std::uint32_t words = detail::get_u32(header + 28);
+  const std::uint32_t weighting = detail::get_u32(header + 32);
   if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
       bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
       words > nodes)
@@ -2018,38 +2054,46 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
                     ", nodes " + std::to_string(nodes) + ", words " + std::to_string(words));
   if (weighting != 0)
     throw Error(ErrorKind::unsupported, name, "unknown word weighting " + std::to_string(weighting));
-  const std::size_t links_at = header_bytes_;
-  const std::size_t centres_at = links_at + std::size_t{nodes} * 8;
-  const std::size_t weights_at = centres_at + detail::pad8(std::size_t{nodes} * bytes);
-  const std::size_t hash_at = weights_at + detail::pad8(std::size_t{words} * 4);
-  if (size != hash_at + 8)
+  const std::size_t centre_bytes = std::size_t{nodes} * bytes;
+  const std::size_t weight_bytes = std::size_t{words} * 4;
+  const std::size_t expected = header_bytes_ + std::size_t{nodes} * 8 + detail::pad8(centre_bytes) +
+                               detail::pad8(weight_bytes) + 8;
+  if (size != expected)
     throw Error(ErrorKind::corrupt_data, name,
-                (size < hash_at + 8 ? "truncated: " : "trailing data: ") + std::to_string(size) +
-                    " bytes, expected " + std::to_string(hash_at + 8) + " for " +
+                (size < expected ? "truncated: " : "trailing data: ") + std::to_string(size) +
+                    " bytes, expected " + std::to_string(expected) + " for " +
                     std::to_string(nodes) + " nodes");
-  const std::uint64_t stored = detail::get_u64(buf.data() + hash_at);
-  const std::uint64_t actual = detail::content_hash(buf.data(), hash_at);
-  if (stored != actual)
-    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
 
+  Vocabulary v;
   v.branching_ = static_cast<int>(k);
   v.depth_ = static_cast<int>(depth);
   v.descriptor_bytes_ = static_cast<int>(bytes);
   v.words_ = detail::descriptor_words(v.descriptor_bytes_);
   v.links_.resize(nodes);
-  std::memcpy(v.links_.data(), buf.data() + links_at, std::size_t{nodes} * 8);
-  v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
+  read(v.links_.data(), std::size_t{nodes} * 8);
+  std::uint8_t padding[8] = {};
   if (bytes % 8 == 0) {
-    std::memcpy(v.node_descriptors_.data(), buf.data() + centres_at, std::size_t{nodes} * bytes);
+    v.node_descriptors_.resize(std::size_t{nodes} * static_cast<std::size_t>(v.words_));
+    read(v.node_descriptors_.data(), centre_bytes);
   } else {
+    std::vector<std::uint8_t> packed(centre_bytes);
+    read(packed.data(), centre_bytes);
+    read(padding, detail::pad8(centre_bytes) - centre_bytes);
+    v.node_descriptors_.assign(std::size_t{nodes} * static_cast<std::size_t>(v.words_), 0);
     for (std::size_t i = 0; i < nodes; ++i)
-      detail::pack_descriptor(buf.data() + centres_at + i * bytes, v.descriptor_bytes_,
+      detail::pack_descriptor(packed.data() + i * bytes, v.descriptor_bytes_,
                               v.node_descriptors_.data() + i * static_cast<std::size_t>(v.words_));
   }
   v.word_weight_.resize(words);
-  std::memcpy(v.word_weight_.data(), buf.data() + weights_at, std::size_t{words} * 4);
+  read(v.word_weight_.data(), weight_bytes);
+  read(padding, detail::pad8(weight_bytes) - weight_bytes);
+  const std::uint64_t actual = hash.value();
+  std::uint8_t stored_bytes[8];
+  read(stored_bytes, 8);
+  if (detail::get_u64(stored_bytes) != actual)
+    throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
   v.check_structure(name);
-  v.checksum_ = stored;
+  v.checksum_ = actual;
   return v;
 }
 

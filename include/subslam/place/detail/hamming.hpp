@@ -71,24 +71,53 @@ inline void pack_descriptor(const std::uint8_t* row, int bytes, std::uint64_t* o
 }
 
 /// 64-bit content hash (multiply-rotate over 8-byte words, a final avalanche); identifies a
-/// vocabulary and detects corrupt files, it is not cryptographic.
-inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
-  constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
-  constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
-  std::uint64_t h = 0x243f6a8885a308d3ULL ^ (bytes * m2);
-  std::size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
-    std::uint64_t w = 0;
-    std::memcpy(&w, data + i, 8);
-    h = std::rotl(h ^ (w * m1), 29) * m2;
+/// vocabulary and detects corrupt files, it is not cryptographic. Streaming: feeding the bytes in
+/// pieces gives the same value as feeding them at once.
+class ContentHash {
+ public:
+  void update(const std::uint8_t* data, std::size_t bytes) {
+    total_ += bytes;
+    while (bytes > 0 && pending_size_ > 0) {
+      pending_ |= static_cast<std::uint64_t>(*data++) << (8 * pending_size_);
+      --bytes;
+      if (++pending_size_ == 8) {
+        mix(pending_);
+        pending_ = 0;
+        pending_size_ = 0;
+      }
+    }
+    for (; bytes >= 8; bytes -= 8, data += 8) {
+      std::uint64_t w = 0;
+      std::memcpy(&w, data, 8);
+      mix(w);
+    }
+    for (; bytes > 0; --bytes) pending_ |= static_cast<std::uint64_t>(*data++) << (8 * pending_size_++);
   }
-  std::uint64_t tail = 0;
-  std::memcpy(&tail, data + i, bytes - i);
-  h = std::rotl(h ^ (tail * m1), 29) * m2;
-  h ^= h >> 32;
-  h *= m1;
-  h ^= h >> 29;
-  return h;
+  std::uint64_t value() const {
+    std::uint64_t h = h_;
+    h = std::rotl(h ^ (pending_ * m1), 29) * m2;
+    h ^= total_ * m2;
+    h ^= h >> 32;
+    h *= m1;
+    h ^= h >> 29;
+    return h;
+  }
+
+ private:
+  static constexpr std::uint64_t m1 = 0x9e3779b97f4a7c15ULL;
+  static constexpr std::uint64_t m2 = 0xd6e8feb86659fd93ULL;
+  void mix(std::uint64_t w) { h_ = std::rotl(h_ ^ (w * m1), 29) * m2; }
+
+  std::uint64_t h_ = 0x243f6a8885a308d3ULL;
+  std::uint64_t pending_ = 0;
+  std::size_t pending_size_ = 0;
+  std::size_t total_ = 0;
+};
+
+inline std::uint64_t content_hash(const std::uint8_t* data, std::size_t bytes) {
+  ContentHash h;
+  h.update(data, bytes);
+  return h.value();
 }
 
 /// SplitMix64: a tiny generator whose sequence is the same on every platform (the standard
