@@ -9,9 +9,11 @@
 //   - loop recall on TUM fr3 cabinet and on a revisit composed from KITTI 07, before and after
 //     two-view verification. The library's own TwoView is written in parallel, so verification
 //     here is OpenCV's: ORB matches (cross-checked Hamming), cv::findEssentialMat RANSAC,
-//     a candidate passes with at least --inliers inliers (default 30).
+//     a candidate passes with at least --inliers inliers (default 80 of 500 features; a sweep
+//     of other thresholds is printed too).
 //
-//   subslam_place_bench [--vocabulary FILE] [--data DIR] [--inliers N] [--quick]
+//   subslam_place_bench [--vocabulary FILE] [--data DIR] [--inliers N] [--quick] [--recall-only]
+//                       [--verbose]   (--verbose: per loop query, candidates and true matches)
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -102,10 +104,10 @@ std::vector<std::string> data_lines(const fs::path& file) {
   return out;
 }
 
-Sequence load_tum(const fs::path& dir) {
+Sequence load_tum_layout(const fs::path& dir, const std::string& name_of_sequence, const cv::Matx33d& K) {
   Sequence s;
-  s.name = "tum_fr3_cabinet";
-  s.K = cv::Matx33d(535.4, 0, 320.1, 0, 539.2, 247.6, 0, 0, 1);
+  s.name = name_of_sequence;
+  s.K = K;
   const auto images = data_lines(dir / "rgb.txt");
   const auto truth = data_lines(dir / "groundtruth.txt");
   if (images.size() != truth.size())
@@ -166,33 +168,19 @@ bool true_match(const Sequence& s, std::size_t a, std::size_t b) {
 // Two-view verification with OpenCV: essential-matrix RANSAC inliers of cross-checked matches.
 int verify(const Frame& a, const Frame& b, const cv::Matx33d& K) {
   if (a.descriptors.rows < 8 || b.descriptors.rows < 8) return 0;
-  static const double ratio = std::getenv("PV_RATIO") ? std::atof(std::getenv("PV_RATIO")) : 0.0;
-  static const double px = std::getenv("PV_PX") ? std::atof(std::getenv("PV_PX")) : 1.0;
-  static const int maxd = std::getenv("PV_MAXD") ? std::atoi(std::getenv("PV_MAXD")) : 64;
+  static const cv::Ptr<cv::BFMatcher> matcher = cv::BFMatcher::create(cv::NORM_HAMMING, true);
+  std::vector<cv::DMatch> matches;
+  matcher->match(a.descriptors, b.descriptors, matches);
   std::vector<cv::Point2f> pa, pb;
-  if (ratio > 0) {
-    static const cv::Ptr<cv::BFMatcher> knn = cv::BFMatcher::create(cv::NORM_HAMMING, false);
-    std::vector<std::vector<cv::DMatch>> m2;
-    knn->knnMatch(a.descriptors, b.descriptors, m2, 2);
-    for (const auto& m : m2) {
-      if (m.size() < 2 || m[0].distance > ratio * m[1].distance || m[0].distance > maxd) continue;
-      pa.push_back(a.keypoints[static_cast<std::size_t>(m[0].queryIdx)].pt);
-      pb.push_back(b.keypoints[static_cast<std::size_t>(m[0].trainIdx)].pt);
-    }
-  } else {
-    static const cv::Ptr<cv::BFMatcher> matcher = cv::BFMatcher::create(cv::NORM_HAMMING, true);
-    std::vector<cv::DMatch> matches;
-    matcher->match(a.descriptors, b.descriptors, matches);
-    for (const auto& m : matches) {
-      if (m.distance > maxd) continue;
-      pa.push_back(a.keypoints[static_cast<std::size_t>(m.queryIdx)].pt);
-      pb.push_back(b.keypoints[static_cast<std::size_t>(m.trainIdx)].pt);
-    }
+  for (const auto& m : matches) {
+    if (m.distance > 64) continue;  // a quarter of ORB's 256 bits
+    pa.push_back(a.keypoints[static_cast<std::size_t>(m.queryIdx)].pt);
+    pb.push_back(b.keypoints[static_cast<std::size_t>(m.trainIdx)].pt);
   }
   if (pa.size() < 8) return 0;
   cv::setRNGSeed(1);
   cv::Mat mask;
-  const cv::Mat E = cv::findEssentialMat(pa, pb, cv::Mat(K), cv::RANSAC, 0.999, px, mask);
+  const cv::Mat E = cv::findEssentialMat(pa, pb, cv::Mat(K), cv::RANSAC, 0.999, 1.0, mask);
   if (E.empty() || mask.empty()) return 0;
   return cv::countNonZero(mask);
 }
@@ -232,27 +220,31 @@ void recall(const Sequence& s, const std::shared_ptr<const Vocabulary>& vocabula
   std::size_t with_true = 0;
   for (std::size_t qi = 0; qi < queries.size(); ++qi) with_true += queries[qi].has_true ? 1 : 0;
 
-  // Before verification: the BoW ranking as it stands.
-  std::size_t hit1 = 0, hit5 = 0, answered = 0, correct1 = 0;
-  for (std::size_t qi = 0; qi < queries.size(); ++qi) {
-    const auto& q = queries[qi];
-    const std::size_t i = qi + static_cast<std::size_t>(min_gap);
-    if (q.candidates.empty()) continue;
-    ++answered;
-    const bool first = true_match(s, i, q.candidates[0].id);
-    correct1 += first ? 1 : 0;
-    if (!q.has_true) continue;
-    hit1 += first ? 1 : 0;
-    bool any = false;
-    for (const auto& c : q.candidates) any = any || true_match(s, i, c.id);
-    hit5 += any ? 1 : 0;
-  }
+  // Before verification: the BoW ranking, top-1 kept when its score reaches min_score.
   const std::string tag = ", \"sequence\": \"" + s.name + "\", \"queries\": " + std::to_string(queries.size()) +
                           ", \"with_true_match\": " + std::to_string(with_true);
   const auto ratio = [](std::size_t a, std::size_t b) { return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b); };
-  emit_value("recall_at_1_before_verification", ratio(hit1, with_true), tag);
-  emit_value("recall_at_5_before_verification", ratio(hit5, with_true), tag);
-  emit_value("precision_at_1_before_verification", ratio(correct1, answered), tag);
+  for (const double min_score : {0.0, 0.05, 0.1, 0.2}) {
+    std::size_t hit1 = 0, hit5 = 0, answered = 0, correct1 = 0;
+    for (std::size_t qi = 0; qi < queries.size(); ++qi) {
+      const auto& q = queries[qi];
+      const std::size_t i = qi + static_cast<std::size_t>(min_gap);
+      if (q.candidates.empty() || q.candidates[0].score < min_score) continue;
+      ++answered;
+      const bool first = true_match(s, i, q.candidates[0].id);
+      correct1 += first ? 1 : 0;
+      if (!q.has_true) continue;
+      hit1 += first ? 1 : 0;
+      bool any = false;
+      for (const auto& c : q.candidates) any = any || (c.score >= min_score && true_match(s, i, c.id));
+      hit5 += any ? 1 : 0;
+    }
+    char score_tag[96];
+    std::snprintf(score_tag, sizeof(score_tag), ", \"min_score\": %.2f, \"answered\": %zu", min_score, answered);
+    emit_value("recall_at_1_before_verification", ratio(hit1, with_true), tag + score_tag);
+    emit_value("recall_at_5_before_verification", ratio(hit5, with_true), tag + score_tag);
+    emit_value("precision_at_1_before_verification", ratio(correct1, answered), tag + score_tag);
+  }
 
   // After verification: candidates with at least `threshold` inliers, best inlier count first.
   for (const int threshold : sweep) {
@@ -357,8 +349,9 @@ std::size_t read_text(const fs::path& file) {
 int main(int argc, char** argv) {
   fs::path vocabulary_file;
   fs::path data = SUBSLAM_SHARED_DATA_DIR;
-  int min_inliers = 30;
+  int min_inliers = 80;
   bool quick = false;
+  bool recall_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--vocabulary" && i + 1 < argc) vocabulary_file = argv[++i];
@@ -366,14 +359,36 @@ int main(int argc, char** argv) {
     else if (a == "--inliers" && i + 1 < argc) min_inliers = std::stoi(argv[++i]);
     else if (a == "--quick") quick = true;
     else if (a == "--verbose") verbose = true;
+    else if (a == "--recall-only") recall_only = true;
     else {
-      std::fprintf(stderr, "usage: %s [--vocabulary FILE] [--data DIR] [--inliers N] [--quick]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--vocabulary FILE] [--data DIR] [--inliers N] [--quick] [--recall-only] [--verbose]\n", argv[0]);
       return 2;
     }
   }
   try {
     if (vocabulary_file.empty()) vocabulary_file = default_vocabulary_path();
     const int reps = quick ? 3 : 15;
+
+    const fs::path kitti = data / "sequences/kitti_07_first160";
+    const fs::path tum = data / "sequences/tum_fr3_cabinet_sub58";
+    const bool have_data = fs::exists(kitti) && fs::exists(tum);
+    std::vector<int> sweep{15, 20, min_inliers, 50, 80};
+    std::sort(sweep.begin(), sweep.end());
+    sweep.erase(std::unique(sweep.begin(), sweep.end()), sweep.end());
+    const fs::path room = data / "sequences/rendered_room_loop";
+    auto run_recall = [&](const std::shared_ptr<const Vocabulary>& vocabulary) {
+      recall(load_tum_layout(tum, "tum_fr3_cabinet", cv::Matx33d(535.4, 0, 320.1, 0, 539.2, 247.6, 0, 0, 1)),
+             vocabulary, 10, min_inliers, sweep);
+      recall(load_kitti_revisit(kitti), vocabulary, 10, min_inliers, sweep);
+      if (fs::exists(room))
+        recall(load_tum_layout(room, "rendered_room_loop", cv::Matx33d(500, 0, 319.5, 0, 500, 239.5, 0, 0, 1)),
+               vocabulary, 10, min_inliers, sweep);
+    };
+    if (recall_only && have_data) {
+      auto vocabulary = std::make_shared<const Vocabulary>(Vocabulary::load(vocabulary_file));
+      run_recall(vocabulary);
+      return 0;
+    }
 
     // Load.
     std::vector<double> t;
@@ -383,13 +398,6 @@ int main(int argc, char** argv) {
                              std::to_string(vocabulary->num_words()) + ", \"bytes\": " +
                              std::to_string(fs::file_size(vocabulary_file));
     emit_ms("vocabulary_load", "subslam", median(t), vtag);
-    if (std::getenv("PLACE_RECALL_ONLY") != nullptr) {
-      const fs::path tum = data / "sequences/tum_fr3_cabinet_sub58";
-      const fs::path kitti = data / "sequences/kitti_07_first160";
-      recall(load_tum(tum), vocabulary, 10, min_inliers, {min_inliers});
-      recall(load_kitti_revisit(kitti), vocabulary, 10, min_inliers, {min_inliers});
-      return 0;
-    }
     const fs::path text = fs::temp_directory_path() / "subslam_place_bench_vocabulary.txt";
     write_text(*vocabulary, text);
     t.clear();
@@ -398,9 +406,7 @@ int main(int argc, char** argv) {
     fs::remove(text);
 
     // Images: KITTI frames (500 descriptors each) for transform timing and for keyframes.
-    const fs::path kitti = data / "sequences/kitti_07_first160";
-    const fs::path tum = data / "sequences/tum_fr3_cabinet_sub58";
-    if (!fs::exists(kitti) || !fs::exists(tum)) {
+    if (!have_data) {
       std::fprintf(stderr, "shared data not found under %s: only the load time was measured\n", data.string().c_str());
       return 0;
     }
@@ -481,11 +487,7 @@ int main(int argc, char** argv) {
     }
 
     // Loop recall.
-    std::vector<int> sweep{15, 20, min_inliers, 50, 80};
-    std::sort(sweep.begin(), sweep.end());
-    sweep.erase(std::unique(sweep.begin(), sweep.end()), sweep.end());
-    recall(load_tum(tum), vocabulary, 10, min_inliers, sweep);
-    recall(load_kitti_revisit(kitti), vocabulary, 10, min_inliers, sweep);
+    run_recall(vocabulary);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "subslam_place_bench: %s\n", e.what());
     return 1;
