@@ -392,12 +392,13 @@ int main(int argc, char** argv) {
 
     // Load.
     std::vector<double> t;
-    auto vocabulary = std::make_shared<const Vocabulary>(Vocabulary::load(vocabulary_file));
+    std::shared_ptr<const Vocabulary> vocabulary;
+    const double first_load = time_ms([&] { vocabulary = std::make_shared<const Vocabulary>(Vocabulary::load(vocabulary_file)); });
     for (int r = 0; r < reps; ++r) t.push_back(time_ms([&] { (void)Vocabulary::load(vocabulary_file); }));
     const std::string vtag = ", \"vocabulary\": \"" + vocabulary_file.filename().string() + "\", \"words\": " +
                              std::to_string(vocabulary->num_words()) + ", \"bytes\": " +
                              std::to_string(fs::file_size(vocabulary_file));
-    emit_ms("vocabulary_load", "subslam", median(t), vtag);
+    emit_ms("vocabulary_load", "subslam", median(t), vtag + ", \"first_load_ms\": " + std::to_string(first_load));
     const fs::path text = fs::temp_directory_path() / "subslam_place_bench_vocabulary.txt";
     write_text(*vocabulary, text);
     t.clear();

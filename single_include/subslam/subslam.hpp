@@ -850,6 +850,7 @@ inline constexpr const char* version_string = "0.1.0";
 #include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 
@@ -935,28 +936,25 @@ struct FeatureVector {
     offsets.clear();
     features.clear();
   }
-  /// Builds the grouping from `node_of_feature` (counting placement; buffers are reused).
+  /// Builds the grouping from `node_of_feature` (one sort of (node, feature) keys; buffers are
+  /// reused).
   void group() {
-    nodes.assign(node_of_feature.begin(), node_of_feature.end());
-    std::sort(nodes.begin(), nodes.end());
-    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-    offsets.assign(nodes.size() + 1, 0);
-    for (const NodeId n : node_of_feature) {
-      const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), n) -
-                                              nodes.begin());
-      ++offsets[i + 1];
+    scratch_.resize(node_of_feature.size());
+    for (std::size_t f = 0; f < node_of_feature.size(); ++f)
+      scratch_[f] = static_cast<std::uint64_t>(node_of_feature[f]) << 32 | f;
+    std::sort(scratch_.begin(), scratch_.end());
+    nodes.clear();
+    offsets.clear();
+    features.resize(scratch_.size());
+    for (std::size_t i = 0; i < scratch_.size(); ++i) {
+      const auto node = static_cast<NodeId>(scratch_[i] >> 32);
+      if (nodes.empty() || nodes.back() != node) {
+        nodes.push_back(node);
+        offsets.push_back(static_cast<std::uint32_t>(i));
+      }
+      features[i] = static_cast<std::uint32_t>(scratch_[i] & 0xFFFFFFFFU);
     }
-    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
-    features.resize(node_of_feature.size());
-    // A second pass places features in ascending order within each node, using the tail of
-    // `offsets` shifted by one as running cursors.
-    std::vector<std::uint32_t>& cursor = scratch_;
-    cursor.assign(offsets.begin(), offsets.end() - 1);
-    for (std::uint32_t f = 0; f < node_of_feature.size(); ++f) {
-      const auto i = static_cast<std::size_t>(
-          std::lower_bound(nodes.begin(), nodes.end(), node_of_feature[f]) - nodes.begin());
-      features[cursor[i]++] = f;
-    }
+    offsets.push_back(static_cast<std::uint32_t>(scratch_.size()));
   }
 
   friend bool operator==(const FeatureVector& a, const FeatureVector& b) {
@@ -965,7 +963,7 @@ struct FeatureVector {
   }
 
  private:
-  std::vector<std::uint32_t> scratch_;
+  std::vector<std::uint64_t> scratch_;
 };
 
 }  // namespace subslam
@@ -1076,7 +1074,7 @@ class BowDatabase {
 
   /// Stores `bow` under `id`; throws invalid_argument for a duplicate or invalid id or a vector
   /// that is not sorted by word with positive weights.
-  void add(KeyframeId id, const BowVector& bow) {
+  void add(KeyframeId id, BowVector bow) {
     if (id == invalid_id<KeyframeId>)
       throw Error(ErrorKind::invalid_argument, "BowDatabase::add: invalid keyframe id");
     if (slot_of_.count(id) != 0)
@@ -1094,17 +1092,18 @@ class BowDatabase {
       slot = free_slots_.back();
       free_slots_.pop_back();
       slot_id_[slot] = id;
-      slot_bow_[slot] = bow;
+      slot_bow_[slot] = std::move(bow);
     } else {
       slot = static_cast<std::uint32_t>(slot_id_.size());
       slot_id_.push_back(id);
-      slot_bow_.push_back(bow);
+      slot_bow_.push_back(std::move(bow));
       accumulator_.push_back(0.0);
     }
     slot_of_.emplace(id, slot);
-    if (!bow.entries.empty() && bow.entries.back().word >= postings_.size())
-      postings_.resize(bow.entries.back().word + std::size_t{1});
-    for (const BowEntry& e : bow.entries) postings_[e.word].push_back({slot, e.weight});
+    const auto& entries = slot_bow_[slot].entries;
+    if (!entries.empty() && entries.back().word >= postings_.size())
+      postings_.resize(entries.back().word + std::size_t{1});
+    for (const BowEntry& e : entries) postings_[e.word].push_back({slot, e.weight});
   }
 
   /// Forgets `id`; returns false when it was not stored.
@@ -2182,7 +2181,7 @@ class BowPlaceRecognizer {
   }
   /// Stores a keyframe whose vector was computed already (by `transform`).
   void add(KeyframeId id, BowVector bow, FeatureVector direct_index) {
-    database_.add(id, bow);
+    database_.add(id, std::move(bow));
     direct_index_.insert_or_assign(id, std::move(direct_index));
   }
 

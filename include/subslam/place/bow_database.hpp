@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "subslam/core/error.hpp"
@@ -44,7 +45,7 @@ class BowDatabase {
 
   /// Stores `bow` under `id`; throws invalid_argument for a duplicate or invalid id or a vector
   /// that is not sorted by word with positive weights.
-  void add(KeyframeId id, const BowVector& bow) {
+  void add(KeyframeId id, BowVector bow) {
     if (id == invalid_id<KeyframeId>)
       throw Error(ErrorKind::invalid_argument, "BowDatabase::add: invalid keyframe id");
     if (slot_of_.count(id) != 0)
@@ -62,17 +63,18 @@ class BowDatabase {
       slot = free_slots_.back();
       free_slots_.pop_back();
       slot_id_[slot] = id;
-      slot_bow_[slot] = bow;
+      slot_bow_[slot] = std::move(bow);
     } else {
       slot = static_cast<std::uint32_t>(slot_id_.size());
       slot_id_.push_back(id);
-      slot_bow_.push_back(bow);
+      slot_bow_.push_back(std::move(bow));
       accumulator_.push_back(0.0);
     }
     slot_of_.emplace(id, slot);
-    if (!bow.entries.empty() && bow.entries.back().word >= postings_.size())
-      postings_.resize(bow.entries.back().word + std::size_t{1});
-    for (const BowEntry& e : bow.entries) postings_[e.word].push_back({slot, e.weight});
+    const auto& entries = slot_bow_[slot].entries;
+    if (!entries.empty() && entries.back().word >= postings_.size())
+      postings_.resize(entries.back().word + std::size_t{1});
+    for (const BowEntry& e : entries) postings_[e.word].push_back({slot, e.weight});
   }
 
   /// Forgets `id`; returns false when it was not stored.

@@ -68,7 +68,7 @@ class BowPlaceRecognizer {
   }
   /// Stores a keyframe whose vector was computed already (by `transform`).
   void add(KeyframeId id, BowVector bow, FeatureVector direct_index) {
-    database_.add(id, bow);
+    database_.add(id, std::move(bow));
     direct_index_.insert_or_assign(id, std::move(direct_index));
   }
 

@@ -80,28 +80,25 @@ struct FeatureVector {
     offsets.clear();
     features.clear();
   }
-  /// Builds the grouping from `node_of_feature` (counting placement; buffers are reused).
+  /// Builds the grouping from `node_of_feature` (one sort of (node, feature) keys; buffers are
+  /// reused).
   void group() {
-    nodes.assign(node_of_feature.begin(), node_of_feature.end());
-    std::sort(nodes.begin(), nodes.end());
-    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
-    offsets.assign(nodes.size() + 1, 0);
-    for (const NodeId n : node_of_feature) {
-      const auto i = static_cast<std::size_t>(std::lower_bound(nodes.begin(), nodes.end(), n) -
-                                              nodes.begin());
-      ++offsets[i + 1];
+    scratch_.resize(node_of_feature.size());
+    for (std::size_t f = 0; f < node_of_feature.size(); ++f)
+      scratch_[f] = static_cast<std::uint64_t>(node_of_feature[f]) << 32 | f;
+    std::sort(scratch_.begin(), scratch_.end());
+    nodes.clear();
+    offsets.clear();
+    features.resize(scratch_.size());
+    for (std::size_t i = 0; i < scratch_.size(); ++i) {
+      const auto node = static_cast<NodeId>(scratch_[i] >> 32);
+      if (nodes.empty() || nodes.back() != node) {
+        nodes.push_back(node);
+        offsets.push_back(static_cast<std::uint32_t>(i));
+      }
+      features[i] = static_cast<std::uint32_t>(scratch_[i] & 0xFFFFFFFFU);
     }
-    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
-    features.resize(node_of_feature.size());
-    // A second pass places features in ascending order within each node, using the tail of
-    // `offsets` shifted by one as running cursors.
-    std::vector<std::uint32_t>& cursor = scratch_;
-    cursor.assign(offsets.begin(), offsets.end() - 1);
-    for (std::uint32_t f = 0; f < node_of_feature.size(); ++f) {
-      const auto i = static_cast<std::size_t>(
-          std::lower_bound(nodes.begin(), nodes.end(), node_of_feature[f]) - nodes.begin());
-      features[cursor[i]++] = f;
-    }
+    offsets.push_back(static_cast<std::uint32_t>(scratch_.size()));
   }
 
   friend bool operator==(const FeatureVector& a, const FeatureVector& b) {
@@ -110,7 +107,7 @@ struct FeatureVector {
   }
 
  private:
-  std::vector<std::uint32_t> scratch_;
+  std::vector<std::uint64_t> scratch_;
 };
 
 }  // namespace subslam
