@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -393,12 +394,17 @@ int main(int argc, char** argv) {
     // Load.
     std::vector<double> t;
     std::shared_ptr<const Vocabulary> vocabulary;
+    // The first load of a process also pays for fresh pages; its CPU time is printed too, since
+    // on a shared machine the wall time of one call mostly measures the scheduler.
+    const std::clock_t cpu0 = std::clock();
     const double first_load = time_ms([&] { vocabulary = std::make_shared<const Vocabulary>(Vocabulary::load(vocabulary_file)); });
+    const double first_load_cpu = 1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     for (int r = 0; r < reps; ++r) t.push_back(time_ms([&] { (void)Vocabulary::load(vocabulary_file); }));
     const std::string vtag = ", \"vocabulary\": \"" + vocabulary_file.filename().string() + "\", \"words\": " +
                              std::to_string(vocabulary->num_words()) + ", \"bytes\": " +
                              std::to_string(fs::file_size(vocabulary_file));
-    emit_ms("vocabulary_load", "subslam", median(t), vtag + ", \"first_load_ms\": " + std::to_string(first_load));
+    emit_ms("vocabulary_load", "subslam", median(t), vtag + ", \"first_load_ms\": " + std::to_string(first_load) +
+                                                       ", \"first_load_cpu_ms\": " + std::to_string(first_load_cpu));
     const fs::path text = fs::temp_directory_path() / "subslam_place_bench_vocabulary.txt";
     write_text(*vocabulary, text);
     t.clear();
