@@ -452,6 +452,12 @@ int main(int argc, char** argv) {
     emit_ms("transform_500", "subslam", median(ours), ttag);
     emit_ms("transform_500_with_direct_index", "subslam", median(ours_di), ttag);
     emit_ms("transform_500", "cvnorm_map_baseline", median(base), ttag);
+    std::vector<double> generic;
+    detail::force_generic_popcount() = true;
+    for (int i = 0; i < 160; ++i)
+      generic.push_back(time_ms([&] { vocabulary->transform(descriptors[static_cast<std::size_t>(i)], bow); }));
+    detail::force_generic_popcount() = false;
+    emit_ms("transform_500", "subslam_without_popcnt", median(generic), ttag);
 
     // Query: keyframes are real images with 80 % of their features and 3 % of bits flipped, so
     // that the word statistics are those of real data.

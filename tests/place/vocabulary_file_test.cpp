@@ -70,6 +70,19 @@ TEST_CASE("save then load gives bit-identical transforms and checksum") {
     CHECK(a == b);
     CHECK(fa == fb);
   }
+  // The baseline-target descent (CPUs without popcnt) gives the same vectors.
+  detail::force_generic_popcount() = true;
+  for (const cv::Mat& img : images) {
+    BowVector a, b;
+    FeatureVector fa, fb;
+    w.transform(img, b, &fb);
+    detail::force_generic_popcount() = false;
+    v.transform(img, a, &fa);
+    detail::force_generic_popcount() = true;
+    CHECK(a == b);
+    CHECK(fa == fb);
+  }
+  detail::force_generic_popcount() = false;
   // Saving the loaded copy reproduces the file byte for byte.
   w.save(dir / "w.ssvoc");
   CHECK(read_all(file) == read_all(dir / "w.ssvoc"));

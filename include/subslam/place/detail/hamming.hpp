@@ -2,10 +2,12 @@
 // Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
 // content hash for files, and a small deterministic random generator for training.
 //
-// The build must not assume a CPU (no -march=native), yet a software popcount is three times
-// slower than the instruction. The tree descent is therefore compiled twice, once for the
-// baseline target and once with the `popcnt` target attribute, and chosen at run time.
+// The build must not assume a CPU (no -march=native), yet with a software popcount the descent
+// takes 2.5 times as long (0.27 against 0.11 ms per 500 ORB descriptors, k = 10, L = 5). The
+// descent is therefore compiled twice, once for the baseline target and once with the `popcnt`
+// target attribute, and chosen at run time.
 
+#include <atomic>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -61,6 +63,13 @@ inline bool cpu_has_popcnt() {
 #else
   return false;
 #endif
+}
+
+/// Set to true to use the baseline-target code even on a CPU with popcnt (tests compare both
+/// paths, the benchmark times both).
+inline std::atomic<bool>& force_generic_popcount() {
+  static std::atomic<bool> force{false};
+  return force;
 }
 
 /// Copies a descriptor row of `bytes` bytes into zero-padded 64-bit words.
