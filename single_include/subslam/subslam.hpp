@@ -8916,20 +8916,23 @@ class System {
     return out;
   }
 
-  /// Share of accepted frames whose keyframe lies in the largest merged component.
+  /// Share of the mapped frames (those whose keyframe is still active) that lie in the largest
+  /// merged component. Frames of discarded keyframes (no edge ever reached them) do not count.
   double merged_fraction() const {
-    const std::vector<std::size_t> components = keyframe_components();
-    if (frames_.empty() || components.empty()) return 0.0;
+    std::lock_guard lock(graph_mutex_);
+    const std::vector<std::size_t> components = vertex_components_locked();
     std::vector<std::size_t> frames_in(components.size() + 1, 0);
-    std::size_t accepted = 0;
+    std::size_t mapped = 0;
     for (const FrameRecord& record : frames_) {
       if (record.reference == invalid_id<KeyframeId>) continue;
-      ++accepted;
-      ++frames_in[components[record.reference]];
+      const VertexId vertex = keyframes_[record.reference].vertex;
+      if (!graph_.vertex(vertex).active) continue;
+      ++mapped;
+      ++frames_in[components[vertex]];
     }
-    if (accepted == 0) return 0.0;
+    if (mapped == 0) return 0.0;
     return static_cast<double>(*std::max_element(frames_in.begin(), frames_in.end())) /
-           static_cast<double>(accepted);
+           static_cast<double>(mapped);
   }
 
  private:
