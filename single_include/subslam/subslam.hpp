@@ -9567,6 +9567,11 @@ class System {
 
   void run_regular_locked() {
     optimize_locked(options_.regular_iterations);
+    finish_regular_locked();
+  }
+
+  /// After a regular optimization: discard, and feed S_nv to the end-condition.
+  void finish_regular_locked() {
     discard_locked();
     std::size_t new_active = 0;
     for (const Vertex& v : graph_.vertices())
@@ -9617,18 +9622,14 @@ class System {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       lock.lock();
       stats_.optimization_seconds += seconds;
-      if (rescale_epoch_ != snapshot_epoch) continue;  // scales changed under us: redo later
+      if (rescale_epoch_ != snapshot_epoch) {  // scales changed under us: redo later
+        regular_requested_ = regular_requested_ || regular;
+        continue;
+      }
       write_back_locked(snapshot);
       optimized_version_ = snapshot_version;
       if (regular) {
-        discard_locked();
-        std::size_t new_active = 0;
-        for (const Vertex& v : graph_.vertices())
-          if (v.id >= vertices_at_last_regular_ && v.active) ++new_active;
-        end_condition_.record(new_active);
-        vertices_at_last_regular_ = graph_.vertex_count();
-        new_edges_ = 0;
-        ++stats_.regular_optimizations;
+        finish_regular_locked();
       } else {
         ++stats_.free_time_optimizations;
       }
