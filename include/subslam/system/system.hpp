@@ -52,6 +52,9 @@ struct FrameRecord {
   FrameStatus status = FrameStatus::invalid_input;
   KeyframeId reference = invalid_id<KeyframeId>;
   SE3 reference_to_frame;  ///< T_ref_frame
+  /// No pose estimate of its own (too little parallax from a keyframe without points): its pose
+  /// is interpolated by time between its keyframe and the next one tracked from it.
+  bool interpolated = false;
 };
 
 struct StampedFramePose {
@@ -168,8 +171,8 @@ class System {
       if (record.reference == invalid_id<KeyframeId>) continue;
       const Keyframe& kf = keyframes_[record.reference];
       const Vertex& vertex = graph_.vertex(kf.vertex);
-      out.push_back({record.id, record.timestamp, vertex.pose * record.reference_to_frame,
-                     kf.submap, kf.frame == record.id, vertex.active});
+      out.push_back({record.id, record.timestamp, frame_pose_locked(record), kf.submap,
+                     kf.frame == record.id, vertex.active});
     }
     return out;
   }
@@ -518,6 +521,7 @@ class System {
     record.status = FrameStatus::tracked;
     record.reference = reference_;
     record.reference_to_frame = tracking.relative;
+    record.interpolated = tracking.low_parallax && !tracking.from_pnp;
 
     // Keep this frame so that it can become a keyframe if the next one cannot be tracked.
     // Only a frame with a real pose estimate can later become a keyframe.
@@ -668,6 +672,7 @@ class System {
     if (parent_of_vertex_.size() <= kf.vertex) parent_of_vertex_.resize(kf.vertex + 1, invalid_id<VertexId>);
     record.reference = kf.id;
     record.reference_to_frame = SE3();
+    record.interpolated = false;
     keyframes_.push_back(std::move(kf));
     ++stats_.keyframes;
     return keyframes_.back().id;
@@ -824,6 +829,20 @@ class System {
 
   // ---------------------------------------------------------------------------------------
   // Back-end
+
+  SE3 frame_pose_locked(const FrameRecord& record) const {
+    const Keyframe& kf = keyframes_[record.reference];
+    const SE3& reference_pose = graph_.vertex(kf.vertex).pose;
+    if (!record.interpolated) return reference_pose * record.reference_to_frame;
+    const KeyframeId next = record.reference + 1;
+    if (next >= keyframes_.size() || parent_of_vertex_[keyframes_[next].vertex] != kf.vertex)
+      return reference_pose * record.reference_to_frame;
+    const Keyframe& after = keyframes_[next];
+    const double span = after.timestamp - kf.timestamp;
+    const double alpha = span > 0.0 ? (record.timestamp - kf.timestamp) / span : 0.0;
+    const SE3 step = reference_pose.between(graph_.vertex(after.vertex).pose);
+    return reference_pose * SE3::exp(std::clamp(alpha, 0.0, 1.0) * step.log());
+  }
 
   SE3 vertex_pose_unlocked(VertexId id) const {
     std::lock_guard lock(graph_mutex_);
