@@ -18,11 +18,12 @@ const char* usage =
     "usage: subslam_run --dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
     "                   [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
     "                   [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
-    "                   [--synchronous] [--quiet] [--json]\n"
+    "                   [--synchronous] [--quiet] [--verbose] [--json]\n"
     "Runs the submap pose-graph SLAM system on a sequence. --output writes every frame's pose\n"
     "(TUM format), --output-keyframes the keyframes; --plot draws the trajectory (colored by\n"
     "submap, ground truth in gray). A final JSON line reports frames, keyframes, submaps,\n"
-    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse.";
+    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse.\n"
+    "--verbose logs every pair the front-end tries.";
 
 }  // namespace
 
@@ -30,8 +31,9 @@ int main(int argc, char** argv) {
   examples::Args args(argc, argv, usage,
                       {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes",
                        "--plot", "--fps", "--max-frames", "--progress", "--edge-scale"},
-                      {"--synchronous", "--quiet", "--json"});
+                      {"--synchronous", "--quiet", "--verbose", "--json"});
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
+  if (args.flag("--verbose")) set_log_level(LogLevel::debug);
   try {
     const examples::RunSetup setup = examples::prepare_run(args);
     const Sequence& sequence = setup.sequence;

@@ -2,6 +2,7 @@
 // solver/: the PoseGraphSolver concept, Gauss–Newton / Levenberg–Marquardt with switchable
 // constraints, linear-solver policies, chordal initialization.
 
+#include "subslam/solver/bundle_adjustment.hpp"
 #include "subslam/solver/chordal_initialization.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"
 #include "subslam/solver/edge_error.hpp"

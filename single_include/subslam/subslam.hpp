@@ -1157,6 +1157,270 @@ class PoseGraph {
 // constraints, linear-solver policies, chordal initialization.
 
 
+// ---- begin subslam/solver/bundle_adjustment.hpp ----
+// A small Levenberg–Marquardt bundle adjuster for a window of cameras and the points they see.
+//
+// The system refines its newest keyframes with it so that the scale carried along the tracking
+// chain rests on every view of a point, not on the one pair that triangulated it. Cameras are
+// few (a window), points many: the points are eliminated by the Schur complement and the
+// reduced camera system is solved densely. Residuals are reprojection errors in normalized
+// image coordinates scaled by `focal` (so thresholds are in pixels), under a Huber kernel.
+// Poses are camera-to-world with the right perturbation X·Exp(δ), δ = [υ; ω].
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+
+namespace subslam {
+
+struct BundleObservation {
+  std::uint32_t camera = 0;
+  std::uint32_t point = 0;
+  Vector2 normalized = Vector2::Zero();  ///< undistorted normalized image coordinates (x/z, y/z)
+};
+
+struct BundleOptions {
+  int max_iterations = 10;
+  double focal = 500.0;     ///< pixels per normalized unit: turns residuals into pixels
+  double huber_px = 2.0;    ///< Huber threshold of the reprojection error
+  double outlier_px = 6.0;  ///< an observation above this after the solve is reported an outlier
+  double min_relative_decrease = 1e-6;
+  double initial_lambda = 1e-4;
+
+  void validate() const {
+    auto require = [](bool ok, const char* what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("BundleOptions: ") + what);
+    };
+    require(max_iterations >= 0, "max_iterations must be >= 0");
+    require(focal > 0.0 && std::isfinite(focal), "focal must be positive");
+    require(huber_px > 0.0 && std::isfinite(huber_px), "huber_px must be positive");
+    require(outlier_px > 0.0, "outlier_px must be positive");
+    require(min_relative_decrease >= 0.0, "min_relative_decrease must be >= 0");
+    require(initial_lambda > 0.0, "initial_lambda must be positive");
+  }
+};
+
+struct BundleReport {
+  int iterations = 0;
+  double initial_cost = 0.0;  ///< robust cost, pixels²
+  double final_cost = 0.0;
+  std::size_t outliers = 0;  ///< observations above outlier_px after the solve
+  /// Per observation: within outlier_px and in front of its camera after the solve.
+  std::vector<bool> inlier;
+};
+
+namespace detail {
+
+/// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
+inline void huber(double squared, double threshold, double& weight, double& cost) {
+  const double t2 = threshold * threshold;
+  if (squared <= t2) {
+    weight = 1.0;
+    cost = squared;
+  } else {
+    const double norm = std::sqrt(squared);
+    weight = threshold / norm;
+    cost = 2.0 * threshold * norm - t2;
+  }
+}
+
+}  // namespace detail
+
+/// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
+/// reprojection error of `observations`. Points behind a camera contribute no residual.
+inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
+                                  std::span<Vector3> points,
+                                  std::span<const BundleObservation> observations,
+                                  const BundleOptions& options = {}) {
+  options.validate();
+  if (fixed.size() != poses.size())
+    throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
+  for (const BundleObservation& o : observations)
+    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
+      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+
+  // Free cameras get consecutive blocks of the reduced system.
+  std::vector<int> block(poses.size(), -1);
+  int free_cameras = 0;
+  for (std::size_t c = 0; c < poses.size(); ++c)
+    if (!fixed[c]) block[c] = free_cameras++;
+  const int dim = 6 * free_cameras;
+
+  using Matrix36 = Eigen::Matrix<double, 3, 6>;
+  using Matrix26 = Eigen::Matrix<double, 2, 6>;
+  using Matrix23 = Eigen::Matrix<double, 2, 3>;
+
+  const double focal = options.focal;
+  auto residual = [&](const SE3& pose, const Vector3& point, const Vector2& measured,
+                      Vector3& in_camera) {
+    in_camera = pose.inverse() * point;
+    return Vector2(focal * (in_camera.x() / in_camera.z() - measured.x()),
+                   focal * (in_camera.y() / in_camera.z() - measured.y()));
+  };
+  constexpr double min_depth = 1e-6;
+  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
+    double cost = 0.0;
+    for (const BundleObservation& o : observations) {
+      Vector3 pc;
+      const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      cost += c;
+    }
+    return cost;
+  };
+
+  BundleReport report;
+  report.initial_cost = total_cost(poses, points);
+  double cost = report.initial_cost;
+  double lambda = options.initial_lambda;
+
+  Eigen::MatrixXd h_cc(dim, dim);
+  Eigen::VectorXd b_c(dim);
+  std::vector<Matrix3> h_pp(points.size());
+  std::vector<Vector3> b_p(points.size());
+  // Camera–point coupling blocks, one per observation (points see few cameras).
+  std::vector<Matrix36> h_pc(observations.size());
+  std::vector<SE3> trial_poses(poses.begin(), poses.end());
+  std::vector<Vector3> trial_points(points.begin(), points.end());
+  std::vector<Vector3> point_step(points.size());
+  std::vector<Matrix3> h_pp_inverse(points.size());
+  std::vector<char> point_used(points.size(), 0);
+  // The observations of each point by a free camera, for the Schur complement.
+  std::vector<std::vector<std::size_t>> by_point(points.size());
+  for (std::size_t k = 0; k < observations.size(); ++k)
+    if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
+
+  bool converged = false;
+  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
+    h_cc.setZero();
+    b_c.setZero();
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      h_pp[p].setZero();
+      b_p[p].setZero();
+    }
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      const BundleObservation& o = observations[k];
+      h_pc[k].setZero();
+      Vector3 pc;
+      const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      const double iz = 1.0 / pc.z();
+      Matrix23 d_proj;
+      d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
+      d_proj *= focal;
+      const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
+      h_pp[o.point] += w * j_point.transpose() * j_point;
+      b_p[o.point] -= w * j_point.transpose() * r;
+      const int cb = block[o.camera];
+      if (cb < 0) continue;
+      Matrix36 d_camera;
+      d_camera.leftCols<3>() = -Matrix3::Identity();
+      d_camera.rightCols<3>() = SO3::hat(pc);
+      const Matrix26 j_camera = d_proj * d_camera;
+      h_cc.block<6, 6>(6 * cb, 6 * cb) += w * j_camera.transpose() * j_camera;
+      b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
+      h_pc[k] = w * j_point.transpose() * j_camera;
+    }
+
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      // Damped point blocks, inverted once per attempt.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        Matrix3 damped = h_pp[p];
+        damped.diagonal() *= 1.0 + lambda;
+        damped.diagonal().array() += 1e-12;
+        point_used[p] = 0;
+        if (damped.trace() <= 1e-10) continue;
+        Eigen::LDLT<Matrix3> ldlt(damped);
+        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
+        h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
+        point_used[p] = 1;
+      }
+      Eigen::MatrixXd reduced = h_cc;
+      reduced.diagonal() *= 1.0 + lambda;
+      reduced.diagonal().array() += 1e-9;
+      Eigen::VectorXd rhs = b_c;
+      // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) continue;
+        for (std::size_t i : by_point[p]) {
+          const int ci = block[observations[i].camera];
+          const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
+          rhs.segment<6>(6 * ci) -= left * b_p[p];
+          for (std::size_t j : by_point[p]) {
+            const int cj = block[observations[j].camera];
+            reduced.block<6, 6>(6 * ci, 6 * cj) -= left * h_pc[j];
+          }
+        }
+      }
+      Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
+      if (dim > 0) {
+        Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
+        if (ldlt.info() != Eigen::Success) {
+          lambda *= 10.0;
+          continue;
+        }
+        camera_step = ldlt.solve(rhs);
+        if (!camera_step.allFinite()) {
+          lambda *= 10.0;
+          continue;
+        }
+      }
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) {
+          point_step[p].setZero();
+          continue;
+        }
+        Vector3 g = b_p[p];
+        for (std::size_t i : by_point[p])
+          g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
+        point_step[p] = h_pp_inverse[p] * g;
+      }
+      for (std::size_t c = 0; c < poses.size(); ++c)
+        trial_poses[c] = block[c] < 0 ? poses[c]
+                                      : poses[c] * SE3::exp(camera_step.segment<6>(6 * block[c]));
+      for (std::size_t p = 0; p < points.size(); ++p) trial_points[p] = points[p] + point_step[p];
+      const double trial_cost = total_cost(trial_poses, trial_points);
+      if (std::isfinite(trial_cost) && trial_cost < cost) {
+        const double decrease = (cost - trial_cost) / std::max(cost, 1e-300);
+        std::copy(trial_poses.begin(), trial_poses.end(), poses.begin());
+        std::copy(trial_points.begin(), trial_points.end(), points.begin());
+        cost = trial_cost;
+        lambda = std::max(lambda * 0.3, 1e-12);
+        improved = true;
+        converged = decrease < options.min_relative_decrease;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    ++report.iterations;
+    if (!improved) break;
+  }
+
+  report.final_cost = cost;
+  report.inlier.assign(observations.size(), false);
+  const double outlier2 = options.outlier_px * options.outlier_px;
+  for (std::size_t k = 0; k < observations.size(); ++k) {
+    const BundleObservation& o = observations[k];
+    Vector3 pc;
+    const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+    report.inlier[k] = pc.z() > min_depth && r.squaredNorm() <= outlier2;
+    report.outliers += report.inlier[k] ? 0 : 1;
+  }
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/bundle_adjustment.hpp ----
+
 // ---- begin subslam/solver/chordal_initialization.hpp ----
 // Chordal-relaxation initialization (Carlone, Tron, Daniilidis & Dellaert, ICRA 2015): first the
 // rotations, by linear least squares on ‖R_j − R_i·Z_R‖²_F without the orthogonality
@@ -8454,12 +8718,16 @@ struct FrameResult {
 // recognition), the points triangulated for it (for carrying the scale), and its graph vertex.
 
 #include <cmath>
+#include <cstdint>
 #include <cstddef>
 #include <opencv2/core.hpp>
 #include <vector>
 
 
 namespace subslam {
+
+/// A 3D point seen by several keyframes: the same id in each keyframe's `landmarks`.
+using LandmarkId = std::uint32_t;
 
 struct Keyframe {
   KeyframeId id = invalid_id<KeyframeId>;
@@ -8471,6 +8739,9 @@ struct Keyframe {
   /// Per feature: its 3D point in this keyframe's camera frame at the submap's scale, or NaN
   /// where no point was triangulated. Used to carry the scale to the next pair (EdgeScale::propagated).
   std::vector<Vector3> points;
+  /// Per feature: the landmark it observes, or invalid_id<LandmarkId>. A feature can observe a
+  /// landmark without holding its point (the first keyframe of a pair before refinement).
+  std::vector<LandmarkId> landmarks;
   /// s of the tracking estimate that created this keyframe (0 when it had none).
   int tracking_inliers = 0;
   /// The image, when SystemOptions::keep_keyframe_images is set.
@@ -8529,19 +8800,27 @@ struct SystemOptions {
   /// When the current frame cannot be tracked from the last keyframe, first promote the last
   /// frame that was tracked to a keyframe and try again from it (keeps the chain unbroken).
   bool promote_last_tracked_frame = true;
+  /// Then try this many keyframes before it on its tracking chain, newest first, before the
+  /// frame counts as lost.
+  std::size_t recovery_keyframes = 3;
 
   /// Frames between keyframes are posed by PnP on the reference keyframe's points
   /// (EdgeScale::propagated) when at least this many inliers support it.
   int pnp_min_inliers = 15;
   double pnp_reprojection_px = 3.0;
   /// New points are triangulated only where the two rays part by at least this angle.
-  double triangulation_min_parallax_deg = 1.0;
+  double triangulation_min_parallax_deg = 0.5;
 
   // --- Edges ---
   EdgeScale edge_scale = EdgeScale::propagated;
   double information_scale = 100.0;  ///< Ω = information_scale · s / n (eq. 1)
   double switch_prior_information = 1.0;
   std::size_t min_scale_points = 8;  ///< shared points needed to carry the scale to a new pair
+  /// EdgeScale::propagated: after each tracked keyframe, bundle-adjust the newest keyframes of
+  /// its tracking chain (this many; 0 = off) with every point they share, so that the carried
+  /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
+  std::size_t local_refinement_window = 6;
+  int local_refinement_iterations = 8;
 
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
@@ -8589,6 +8868,9 @@ struct SystemOptions {
     require(std::isfinite(switch_prior_information) && switch_prior_information > 0.0,
             "switch_prior_information must be positive");
     require(min_scale_points >= 3, "min_scale_points must be >= 3");
+    require(local_refinement_window == 0 || local_refinement_window >= 3,
+            "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
+    require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");
@@ -8658,9 +8940,12 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("loop_min_inliers", options.loop_min_inliers);
   number("loop_candidates", options.loop_candidates);
   number("loop_min_index_gap", options.loop_min_index_gap);
+  number("recovery_keyframes", options.recovery_keyframes);
   number("information_scale", options.information_scale);
   number("switch_prior_information", options.switch_prior_information);
   number("min_scale_points", options.min_scale_points);
+  number("local_refinement_window", options.local_refinement_window);
+  number("local_refinement_iterations", options.local_refinement_iterations);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);
   number("free_time_iterations", options.free_time_iterations);
@@ -8757,7 +9042,9 @@ inline std::optional<double> median_ratio(std::vector<double>& ratios, std::size
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <string>
 #include <thread>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -8796,6 +9083,8 @@ struct SystemStatistics {
   std::size_t loops_accepted = 0;
   std::size_t promoted_frames = 0;
   std::size_t submap_rescales = 0;
+  std::size_t local_refinements = 0;
+  std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t regular_optimizations = 0;
   std::size_t free_time_optimizations = 0;
   double frontend_seconds = 0.0;
@@ -8855,6 +9144,34 @@ class System {
   bool exploration_complete() const {
     std::lock_guard lock(graph_mutex_);
     return end_condition_.complete();
+  }
+
+  /// Adds a loop-closure edge from outside the front-end (another place recognizer, a user's
+  /// own verification): T_ab = X_a⁻¹·X_b between keyframes `a` and `b` at the graph's scale,
+  /// information diag(1,1,1,Ω,Ω,Ω) from s = `inliers` of n = `features`, and a switchable
+  /// constraint like every loop edge, so that a wrong one is switched off. It counts towards
+  /// the next regular optimization. Throws Error(invalid_argument) for unknown or equal
+  /// keyframes, a non-finite measurement or a count out of range.
+  EdgeId add_loop_constraint(KeyframeId a, KeyframeId b, const SE3& measurement, int inliers,
+                             int features) {
+    if (a >= keyframes_.size() || b >= keyframes_.size() || a == b)
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: keyframes " + std::to_string(a) +
+                                                   " and " + std::to_string(b) + " are not two known keyframes");
+    if (!measurement.is_finite())
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: the measurement is not finite");
+    if (inliers <= 0 || features < inliers)
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: need 0 < inliers <= features");
+    EdgeId edge;
+    {
+      std::lock_guard lock(graph_mutex_);
+      edge = graph_.add_edge(EdgeKind::loop, keyframes_[a].vertex, keyframes_[b].vertex, measurement,
+                             edge_information(inliers, features),
+                             Switch{1.0, options_.switch_prior_information});
+      ++new_edges_;
+    }
+    ++stats_.loops_accepted;
+    if (regular_due()) regular_optimization();
+    return edge;
   }
 
   const Camera& camera() const { return camera_; }
@@ -8942,6 +9259,13 @@ class System {
   // ---------------------------------------------------------------------------------------
   // Two-view estimates
 
+  /// A point of the new features b, with the feature of a it was matched to.
+  struct PairPoint {
+    int feature_b;
+    int feature_a;
+    Vector3 point;  ///< in b's frame, at a's scale
+  };
+
   /// A relative pose T_ab between a stored keyframe a and new features b, with the evidence.
   struct PairEstimate {
     bool ok = false;
@@ -8954,8 +9278,8 @@ class System {
     int features = 0;         ///< n
     double parallax_deg = 0.0;
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
-    /// Feature index in b → point in b's frame at a's scale (propagated mode only).
-    std::vector<std::pair<int, Vector3>> points_b;
+    /// The points of b at a's scale (propagated mode only).
+    std::vector<PairPoint> points_b;
   };
 
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
@@ -9019,8 +9343,8 @@ class System {
       const SE3 b_from_a = estimate.relative.inverse();
       estimate.points_b.reserve(relative.points.size());
       for (std::size_t i = 0; i < relative.points.size(); ++i) {
-        const int feature_b = matches_[static_cast<std::size_t>(relative.point_match[i])].train;
-        estimate.points_b.emplace_back(feature_b, b_from_a * (relative.points[i] * scale));
+        const Match& m = matches_[static_cast<std::size_t>(relative.point_match[i])];
+        estimate.points_b.push_back({m.train, m.query, b_from_a * (relative.points[i] * scale)});
       }
     }
     return estimate;
@@ -9123,7 +9447,7 @@ class System {
       if (!point_a.allFinite() || !reprojects(point_a, a.features.normalized[qa]) ||
           !reprojects(point_b, b.normalized[tb]))
         continue;
-      estimate.points_b.emplace_back(m.train, point_b);
+      estimate.points_b.push_back({m.train, m.query, point_b});
     }
     const auto median = median_ratio(ratios_, 1);
     estimate.parallax_deg = median ? *median * 180.0 / 3.14159265358979323846 : 0.0;
@@ -9182,9 +9506,12 @@ class System {
       promote_last_tracked();
       tracking = track_from_reference();
     }
+    bool recovered = false;
+    if (!tracking.ok) recovered = track_from_recent(tracking);
 
     FrameResult result;
-    const bool make_keyframe = tracking.ok && needs_keyframe(tracking);
+    const bool make_keyframe =
+        tracking.ok && ((recovered && !tracking.low_parallax) || needs_keyframe(tracking));
     if (tracking.ok) {
       if (!make_keyframe) {
         result = track_only(record, std::move(tracking));
@@ -9216,19 +9543,43 @@ class System {
     return tracking;
   }
 
+  /// The last keyframe lost the frame: try the keyframes before it on its tracking chain,
+  /// newest first (they may still share the view, e.g. after a brief occlusion). The one that
+  /// tracks the frame becomes the reference.
+  bool track_from_recent(PairEstimate& tracking) {
+    if (keyframes_.empty()) return false;
+    KeyframeId candidate = tracking_parent_[reference_];
+    for (std::size_t tried = 0; tried < options_.recovery_keyframes && candidate != invalid_id<KeyframeId>;
+         ++tried, candidate = tracking_parent_[candidate]) {
+      const KeyframeId previous_reference = reference_;
+      reference_ = candidate;
+      PairEstimate estimate = track_from_reference();
+      if (estimate.ok) {
+        log_message(LogLevel::debug, "recovered from keyframe ", candidate, " after ",
+                    previous_reference, " lost the frame");
+        reference_best_inliers_ = 0;
+        ++stats_.recovered_frames;
+        tracking = std::move(estimate);
+        return true;
+      }
+      reference_ = previous_reference;
+    }
+    return false;
+  }
+
   double reference_scale() const {
     return reference_ < last_edge_scale_.size() ? last_edge_scale_[reference_] : 1.0;
   }
 
   bool needs_keyframe(const PairEstimate& tracking) {
+    // Hand tracking on while it is still good: once s falls well below the best s any frame
+    // reached from this keyframe, the shared view is shrinking.
+    reference_best_inliers_ = std::max(reference_best_inliers_, tracking.inliers);
     if (tracking.low_parallax) return false;  // nothing to triangulate yet
     const double rotation_deg = tracking.relative.so3().log().norm() * 180.0 / 3.14159265358979323846;
     if (rotation_deg >= options_.keyframe_min_rotation_deg) return true;          // (1)
     if (tracking.parallax_deg >= options_.keyframe_min_parallax_deg) return true;  // (1)
     const Keyframe& ref = keyframes_[reference_];
-    // Hand tracking on while it is still good: once s falls well below the best s any frame
-    // reached from this keyframe, the shared view is shrinking.
-    reference_best_inliers_ = std::max(reference_best_inliers_, tracking.inliers);
     if (tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
       return true;
     const double distance = place_.distance(current_, ref.id);
@@ -9309,11 +9660,9 @@ class System {
     const SE3 initial = vertex_pose_unlocked(target.vertex) * best.estimate.relative;
     const KeyframeId id = create_keyframe(record, std::move(probe.features), image, target.submap,
                                           initial, 0);
-    Keyframe& kf = keyframes_[id];
     // Its points come from the best loop pair, at the target's scale.
-    for (const auto& [feature, point] : best.estimate.points_b)
-      if (static_cast<std::size_t>(feature) < kf.points.size())
-        kf.points[static_cast<std::size_t>(feature)] = point;
+    adopt_points(keyframes_[best.candidate], keyframes_[id], best.estimate.points_b);
+    Keyframe& kf = keyframes_[id];
     last_edge_scale_.push_back(std::max(best.estimate.relative.translation().norm(),
                                         reference_scale()));
     add_loop_edges(kf, loops);
@@ -9349,24 +9698,39 @@ class System {
     const SE3 initial = vertex_pose_unlocked(keyframes_[parent].vertex) * tracking.relative;
     const KeyframeId id =
         create_keyframe(record, std::move(features), image, submap, initial, tracking.inliers);
+    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b);
     Keyframe& kf = keyframes_[id];
-    for (const auto& [feature, point] : tracking.points_b)
-      if (static_cast<std::size_t>(feature) < kf.points.size())
-        kf.points[static_cast<std::size_t>(feature)] = point;
     const double length = tracking.relative.translation().norm();
     last_edge_scale_.push_back(length > 0.0 ? length : reference_scale_of(parent));
     {
       std::lock_guard lock(graph_mutex_);
-      graph_.add_edge(EdgeKind::tracking, keyframes_[parent].vertex, kf.vertex,
-                      tracking.relative, edge_information(tracking.inliers, tracking.features));
+      tracking_edge_[id] =
+          graph_.add_edge(EdgeKind::tracking, keyframes_[parent].vertex, kf.vertex,
+                          tracking.relative, edge_information(tracking.inliers, tracking.features));
       ++new_edges_;
     }
     ++stats_.tracking_edges;
     parent_of_vertex_[kf.vertex] = keyframes_[parent].vertex;
+    tracking_parent_[id] = parent;
+    if (options_.edge_scale == EdgeScale::propagated && options_.local_refinement_window > 0)
+      refine_local_window(id);
     const std::vector<LoopEstimate> loops = find_loops(kf);
     stats_.loops_tried += loops_tried_last_;
     add_loop_edges(kf, loops);
     finish_keyframe(kf);
+  }
+
+  /// Gives b the points of a pair with a, and the landmarks they observe: a's where a has one,
+  /// a new one (observed by both) where the pair triangulated it.
+  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points) {
+    for (const PairPoint& p : points) {
+      const auto fb = static_cast<std::size_t>(p.feature_b);
+      const auto fa = static_cast<std::size_t>(p.feature_a);
+      if (fb >= b.points.size() || fa >= a.landmarks.size()) continue;
+      b.points[fb] = p.point;
+      if (a.landmarks[fa] == invalid_id<LandmarkId>) a.landmarks[fa] = next_landmark_++;
+      b.landmarks[fb] = a.landmarks[fa];
+    }
   }
 
   double reference_scale_of(KeyframeId id) const {
@@ -9383,6 +9747,7 @@ class System {
     kf.features = std::move(features);
     kf.points.assign(kf.features.size(),
                      Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+    kf.landmarks.assign(kf.features.size(), invalid_id<LandmarkId>);
     kf.tracking_inliers = tracking_inliers;
     if (options_.keep_keyframe_images && !image.empty()) kf.image = image.clone();
     {
@@ -9390,6 +9755,8 @@ class System {
       kf.vertex = graph_.add_vertex(initial, submap, false);
     }
     if (parent_of_vertex_.size() <= kf.vertex) parent_of_vertex_.resize(kf.vertex + 1, invalid_id<VertexId>);
+    tracking_parent_.push_back(invalid_id<KeyframeId>);
+    tracking_edge_.push_back(invalid_id<EdgeId>);
     record.reference = kf.id;
     record.reference_to_frame = SE3();
     record.interpolated = false;
@@ -9404,7 +9771,7 @@ class System {
     place_.add(kf.id, kf.features);
     reference_ = kf.id;
     reference_best_inliers_ = 0;
-    if (new_edges_ >= options_.regular_optimization_edges) regular_optimization();
+    if (regular_due()) regular_optimization();
   }
 
   FrameResult make_result(const FrameRecord& record, bool is_keyframe) const {
@@ -9416,6 +9783,95 @@ class System {
     result.submap = keyframes_[record.reference].submap;
     result.pose = vertex_pose_unlocked(keyframes_[record.reference].vertex) * record.reference_to_frame;
     return result;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Local refinement (EdgeScale::propagated)
+
+  /// Bundle-adjusts the newest keyframes of `newest`'s tracking chain and the landmarks they
+  /// share, then hands the result on: vertex poses, tracking-edge measurements, each keyframe's
+  /// points. Observations the adjustment rejects lose their landmark.
+  void refine_local_window(KeyframeId newest) {
+    window_.clear();
+    for (KeyframeId k = newest; k != invalid_id<KeyframeId> && window_.size() < options_.local_refinement_window;
+         k = tracking_parent_[k])
+      window_.push_back(k);
+    if (window_.size() < 3) return;
+    std::reverse(window_.begin(), window_.end());  // oldest first: the first two stay fixed
+
+    // Landmarks with a position (from the newest keyframe holding their point) and ≥ 2 views.
+    landmark_index_.clear();
+    ba_points_.clear();
+    ba_observations_.clear();
+    for (std::size_t w = window_.size(); w-- > 0;) {
+      const Keyframe& kf = keyframes_[window_[w]];
+      const SE3 pose = keyframe_pose_unlocked(kf.id);
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
+        if (landmark_index_.emplace(kf.landmarks[f], ba_points_.size()).second)
+          ba_points_.push_back(pose * kf.points[f]);
+      }
+    }
+    std::vector<std::uint32_t> views(ba_points_.size(), 0);
+    auto for_each_view = [&](auto&& visit) {
+      for (std::size_t w = 0; w < window_.size(); ++w) {
+        const Keyframe& kf = keyframes_[window_[w]];
+        for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+          if (kf.landmarks[f] == invalid_id<LandmarkId>) continue;
+          const auto it = landmark_index_.find(kf.landmarks[f]);
+          if (it != landmark_index_.end()) visit(w, f, it->second);
+        }
+      }
+    };
+    for_each_view([&](std::size_t, std::size_t, std::size_t point) { ++views[point]; });
+    observation_feature_.clear();
+    for_each_view([&](std::size_t w, std::size_t f, std::size_t point) {
+      if (views[point] < 2) return;
+      ba_observations_.push_back({static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(point),
+                                  keyframes_[window_[w]].features.normalized[f]});
+      observation_feature_.push_back(f);
+    });
+    if (ba_observations_.size() < 2 * options_.min_scale_points) return;
+
+    ba_poses_.clear();
+    for (KeyframeId k : window_) ba_poses_.push_back(keyframe_pose_unlocked(k));
+    ba_fixed_.assign(window_.size(), 0);
+    ba_fixed_[0] = ba_fixed_[1] = 1;
+    BundleOptions bundle;
+    bundle.focal = std::max(camera_.fx(), camera_.fy());
+    bundle.max_iterations = options_.local_refinement_iterations;
+    bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
+    bundle.huber_px = options_.pnp_reprojection_px;
+    const BundleReport report =
+        bundle_adjust(ba_poses_, ba_fixed_, ba_points_, ba_observations_, bundle);
+    for (const SE3& pose : ba_poses_)
+      if (!pose.is_finite()) return;  // keep the unrefined state rather than a broken one
+    ++stats_.local_refinements;
+    log_message(LogLevel::debug, "local refinement of ", window_.size(), " keyframes, ",
+                ba_points_.size(), " landmarks: cost ", report.initial_cost, " -> ",
+                report.final_cost, ", ", report.outliers, " outliers");
+
+    {
+      std::lock_guard lock(graph_mutex_);
+      for (std::size_t w = 2; w < window_.size(); ++w) {
+        graph_.set_pose(keyframes_[window_[w]].vertex, ba_poses_[w]);
+        const EdgeId edge = tracking_edge_[window_[w]];
+        graph_.set_measurement(edge, ba_poses_[w - 1].between(ba_poses_[w]));
+        last_edge_scale_[window_[w]] = (ba_poses_[w].translation() - ba_poses_[w - 1].translation()).norm();
+      }
+    }
+    for (std::size_t k = 0; k < ba_observations_.size(); ++k) {
+      const BundleObservation& o = ba_observations_[k];
+      Keyframe& kf = keyframes_[window_[o.camera]];
+      // The observation's feature: the one of this keyframe that sees the landmark.
+      const auto f = observation_feature_[k];
+      if (report.inlier[k]) {
+        kf.points[f] = ba_poses_[o.camera].inverse() * ba_points_[o.point];
+      } else {
+        kf.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+        kf.landmarks[f] = invalid_id<LandmarkId>;
+      }
+    }
   }
 
   // ---------------------------------------------------------------------------------------
@@ -9479,9 +9935,9 @@ class System {
     if (components[kf.vertex] == components[target_vertex]) return measurement;
     // factor = (point at the target's scale) / (same point at the new keyframe's scale)
     ratios_.clear();
-    for (const auto& [feature, point] : loop.estimate.points_b)
-      if (kf.has_point(static_cast<std::size_t>(feature)))
-        ratios_.push_back(point.norm() / kf.points[static_cast<std::size_t>(feature)].norm());
+    for (const PairPoint& p : loop.estimate.points_b)
+      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
+        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
     const auto factor = median_ratio(ratios_, options_.min_scale_points);
     if (!factor) return measurement;
     std::size_t own_size = 0, target_size = 0;
@@ -9569,6 +10025,11 @@ class System {
     return graph_.vertex(id).pose;
   }
   SE3 keyframe_pose_unlocked(KeyframeId id) const { return vertex_pose_unlocked(keyframes_[id].vertex); }
+
+  bool regular_due() const {
+    std::lock_guard lock(graph_mutex_);
+    return new_edges_ >= options_.regular_optimization_edges;
+  }
 
   /// Every T_e new edges: optimize, discard, and feed S_nv to the end-condition.
   void regular_optimization() {
@@ -9709,6 +10170,9 @@ class System {
   std::vector<FrameRecord> frames_;
   std::vector<double> last_edge_scale_;     ///< per keyframe: length of the edge that made it
   std::vector<VertexId> parent_of_vertex_;  ///< tracking parent per vertex
+  std::vector<KeyframeId> tracking_parent_;  ///< per keyframe: the keyframe it was tracked from
+  std::vector<EdgeId> tracking_edge_;        ///< per keyframe: its tracking edge
+  LandmarkId next_landmark_ = 0;
   KeyframeId reference_ = 0;
   int reference_best_inliers_ = 0;  ///< best s of a frame tracked from the reference keyframe
   LastTracked last_tracked_;
@@ -9722,6 +10186,13 @@ class System {
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
   std::size_t loops_tried_last_ = 0;
+  std::vector<KeyframeId> window_;
+  std::unordered_map<LandmarkId, std::size_t> landmark_index_;
+  std::vector<Vector3> ba_points_;
+  std::vector<SE3> ba_poses_;
+  std::vector<char> ba_fixed_;
+  std::vector<BundleObservation> ba_observations_;
+  std::vector<std::size_t> observation_feature_;  ///< per observation: the feature of its keyframe
 
   // Guarded by graph_mutex_.
   mutable std::mutex graph_mutex_;

@@ -1,7 +1,9 @@
 // The system on sequences rendered from the synthetic room, with exact ground truth.
 #include <doctest/doctest.h>
 
+#include <functional>
 #include <memory>
+#include <random>
 
 #include "subslam/eval/ate.hpp"
 #include "subslam/place/default_vocabulary.hpp"
@@ -19,16 +21,23 @@ struct SyntheticRun {
   SystemStatistics statistics;
   double merged_fraction = 0.0;
   AteResult ate;
+  PoseGraph graph;
 };
 
-SyntheticRun run_synthetic(const sim::Sequence& sequence) {
+std::shared_ptr<const Vocabulary> vocabulary() {
+  static const auto loaded = std::make_shared<const Vocabulary>(
+      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
+  return loaded;
+}
+
+using AfterFrame = std::function<void(System<DefaultPolicies>&, int frame)>;
+
+SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& after_frame = {}) {
   const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
   const sim::Renderer renderer(sim::make_room());
-  static const auto vocabulary = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
   SystemOptions options;
   options.synchronous = true;
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
   SyntheticRun run;
   std::vector<StampedPose> truth;
   for (int i = 0; i < static_cast<int>(sequence.poses.size()); ++i) {
@@ -36,11 +45,13 @@ SyntheticRun run_synthetic(const sim::Sequence& sequence) {
     run.results.push_back(slam.process(renderer.render(pose, camera, sequence.options_for(i)),
                                        sequence.timestamp(i)));
     truth.push_back({sequence.timestamp(i), pose});
+    if (after_frame) after_frame(slam, i);
   }
   slam.finish();
   run.poses = slam.frame_poses();
   run.statistics = slam.statistics();
   run.merged_fraction = slam.merged_fraction();
+  run.graph = slam.graph();
   std::vector<StampedPose> estimate;
   for (const StampedFramePose& p : run.poses)
     if (p.active) estimate.push_back({p.timestamp, p.pose});
@@ -85,4 +96,52 @@ TEST_CASE("System: a textureless stretch starts a new submap, and the revisit me
                                    << run.merged_fraction << ", rescales "
                                    << run.statistics.submap_rescales << ", ATE " << run.ate.rmse);
   CHECK(run.merged_fraction == doctest::Approx(1.0));
+}
+
+TEST_CASE("System: injected wrong loop edges are switched off and the ATE is unchanged") {
+  const SyntheticRun clean = run_synthetic(two_laps());
+  // During the second lap, every 7 frames, a confident loop edge between the newest keyframe
+  // and an older one with a measurement that is wrong by metres and tens of degrees.
+  std::mt19937 rng(3);
+  std::vector<EdgeId> injected;
+  const SyntheticRun corrupted = run_synthetic(two_laps(), [&](System<DefaultPolicies>& slam, int frame) {
+    if (frame < 84 || frame % 7 != 0) return;
+    const KeyframeId newest = slam.keyframes().size() - 1;
+    std::uniform_int_distribution<KeyframeId> older(0, newest / 2);
+    std::uniform_real_distribution<double> offset(-3.0, 3.0), angle(-0.8, 0.8);
+    const SE3 wrong(SO3::exp(Vector3(angle(rng), angle(rng), angle(rng))),
+                    Vector3(offset(rng), offset(rng), offset(rng)));
+    injected.push_back(slam.add_loop_constraint(older(rng), newest, wrong, 200, 500));
+  });
+  REQUIRE(injected.size() >= 10);
+  std::size_t switched_off = 0;
+  for (EdgeId id : injected) {
+    const Edge& edge = corrupted.graph.edge(id);
+    REQUIRE(edge.switch_.has_value());
+    switched_off += edge.switch_->value < 0.5 ? 1 : 0;
+  }
+  MESSAGE("wrong loops: " << switched_off << " of " << injected.size() << " switched off; ATE "
+                          << corrupted.ate.rmse << " vs " << clean.ate.rmse << " without them");
+  CHECK(switched_off == injected.size());
+  CHECK(corrupted.merged_fraction == doctest::Approx(1.0));
+  // Unchanged: within a few millimetres on a 22 m path.
+  CHECK(std::abs(corrupted.ate.rmse - clean.ate.rmse) < 0.1 * clean.ate.rmse + 0.005);
+}
+
+TEST_CASE("System::add_loop_constraint refuses what cannot be an edge") {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  SystemOptions options;
+  options.synchronous = true;
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
+  const sim::Renderer renderer(sim::make_room());
+  const sim::Sequence sequence = two_laps();
+  for (int i = 0; i < 12; ++i) slam.process(renderer.render(sequence.poses[i], camera), sequence.timestamp(i));
+  REQUIRE(slam.keyframes().size() >= 2);
+  CHECK_THROWS_AS(slam.add_loop_constraint(0, 0, SE3(), 50, 100), Error);
+  CHECK_THROWS_AS(slam.add_loop_constraint(0, 1000, SE3(), 50, 100), Error);
+  CHECK_THROWS_AS(slam.add_loop_constraint(0, 1, SE3(), 0, 100), Error);
+  SE3 nan_pose;
+  nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(slam.add_loop_constraint(0, 1, nan_pose, 50, 100), Error);
+  CHECK_NOTHROW(slam.add_loop_constraint(0, 1, SE3(), 50, 100));
 }

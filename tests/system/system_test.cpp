@@ -132,8 +132,9 @@ TEST_CASE("System: KITTI 07, first 160 frames (shared data)") {
   MESSAGE("KITTI 07/160 propagated: ATE " << result.ate->rmse << " m, keyframes "
                                           << result.statistics.keyframes << ", submaps "
                                           << result.statistics.submaps);
-  // Regression guard near the measured level (2.7 m on 91 m); the issue asks for 0.5 m, goal 0.25 m.
-  CHECK(result.ate->rmse < 4.0);
+  // The issue's target is 0.5 m (goal 0.25 m); measured 0.36 m with the local refinement.
+  CHECK(result.ate->rmse <= 0.5);
+  CHECK(result.statistics.submaps == 1);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
 }
 
@@ -147,6 +148,7 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   MESSAGE("rendered room: ATE " << result.ate->rmse << " m over " << result.ate->ground_truth_length
                                 << " m, submaps " << result.statistics.submaps << ", loops "
                                 << result.statistics.loops_accepted);
-  CHECK(result.ate->relative_rmse() < 0.04);  // measured 2.7% (0.40 m over 14.65 m)
+  // Measured 0.53% (0.077 m over 14.65 m) with the local refinement, 2.7% without.
+  CHECK(result.ate->relative_rmse() < 0.01);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
 }

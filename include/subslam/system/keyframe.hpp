@@ -3,6 +3,7 @@
 // recognition), the points triangulated for it (for carrying the scale), and its graph vertex.
 
 #include <cmath>
+#include <cstdint>
 #include <cstddef>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -12,6 +13,9 @@
 #include "subslam/features/features.hpp"
 
 namespace subslam {
+
+/// A 3D point seen by several keyframes: the same id in each keyframe's `landmarks`.
+using LandmarkId = std::uint32_t;
 
 struct Keyframe {
   KeyframeId id = invalid_id<KeyframeId>;
@@ -23,6 +27,9 @@ struct Keyframe {
   /// Per feature: its 3D point in this keyframe's camera frame at the submap's scale, or NaN
   /// where no point was triangulated. Used to carry the scale to the next pair (EdgeScale::propagated).
   std::vector<Vector3> points;
+  /// Per feature: the landmark it observes, or invalid_id<LandmarkId>. A feature can observe a
+  /// landmark without holding its point (the first keyframe of a pair before refinement).
+  std::vector<LandmarkId> landmarks;
   /// s of the tracking estimate that created this keyframe (0 when it had none).
   int tracking_inliers = 0;
   /// The image, when SystemOptions::keep_keyframe_images is set.

@@ -39,19 +39,27 @@ struct SystemOptions {
   /// When the current frame cannot be tracked from the last keyframe, first promote the last
   /// frame that was tracked to a keyframe and try again from it (keeps the chain unbroken).
   bool promote_last_tracked_frame = true;
+  /// Then try this many keyframes before it on its tracking chain, newest first, before the
+  /// frame counts as lost.
+  std::size_t recovery_keyframes = 3;
 
   /// Frames between keyframes are posed by PnP on the reference keyframe's points
   /// (EdgeScale::propagated) when at least this many inliers support it.
   int pnp_min_inliers = 15;
   double pnp_reprojection_px = 3.0;
   /// New points are triangulated only where the two rays part by at least this angle.
-  double triangulation_min_parallax_deg = 1.0;
+  double triangulation_min_parallax_deg = 0.5;
 
   // --- Edges ---
   EdgeScale edge_scale = EdgeScale::propagated;
   double information_scale = 100.0;  ///< Ω = information_scale · s / n (eq. 1)
   double switch_prior_information = 1.0;
   std::size_t min_scale_points = 8;  ///< shared points needed to carry the scale to a new pair
+  /// EdgeScale::propagated: after each tracked keyframe, bundle-adjust the newest keyframes of
+  /// its tracking chain (this many; 0 = off) with every point they share, so that the carried
+  /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
+  std::size_t local_refinement_window = 6;
+  int local_refinement_iterations = 8;
 
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
@@ -99,6 +107,9 @@ struct SystemOptions {
     require(std::isfinite(switch_prior_information) && switch_prior_information > 0.0,
             "switch_prior_information must be positive");
     require(min_scale_points >= 3, "min_scale_points must be >= 3");
+    require(local_refinement_window == 0 || local_refinement_window >= 3,
+            "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
+    require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");

@@ -56,9 +56,12 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("loop_min_inliers", options.loop_min_inliers);
   number("loop_candidates", options.loop_candidates);
   number("loop_min_index_gap", options.loop_min_index_gap);
+  number("recovery_keyframes", options.recovery_keyframes);
   number("information_scale", options.information_scale);
   number("switch_prior_information", options.switch_prior_information);
   number("min_scale_points", options.min_scale_points);
+  number("local_refinement_window", options.local_refinement_window);
+  number("local_refinement_iterations", options.local_refinement_iterations);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);
   number("free_time_iterations", options.free_time_iterations);

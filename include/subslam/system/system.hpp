@@ -25,7 +25,9 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <string>
 #include <thread>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -36,6 +38,7 @@
 #include "subslam/features/two_view.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/policies.hpp"
+#include "subslam/solver/bundle_adjustment.hpp"
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
@@ -76,6 +79,8 @@ struct SystemStatistics {
   std::size_t loops_accepted = 0;
   std::size_t promoted_frames = 0;
   std::size_t submap_rescales = 0;
+  std::size_t local_refinements = 0;
+  std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t regular_optimizations = 0;
   std::size_t free_time_optimizations = 0;
   double frontend_seconds = 0.0;
@@ -135,6 +140,34 @@ class System {
   bool exploration_complete() const {
     std::lock_guard lock(graph_mutex_);
     return end_condition_.complete();
+  }
+
+  /// Adds a loop-closure edge from outside the front-end (another place recognizer, a user's
+  /// own verification): T_ab = X_a⁻¹·X_b between keyframes `a` and `b` at the graph's scale,
+  /// information diag(1,1,1,Ω,Ω,Ω) from s = `inliers` of n = `features`, and a switchable
+  /// constraint like every loop edge, so that a wrong one is switched off. It counts towards
+  /// the next regular optimization. Throws Error(invalid_argument) for unknown or equal
+  /// keyframes, a non-finite measurement or a count out of range.
+  EdgeId add_loop_constraint(KeyframeId a, KeyframeId b, const SE3& measurement, int inliers,
+                             int features) {
+    if (a >= keyframes_.size() || b >= keyframes_.size() || a == b)
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: keyframes " + std::to_string(a) +
+                                                   " and " + std::to_string(b) + " are not two known keyframes");
+    if (!measurement.is_finite())
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: the measurement is not finite");
+    if (inliers <= 0 || features < inliers)
+      throw Error(ErrorKind::invalid_argument, "add_loop_constraint: need 0 < inliers <= features");
+    EdgeId edge;
+    {
+      std::lock_guard lock(graph_mutex_);
+      edge = graph_.add_edge(EdgeKind::loop, keyframes_[a].vertex, keyframes_[b].vertex, measurement,
+                             edge_information(inliers, features),
+                             Switch{1.0, options_.switch_prior_information});
+      ++new_edges_;
+    }
+    ++stats_.loops_accepted;
+    if (regular_due()) regular_optimization();
+    return edge;
   }
 
   const Camera& camera() const { return camera_; }
@@ -222,6 +255,13 @@ class System {
   // ---------------------------------------------------------------------------------------
   // Two-view estimates
 
+  /// A point of the new features b, with the feature of a it was matched to.
+  struct PairPoint {
+    int feature_b;
+    int feature_a;
+    Vector3 point;  ///< in b's frame, at a's scale
+  };
+
   /// A relative pose T_ab between a stored keyframe a and new features b, with the evidence.
   struct PairEstimate {
     bool ok = false;
@@ -234,8 +274,8 @@ class System {
     int features = 0;         ///< n
     double parallax_deg = 0.0;
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
-    /// Feature index in b → point in b's frame at a's scale (propagated mode only).
-    std::vector<std::pair<int, Vector3>> points_b;
+    /// The points of b at a's scale (propagated mode only).
+    std::vector<PairPoint> points_b;
   };
 
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
@@ -299,8 +339,8 @@ class System {
       const SE3 b_from_a = estimate.relative.inverse();
       estimate.points_b.reserve(relative.points.size());
       for (std::size_t i = 0; i < relative.points.size(); ++i) {
-        const int feature_b = matches_[static_cast<std::size_t>(relative.point_match[i])].train;
-        estimate.points_b.emplace_back(feature_b, b_from_a * (relative.points[i] * scale));
+        const Match& m = matches_[static_cast<std::size_t>(relative.point_match[i])];
+        estimate.points_b.push_back({m.train, m.query, b_from_a * (relative.points[i] * scale)});
       }
     }
     return estimate;
@@ -403,7 +443,7 @@ class System {
       if (!point_a.allFinite() || !reprojects(point_a, a.features.normalized[qa]) ||
           !reprojects(point_b, b.normalized[tb]))
         continue;
-      estimate.points_b.emplace_back(m.train, point_b);
+      estimate.points_b.push_back({m.train, m.query, point_b});
     }
     const auto median = median_ratio(ratios_, 1);
     estimate.parallax_deg = median ? *median * 180.0 / 3.14159265358979323846 : 0.0;
@@ -462,9 +502,12 @@ class System {
       promote_last_tracked();
       tracking = track_from_reference();
     }
+    bool recovered = false;
+    if (!tracking.ok) recovered = track_from_recent(tracking);
 
     FrameResult result;
-    const bool make_keyframe = tracking.ok && needs_keyframe(tracking);
+    const bool make_keyframe =
+        tracking.ok && ((recovered && !tracking.low_parallax) || needs_keyframe(tracking));
     if (tracking.ok) {
       if (!make_keyframe) {
         result = track_only(record, std::move(tracking));
@@ -496,19 +539,43 @@ class System {
     return tracking;
   }
 
+  /// The last keyframe lost the frame: try the keyframes before it on its tracking chain,
+  /// newest first (they may still share the view, e.g. after a brief occlusion). The one that
+  /// tracks the frame becomes the reference.
+  bool track_from_recent(PairEstimate& tracking) {
+    if (keyframes_.empty()) return false;
+    KeyframeId candidate = tracking_parent_[reference_];
+    for (std::size_t tried = 0; tried < options_.recovery_keyframes && candidate != invalid_id<KeyframeId>;
+         ++tried, candidate = tracking_parent_[candidate]) {
+      const KeyframeId previous_reference = reference_;
+      reference_ = candidate;
+      PairEstimate estimate = track_from_reference();
+      if (estimate.ok) {
+        log_message(LogLevel::debug, "recovered from keyframe ", candidate, " after ",
+                    previous_reference, " lost the frame");
+        reference_best_inliers_ = 0;
+        ++stats_.recovered_frames;
+        tracking = std::move(estimate);
+        return true;
+      }
+      reference_ = previous_reference;
+    }
+    return false;
+  }
+
   double reference_scale() const {
     return reference_ < last_edge_scale_.size() ? last_edge_scale_[reference_] : 1.0;
   }
 
   bool needs_keyframe(const PairEstimate& tracking) {
+    // Hand tracking on while it is still good: once s falls well below the best s any frame
+    // reached from this keyframe, the shared view is shrinking.
+    reference_best_inliers_ = std::max(reference_best_inliers_, tracking.inliers);
     if (tracking.low_parallax) return false;  // nothing to triangulate yet
     const double rotation_deg = tracking.relative.so3().log().norm() * 180.0 / 3.14159265358979323846;
     if (rotation_deg >= options_.keyframe_min_rotation_deg) return true;          // (1)
     if (tracking.parallax_deg >= options_.keyframe_min_parallax_deg) return true;  // (1)
     const Keyframe& ref = keyframes_[reference_];
-    // Hand tracking on while it is still good: once s falls well below the best s any frame
-    // reached from this keyframe, the shared view is shrinking.
-    reference_best_inliers_ = std::max(reference_best_inliers_, tracking.inliers);
     if (tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
       return true;
     const double distance = place_.distance(current_, ref.id);
@@ -589,11 +656,9 @@ class System {
     const SE3 initial = vertex_pose_unlocked(target.vertex) * best.estimate.relative;
     const KeyframeId id = create_keyframe(record, std::move(probe.features), image, target.submap,
                                           initial, 0);
-    Keyframe& kf = keyframes_[id];
     // Its points come from the best loop pair, at the target's scale.
-    for (const auto& [feature, point] : best.estimate.points_b)
-      if (static_cast<std::size_t>(feature) < kf.points.size())
-        kf.points[static_cast<std::size_t>(feature)] = point;
+    adopt_points(keyframes_[best.candidate], keyframes_[id], best.estimate.points_b);
+    Keyframe& kf = keyframes_[id];
     last_edge_scale_.push_back(std::max(best.estimate.relative.translation().norm(),
                                         reference_scale()));
     add_loop_edges(kf, loops);
@@ -629,24 +694,39 @@ class System {
     const SE3 initial = vertex_pose_unlocked(keyframes_[parent].vertex) * tracking.relative;
     const KeyframeId id =
         create_keyframe(record, std::move(features), image, submap, initial, tracking.inliers);
+    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b);
     Keyframe& kf = keyframes_[id];
-    for (const auto& [feature, point] : tracking.points_b)
-      if (static_cast<std::size_t>(feature) < kf.points.size())
-        kf.points[static_cast<std::size_t>(feature)] = point;
     const double length = tracking.relative.translation().norm();
     last_edge_scale_.push_back(length > 0.0 ? length : reference_scale_of(parent));
     {
       std::lock_guard lock(graph_mutex_);
-      graph_.add_edge(EdgeKind::tracking, keyframes_[parent].vertex, kf.vertex,
-                      tracking.relative, edge_information(tracking.inliers, tracking.features));
+      tracking_edge_[id] =
+          graph_.add_edge(EdgeKind::tracking, keyframes_[parent].vertex, kf.vertex,
+                          tracking.relative, edge_information(tracking.inliers, tracking.features));
       ++new_edges_;
     }
     ++stats_.tracking_edges;
     parent_of_vertex_[kf.vertex] = keyframes_[parent].vertex;
+    tracking_parent_[id] = parent;
+    if (options_.edge_scale == EdgeScale::propagated && options_.local_refinement_window > 0)
+      refine_local_window(id);
     const std::vector<LoopEstimate> loops = find_loops(kf);
     stats_.loops_tried += loops_tried_last_;
     add_loop_edges(kf, loops);
     finish_keyframe(kf);
+  }
+
+  /// Gives b the points of a pair with a, and the landmarks they observe: a's where a has one,
+  /// a new one (observed by both) where the pair triangulated it.
+  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points) {
+    for (const PairPoint& p : points) {
+      const auto fb = static_cast<std::size_t>(p.feature_b);
+      const auto fa = static_cast<std::size_t>(p.feature_a);
+      if (fb >= b.points.size() || fa >= a.landmarks.size()) continue;
+      b.points[fb] = p.point;
+      if (a.landmarks[fa] == invalid_id<LandmarkId>) a.landmarks[fa] = next_landmark_++;
+      b.landmarks[fb] = a.landmarks[fa];
+    }
   }
 
   double reference_scale_of(KeyframeId id) const {
@@ -663,6 +743,7 @@ class System {
     kf.features = std::move(features);
     kf.points.assign(kf.features.size(),
                      Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+    kf.landmarks.assign(kf.features.size(), invalid_id<LandmarkId>);
     kf.tracking_inliers = tracking_inliers;
     if (options_.keep_keyframe_images && !image.empty()) kf.image = image.clone();
     {
@@ -670,6 +751,8 @@ class System {
       kf.vertex = graph_.add_vertex(initial, submap, false);
     }
     if (parent_of_vertex_.size() <= kf.vertex) parent_of_vertex_.resize(kf.vertex + 1, invalid_id<VertexId>);
+    tracking_parent_.push_back(invalid_id<KeyframeId>);
+    tracking_edge_.push_back(invalid_id<EdgeId>);
     record.reference = kf.id;
     record.reference_to_frame = SE3();
     record.interpolated = false;
@@ -684,7 +767,7 @@ class System {
     place_.add(kf.id, kf.features);
     reference_ = kf.id;
     reference_best_inliers_ = 0;
-    if (new_edges_ >= options_.regular_optimization_edges) regular_optimization();
+    if (regular_due()) regular_optimization();
   }
 
   FrameResult make_result(const FrameRecord& record, bool is_keyframe) const {
@@ -696,6 +779,95 @@ class System {
     result.submap = keyframes_[record.reference].submap;
     result.pose = vertex_pose_unlocked(keyframes_[record.reference].vertex) * record.reference_to_frame;
     return result;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Local refinement (EdgeScale::propagated)
+
+  /// Bundle-adjusts the newest keyframes of `newest`'s tracking chain and the landmarks they
+  /// share, then hands the result on: vertex poses, tracking-edge measurements, each keyframe's
+  /// points. Observations the adjustment rejects lose their landmark.
+  void refine_local_window(KeyframeId newest) {
+    window_.clear();
+    for (KeyframeId k = newest; k != invalid_id<KeyframeId> && window_.size() < options_.local_refinement_window;
+         k = tracking_parent_[k])
+      window_.push_back(k);
+    if (window_.size() < 3) return;
+    std::reverse(window_.begin(), window_.end());  // oldest first: the first two stay fixed
+
+    // Landmarks with a position (from the newest keyframe holding their point) and ≥ 2 views.
+    landmark_index_.clear();
+    ba_points_.clear();
+    ba_observations_.clear();
+    for (std::size_t w = window_.size(); w-- > 0;) {
+      const Keyframe& kf = keyframes_[window_[w]];
+      const SE3 pose = keyframe_pose_unlocked(kf.id);
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
+        if (landmark_index_.emplace(kf.landmarks[f], ba_points_.size()).second)
+          ba_points_.push_back(pose * kf.points[f]);
+      }
+    }
+    std::vector<std::uint32_t> views(ba_points_.size(), 0);
+    auto for_each_view = [&](auto&& visit) {
+      for (std::size_t w = 0; w < window_.size(); ++w) {
+        const Keyframe& kf = keyframes_[window_[w]];
+        for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+          if (kf.landmarks[f] == invalid_id<LandmarkId>) continue;
+          const auto it = landmark_index_.find(kf.landmarks[f]);
+          if (it != landmark_index_.end()) visit(w, f, it->second);
+        }
+      }
+    };
+    for_each_view([&](std::size_t, std::size_t, std::size_t point) { ++views[point]; });
+    observation_feature_.clear();
+    for_each_view([&](std::size_t w, std::size_t f, std::size_t point) {
+      if (views[point] < 2) return;
+      ba_observations_.push_back({static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(point),
+                                  keyframes_[window_[w]].features.normalized[f]});
+      observation_feature_.push_back(f);
+    });
+    if (ba_observations_.size() < 2 * options_.min_scale_points) return;
+
+    ba_poses_.clear();
+    for (KeyframeId k : window_) ba_poses_.push_back(keyframe_pose_unlocked(k));
+    ba_fixed_.assign(window_.size(), 0);
+    ba_fixed_[0] = ba_fixed_[1] = 1;
+    BundleOptions bundle;
+    bundle.focal = std::max(camera_.fx(), camera_.fy());
+    bundle.max_iterations = options_.local_refinement_iterations;
+    bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
+    bundle.huber_px = options_.pnp_reprojection_px;
+    const BundleReport report =
+        bundle_adjust(ba_poses_, ba_fixed_, ba_points_, ba_observations_, bundle);
+    for (const SE3& pose : ba_poses_)
+      if (!pose.is_finite()) return;  // keep the unrefined state rather than a broken one
+    ++stats_.local_refinements;
+    log_message(LogLevel::debug, "local refinement of ", window_.size(), " keyframes, ",
+                ba_points_.size(), " landmarks: cost ", report.initial_cost, " -> ",
+                report.final_cost, ", ", report.outliers, " outliers");
+
+    {
+      std::lock_guard lock(graph_mutex_);
+      for (std::size_t w = 2; w < window_.size(); ++w) {
+        graph_.set_pose(keyframes_[window_[w]].vertex, ba_poses_[w]);
+        const EdgeId edge = tracking_edge_[window_[w]];
+        graph_.set_measurement(edge, ba_poses_[w - 1].between(ba_poses_[w]));
+        last_edge_scale_[window_[w]] = (ba_poses_[w].translation() - ba_poses_[w - 1].translation()).norm();
+      }
+    }
+    for (std::size_t k = 0; k < ba_observations_.size(); ++k) {
+      const BundleObservation& o = ba_observations_[k];
+      Keyframe& kf = keyframes_[window_[o.camera]];
+      // The observation's feature: the one of this keyframe that sees the landmark.
+      const auto f = observation_feature_[k];
+      if (report.inlier[k]) {
+        kf.points[f] = ba_poses_[o.camera].inverse() * ba_points_[o.point];
+      } else {
+        kf.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+        kf.landmarks[f] = invalid_id<LandmarkId>;
+      }
+    }
   }
 
   // ---------------------------------------------------------------------------------------
@@ -759,9 +931,9 @@ class System {
     if (components[kf.vertex] == components[target_vertex]) return measurement;
     // factor = (point at the target's scale) / (same point at the new keyframe's scale)
     ratios_.clear();
-    for (const auto& [feature, point] : loop.estimate.points_b)
-      if (kf.has_point(static_cast<std::size_t>(feature)))
-        ratios_.push_back(point.norm() / kf.points[static_cast<std::size_t>(feature)].norm());
+    for (const PairPoint& p : loop.estimate.points_b)
+      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
+        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
     const auto factor = median_ratio(ratios_, options_.min_scale_points);
     if (!factor) return measurement;
     std::size_t own_size = 0, target_size = 0;
@@ -849,6 +1021,11 @@ class System {
     return graph_.vertex(id).pose;
   }
   SE3 keyframe_pose_unlocked(KeyframeId id) const { return vertex_pose_unlocked(keyframes_[id].vertex); }
+
+  bool regular_due() const {
+    std::lock_guard lock(graph_mutex_);
+    return new_edges_ >= options_.regular_optimization_edges;
+  }
 
   /// Every T_e new edges: optimize, discard, and feed S_nv to the end-condition.
   void regular_optimization() {
@@ -989,6 +1166,9 @@ class System {
   std::vector<FrameRecord> frames_;
   std::vector<double> last_edge_scale_;     ///< per keyframe: length of the edge that made it
   std::vector<VertexId> parent_of_vertex_;  ///< tracking parent per vertex
+  std::vector<KeyframeId> tracking_parent_;  ///< per keyframe: the keyframe it was tracked from
+  std::vector<EdgeId> tracking_edge_;        ///< per keyframe: its tracking edge
+  LandmarkId next_landmark_ = 0;
   KeyframeId reference_ = 0;
   int reference_best_inliers_ = 0;  ///< best s of a frame tracked from the reference keyframe
   LastTracked last_tracked_;
@@ -1002,6 +1182,13 @@ class System {
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
   std::size_t loops_tried_last_ = 0;
+  std::vector<KeyframeId> window_;
+  std::unordered_map<LandmarkId, std::size_t> landmark_index_;
+  std::vector<Vector3> ba_points_;
+  std::vector<SE3> ba_poses_;
+  std::vector<char> ba_fixed_;
+  std::vector<BundleObservation> ba_observations_;
+  std::vector<std::size_t> observation_feature_;  ///< per observation: the feature of its keyframe
 
   // Guarded by graph_mutex_.
   mutable std::mutex graph_mutex_;

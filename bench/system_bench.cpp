@@ -1,0 +1,178 @@
+// subslam_system_bench: the whole system on each available sequence, frames fed as fast as it
+// takes them (images decoded beforehand), in the default configuration and in the baselines
+// the default claims to beat, measured in the same run:
+//   default          propagated edge scale, local refinement, free-time worker thread
+//   synchronous      the same in the caller's thread (deterministic)
+//   no_refinement    propagated scale without the local bundle adjustment
+//   unit             the paper's unit-translation edges
+// One JSON line per (sequence, configuration): fps, per-frame latency quantiles, keyframes,
+// submaps, merged share, tracking percentage, ATE (Sim3) when there is ground truth.
+//
+// usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "subslam/subslam.hpp"
+
+namespace fs = std::filesystem;
+using namespace subslam;
+
+namespace {
+
+struct BenchSequence {
+  std::string name;
+  DatasetKind kind;
+  fs::path path;
+};
+
+struct LoadedSequence {
+  std::string name;
+  Camera camera;
+  std::vector<cv::Mat> images;
+  std::vector<double> timestamps;
+  std::vector<StampedPose> ground_truth;
+};
+
+struct Configuration {
+  std::string name;
+  SystemOptions options;
+};
+
+std::optional<LoadedSequence> load(const BenchSequence& entry) {
+  if (!fs::exists(entry.path)) {
+    std::fprintf(stderr, "skipping %s: %s not found\n", entry.name.c_str(), entry.path.c_str());
+    return std::nullopt;
+  }
+  const Sequence sequence = Sequence::open(entry.kind, entry.path);
+  if (!sequence.camera()) {
+    std::fprintf(stderr, "skipping %s: no camera calibration\n", entry.name.c_str());
+    return std::nullopt;
+  }
+  LoadedSequence loaded{entry.name, *sequence.camera(), {}, {}, sequence.ground_truth()};
+  std::fprintf(stderr, "loading %s (%zu frames)\n", entry.name.c_str(), sequence.size());
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    loaded.images.push_back(sequence.load_gray(i));
+    loaded.timestamps.push_back(sequence.frames()[i].timestamp);
+  }
+  return loaded;
+}
+
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1) + 0.5);
+  return values[std::min(index, values.size() - 1)];
+}
+
+void run(const LoadedSequence& sequence, const Configuration& configuration,
+         const std::shared_ptr<const Vocabulary>& vocabulary, int repeat) {
+  std::vector<double> fps_runs;
+  std::vector<double> frame_ms;
+  std::string tail;
+  for (int r = 0; r < repeat; ++r) {
+    System<DefaultPolicies> slam(sequence.camera, configuration.options, BowPlaceRecognizer(vocabulary));
+    frame_ms.clear();
+    const auto started = std::chrono::steady_clock::now();
+    for (std::size_t i = 0; i < sequence.images.size(); ++i) {
+      const auto frame_started = std::chrono::steady_clock::now();
+      slam.process(sequence.images[i], sequence.timestamps[i]);
+      frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                   frame_started).count());
+    }
+    slam.finish();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    fps_runs.push_back(static_cast<double>(sequence.images.size()) / seconds);
+    if (r + 1 < repeat) continue;
+
+    const std::vector<StampedFramePose> poses = slam.frame_poses();
+    std::vector<StampedPose> estimate;
+    for (const StampedFramePose& p : poses)
+      if (p.active) estimate.push_back({p.timestamp, p.pose});
+    std::ostringstream out;
+    out.precision(6);
+    const SystemStatistics& stats = slam.statistics();
+    out << ",\"frames\":" << sequence.images.size() << ",\"keyframes\":" << stats.keyframes
+        << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
+        << ",\"tracking_percentage\":"
+        << 100.0 * static_cast<double>(poses.size()) / static_cast<double>(sequence.images.size())
+        << ",\"loops_accepted\":" << stats.loops_accepted
+        << ",\"optimization_seconds\":" << stats.optimization_seconds;
+    if (!sequence.ground_truth.empty() && estimate.size() >= 3) {
+      try {
+        const AteResult ate = compute_ate(estimate, sequence.ground_truth, AlignmentKind::sim3);
+        out << ",\"ate_rmse\":" << ate.rmse << ",\"ate_relative\":" << ate.relative_rmse();
+      } catch (const Error& e) {
+        std::fprintf(stderr, "no ATE for %s: %s\n", sequence.name.c_str(), e.what());
+      }
+    }
+    tail = out.str();
+  }
+  std::cout.precision(6);
+  std::cout << "{\"name\":\"system\",\"sequence\":\"" << sequence.name << "\",\"config\":\""
+            << configuration.name << "\",\"repeat\":" << repeat
+            << ",\"fps\":" << quantile(fps_runs, 0.5) << ",\"median_ms\":" << quantile(frame_ms, 0.5)
+            << ",\"p95_ms\":" << quantile(frame_ms, 0.95) << ",\"max_ms\":" << quantile(frame_ms, 1.0)
+            << tail << "}" << std::endl;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path shared = SUBSLAM_SHARED_DATA_DIR;
+  int repeat = 3;
+  std::string only;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::cerr << "error: " << arg << " needs a value\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (arg == "--shared") shared = value();
+    else if (arg == "--repeat") repeat = std::max(1, std::atoi(value().c_str()));
+    else if (arg == "--only") only = value();
+    else {
+      std::cerr << "usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME]\n";
+      return 2;
+    }
+  }
+  try {
+    const auto vocabulary = std::make_shared<const Vocabulary>(Vocabulary::load(default_vocabulary_path()));
+    const fs::path sequences = shared / "sequences";
+    const std::vector<BenchSequence> entries = {
+        {"tum_fr3_cabinet_sub58", DatasetKind::tum, fs::path(SUBSLAM_REPO_DATA_DIR) / "tum_fr3_cabinet_sub58"},
+        {"kitti_07_first160", DatasetKind::kitti, sequences / "kitti_07_first160"},
+        {"rendered_room_loop", DatasetKind::tum, sequences / "rendered_room_loop"},
+        {"euroc_v101_first20", DatasetKind::euroc, sequences / "euroc_v101_first20"},
+    };
+    std::vector<Configuration> configurations(4);
+    configurations[0].name = "default";
+    configurations[1].name = "synchronous";
+    configurations[1].options.synchronous = true;
+    configurations[2].name = "no_refinement";
+    configurations[2].options.local_refinement_window = 0;
+    configurations[3].name = "unit";
+    configurations[3].options.edge_scale = EdgeScale::unit;
+    for (const BenchSequence& entry : entries) {
+      if (!only.empty() && entry.name != only) continue;
+      const std::optional<LoadedSequence> sequence = load(entry);
+      if (!sequence) continue;
+      for (const Configuration& configuration : configurations) run(*sequence, configuration, vocabulary, repeat);
+    }
+  } catch (const Error& e) {
+    std::cerr << "error: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

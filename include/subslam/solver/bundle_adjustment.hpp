@@ -1,0 +1,265 @@
+#pragma once
+// A small Levenberg–Marquardt bundle adjuster for a window of cameras and the points they see.
+//
+// The system refines its newest keyframes with it so that the scale carried along the tracking
+// chain rests on every view of a point, not on the one pair that triangulated it. Cameras are
+// few (a window), points many: the points are eliminated by the Schur complement and the
+// reduced camera system is solved densely. Residuals are reprojection errors in normalized
+// image coordinates scaled by `focal` (so thresholds are in pixels), under a Huber kernel.
+// Poses are camera-to-world with the right perturbation X·Exp(δ), δ = [υ; ω].
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "subslam/core/error.hpp"
+#include "subslam/core/se3.hpp"
+#include "subslam/core/types.hpp"
+
+namespace subslam {
+
+struct BundleObservation {
+  std::uint32_t camera = 0;
+  std::uint32_t point = 0;
+  Vector2 normalized = Vector2::Zero();  ///< undistorted normalized image coordinates (x/z, y/z)
+};
+
+struct BundleOptions {
+  int max_iterations = 10;
+  double focal = 500.0;     ///< pixels per normalized unit: turns residuals into pixels
+  double huber_px = 2.0;    ///< Huber threshold of the reprojection error
+  double outlier_px = 6.0;  ///< an observation above this after the solve is reported an outlier
+  double min_relative_decrease = 1e-6;
+  double initial_lambda = 1e-4;
+
+  void validate() const {
+    auto require = [](bool ok, const char* what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("BundleOptions: ") + what);
+    };
+    require(max_iterations >= 0, "max_iterations must be >= 0");
+    require(focal > 0.0 && std::isfinite(focal), "focal must be positive");
+    require(huber_px > 0.0 && std::isfinite(huber_px), "huber_px must be positive");
+    require(outlier_px > 0.0, "outlier_px must be positive");
+    require(min_relative_decrease >= 0.0, "min_relative_decrease must be >= 0");
+    require(initial_lambda > 0.0, "initial_lambda must be positive");
+  }
+};
+
+struct BundleReport {
+  int iterations = 0;
+  double initial_cost = 0.0;  ///< robust cost, pixels²
+  double final_cost = 0.0;
+  std::size_t outliers = 0;  ///< observations above outlier_px after the solve
+  /// Per observation: within outlier_px and in front of its camera after the solve.
+  std::vector<bool> inlier;
+};
+
+namespace detail {
+
+/// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
+inline void huber(double squared, double threshold, double& weight, double& cost) {
+  const double t2 = threshold * threshold;
+  if (squared <= t2) {
+    weight = 1.0;
+    cost = squared;
+  } else {
+    const double norm = std::sqrt(squared);
+    weight = threshold / norm;
+    cost = 2.0 * threshold * norm - t2;
+  }
+}
+
+}  // namespace detail
+
+/// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
+/// reprojection error of `observations`. Points behind a camera contribute no residual.
+inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
+                                  std::span<Vector3> points,
+                                  std::span<const BundleObservation> observations,
+                                  const BundleOptions& options = {}) {
+  options.validate();
+  if (fixed.size() != poses.size())
+    throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
+  for (const BundleObservation& o : observations)
+    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
+      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+
+  // Free cameras get consecutive blocks of the reduced system.
+  std::vector<int> block(poses.size(), -1);
+  int free_cameras = 0;
+  for (std::size_t c = 0; c < poses.size(); ++c)
+    if (!fixed[c]) block[c] = free_cameras++;
+  const int dim = 6 * free_cameras;
+
+  using Matrix36 = Eigen::Matrix<double, 3, 6>;
+  using Matrix26 = Eigen::Matrix<double, 2, 6>;
+  using Matrix23 = Eigen::Matrix<double, 2, 3>;
+
+  const double focal = options.focal;
+  auto residual = [&](const SE3& pose, const Vector3& point, const Vector2& measured,
+                      Vector3& in_camera) {
+    in_camera = pose.inverse() * point;
+    return Vector2(focal * (in_camera.x() / in_camera.z() - measured.x()),
+                   focal * (in_camera.y() / in_camera.z() - measured.y()));
+  };
+  constexpr double min_depth = 1e-6;
+  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
+    double cost = 0.0;
+    for (const BundleObservation& o : observations) {
+      Vector3 pc;
+      const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      cost += c;
+    }
+    return cost;
+  };
+
+  BundleReport report;
+  report.initial_cost = total_cost(poses, points);
+  double cost = report.initial_cost;
+  double lambda = options.initial_lambda;
+
+  Eigen::MatrixXd h_cc(dim, dim);
+  Eigen::VectorXd b_c(dim);
+  std::vector<Matrix3> h_pp(points.size());
+  std::vector<Vector3> b_p(points.size());
+  // Camera–point coupling blocks, one per observation (points see few cameras).
+  std::vector<Matrix36> h_pc(observations.size());
+  std::vector<SE3> trial_poses(poses.begin(), poses.end());
+  std::vector<Vector3> trial_points(points.begin(), points.end());
+  std::vector<Vector3> point_step(points.size());
+  std::vector<Matrix3> h_pp_inverse(points.size());
+  std::vector<char> point_used(points.size(), 0);
+  // The observations of each point by a free camera, for the Schur complement.
+  std::vector<std::vector<std::size_t>> by_point(points.size());
+  for (std::size_t k = 0; k < observations.size(); ++k)
+    if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
+
+  bool converged = false;
+  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
+    h_cc.setZero();
+    b_c.setZero();
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      h_pp[p].setZero();
+      b_p[p].setZero();
+    }
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      const BundleObservation& o = observations[k];
+      h_pc[k].setZero();
+      Vector3 pc;
+      const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      const double iz = 1.0 / pc.z();
+      Matrix23 d_proj;
+      d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
+      d_proj *= focal;
+      const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
+      h_pp[o.point] += w * j_point.transpose() * j_point;
+      b_p[o.point] -= w * j_point.transpose() * r;
+      const int cb = block[o.camera];
+      if (cb < 0) continue;
+      Matrix36 d_camera;
+      d_camera.leftCols<3>() = -Matrix3::Identity();
+      d_camera.rightCols<3>() = SO3::hat(pc);
+      const Matrix26 j_camera = d_proj * d_camera;
+      h_cc.block<6, 6>(6 * cb, 6 * cb) += w * j_camera.transpose() * j_camera;
+      b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
+      h_pc[k] = w * j_point.transpose() * j_camera;
+    }
+
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      // Damped point blocks, inverted once per attempt.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        Matrix3 damped = h_pp[p];
+        damped.diagonal() *= 1.0 + lambda;
+        damped.diagonal().array() += 1e-12;
+        point_used[p] = 0;
+        if (damped.trace() <= 1e-10) continue;
+        Eigen::LDLT<Matrix3> ldlt(damped);
+        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
+        h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
+        point_used[p] = 1;
+      }
+      Eigen::MatrixXd reduced = h_cc;
+      reduced.diagonal() *= 1.0 + lambda;
+      reduced.diagonal().array() += 1e-9;
+      Eigen::VectorXd rhs = b_c;
+      // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) continue;
+        for (std::size_t i : by_point[p]) {
+          const int ci = block[observations[i].camera];
+          const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
+          rhs.segment<6>(6 * ci) -= left * b_p[p];
+          for (std::size_t j : by_point[p]) {
+            const int cj = block[observations[j].camera];
+            reduced.block<6, 6>(6 * ci, 6 * cj) -= left * h_pc[j];
+          }
+        }
+      }
+      Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
+      if (dim > 0) {
+        Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
+        if (ldlt.info() != Eigen::Success) {
+          lambda *= 10.0;
+          continue;
+        }
+        camera_step = ldlt.solve(rhs);
+        if (!camera_step.allFinite()) {
+          lambda *= 10.0;
+          continue;
+        }
+      }
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) {
+          point_step[p].setZero();
+          continue;
+        }
+        Vector3 g = b_p[p];
+        for (std::size_t i : by_point[p])
+          g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
+        point_step[p] = h_pp_inverse[p] * g;
+      }
+      for (std::size_t c = 0; c < poses.size(); ++c)
+        trial_poses[c] = block[c] < 0 ? poses[c]
+                                      : poses[c] * SE3::exp(camera_step.segment<6>(6 * block[c]));
+      for (std::size_t p = 0; p < points.size(); ++p) trial_points[p] = points[p] + point_step[p];
+      const double trial_cost = total_cost(trial_poses, trial_points);
+      if (std::isfinite(trial_cost) && trial_cost < cost) {
+        const double decrease = (cost - trial_cost) / std::max(cost, 1e-300);
+        std::copy(trial_poses.begin(), trial_poses.end(), poses.begin());
+        std::copy(trial_points.begin(), trial_points.end(), points.begin());
+        cost = trial_cost;
+        lambda = std::max(lambda * 0.3, 1e-12);
+        improved = true;
+        converged = decrease < options.min_relative_decrease;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    ++report.iterations;
+    if (!improved) break;
+  }
+
+  report.final_cost = cost;
+  report.inlier.assign(observations.size(), false);
+  const double outlier2 = options.outlier_px * options.outlier_px;
+  for (std::size_t k = 0; k < observations.size(); ++k) {
+    const BundleObservation& o = observations[k];
+    Vector3 pc;
+    const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+    report.inlier[k] = pc.z() > min_depth && r.squaredNorm() <= outlier2;
+    report.outliers += report.inlier[k] ? 0 : 1;
+  }
+  return report;
+}
+
+}  // namespace subslam

@@ -1,0 +1,112 @@
+#include "subslam/solver/bundle_adjustment.hpp"
+
+#include <doctest/doctest.h>
+
+#include <random>
+#include <vector>
+
+using namespace subslam;
+
+namespace {
+
+struct Scene {
+  std::vector<SE3> poses;
+  std::vector<Vector3> points;
+  std::vector<BundleObservation> observations;
+};
+
+// Cameras moving forward with a slow turn, points in a slab in front of them (a road scene).
+Scene make_scene(std::mt19937& rng, double noise_normalized, double outlier_share) {
+  Scene scene;
+  for (int c = 0; c < 7; ++c) {
+    const Vector3 t(0.3 * c, 0.02 * c, 1.0 * c);
+    scene.poses.push_back(SE3(SO3::exp(Vector3(0.0, 0.03 * c, 0.0)), t));
+  }
+  std::uniform_real_distribution<double> x(-8.0, 8.0), y(-2.0, 2.0), z(6.0, 30.0);
+  std::normal_distribution<double> noise(0.0, noise_normalized);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), gross(-0.05, 0.05);
+  for (int p = 0; p < 300; ++p) scene.points.emplace_back(x(rng), y(rng), z(rng));
+  for (std::uint32_t p = 0; p < scene.points.size(); ++p)
+    for (std::uint32_t c = 0; c < scene.poses.size(); ++c) {
+      const Vector3 pc = scene.poses[c].inverse() * scene.points[p];
+      if (pc.z() < 1.0) continue;
+      Vector2 uv(pc.x() / pc.z() + noise(rng), pc.y() / pc.z() + noise(rng));
+      if (unit(rng) < outlier_share) uv += Vector2(gross(rng), gross(rng));
+      scene.observations.push_back({c, p, uv});
+    }
+  return scene;
+}
+
+double max_position_error(const std::vector<SE3>& a, const std::vector<SE3>& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, (a[i].translation() - b[i].translation()).norm());
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("bundle_adjust recovers perturbed cameras and points, scale held by two fixed cameras") {
+  std::mt19937 rng(7);
+  const double focal = 700.0;
+  const Scene truth = make_scene(rng, 0.5 / focal, 0.0);
+  std::vector<SE3> poses = truth.poses;
+  std::vector<Vector3> points = truth.points;
+  std::normal_distribution<double> perturb(0.0, 1.0);
+  for (std::size_t c = 2; c < poses.size(); ++c)
+    poses[c] = poses[c] * SE3::exp((Vector6() << 0.1 * perturb(rng), 0.1 * perturb(rng),
+                                    0.1 * perturb(rng), 0.01 * perturb(rng), 0.01 * perturb(rng),
+                                    0.01 * perturb(rng)).finished());
+  for (Vector3& p : points) p *= 1.0 + 0.05 * perturb(rng);
+  const std::vector<char> fixed = {1, 1, 0, 0, 0, 0, 0};
+  REQUIRE(max_position_error(poses, truth.poses) > 0.1);
+
+  BundleOptions options;
+  options.focal = focal;
+  options.max_iterations = 20;
+  const BundleReport report = bundle_adjust(poses, fixed, points, truth.observations, options);
+  CHECK(report.final_cost < 0.01 * report.initial_cost);
+  CHECK(max_position_error(poses, truth.poses) < 0.02);
+  CHECK(report.outliers == 0);
+  for (std::size_t c = 0; c < 2; ++c)
+    CHECK((poses[c].translation() - truth.poses[c].translation()).norm() == 0.0);
+  // Reprojection RMSE close to the noise: cost / observations ≈ 2·σ² = 0.5 px².
+  CHECK(report.final_cost / static_cast<double>(truth.observations.size()) < 1.0);
+}
+
+TEST_CASE("bundle_adjust keeps gross outliers from pulling the cameras and reports them") {
+  std::mt19937 rng(11);
+  const double focal = 700.0;
+  const Scene truth = make_scene(rng, 0.5 / focal, 0.05);
+  std::vector<SE3> poses = truth.poses;
+  std::vector<Vector3> points = truth.points;
+  for (std::size_t c = 2; c < poses.size(); ++c)
+    poses[c].translation() += Vector3(0.05, -0.03, 0.08);
+  const std::vector<char> fixed = {1, 1, 0, 0, 0, 0, 0};
+  BundleOptions options;
+  options.focal = focal;
+  options.max_iterations = 20;
+  const BundleReport report = bundle_adjust(poses, fixed, points, truth.observations, options);
+  CHECK(max_position_error(poses, truth.poses) < 0.05);
+  // About 5% of the observations were moved by up to 35 px: most of them are flagged.
+  const double share = static_cast<double>(report.outliers) / truth.observations.size();
+  CHECK(share > 0.03);
+  CHECK(share < 0.07);
+}
+
+TEST_CASE("bundle_adjust refuses inconsistent input") {
+  std::vector<SE3> poses(2);
+  std::vector<Vector3> points = {Vector3(0, 0, 5)};
+  const std::vector<char> fixed = {1, 0};
+  const std::vector<char> wrong_fixed = {1};
+  std::vector<BundleObservation> observations = {{0, 0, Vector2(0, 0)}, {1, 3, Vector2(0, 0)}};
+  CHECK_THROWS_AS(bundle_adjust(poses, fixed, points, observations), Error);
+  observations[1].point = 0;
+  CHECK_THROWS_AS(bundle_adjust(poses, wrong_fixed, points, observations), Error);
+  observations[1].normalized.x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(bundle_adjust(poses, fixed, points, observations), Error);
+  BundleOptions bad;
+  bad.focal = -1.0;
+  observations[1].normalized.x() = 0.0;
+  CHECK_THROWS_AS(bundle_adjust(poses, fixed, points, observations, bad), Error);
+}
