@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include "common/args.hpp"
@@ -18,25 +20,34 @@ const char* usage =
     "usage: subslam_run --dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
     "                   [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
     "                   [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
-    "                   [--synchronous] [--quiet] [--json]\n"
+    "                   [--synchronous] [--quiet] [--json] [--save-map FILE] [--load-map FILE]\n"
     "Runs the submap pose-graph SLAM system on a sequence. --output writes every frame's pose\n"
     "(TUM format), --output-keyframes the keyframes; --plot draws the trajectory (colored by\n"
     "submap, ground truth in gray). A final JSON line reports frames, keyframes, submaps,\n"
-    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse.";
+    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse.\n"
+    "--save-map writes the map at the end (for subslam_relocalize --map); --load-map continues\n"
+    "mapping from a saved map (frames must be later than the map's).";
 
 }  // namespace
 
 int main(int argc, char** argv) {
   examples::Args args(argc, argv, usage,
                       {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes",
-                       "--plot", "--fps", "--max-frames", "--progress", "--edge-scale"},
+                       "--plot", "--fps", "--max-frames", "--progress", "--edge-scale", "--save-map",
+                       "--load-map"},
                       {"--synchronous", "--quiet", "--json"});
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
   try {
     const examples::RunSetup setup = examples::prepare_run(args);
     const Sequence& sequence = setup.sequence;
-    System<DefaultPolicies> slam(setup.camera, setup.options,
-                                 BowPlaceRecognizer(setup.vocabulary));
+    const std::optional<Map> loaded =
+        args.get("--load-map") ? std::optional<Map>(load_map(*args.get("--load-map"), *setup.vocabulary))
+                               : std::nullopt;
+    const auto system = loaded ? std::make_unique<System<DefaultPolicies>>(
+                                     *loaded, setup.options, BowPlaceRecognizer(setup.vocabulary))
+                               : std::make_unique<System<DefaultPolicies>>(
+                                     setup.camera, setup.options, BowPlaceRecognizer(setup.vocabulary));
+    System<DefaultPolicies>& slam = *system;
 
     const std::size_t total = examples::frame_limit(args, sequence.size());
     const std::size_t progress_every =
@@ -61,6 +72,7 @@ int main(int argc, char** argv) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     examples::report_run(args, slam, sequence, total, unreadable, seconds);
+    if (auto out = args.get("--save-map")) save_map(*out, slam.export_map());
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << '\n';
     return 1;

@@ -1,12 +1,16 @@
 #pragma once
 // system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
-// scheduling, end-condition — and its options.
+// scheduling, end-condition — and its options;
+// maps (save/load, continuation) and the relocalizer.
 
 #include "subslam/policies.hpp"
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
+#include "subslam/system/map.hpp"
+#include "subslam/system/map_file.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/options_yaml.hpp"
+#include "subslam/system/relocalizer.hpp"
 #include "subslam/system/scale.hpp"
 #include "subslam/system/system.hpp"

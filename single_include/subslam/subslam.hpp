@@ -8324,7 +8324,8 @@ struct Sequence {
 
 // ---- begin subslam/system.hpp ----
 // system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
-// scheduling, end-condition — and its options.
+// scheduling, end-condition — and its options;
+// maps (save/load, continuation) and the relocalizer.
 
 
 // ---- begin subslam/policies.hpp ----
@@ -8489,6 +8490,25 @@ struct Keyframe {
 }  // namespace subslam
 // ---- end subslam/system/keyframe.hpp ----
 
+// ---- begin subslam/system/map.hpp ----
+// A map as it is saved, loaded, relocalized in and continued: everything a System knows about
+// its keyframes and graph, in plain data. `System::export_map()` makes one, the System
+// constructor that takes a Map continues from one, `Relocalizer` localizes images in one, and
+// system/map_file.hpp reads and writes it.
+//
+// Bag-of-words vectors are not stored: they are rebuilt from the descriptors with the
+// vocabulary whose checksum the map records (a map refuses any other vocabulary), so that the
+// file does not depend on one place-recognizer policy and cannot disagree with it.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+
 // ---- begin subslam/system/options.hpp ----
 // Options of the SLAM system, named after the paper's terms (sections III–V).
 
@@ -8602,6 +8622,652 @@ struct SystemOptions {
 }  // namespace subslam
 // ---- end subslam/system/options.hpp ----
 
+namespace subslam {
+
+/// One processed frame of the map's trajectory, relative to its reference keyframe (so that it
+/// follows the optimized keyframe). Mirrors System's frame record; kept apart so that the file
+/// format does not change when the system's internals do.
+struct MapFrame {
+  FrameId id = invalid_id<FrameId>;
+  double timestamp = 0.0;
+  FrameStatus status = FrameStatus::tracked;
+  KeyframeId reference = invalid_id<KeyframeId>;
+  SE3 reference_to_frame;  ///< T_ref_frame
+  bool interpolated = false;  ///< pose interpolated by time to the next keyframe
+};
+
+struct Map {
+  explicit Map(const Camera& camera_) : camera(camera_) {}
+
+  Camera camera;
+  SystemOptions options;
+  /// Vocabulary::checksum() of the vocabulary the keyframes were recognized with (0: none).
+  std::uint64_t vocabulary_checksum = 0;
+  /// keyframes[i].id == i; each one's vertex lies in `graph`, with the same submap.
+  std::vector<Keyframe> keyframes;
+  /// Per keyframe: length of the edge that created it (carries the scale when mapping goes on).
+  std::vector<double> edge_scales;
+  /// Every accepted frame of the mapping run, in order.
+  std::vector<MapFrame> frames;
+  /// Vertices (poses, submaps, fixed and active flags), edges and switches.
+  PoseGraph graph;
+
+  std::size_t size() const { return keyframes.size(); }
+  bool empty() const { return keyframes.empty(); }
+
+  SE3 keyframe_pose(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).pose; }
+  bool keyframe_active(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).active; }
+
+  /// Camera-to-world pose of a frame of the map's trajectory (through its keyframe; an
+  /// interpolated frame between its keyframe and the next one, as the system does).
+  SE3 frame_pose(const MapFrame& frame) const {
+    const Keyframe& kf = keyframes.at(frame.reference);
+    const SE3 reference_pose = graph.vertex(kf.vertex).pose;
+    const KeyframeId next = frame.reference + 1;
+    if (!frame.interpolated || next >= keyframes.size())
+      return reference_pose * frame.reference_to_frame;
+    const Keyframe& after = keyframes[next];
+    const double span = after.timestamp - kf.timestamp;
+    const double alpha = span > 0.0 ? (frame.timestamp - kf.timestamp) / span : 0.0;
+    const SE3 step = reference_pose.between(graph.vertex(after.vertex).pose);
+    return reference_pose * SE3::exp(std::min(1.0, std::max(0.0, alpha)) * step.log());
+  }
+
+  /// Fixes every vertex (the paper's relocalization experiment keeps the map as it is).
+  void fix_all() {
+    for (VertexId v = 0; v < graph.vertex_count(); ++v) graph.set_fixed(v, true);
+  }
+
+  /// What is inconsistent, or an empty string for a usable map: ids, vertices, submaps, feature
+  /// arrays of equal length, finite values, frame references.
+  std::string problem() const {
+    auto at = [](const char* what, std::size_t i) { return std::string(what) + " " + std::to_string(i) + ": "; };
+    if (edge_scales.size() != keyframes.size())
+      return "edge_scales has " + std::to_string(edge_scales.size()) + " entries for " +
+             std::to_string(keyframes.size()) + " keyframes";
+    std::vector<char> vertex_used(graph.vertex_count(), 0);
+    for (std::size_t i = 0; i < keyframes.size(); ++i) {
+      const Keyframe& kf = keyframes[i];
+      if (kf.id != i) return at("keyframe", i) + "id " + std::to_string(kf.id) + " is not its index";
+      if (kf.vertex >= graph.vertex_count()) return at("keyframe", i) + "vertex is not in the graph";
+      if (vertex_used[kf.vertex]++) return at("keyframe", i) + "shares its vertex with another keyframe";
+      if (graph.vertex(kf.vertex).submap != kf.submap)
+        return at("keyframe", i) + "submap differs from its vertex's";
+      if (!std::isfinite(kf.timestamp)) return at("keyframe", i) + "timestamp is not finite";
+      if (!std::isfinite(edge_scales[i]) || edge_scales[i] < 0.0)
+        return at("keyframe", i) + "edge scale is not finite and non-negative";
+      const Features& f = kf.features;
+      const std::size_t n = f.size();
+      if (f.undistorted.size() != n || f.normalized.size() != n || kf.points.size() != n)
+        return at("keyframe", i) + "feature arrays differ in length";
+      if (n > 0 && (f.descriptors.rows != static_cast<int>(n) || f.descriptors.type() != CV_8UC1))
+        return at("keyframe", i) + "descriptors must be one 8-bit row per keypoint";
+      if (f.image_width != camera.width() || f.image_height != camera.height())
+        return at("keyframe", i) + "features are of another image size than the camera's";
+      for (const Vector3& p : kf.points)
+        if (std::isfinite(p.x()) && !p.allFinite()) return at("keyframe", i) + "a point is not finite";
+      if (!kf.image.empty() && (kf.image.cols != camera.width() || kf.image.rows != camera.height() ||
+                                kf.image.depth() != CV_8U))
+        return at("keyframe", i) + "image is not 8-bit of the camera's size";
+    }
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const MapFrame& f = frames[i];
+      if (f.reference >= keyframes.size()) return at("frame", i) + "reference keyframe does not exist";
+      if (!std::isfinite(f.timestamp) || !f.reference_to_frame.is_finite())
+        return at("frame", i) + "timestamp or pose is not finite";
+    }
+    return {};
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/system/map.hpp ----
+
+// ---- begin subslam/system/map_file.hpp ----
+// Map files: a versioned binary with a payload checksum, written atomically (temporary file,
+// flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
+//
+// Layout (little endian), version 1:
+//   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
+//   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
+// The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
+// against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
+// Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
+// whole reader (easy to fuzz). Keyframe images are optional, PNG-compressed.
+//
+// Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
+// Error(corrupt_data); another format version or (with a vocabulary given) another vocabulary
+// → Error(version_mismatch); a file that cannot be read or written → Error(io).
+
+#include <algorithm>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+
+namespace subslam {
+
+inline constexpr std::uint32_t map_file_version = 1;
+
+namespace detail {
+
+inline constexpr char map_magic[8] = {'S', 'U', 'B', 'S', 'L', 'M', 'A', 'P'};
+inline constexpr std::size_t map_header_bytes = 32;
+
+/// Every SystemOptions field in file order; `f` is called with a reference to each. One list
+/// for the writer and the reader. A field added later goes at the end with a new file version.
+template <typename Options, typename F>
+void visit_map_options(Options& o, F&& f) {
+  f(o.keyframe_min_rotation_deg);
+  f(o.keyframe_min_parallax_deg);
+  f(o.keyframe_min_descriptor_distance);
+  f(o.keyframe_min_inlier_share);
+  f(o.tracking_min_inliers);
+  f(o.loop_min_inliers);
+  f(o.loop_candidates);
+  f(o.loop_min_index_gap);
+  f(o.promote_last_tracked_frame);
+  f(o.pnp_min_inliers);
+  f(o.pnp_reprojection_px);
+  f(o.triangulation_min_parallax_deg);
+  f(o.edge_scale);
+  f(o.information_scale);
+  f(o.switch_prior_information);
+  f(o.min_scale_points);
+  f(o.regular_optimization_edges);
+  f(o.regular_iterations);
+  f(o.free_time_iterations);
+  f(o.final_iterations);
+  f(o.switch_off_threshold);
+  f(o.end_condition_count);
+  f(o.synchronous);
+  f(o.keep_keyframe_images);
+}
+
+class MapWriter {
+ public:
+  std::vector<std::uint8_t> bytes;
+
+  template <typename T>
+  void put(T value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const std::size_t at = bytes.size();
+    bytes.resize(at + sizeof(T));
+    std::memcpy(bytes.data() + at, &value, sizeof(T));
+  }
+  void put_bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bytes.insert(bytes.end(), p, p + n);
+  }
+  void put_count(std::size_t n) { put<std::uint64_t>(n); }
+  void put_pose(const SE3& pose) {
+    const Eigen::Quaterniond& q = pose.quaternion();
+    for (double v : {q.x(), q.y(), q.z(), q.w()}) put(v);
+    for (int i = 0; i < 3; ++i) put(pose.translation()[i]);
+  }
+};
+
+/// Reads from a byte span; every read and every count is checked against what remains.
+class MapReader {
+ public:
+  MapReader(std::span<const std::uint8_t> bytes, const std::string& name)
+      : bytes_(bytes), name_(name) {}
+
+  [[noreturn]] void fail(const std::string& why) const {
+    throw Error(ErrorKind::corrupt_data, name_, why + " (at payload byte " + std::to_string(at_) + ")");
+  }
+  const std::uint8_t* take(std::size_t n, const char* what) {
+    if (n > remaining()) fail(std::string("truncated: ") + what + " needs " + std::to_string(n) +
+                              " bytes, " + std::to_string(remaining()) + " remain");
+    const std::uint8_t* p = bytes_.data() + at_;
+    at_ += n;
+    return p;
+  }
+  template <typename T>
+  T get(const char* what) {
+    T value;
+    std::memcpy(&value, take(sizeof(T), what), sizeof(T));
+    return value;
+  }
+  double get_finite(const char* what) {
+    const double v = get<double>(what);
+    if (!std::isfinite(v)) fail(std::string(what) + " is not finite");
+    return v;
+  }
+  /// A count of elements that take at least `min_element_bytes` each: refused when they could
+  /// not fit in the bytes that remain (so no allocation exceeds the file's size).
+  std::size_t get_count(std::size_t min_element_bytes, const char* what) {
+    const std::uint64_t n = get<std::uint64_t>(what);
+    if (n > remaining() / std::max<std::size_t>(1, min_element_bytes))
+      fail(std::string(what) + " " + std::to_string(n) + " cannot fit in the " +
+           std::to_string(remaining()) + " bytes that remain");
+    return static_cast<std::size_t>(n);
+  }
+  SE3 get_pose(const char* what) {
+    double c[7];
+    for (double& v : c) v = get_finite(what);
+    const Eigen::Quaterniond q(c[3], c[0], c[1], c[2]);
+    if (std::abs(q.norm() - 1.0) > 1e-6) fail(std::string(what) + " has no unit quaternion");
+    return SE3(q, Vector3(c[4], c[5], c[6]));
+  }
+  std::size_t remaining() const { return bytes_.size() - at_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::span<const std::uint8_t> bytes_;
+  std::size_t at_ = 0;
+  std::string name_;
+};
+
+inline void write_map_camera(MapWriter& w, const Camera& c) {
+  for (double v : {c.fx(), c.fy(), c.cx(), c.cy()}) w.put(v);
+  w.put<std::int32_t>(c.width());
+  w.put<std::int32_t>(c.height());
+  const Distortion& d = c.distortion();
+  for (double v : {d.k1, d.k2, d.p1, d.p2, d.k3}) w.put(v);
+}
+
+inline Camera read_map_camera(MapReader& r) {
+  double k[4];
+  for (double& v : k) v = r.get_finite("camera");
+  const auto width = r.get<std::int32_t>("camera width");
+  const auto height = r.get<std::int32_t>("camera height");
+  Distortion d;
+  for (double* v : {&d.k1, &d.k2, &d.p1, &d.p2, &d.k3}) *v = r.get_finite("distortion");
+  try {
+    return Camera(k[0], k[1], k[2], k[3], width, height, d);
+  } catch (const Error& e) {
+    r.fail(e.message());
+  }
+}
+
+inline void write_map_options(MapWriter& w, const SystemOptions& options) {
+  visit_map_options(options, [&](const auto& field) {
+    using T = std::decay_t<decltype(field)>;
+    if constexpr (std::is_same_v<T, bool>) w.put<std::uint8_t>(field ? 1 : 0);
+    else if constexpr (std::is_enum_v<T>) w.put<std::uint8_t>(static_cast<std::uint8_t>(field));
+    else if constexpr (std::is_floating_point_v<T>) w.put<double>(field);
+    else w.put<std::int64_t>(static_cast<std::int64_t>(field));
+  });
+}
+
+inline SystemOptions read_map_options(MapReader& r) {
+  SystemOptions options;
+  visit_map_options(options, [&](auto& field) {
+    using T = std::decay_t<decltype(field)>;
+    if constexpr (std::is_same_v<T, bool>) {
+      const auto v = r.get<std::uint8_t>("option");
+      if (v > 1) r.fail("a boolean option is neither 0 nor 1");
+      field = v == 1;
+    } else if constexpr (std::is_same_v<T, EdgeScale>) {
+      const auto v = r.get<std::uint8_t>("option");
+      if (v > static_cast<std::uint8_t>(EdgeScale::propagated)) r.fail("unknown edge scale");
+      field = static_cast<EdgeScale>(v);
+    } else if constexpr (std::is_floating_point_v<T>) {
+      field = r.get_finite("option");
+    } else {
+      const auto v = r.get<std::int64_t>("option");
+      if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+          static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max()))
+        r.fail("an integer option is out of range");
+      field = static_cast<T>(v);
+    }
+  });
+  try {
+    options.validate();
+  } catch (const Error& e) {
+    r.fail(e.message());
+  }
+  return options;
+}
+
+inline void write_map_graph(MapWriter& w, const PoseGraph& graph) {
+  w.put_count(graph.submap_count());
+  w.put_count(graph.vertex_count());
+  for (const Vertex& v : graph.vertices()) {
+    w.put_pose(v.pose);
+    w.put<std::uint32_t>(v.submap);
+    w.put<std::uint8_t>(static_cast<std::uint8_t>((v.fixed ? 1 : 0) | (v.active ? 2 : 0)));
+  }
+  w.put_count(graph.edge_count());
+  for (const Edge& e : graph.edges()) {
+    w.put<std::uint8_t>(e.kind == EdgeKind::loop ? 1 : 0);
+    w.put<std::uint64_t>(e.from);
+    w.put<std::uint64_t>(e.to);
+    w.put_pose(e.measurement);
+    for (int i = 0; i < 6; ++i)
+      for (int j = i; j < 6; ++j) w.put(e.information(i, j));
+    w.put<std::uint8_t>(e.switch_ ? 1 : 0);
+    if (e.switch_) {
+      w.put(e.switch_->value);
+      w.put(e.switch_->prior_information);
+    }
+  }
+}
+
+inline PoseGraph read_map_graph(MapReader& r) {
+  constexpr std::size_t vertex_bytes = 7 * 8 + 4 + 1;
+  constexpr std::size_t edge_bytes = 1 + 8 + 8 + 7 * 8 + 21 * 8 + 1;
+  PoseGraph graph;
+  // A submap costs no bytes of its own, but every submap but the last has a first vertex.
+  const auto submaps = r.get<std::uint64_t>("submap count");
+  const std::size_t vertices = r.get_count(vertex_bytes, "vertex count");
+  if (submaps > vertices + 1) r.fail("more submaps than vertices");
+  for (std::uint64_t s = 0; s < submaps; ++s) graph.new_submap();
+  try {
+    for (std::size_t i = 0; i < vertices; ++i) {
+      const SE3 pose = r.get_pose("vertex pose");
+      const auto submap = r.get<std::uint32_t>("vertex submap");
+      const auto flags = r.get<std::uint8_t>("vertex flags");
+      if (flags > 3) r.fail("vertex " + std::to_string(i) + " has unknown flags");
+      const VertexId id = graph.add_vertex(pose, submap, (flags & 1) != 0);
+      graph.set_active(id, (flags & 2) != 0);
+    }
+    const std::size_t edges = r.get_count(edge_bytes, "edge count");
+    for (std::size_t i = 0; i < edges; ++i) {
+      const auto kind = r.get<std::uint8_t>("edge kind");
+      if (kind > 1) r.fail("edge " + std::to_string(i) + " has an unknown kind");
+      const auto from = r.get<std::uint64_t>("edge vertex");
+      const auto to = r.get<std::uint64_t>("edge vertex");
+      const SE3 measurement = r.get_pose("edge measurement");
+      Matrix6 information;
+      for (int a = 0; a < 6; ++a)
+        for (int b = a; b < 6; ++b) information(a, b) = information(b, a) = r.get_finite("information");
+      const auto has_switch = r.get<std::uint8_t>("edge switch flag");
+      if (has_switch > 1) r.fail("edge " + std::to_string(i) + " has an unknown switch flag");
+      std::optional<Switch> sw;
+      if (has_switch == 1) {
+        Switch s;
+        s.value = r.get_finite("switch value");
+        s.prior_information = r.get_finite("switch prior");
+        sw = s;
+      }
+      graph.add_edge(kind == 1 ? EdgeKind::loop : EdgeKind::tracking, from, to, measurement,
+                     information, sw);
+    }
+  } catch (const Error& e) {
+    if (e.kind() == ErrorKind::corrupt_data) throw;
+    r.fail("inconsistent graph: " + e.message());
+  }
+  return graph;
+}
+
+inline void write_map_keyframe(MapWriter& w, const Keyframe& kf, double edge_scale) {
+  const Features& f = kf.features;
+  w.put<std::uint64_t>(kf.id);
+  w.put<std::uint64_t>(kf.frame);
+  w.put(kf.timestamp);
+  w.put<std::uint64_t>(kf.vertex);
+  w.put<std::uint32_t>(kf.submap);
+  w.put<std::int32_t>(kf.tracking_inliers);
+  w.put(edge_scale);
+  w.put<std::int32_t>(f.image_width);
+  w.put<std::int32_t>(f.image_height);
+  const std::size_t n = f.size();
+  const auto row_bytes = static_cast<std::uint32_t>(n > 0 ? f.descriptors.cols : 0);
+  w.put_count(n);
+  w.put(row_bytes);
+  for (const cv::KeyPoint& k : f.keypoints) {
+    for (float v : {k.pt.x, k.pt.y, k.size, k.angle, k.response}) w.put(v);
+    w.put<std::int32_t>(k.octave);
+    w.put<std::int32_t>(k.class_id);
+  }
+  for (std::size_t i = 0; i < n; ++i) w.put_bytes(f.descriptors.ptr(static_cast<int>(i)), row_bytes);
+  for (std::size_t i = 0; i < n; ++i) {
+    w.put(f.undistorted[i].x());
+    w.put(f.undistorted[i].y());
+    w.put(f.normalized[i].x());
+    w.put(f.normalized[i].y());
+  }
+  w.put_count(kf.point_count());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!kf.has_point(i)) continue;
+    w.put<std::uint32_t>(static_cast<std::uint32_t>(i));
+    for (int c = 0; c < 3; ++c) w.put(kf.points[i][c]);
+  }
+  std::vector<std::uint8_t> png;
+  if (!kf.image.empty() && !cv::imencode(".png", kf.image, png))
+    throw Error(ErrorKind::io, "save_map: cannot PNG-encode the image of keyframe " + std::to_string(kf.id));
+  w.put_count(png.size());
+  w.put_bytes(png.data(), png.size());
+}
+
+inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, double& edge_scale) {
+  constexpr std::size_t keypoint_bytes = 7 * 4;
+  kf.id = r.get<std::uint64_t>("keyframe id");
+  kf.frame = r.get<std::uint64_t>("keyframe frame");
+  kf.timestamp = r.get_finite("keyframe timestamp");
+  kf.vertex = r.get<std::uint64_t>("keyframe vertex");
+  kf.submap = r.get<std::uint32_t>("keyframe submap");
+  kf.tracking_inliers = r.get<std::int32_t>("keyframe inliers");
+  edge_scale = r.get_finite("keyframe edge scale");
+  Features& f = kf.features;
+  f.image_width = r.get<std::int32_t>("image width");
+  f.image_height = r.get<std::int32_t>("image height");
+  const std::size_t n = r.get_count(keypoint_bytes + 32, "feature count");
+  const auto row_bytes = r.get<std::uint32_t>("descriptor bytes");
+  if (n > 0 && (row_bytes == 0 || row_bytes > 4096)) r.fail("implausible descriptor size");
+  if (n > 0 && n * (keypoint_bytes + row_bytes + 32) > r.remaining())
+    r.fail("truncated: " + std::to_string(n) + " features do not fit");
+  f.keypoints.resize(n);
+  for (cv::KeyPoint& k : f.keypoints) {
+    float v[5];
+    for (float& x : v) {
+      x = r.get<float>("keypoint");
+      if (!std::isfinite(x)) r.fail("a keypoint is not finite");
+    }
+    const auto octave = r.get<std::int32_t>("keypoint octave");
+    const auto class_id = r.get<std::int32_t>("keypoint class");
+    k = cv::KeyPoint(v[0], v[1], v[2], v[3], v[4], octave, class_id);
+  }
+  if (n > 0) {
+    f.descriptors.create(static_cast<int>(n), static_cast<int>(row_bytes), CV_8UC1);
+    for (std::size_t i = 0; i < n; ++i)
+      std::memcpy(f.descriptors.ptr(static_cast<int>(i)), r.take(row_bytes, "descriptors"), row_bytes);
+  }
+  f.undistorted.resize(n);
+  f.normalized.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ux = r.get_finite("undistorted"), uy = r.get_finite("undistorted");
+    const double nx = r.get_finite("normalized"), ny = r.get_finite("normalized");
+    f.undistorted[i] = Vector2(ux, uy);
+    f.normalized[i] = Vector2(nx, ny);
+  }
+  kf.points.assign(n, Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  const std::size_t points = r.get_count(4 + 24, "point count");
+  for (std::size_t p = 0; p < points; ++p) {
+    const auto index = r.get<std::uint32_t>("point index");
+    if (index >= n) r.fail("a point refers to feature " + std::to_string(index) + " of " + std::to_string(n));
+    Vector3 point;
+    for (int c = 0; c < 3; ++c) point[c] = r.get_finite("point");
+    kf.points[index] = point;
+  }
+  const std::size_t png_bytes = r.get_count(1, "image bytes");
+  if (png_bytes > 0) {
+    const std::uint8_t* png = r.take(png_bytes, "image");
+    // Check the PNG header's size before decoding, so a forged one cannot ask for gigabytes.
+    constexpr std::uint8_t signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (png_bytes < 24 || !std::equal(signature, signature + 8, png)) r.fail("keyframe image is not a PNG");
+    auto be32 = [&](std::size_t at) {
+      return std::uint32_t{png[at]} << 24 | std::uint32_t{png[at + 1]} << 16 |
+             std::uint32_t{png[at + 2]} << 8 | std::uint32_t{png[at + 3]};
+    };
+    if (be32(16) != static_cast<std::uint32_t>(camera.width()) ||
+        be32(20) != static_cast<std::uint32_t>(camera.height()))
+      r.fail("keyframe image is not of the camera's size");
+    try {
+      const cv::Mat encoded(1, static_cast<int>(png_bytes), CV_8UC1, const_cast<std::uint8_t*>(png));
+      kf.image = cv::imdecode(encoded, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      kf.image.release();
+    }
+    if (kf.image.empty()) r.fail("keyframe image cannot be decoded");
+  }
+}
+
+inline void write_map_frame(MapWriter& w, const MapFrame& f) {
+  w.put<std::uint64_t>(f.id);
+  w.put(f.timestamp);
+  w.put<std::uint8_t>(static_cast<std::uint8_t>(f.status));
+  w.put<std::uint64_t>(f.reference);
+  w.put_pose(f.reference_to_frame);
+  w.put<std::uint8_t>(f.interpolated ? 1 : 0);
+}
+
+inline MapFrame read_map_frame(MapReader& r) {
+  MapFrame f;
+  f.id = r.get<std::uint64_t>("frame id");
+  f.timestamp = r.get_finite("frame timestamp");
+  const auto status = r.get<std::uint8_t>("frame status");
+  if (status > static_cast<std::uint8_t>(FrameStatus::invalid_input)) r.fail("unknown frame status");
+  f.status = static_cast<FrameStatus>(status);
+  f.reference = r.get<std::uint64_t>("frame reference");
+  f.reference_to_frame = r.get_pose("frame pose");
+  const auto interpolated = r.get<std::uint8_t>("frame flag");
+  if (interpolated > 1) r.fail("unknown frame flag");
+  f.interpolated = interpolated == 1;
+  return f;
+}
+
+inline void require_little_endian() {
+  if constexpr (std::endian::native != std::endian::little)
+    throw Error(ErrorKind::unsupported, "map files are read and written on little-endian hosts only");
+}
+
+}  // namespace detail
+
+/// The file's bytes (header and payload). Error(invalid_argument) for an inconsistent map.
+inline std::vector<std::uint8_t> serialize_map(const Map& map) {
+  detail::require_little_endian();
+  if (const std::string why = map.problem(); !why.empty())
+    throw Error(ErrorKind::invalid_argument, "save_map: inconsistent map: " + why);
+  detail::MapWriter w;
+  w.bytes.resize(detail::map_header_bytes, 0);
+  detail::write_map_camera(w, map.camera);
+  detail::write_map_options(w, map.options);
+  w.put<std::uint64_t>(map.vocabulary_checksum);
+  detail::write_map_graph(w, map.graph);
+  w.put_count(map.keyframes.size());
+  for (const Keyframe& kf : map.keyframes) detail::write_map_keyframe(w, kf, map.edge_scales[kf.id]);
+  w.put_count(map.frames.size());
+  for (const MapFrame& f : map.frames) detail::write_map_frame(w, f);
+
+  const std::size_t payload = w.bytes.size() - detail::map_header_bytes;
+  const std::uint64_t hash = detail::content_hash(w.bytes.data() + detail::map_header_bytes, payload);
+  std::uint8_t* h = w.bytes.data();
+  std::memcpy(h, detail::map_magic, 8);
+  const std::uint32_t version = map_file_version, reserved = 0;
+  const std::uint64_t payload_bytes = payload;
+  std::memcpy(h + 8, &version, 4);
+  std::memcpy(h + 12, &reserved, 4);
+  std::memcpy(h + 16, &payload_bytes, 8);
+  std::memcpy(h + 24, &hash, 8);
+  return std::move(w.bytes);
+}
+
+/// Parses a whole map file held in memory; `name` appears in error messages.
+inline Map load_map_from_bytes(std::span<const std::byte> file, const std::string& name = "map") {
+  detail::require_little_endian();
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(file.data()), file.size());
+  if (bytes.size() < 8 || !std::equal(detail::map_magic, detail::map_magic + 8, bytes.begin()))
+    throw Error(ErrorKind::corrupt_data, name, "not a subslam map (no SUBSLMAP signature)");
+  if (bytes.size() < detail::map_header_bytes)
+    throw Error(ErrorKind::corrupt_data, name,
+                "truncated: " + std::to_string(bytes.size()) + " bytes, the header alone has " +
+                    std::to_string(detail::map_header_bytes));
+  std::uint32_t version = 0;
+  std::uint64_t payload_bytes = 0, hash = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  std::memcpy(&payload_bytes, bytes.data() + 16, 8);
+  std::memcpy(&hash, bytes.data() + 24, 8);
+  if (version != map_file_version)
+    throw Error(ErrorKind::version_mismatch, name,
+                "map format version " + std::to_string(version) + ", this build reads " +
+                    std::to_string(map_file_version));
+  const std::size_t have = bytes.size() - detail::map_header_bytes;
+  if (payload_bytes != have)
+    throw Error(ErrorKind::corrupt_data, name,
+                (payload_bytes > have ? "truncated: the header announces " : "corrupt: the header announces ") +
+                    std::to_string(payload_bytes) + " payload bytes, the file has " + std::to_string(have));
+  const auto payload = bytes.subspan(detail::map_header_bytes);
+  if (detail::content_hash(payload.data(), payload.size()) != hash)
+    throw Error(ErrorKind::corrupt_data, name, "corrupt: the payload fails its checksum");
+
+  detail::MapReader r(payload, name);
+  Map map(detail::read_map_camera(r));
+  map.options = detail::read_map_options(r);
+  map.vocabulary_checksum = r.get<std::uint64_t>("vocabulary checksum");
+  map.graph = detail::read_map_graph(r);
+  const std::size_t keyframes = r.get_count(8 * 8, "keyframe count");
+  map.keyframes.resize(keyframes);
+  map.edge_scales.resize(keyframes);
+  for (std::size_t i = 0; i < keyframes; ++i)
+    detail::read_map_keyframe(r, map.camera, map.keyframes[i], map.edge_scales[i]);
+  const std::size_t frames = r.get_count(8 + 8 + 1 + 8 + 56 + 1, "frame count");
+  map.frames.reserve(frames);
+  for (std::size_t i = 0; i < frames; ++i) map.frames.push_back(detail::read_map_frame(r));
+  if (r.remaining() != 0) r.fail(std::to_string(r.remaining()) + " bytes after the map's end");
+  if (const std::string why = map.problem(); !why.empty())
+    throw Error(ErrorKind::corrupt_data, name, "inconsistent map: " + why);
+  return map;
+}
+
+/// Writes `map` atomically: the old file at `path` stays intact until the new one is complete.
+inline void save_map(const std::filesystem::path& path, const Map& map) {
+  const std::vector<std::uint8_t> bytes = serialize_map(map);
+  detail::write_file_atomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+/// Throws Error(version_mismatch) when `map` was built with another vocabulary.
+inline void check_map_vocabulary(const Map& map, const Vocabulary& vocabulary,
+                                 const std::string& name = "map") {
+  if (map.vocabulary_checksum != vocabulary.checksum())
+    throw Error(ErrorKind::version_mismatch, name,
+                "the map was built with vocabulary checksum " + std::to_string(map.vocabulary_checksum) +
+                    ", the vocabulary given has " + std::to_string(vocabulary.checksum()) +
+                    " (load the map with the vocabulary it was built with)");
+}
+
+inline Map load_map(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(ErrorKind::io, name, "no such map file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::io, name, "cannot open the map file");
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  if (end < 0) throw Error(ErrorKind::io, name, "cannot read the map file");
+  std::vector<std::byte> bytes(static_cast<std::size_t>(end));
+  in.seekg(0, std::ios::beg);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
+    throw Error(ErrorKind::io, name, "cannot read the map file");
+  return load_map_from_bytes(bytes, name);
+}
+
+/// Loads and checks that the map was built with `vocabulary`.
+inline Map load_map(const std::filesystem::path& path, const Vocabulary& vocabulary) {
+  Map map = load_map(path);
+  check_map_vocabulary(map, vocabulary, path.string());
+  return map;
+}
+
+}  // namespace subslam
+// ---- end subslam/system/map_file.hpp ----
+
 // ---- begin subslam/system/options_yaml.hpp ----
 // SystemOptions from a YAML file (OpenCV FileStorage), beside the camera's `Camera.*` keys:
 // every option may appear as `System.<name>`; absent keys keep their value. Unknown
@@ -8704,6 +9370,37 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
 }  // namespace subslam
 // ---- end subslam/system/options_yaml.hpp ----
 
+// ---- begin subslam/system/relocalizer.hpp ----
+// Relocalization of independent images against a fixed map, the "kidnapped" experiment of the
+// paper (section VI, "Relocalization"): no tracking, a larger k, loop edges only.
+//
+// For one image: the top-k′ place-recognition hits among the map's active keyframes; each is
+// verified by the two-view check with the lax threshold (SystemOptions::loop_min_inliers); the
+// verified pairs become switchable edges from their fixed keyframes to one new vertex, and only
+// that vertex (and the switches) is solved. Beyond the paper, when the map's edges carry scale
+// (EdgeScale::propagated), the pose is also estimated by PnP against the verified keyframes'
+// triangulated points, and the estimate that more of those points agree with is kept. Only the
+// hits in the merged component of the best-verified keyframe take part, since separate
+// components have separate scales and frames.
+//
+// Returns the pose with its evidence (edges with inliers and switch values, PnP inliers, the
+// number of points that agree), or `RelocalizationStatus::not_localized` when no hit verifies.
+// The map is never changed. Not thread-safe (buffers are reused); one Relocalizer per thread.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+
 // ---- begin subslam/system/scale.hpp ----
 // Robust relative scale from matched distances: the same points seen at two scales.
 
@@ -8729,6 +9426,330 @@ inline std::optional<double> median_ratio(std::vector<double>& ratios, std::size
 
 }  // namespace subslam
 // ---- end subslam/system/scale.hpp ----
+
+namespace subslam {
+
+struct RelocalizerOptions {
+  /// k′: place-recognition hits verified per image (the paper takes k larger than when mapping).
+  std::size_t candidates = 8;
+  /// Lax threshold on s; 0 takes the map's SystemOptions::loop_min_inliers.
+  int min_inliers = 0;
+  /// Also estimate the pose by PnP on the keyframes' points (maps with EdgeScale::propagated).
+  bool use_pnp = true;
+  int solver_iterations = 10;
+  std::uint64_t seed = 0x5eed;  ///< PnP RANSAC
+
+  void validate() const {
+    if (candidates < 1) throw Error(ErrorKind::invalid_argument, "RelocalizerOptions: candidates must be >= 1");
+    if (min_inliers != 0 && min_inliers < 8)
+      throw Error(ErrorKind::invalid_argument, "RelocalizerOptions: min_inliers must be 0 (the map's) or >= 8");
+    if (solver_iterations < 1)
+      throw Error(ErrorKind::invalid_argument, "RelocalizerOptions: solver_iterations must be >= 1");
+  }
+};
+
+enum class RelocalizationStatus { localized, not_localized };
+enum class RelocalizationSource { none, graph, pnp };
+
+constexpr std::string_view to_string(RelocalizationSource source) noexcept {
+  switch (source) {
+    case RelocalizationSource::none: return "none";
+    case RelocalizationSource::graph: return "graph";
+    case RelocalizationSource::pnp: return "pnp";
+  }
+  return "unknown";
+}
+
+/// One verified place-recognition hit: an edge from a fixed keyframe to the image.
+struct RelocalizationEdge {
+  KeyframeId keyframe = invalid_id<KeyframeId>;
+  int inliers = 0;            ///< s of the two-view check
+  SE3 relative;               ///< T_keyframe_image at the keyframe's scale
+  bool scale_known = false;   ///< the translation's length came from the keyframe's points
+  double switch_value = 1.0;  ///< after the solve
+};
+
+struct Relocalization {
+  RelocalizationStatus status = RelocalizationStatus::not_localized;
+  SE3 pose;  ///< camera-to-world, in the map's frame
+  RelocalizationSource source = RelocalizationSource::none;
+  std::vector<RelocalizationEdge> edges;
+  std::size_t candidates_tried = 0;
+  int pnp_inliers = 0;   ///< inliers of the PnP estimate (0 when there was none)
+  int support = 0;       ///< keyframe points that reproject within the threshold at `pose`
+  SubmapId submap = invalid_id<SubmapId>;  ///< of the best-verified keyframe
+
+  bool localized() const { return status == RelocalizationStatus::localized; }
+  explicit operator bool() const { return localized(); }
+};
+
+template <SystemPolicies Policies = DefaultPolicies>
+class Relocalizer {
+ public:
+  using Detector = typename Policies::Detector;
+  using Matcher = typename Policies::Matcher;
+  using PlaceRecognizer = typename Policies::PlaceRecognizer;
+  using Solver = typename Policies::Solver;
+
+  /// Fills `place_recognizer` with the map's active keyframes. Throws Error(invalid_argument)
+  /// for an empty or inconsistent map, Error(version_mismatch) when the recognizer's vocabulary
+  /// is not the map's.
+  Relocalizer(std::shared_ptr<const Map> map, PlaceRecognizer place_recognizer,
+              const RelocalizerOptions& options = {}, Detector detector = Detector(),
+              Matcher matcher = Matcher(), Solver solver = Solver(), TwoView two_view = TwoView())
+      : map_(std::move(map)),
+        options_((options.validate(), options)),
+        place_(std::move(place_recognizer)),
+        detector_(std::move(detector)),
+        matcher_(std::move(matcher)),
+        solver_(std::move(solver)),
+        two_view_(std::move(two_view)) {
+    if (!map_ || map_->empty()) throw Error(ErrorKind::invalid_argument, "Relocalizer: the map is empty");
+    if (const std::string why = map_->problem(); !why.empty())
+      throw Error(ErrorKind::invalid_argument, "Relocalizer: inconsistent map: " + why);
+    if constexpr (requires { place_.vocabulary().checksum(); }) {
+      if (place_.vocabulary().checksum() != map_->vocabulary_checksum)
+        throw Error(ErrorKind::version_mismatch,
+                    "Relocalizer: the place recognizer's vocabulary is not the map's");
+    }
+    min_inliers_ = options_.min_inliers > 0 ? options_.min_inliers : map_->options.loop_min_inliers;
+    for (const Keyframe& kf : map_->keyframes)
+      if (map_->keyframe_active(kf.id)) place_.add(kf.id, kf.features);
+    component_of_submap_ = map_->graph.component_labels(map_->options.switch_off_threshold);
+  }
+
+  const Map& map() const { return *map_; }
+  const RelocalizerOptions& options() const { return options_; }
+
+  /// Localizes one image (8-bit gray or BGR of the map camera's size).
+  Relocalization localize(const cv::Mat& image) {
+    const Camera& camera = map_->camera;
+    if (image.empty() || image.cols != camera.width() || image.rows != camera.height() ||
+        image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+      throw Error(ErrorKind::invalid_argument,
+                  "Relocalizer::localize: the image must be 8-bit gray or BGR of the camera's size");
+    if (image.channels() == 3) {
+      cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+    } else {
+      gray_ = image;
+    }
+    detector_.detect(gray_, camera, features_);
+    return localize(features_);
+  }
+
+  /// Localizes an image from its features (detected with the map's camera).
+  Relocalization localize(const Features& query) {
+    Relocalization result;
+    verify_candidates(query, result);
+    if (verified_.empty()) return result;
+    const Verified& best = verified_.front();
+    const Map& map = *map_;
+    result.submap = map.keyframes[best.keyframe].submap;
+    const SubmapId component = component_of_submap_[result.submap];
+    std::erase_if(verified_, [&](const Verified& v) {
+      return component_of_submap_[map.keyframes[v.keyframe].submap] != component;
+    });
+
+    const SE3 graph_pose = solve_graph(result);
+    result.status = RelocalizationStatus::localized;
+    result.pose = graph_pose;
+    result.source = RelocalizationSource::graph;
+    if (map.options.edge_scale != EdgeScale::propagated || !options_.use_pnp) return result;
+
+    pool_points(query);
+    result.support = support(graph_pose);
+    if (const std::optional<SE3> pnp_pose = solve_pnp(result.pnp_inliers)) {
+      const int pnp_support = support(*pnp_pose);
+      if (pnp_support > result.support) {
+        result.pose = *pnp_pose;
+        result.source = RelocalizationSource::pnp;
+        result.support = pnp_support;
+      }
+    }
+    return result;
+  }
+
+ private:
+  struct Verified {
+    KeyframeId keyframe;
+    int inliers;
+    int features;
+    SE3 relative;
+    bool scale_known;
+    std::vector<Match> matches;
+  };
+
+  void verify_candidates(const Features& query, Relocalization& result) {
+    const Map& map = *map_;
+    verified_.clear();
+    const auto candidates = place_.query(query, options_.candidates, map.keyframes.size() - 1);
+    for (const PlaceCandidate& candidate : candidates) {
+      if (candidate.id >= map.keyframes.size()) continue;
+      const Keyframe& kf = map.keyframes[candidate.id];
+      ++result.candidates_tried;
+      matcher_.match(kf.features, query, matches_);
+      if (static_cast<int>(matches_.size()) < min_inliers_) continue;
+      const TwoViewResult two = two_view_.estimate(kf.features, query, matches_, map.camera);
+      Verified v{kf.id, 0, std::max(1, static_cast<int>(std::min(kf.features.size(), query.size()))),
+                 SE3(), true, {}};
+      if (!two.ok) {
+        // The same viewpoint (no parallax): the keyframe's own pose, as the system treats it.
+        if (two.reason != TwoViewFailure::no_parallax) continue;
+        v.inliers = static_cast<int>(matches_.size());
+      } else {
+        const RelativePose& rel = two.relative;
+        if (rel.inlier_count < min_inliers_) continue;
+        v.inliers = rel.inlier_count;
+        v.features = std::max(1, rel.feature_count);
+        double scale = 1.0;
+        if (map.options.edge_scale == EdgeScale::propagated) {
+          ratios_.clear();
+          for (std::size_t i = 0; i < rel.points.size(); ++i) {
+            const auto feature = static_cast<std::size_t>(matches_[static_cast<std::size_t>(rel.point_match[i])].query);
+            if (kf.has_point(feature)) ratios_.push_back(kf.points[feature].norm() / rel.points[i].norm());
+          }
+          const auto measured = median_ratio(ratios_, map.options.min_scale_points);
+          v.scale_known = measured.has_value();
+          scale = measured ? *measured : map.edge_scales[kf.id];
+        }
+        if (rel.rotation_only) scale = 0.0;
+        v.relative = SE3(rel.pose.so3(), rel.pose.translation() * scale);
+      }
+      v.matches = matches_;
+      verified_.push_back(std::move(v));
+    }
+    std::stable_sort(verified_.begin(), verified_.end(),
+                     [](const Verified& a, const Verified& b) { return a.inliers > b.inliers; });
+  }
+
+  /// The new vertex against the fixed verified keyframes, switches on every edge.
+  SE3 solve_graph(Relocalization& result) {
+    const Map& map = *map_;
+    const SystemOptions& o = map.options;
+    PoseGraph graph;
+    const SubmapId submap = graph.new_submap();
+    const Verified& best = verified_.front();
+    std::vector<VertexId> fixed;
+    for (const Verified& v : verified_) fixed.push_back(graph.add_vertex(map.keyframe_pose(v.keyframe), submap, true));
+    const VertexId image = graph.add_vertex(map.keyframe_pose(best.keyframe) * best.relative, submap, false);
+    for (std::size_t i = 0; i < verified_.size(); ++i) {
+      const Verified& v = verified_[i];
+      Matrix6 information = Matrix6::Identity();
+      information.bottomRightCorner<3, 3>() *=
+          o.information_scale * static_cast<double>(v.inliers) / static_cast<double>(v.features);
+      // Without points to carry the scale the translation's length is a guess: trust the rotation.
+      if (!v.scale_known) information.topLeftCorner<3, 3>() *= 1e-4;
+      graph.add_edge(EdgeKind::loop, fixed[i], image, v.relative, information,
+                     Switch{1.0, o.switch_prior_information});
+    }
+    if (verified_.size() > 1) {
+      SolveOptions solve;
+      solve.max_iterations = options_.solver_iterations;
+      solver_.solve(graph, solve);
+    }
+    for (std::size_t i = 0; i < verified_.size(); ++i) {
+      const Verified& v = verified_[i];
+      result.edges.push_back({v.keyframe, v.inliers, v.relative, v.scale_known,
+                              graph.edge(i).switch_ ? graph.edge(i).switch_->value : 1.0});
+    }
+    return graph.vertex(image).pose;
+  }
+
+  /// World points of the verified keyframes matched to the image's features (each image
+  /// feature once, from the keyframe with most inliers).
+  void pool_points(const Features& query) {
+    const Map& map = *map_;
+    object_.clear();
+    pixels_.clear();
+    taken_.assign(query.size(), 0);
+    for (const Verified& v : verified_) {
+      const Keyframe& kf = map.keyframes[v.keyframe];
+      const SE3 pose = map.keyframe_pose(v.keyframe);
+      for (const Match& m : v.matches) {
+        const auto a = static_cast<std::size_t>(m.query), b = static_cast<std::size_t>(m.train);
+        if (!kf.has_point(a) || taken_[b]) continue;
+        taken_[b] = 1;
+        const Vector3 world = pose * kf.points[a];
+        object_.emplace_back(world.x(), world.y(), world.z());
+        pixels_.emplace_back(query.undistorted[b].x(), query.undistorted[b].y());
+      }
+    }
+  }
+
+  /// Pooled points that reproject within the map's PnP threshold at camera-to-world `pose`.
+  int support(const SE3& pose) const {
+    const SE3 cam_from_world = pose.inverse();
+    const Camera& camera = map_->camera;
+    const double limit = map_->options.pnp_reprojection_px;
+    int n = 0;
+    for (std::size_t i = 0; i < object_.size(); ++i) {
+      const Vector3 p = cam_from_world * Vector3(object_[i].x, object_[i].y, object_[i].z);
+      if (!(p.z() > 0.0)) continue;
+      const double u = camera.fx() * p.x() / p.z() + camera.cx() - pixels_[i].x;
+      const double w = camera.fy() * p.y() / p.z() + camera.cy() - pixels_[i].y;
+      n += u * u + w * w <= limit * limit ? 1 : 0;
+    }
+    return n;
+  }
+
+  std::optional<SE3> solve_pnp(int& inlier_count) {
+    const SystemOptions& o = map_->options;
+    inlier_count = 0;
+    if (static_cast<int>(object_.size()) < o.pnp_min_inliers) return std::nullopt;
+    const Camera& camera = map_->camera;
+    const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
+    cv::Mat rvec, tvec;
+    std::vector<int> inliers;
+    try {
+      cv::theRNG().state = options_.seed;
+      if (!cv::solvePnPRansac(object_, pixels_, k, cv::noArray(), rvec, tvec, false, 200,
+                              static_cast<float>(o.pnp_reprojection_px), 0.999, inliers, cv::SOLVEPNP_EPNP) ||
+          static_cast<int>(inliers.size()) < o.pnp_min_inliers)
+        return std::nullopt;
+      inlier_object_.clear();
+      inlier_pixels_.clear();
+      for (int i : inliers) {
+        inlier_object_.push_back(object_[static_cast<std::size_t>(i)]);
+        inlier_pixels_.push_back(pixels_[static_cast<std::size_t>(i)]);
+      }
+      cv::solvePnPRefineLM(inlier_object_, inlier_pixels_, k, cv::noArray(), rvec, tvec);
+    } catch (const cv::Exception&) {
+      return std::nullopt;  // a degenerate configuration
+    }
+    cv::Matx33d r;
+    cv::Rodrigues(rvec, r);
+    Matrix3 rotation;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
+    const SE3 cam_from_world(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+    if (!cam_from_world.is_finite()) return std::nullopt;
+    inlier_count = static_cast<int>(inliers.size());
+    return cam_from_world.inverse();
+  }
+
+  std::shared_ptr<const Map> map_;
+  RelocalizerOptions options_;
+  PlaceRecognizer place_;
+  Detector detector_;
+  Matcher matcher_;
+  Solver solver_;
+  TwoView two_view_;
+  int min_inliers_ = 0;
+  std::vector<SubmapId> component_of_submap_;
+
+  // Reused buffers.
+  cv::Mat gray_;
+  Features features_;
+  std::vector<Match> matches_;
+  std::vector<double> ratios_;
+  std::vector<Verified> verified_;
+  std::vector<cv::Point3d> object_, inlier_object_;
+  std::vector<cv::Point2d> pixels_, inlier_pixels_;
+  std::vector<char> taken_;
+};
+
+}  // namespace subslam
+// ---- end subslam/system/relocalizer.hpp ----
 
 // ---- begin subslam/system/system.hpp ----
 // The SLAM system of the paper (sections II–V), generic over its policies.
@@ -8936,6 +9957,68 @@ class System {
     if (mapped == 0) return 0.0;
     return static_cast<double>(*std::max_element(frames_in.begin(), frames_in.end())) /
            static_cast<double>(mapped);
+  }
+
+  // --- Maps (system/map.hpp, saved and loaded by system/map_file.hpp) ---
+
+  /// Continues mapping from a saved map with `options` (often `map.options`): keyframes, graph,
+  /// trajectory and scales are restored and the place recognizer is refilled from the
+  /// keyframes' descriptors; the next frame is tracked from the map's last keyframe, and a frame
+  /// that cannot be is relocalized by loop edges or starts a new submap, as always. Throws
+  /// Error(invalid_argument) for an inconsistent map, Error(version_mismatch) when the place
+  /// recognizer's vocabulary is not the map's.
+  System(const Map& map, const SystemOptions& options, PlaceRecognizer place_recognizer,
+         Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
+         TwoView two_view = TwoView())
+      : System(map.camera, options, std::move(place_recognizer), std::move(detector),
+               std::move(matcher), std::move(solver), std::move(two_view)) {
+    // Throwing here runs the destructor (the delegated constructor completed): the worker stops.
+    auto refuse_map = [](ErrorKind kind, const std::string& why) {
+      throw Error(kind, "System: cannot continue from the map: " + why);
+    };
+    if (const std::string why = map.problem(); !why.empty()) refuse_map(ErrorKind::invalid_argument, why);
+    if constexpr (requires { place_.vocabulary().checksum(); }) {
+      if (place_.vocabulary().checksum() != map.vocabulary_checksum)
+        refuse_map(ErrorKind::version_mismatch, "the place recognizer's vocabulary is not the map's");
+    }
+    for (std::size_t i = 0; i < map.frames.size(); ++i)
+      if (map.frames[i].id != i) refuse_map(ErrorKind::invalid_argument, "frame ids are not 0, 1, 2, ...");
+    std::lock_guard lock(graph_mutex_);
+    graph_ = map.graph;
+    keyframes_ = map.keyframes;
+    last_edge_scale_ = map.edge_scales;
+    parent_of_vertex_.assign(graph_.vertex_count(), invalid_id<VertexId>);
+    for (const Edge& e : graph_.edges())
+      if (e.kind == EdgeKind::tracking) parent_of_vertex_[e.to] = e.from;
+    for (const MapFrame& f : map.frames)
+      frames_.push_back({f.id, f.timestamp, f.status, f.reference, f.reference_to_frame, f.interpolated});
+    for (const Keyframe& kf : keyframes_) place_.add(kf.id, kf.features);
+    reference_ = keyframes_.empty() ? 0 : keyframes_.size() - 1;
+    vertices_at_last_regular_ = graph_.vertex_count();
+    stats_.frames = frames_.size();
+    stats_.keyframes = keyframes_.size();
+    stats_.submaps = graph_.submap_count();
+    for (const Edge& e : graph_.edges()) {
+      stats_.tracking_edges += e.kind == EdgeKind::tracking ? 1 : 0;
+      stats_.loops_accepted += e.kind == EdgeKind::loop ? 1 : 0;
+    }
+  }
+
+  /// Everything needed to save the map, relocalize in it or continue mapping from it.
+  Map export_map() const {
+    std::lock_guard lock(graph_mutex_);
+    Map map(camera_);
+    map.options = options_;
+    if constexpr (requires { place_.vocabulary().checksum(); })
+      map.vocabulary_checksum = place_.vocabulary().checksum();
+    map.keyframes = keyframes_;
+    map.edge_scales = last_edge_scale_;
+    map.edge_scales.resize(keyframes_.size(), 1.0);
+    for (const FrameRecord& r : frames_)
+      if (r.reference != invalid_id<KeyframeId>)
+        map.frames.push_back({r.id, r.timestamp, r.status, r.reference, r.reference_to_frame, r.interpolated});
+    map.graph = graph_;
+    return map;
   }
 
  private:

@@ -39,6 +39,7 @@
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
+#include "subslam/system/map.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/scale.hpp"
 
@@ -216,6 +217,68 @@ class System {
     if (mapped == 0) return 0.0;
     return static_cast<double>(*std::max_element(frames_in.begin(), frames_in.end())) /
            static_cast<double>(mapped);
+  }
+
+  // --- Maps (system/map.hpp, saved and loaded by system/map_file.hpp) ---
+
+  /// Continues mapping from a saved map with `options` (often `map.options`): keyframes, graph,
+  /// trajectory and scales are restored and the place recognizer is refilled from the
+  /// keyframes' descriptors; the next frame is tracked from the map's last keyframe, and a frame
+  /// that cannot be is relocalized by loop edges or starts a new submap, as always. Throws
+  /// Error(invalid_argument) for an inconsistent map, Error(version_mismatch) when the place
+  /// recognizer's vocabulary is not the map's.
+  System(const Map& map, const SystemOptions& options, PlaceRecognizer place_recognizer,
+         Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
+         TwoView two_view = TwoView())
+      : System(map.camera, options, std::move(place_recognizer), std::move(detector),
+               std::move(matcher), std::move(solver), std::move(two_view)) {
+    // Throwing here runs the destructor (the delegated constructor completed): the worker stops.
+    auto refuse_map = [](ErrorKind kind, const std::string& why) {
+      throw Error(kind, "System: cannot continue from the map: " + why);
+    };
+    if (const std::string why = map.problem(); !why.empty()) refuse_map(ErrorKind::invalid_argument, why);
+    if constexpr (requires { place_.vocabulary().checksum(); }) {
+      if (place_.vocabulary().checksum() != map.vocabulary_checksum)
+        refuse_map(ErrorKind::version_mismatch, "the place recognizer's vocabulary is not the map's");
+    }
+    for (std::size_t i = 0; i < map.frames.size(); ++i)
+      if (map.frames[i].id != i) refuse_map(ErrorKind::invalid_argument, "frame ids are not 0, 1, 2, ...");
+    std::lock_guard lock(graph_mutex_);
+    graph_ = map.graph;
+    keyframes_ = map.keyframes;
+    last_edge_scale_ = map.edge_scales;
+    parent_of_vertex_.assign(graph_.vertex_count(), invalid_id<VertexId>);
+    for (const Edge& e : graph_.edges())
+      if (e.kind == EdgeKind::tracking) parent_of_vertex_[e.to] = e.from;
+    for (const MapFrame& f : map.frames)
+      frames_.push_back({f.id, f.timestamp, f.status, f.reference, f.reference_to_frame, f.interpolated});
+    for (const Keyframe& kf : keyframes_) place_.add(kf.id, kf.features);
+    reference_ = keyframes_.empty() ? 0 : keyframes_.size() - 1;
+    vertices_at_last_regular_ = graph_.vertex_count();
+    stats_.frames = frames_.size();
+    stats_.keyframes = keyframes_.size();
+    stats_.submaps = graph_.submap_count();
+    for (const Edge& e : graph_.edges()) {
+      stats_.tracking_edges += e.kind == EdgeKind::tracking ? 1 : 0;
+      stats_.loops_accepted += e.kind == EdgeKind::loop ? 1 : 0;
+    }
+  }
+
+  /// Everything needed to save the map, relocalize in it or continue mapping from it.
+  Map export_map() const {
+    std::lock_guard lock(graph_mutex_);
+    Map map(camera_);
+    map.options = options_;
+    if constexpr (requires { place_.vocabulary().checksum(); })
+      map.vocabulary_checksum = place_.vocabulary().checksum();
+    map.keyframes = keyframes_;
+    map.edge_scales = last_edge_scale_;
+    map.edge_scales.resize(keyframes_.size(), 1.0);
+    for (const FrameRecord& r : frames_)
+      if (r.reference != invalid_id<KeyframeId>)
+        map.frames.push_back({r.id, r.timestamp, r.status, r.reference, r.reference_to_frame, r.interpolated});
+    map.graph = graph_;
+    return map;
   }
 
  private:

@@ -1,0 +1,280 @@
+// Map save/load: round trip, refused files, interrupted saves, continuing a loaded map.
+#include <doctest/doctest.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <random>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "subslam/io/sequence.hpp"
+#include "subslam/place/default_vocabulary.hpp"
+#include "subslam/system.hpp"
+#include "support/data.hpp"
+
+using namespace subslam;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::shared_ptr<const Vocabulary> vocabulary() {
+  static const auto v = std::make_shared<const Vocabulary>(
+      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
+  return v;
+}
+
+const Sequence& cabinet() {
+  static const Sequence s = Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
+  return s;
+}
+
+SystemOptions map_options() {
+  SystemOptions options;
+  options.synchronous = true;
+  options.keep_keyframe_images = true;
+  return options;
+}
+
+/// A map of the first `frames` frames of the bundled cabinet sequence (cached per count).
+const Map& cabinet_map(std::size_t frames) {
+  static std::map<std::size_t, Map> cache;
+  if (auto it = cache.find(frames); it != cache.end()) return it->second;
+  System<DefaultPolicies> slam(*cabinet().camera(), map_options(), BowPlaceRecognizer(vocabulary()));
+  for (std::size_t i = 0; i < frames; ++i)
+    slam.process(cabinet().load_gray(i), cabinet().frames()[i].timestamp);
+  slam.finish();
+  return cache.emplace(frames, slam.export_map()).first->second;
+}
+
+std::vector<std::byte> read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> chars((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::byte> out(chars.size());
+  std::memcpy(out.data(), chars.data(), chars.size());
+  return out;
+}
+
+/// Recomputes the payload hash, so that a modified payload reaches the parser (as a fuzzer would).
+void rehash(std::vector<std::byte>& bytes) {
+  const auto* payload = reinterpret_cast<const std::uint8_t*>(bytes.data()) + 32;
+  const std::uint64_t hash = detail::content_hash(payload, bytes.size() - 32);
+  std::memcpy(bytes.data() + 24, &hash, 8);
+}
+
+ErrorKind load_error(std::span<const std::byte> bytes, std::string* message = nullptr) {
+  try {
+    (void)load_map_from_bytes(bytes, "test.map");
+  } catch (const Error& e) {
+    if (message) *message = e.what();
+    return e.kind();
+  }
+  FAIL("the bytes loaded as a map");
+  return ErrorKind::io;
+}
+
+void check_same(const Map& a, const Map& b) {
+  REQUIRE(a.keyframes.size() == b.keyframes.size());
+  CHECK(a.camera.fx() == b.camera.fx());
+  CHECK(a.camera.width() == b.camera.width());
+  CHECK(a.options.loop_min_inliers == b.options.loop_min_inliers);
+  CHECK(a.options.edge_scale == b.options.edge_scale);
+  CHECK(a.options.keep_keyframe_images == b.options.keep_keyframe_images);
+  CHECK(a.vocabulary_checksum == b.vocabulary_checksum);
+  CHECK(a.edge_scales == b.edge_scales);
+  for (std::size_t i = 0; i < a.keyframes.size(); ++i) {
+    const Keyframe& x = a.keyframes[i];
+    const Keyframe& y = b.keyframes[i];
+    CHECK(x.frame == y.frame);
+    CHECK(x.timestamp == y.timestamp);
+    CHECK(x.vertex == y.vertex);
+    CHECK(x.submap == y.submap);
+    REQUIRE(x.features.size() == y.features.size());
+    CHECK(cv::norm(x.features.descriptors, y.features.descriptors, cv::NORM_HAMMING) == 0.0);
+    bool same_features = true;
+    for (std::size_t f = 0; f < x.features.size(); ++f) {
+      same_features &= x.features.keypoints[f].pt == y.features.keypoints[f].pt &&
+                       x.features.keypoints[f].octave == y.features.keypoints[f].octave &&
+                       x.features.undistorted[f] == y.features.undistorted[f] &&
+                       x.features.normalized[f] == y.features.normalized[f] &&
+                       x.has_point(f) == y.has_point(f) && (!x.has_point(f) || x.points[f] == y.points[f]);
+    }
+    CHECK(same_features);
+    REQUIRE(x.image.empty() == y.image.empty());
+    if (!x.image.empty()) CHECK(cv::norm(x.image, y.image, cv::NORM_INF) == 0.0);
+  }
+  REQUIRE(a.graph.vertex_count() == b.graph.vertex_count());
+  REQUIRE(a.graph.edge_count() == b.graph.edge_count());
+  CHECK(a.graph.submap_count() == b.graph.submap_count());
+  for (const Vertex& v : a.graph.vertices()) {
+    const Vertex& w = b.graph.vertex(v.id);
+    CHECK((v.pose.matrix() - w.pose.matrix()).cwiseAbs().maxCoeff() < 1e-15);
+    CHECK(v.submap == w.submap);
+    CHECK(v.fixed == w.fixed);
+    CHECK(v.active == w.active);
+  }
+  for (const Edge& e : a.graph.edges()) {
+    const Edge& f = b.graph.edge(e.id);
+    CHECK(e.kind == f.kind);
+    CHECK(e.from == f.from);
+    CHECK(e.to == f.to);
+    CHECK(e.information == f.information);
+    CHECK((e.measurement.matrix() - f.measurement.matrix()).cwiseAbs().maxCoeff() < 1e-15);
+    REQUIRE(e.switch_.has_value() == f.switch_.has_value());
+    if (e.switch_) CHECK(e.switch_->value == f.switch_->value);
+  }
+  REQUIRE(a.frames.size() == b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    CHECK(a.frames[i].reference == b.frames[i].reference);
+    CHECK((a.frame_pose(a.frames[i]).matrix() - b.frame_pose(b.frames[i]).matrix()).cwiseAbs().maxCoeff() < 1e-12);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Map: save then load gives the same keyframes, graph, poses and query results") {
+  const Map& map = cabinet_map(cabinet().size());
+  REQUIRE(map.keyframes.size() >= 2);
+  REQUIRE(map.graph.edge_count() >= 1);
+  const fs::path path = test::scratch_dir("map_round_trip") / "cabinet.map";
+  save_map(path, map);
+  const Map loaded = load_map(path, *vocabulary());
+  check_same(map, loaded);
+  MESSAGE("cabinet map: " << map.keyframes.size() << " keyframes, " << map.graph.edge_count()
+                          << " edges, " << fs::file_size(path) << " bytes with PNG images");
+
+  // The same place-recognition answers.
+  BowPlaceRecognizer original(vocabulary()), reloaded(vocabulary());
+  for (const Keyframe& kf : map.keyframes) original.add(kf.id, kf.features);
+  for (const Keyframe& kf : loaded.keyframes) reloaded.add(kf.id, kf.features);
+  for (const Keyframe& kf : map.keyframes)
+    CHECK(original.query(kf.features, 5, map.keyframes.size()) ==
+          reloaded.query(loaded.keyframes[kf.id].features, 5, map.keyframes.size()));
+}
+
+TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary files are refused") {
+  const fs::path dir = test::scratch_dir("map_refused");
+  const fs::path path = dir / "good.map";
+  save_map(path, cabinet_map(cabinet().size()));
+  const std::vector<std::byte> good = read_bytes(path);
+  std::string message;
+
+  std::vector<std::byte> corrupt = good;
+  corrupt[good.size() / 2] ^= std::byte{0x10};
+  CHECK(load_error(corrupt, &message) == ErrorKind::corrupt_data);
+  CHECK(message.find("checksum") != std::string::npos);
+
+  const std::vector<std::byte> truncated(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(good.size() - 100));
+  CHECK(load_error(truncated, &message) == ErrorKind::corrupt_data);
+  CHECK(message.find("truncated") != std::string::npos);
+  CHECK(load_error(std::span(good).first(20), &message) == ErrorKind::corrupt_data);
+  CHECK(message.find("truncated") != std::string::npos);
+
+  std::vector<std::byte> foreign(200, std::byte{'x'});
+  CHECK(load_error(foreign, &message) == ErrorKind::corrupt_data);
+  CHECK(message.find("not a subslam map") != std::string::npos);
+  CHECK(load_error({}, &message) == ErrorKind::corrupt_data);
+
+  std::vector<std::byte> version = good;
+  version[8] = std::byte{2};
+  CHECK(load_error(version, &message) == ErrorKind::version_mismatch);
+  CHECK(message.find("version 2") != std::string::npos);
+
+  Map other = cabinet_map(cabinet().size());
+  other.vocabulary_checksum ^= 1;
+  save_map(dir / "other_vocabulary.map", other);
+  try {
+    (void)load_map(dir / "other_vocabulary.map", *vocabulary());
+    FAIL("a map of another vocabulary was accepted");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::version_mismatch);
+    CHECK(std::string(e.what()).find("vocabulary") != std::string::npos);
+  }
+  CHECK_THROWS_AS((void)System<DefaultPolicies>(other, map_options(), BowPlaceRecognizer(vocabulary())), Error);
+
+  CHECK_THROWS_AS((void)load_map(dir / "missing.map"), Error);
+}
+
+TEST_CASE("Map: arbitrary payload bytes give an Error, never a crash (checksum bypassed)") {
+  const std::vector<std::uint8_t> serialized = serialize_map(cabinet_map(20));
+  std::vector<std::byte> good(serialized.size());
+  std::memcpy(good.data(), serialized.data(), serialized.size());
+  std::mt19937_64 rng(7);
+  std::size_t refused = 0, accepted = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<std::byte> bytes = good;
+    if (trial % 3 == 0) {  // cut anywhere
+      bytes.resize(32 + rng() % (bytes.size() - 32));
+    } else {  // overwrite a few bytes, often in the counts near the start
+      for (int k = 0; k < 4; ++k) {
+        const std::size_t at = 32 + (trial % 3 == 1 ? rng() % 600 : rng() % (bytes.size() - 32));
+        bytes[at] = static_cast<std::byte>(rng());
+      }
+    }
+    rehash(bytes);
+    try {
+      (void)load_map_from_bytes(bytes);
+      ++accepted;  // a changed value that is still a valid map (e.g. a descriptor bit)
+    } catch (const Error& e) {
+      ++refused;
+      CHECK(e.kind() == ErrorKind::corrupt_data);
+    }
+  }
+  MESSAGE(refused << " refused, " << accepted << " still valid");
+  CHECK(refused > 100);
+}
+
+TEST_CASE("Map: a save killed between write and rename leaves the old map loadable") {
+  const fs::path dir = test::scratch_dir("map_interrupted");
+  const fs::path path = dir / "map.map";
+  const Map& old_map = cabinet_map(20);
+  save_map(path, old_map);
+  const std::vector<std::uint8_t> new_bytes = serialize_map(cabinet_map(cabinet().size()));
+
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    // The writer dies after writing half the new map, before the rename.
+    detail::write_file_atomically(path, [&](std::ostream& out) {
+      out.write(reinterpret_cast<const char*>(new_bytes.data()), static_cast<std::streamsize>(new_bytes.size() / 2));
+      out.flush();
+      std::raise(SIGKILL);
+    });
+    _exit(0);
+  }
+  int status = 0;
+  REQUIRE(waitpid(child, &status, 0) == child);
+  CHECK(WIFSIGNALED(status));
+  check_same(old_map, load_map(path, *vocabulary()));
+
+  // The half-written temporary is not a map; the next save replaces both cleanly.
+  fs::path temporary = path;
+  temporary += ".tmp~";
+  if (fs::exists(temporary)) CHECK_THROWS_AS((void)load_map(temporary), Error);
+  save_map(path, cabinet_map(cabinet().size()));
+  check_same(cabinet_map(cabinet().size()), load_map(path));
+}
+
+TEST_CASE("Map: a loaded map continues mapping") {
+  const std::size_t first = 40;
+  const fs::path path = test::scratch_dir("map_continue") / "first40.map";
+  save_map(path, cabinet_map(first));
+  const Map loaded = load_map(path, *vocabulary());
+  System<DefaultPolicies> slam(loaded, loaded.options, BowPlaceRecognizer(vocabulary()));
+  CHECK(slam.keyframes().size() == loaded.keyframes.size());
+  CHECK(slam.place_recognizer().size() == loaded.keyframes.size());
+  CHECK(slam.frame_poses().size() == loaded.frames.size());
+  for (std::size_t i = first; i < cabinet().size(); ++i) {
+    const FrameResult r = slam.process(cabinet().load_gray(i), cabinet().frames()[i].timestamp);
+    CHECK(r.status != FrameStatus::invalid_input);
+  }
+  slam.finish();
+  const Map continued = slam.export_map();
+  CHECK(continued.frames.size() == cabinet().size());
+  CHECK(continued.keyframes.size() > loaded.keyframes.size());
+  CHECK(continued.problem().empty());
+  MESSAGE("continued: " << loaded.keyframes.size() << " -> " << continued.keyframes.size()
+                        << " keyframes, submaps " << continued.graph.submap_count());
+}
