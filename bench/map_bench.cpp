@@ -121,18 +121,22 @@ int main(int argc, char** argv) {
       const double build_ms = ms_since(t);
       const fs::path path = dir / ("subslam_map_bench_" + std::to_string(n) + ".map");
       t = Clock::now();
+      double cpu0 = cpu_ms();
       save_map(path, *map);
-      const double save_ms = ms_since(t);
+      const double save_ms = ms_since(t), save_cpu_ms = cpu_ms() - cpu0;
       t = Clock::now();
+      cpu0 = cpu_ms();
       const Map loaded = load_map(path, *vocabulary);
-      const double load_ms = ms_since(t);
+      const double load_ms = ms_since(t), load_cpu_ms = cpu_ms() - cpu0;
       t = Clock::now();
       Relocalizer<DefaultPolicies> relocalizer(map, BowPlaceRecognizer(vocabulary));
       const double refill_ms = ms_since(t);
       std::printf("{\"bench\":\"map_file\",\"keyframes\":%zu,\"images\":%s,\"features\":%zu,\"bytes\":%ju,"
-                  "\"save_ms\":%.2f,\"load_ms\":%.2f,\"place_refill_ms\":%.2f,\"build_ms\":%.0f}\n",
+                  "\"save_ms\":%.2f,\"save_cpu_ms\":%.2f,\"load_ms\":%.2f,\"load_cpu_ms\":%.2f,"
+                  "\"place_refill_ms\":%.2f,\"build_ms\":%.0f}\n",
                   n, images ? "true" : "false", map->keyframes.front().features.size(),
-                  static_cast<std::uintmax_t>(fs::file_size(path)), save_ms, load_ms, refill_ms, build_ms);
+                  static_cast<std::uintmax_t>(fs::file_size(path)), save_ms, save_cpu_ms, load_ms,
+                  load_cpu_ms, refill_ms, build_ms);
       std::fflush(stdout);
       fs::remove(path);
 

@@ -435,6 +435,12 @@ inline std::vector<std::uint8_t> serialize_map(const Map& map) {
   if (const std::string why = map.problem(); !why.empty())
     throw Error(ErrorKind::invalid_argument, "save_map: inconsistent map: " + why);
   detail::MapWriter w;
+  std::size_t estimate = detail::map_header_bytes + 1024 + map.graph.vertex_count() * 64 +
+                         map.graph.edge_count() * 256 + map.frames.size() * 96;
+  for (const Keyframe& kf : map.keyframes)
+    estimate += 128 + kf.features.size() * (100 + static_cast<std::size_t>(kf.features.descriptors.cols)) +
+                kf.image.total() * kf.image.elemSize();
+  w.bytes.reserve(estimate);  // one allocation instead of a doubling series
   w.bytes.resize(detail::map_header_bytes, 0);
   detail::write_map_camera(w, map.camera);
   detail::write_map_options(w, map.options);
