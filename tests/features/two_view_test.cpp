@@ -235,4 +235,69 @@ TEST_CASE("TwoView rejects bad input") {
   options = {};
   options.confidence = 1.0;
   CHECK_THROWS_WITH_AS(TwoView{options}, doctest::Contains("confidence"), Error);
+  options = {};
+  options.min_inlier_ratio = 1.5;
+  CHECK_THROWS_WITH_AS(TwoView{options}, doctest::Contains("min_inlier_ratio"), Error);
+  options = {};
+  options.max_direction_sigma_deg = 0.0;
+  CHECK_THROWS_WITH_AS(TwoView{options}, doctest::Contains("max_direction_sigma_deg"), Error);
+}
+
+TEST_CASE("TwoView with the calibrated (essential) RANSAC recovers general motions") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  TwoView::Options options;
+  options.essential = true;
+  TwoView two_view(options);
+  const SE3 motions[] = {motion(2.0, -8.0, 1.0, 1.5, 0.1, 0.2), motion(-5.0, 3.0, 4.0, -1.2, 0.4, 0.3)};
+  unsigned seed = 21;
+  for (const SE3& T_ab : motions) {
+    // 30% outliers, a third of the points on one plane.
+    const SyntheticPair pair = synthetic_pair(camera, T_ab, 300, 0.5, 0.3, 0.3, seed++);
+    const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
+    MESSAGE("reason " << to_string(result.reason) << ", model " << to_string(result.relative.model)
+                      << ", F " << result.fundamental_inliers << ", H " << result.homography_inliers);
+    REQUIRE(result.ok);
+    CHECK(rotation_error_deg(result.relative.pose, T_ab) < 0.2);
+    CHECK(direction_error_deg(result.relative.pose, T_ab) < 2.0);
+    CHECK(result.relative.inlier_count > 170);
+  }
+}
+
+TEST_CASE("TwoView reports the pose's first-order uncertainty and can refuse on it") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  const SE3 T_ab = motion(2.0, -8.0, 1.0, 1.5, 0.1, 0.2);
+  const SyntheticPair many = synthetic_pair(camera, T_ab, 400, 0.3, 0.1, 0.0, 31);
+  const SyntheticPair few = synthetic_pair(camera, T_ab, 30, 0.3, 0.0, 0.0, 32);
+  TwoView two_view;
+  const TwoViewResult a = two_view.estimate(many.a, many.b, many.matches, camera);
+  const TwoViewResult b = two_view.estimate(few.a, few.b, few.matches, camera);
+  REQUIRE(a.ok);
+  REQUIRE(b.ok);
+  MESSAGE("σ rotation " << a.relative.rotation_sigma_deg << "° / " << b.relative.rotation_sigma_deg
+                        << "°, σ direction " << a.relative.direction_sigma_deg << "° / "
+                        << b.relative.direction_sigma_deg << "° (400 / 30 matches)");
+  CHECK(a.relative.rotation_sigma_deg > 0.0);
+  CHECK(a.relative.rotation_sigma_deg < 0.2);
+  CHECK(a.relative.direction_sigma_deg < 1.0);
+  // Fewer points, a looser pose.
+  CHECK(b.relative.rotation_sigma_deg > a.relative.rotation_sigma_deg);
+  CHECK(b.relative.direction_sigma_deg > a.relative.direction_sigma_deg);
+  TwoView::Options strict;
+  strict.max_direction_sigma_deg = 0.5 * (a.relative.direction_sigma_deg + b.relative.direction_sigma_deg);
+  TwoView picky(strict);
+  CHECK(picky.estimate(many.a, many.b, many.matches, camera).ok);
+  const TwoViewResult refused = picky.estimate(few.a, few.b, few.matches, camera);
+  CHECK_FALSE(refused.ok);
+  CHECK(refused.reason == TwoViewFailure::ambiguous);
+}
+
+TEST_CASE("TwoView refuses a model that explains too small a share of the matches") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  const SyntheticPair pair = synthetic_pair(camera, motion(2, -8, 1, 1.5, 0.1, 0.2), 200, 0.5, 0.6, 0.0, 41);
+  TwoView::Options options;
+  CHECK(TwoView(options).estimate(pair.a, pair.b, pair.matches, camera).ok);
+  options.min_inlier_ratio = 0.6;
+  const TwoViewResult refused = TwoView(options).estimate(pair.a, pair.b, pair.matches, camera);
+  CHECK_FALSE(refused.ok);
+  CHECK(refused.reason == TwoViewFailure::ambiguous);
 }

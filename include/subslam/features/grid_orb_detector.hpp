@@ -98,28 +98,43 @@ class GridOrbDetector {
     const double area_ratio = 1.0 / (options_.scale_factor * options_.scale_factor);
     double weight_sum = 0.0;
     for (int l = 0; l < levels; ++l) weight_sum += std::pow(area_ratio, l);
-    std::vector<cv::KeyPoint>& keypoints = out.keypoints;
-    keypoints.clear();
-    int assigned = 0;
+    level_keypoints_.resize(static_cast<std::size_t>(levels));
+    level_descriptors_.resize(static_cast<std::size_t>(levels));
+    int assigned = 0, total = 0;
     for (int l = levels - 1; l >= 0; --l) {
       const int share = l == 0 ? options_.max_features - assigned
                                : static_cast<int>(std::lround(options_.max_features *
                                                               std::pow(area_ratio, l) / weight_sum));
-      const std::size_t before = keypoints.size();
-      if (share > 0) detect_level(l, share, keypoints);
-      assigned += static_cast<int>(keypoints.size() - before);
+      std::vector<cv::KeyPoint>& level = level_keypoints_[static_cast<std::size_t>(l)];
+      level.clear();
+      if (share > 0) detect_level(l, share, level);
+      // Described on the level itself by a one-level cv::ORB: the same bits as a cv::ORB
+      // pyramid (our levels are built as its are), without building that pyramid again.
+      if (!level.empty())
+        orb_->compute(pyramid_[static_cast<std::size_t>(l)], level,
+                      level_descriptors_[static_cast<std::size_t>(l)]);
+      SUBSLAM_ASSERT(level.empty() || level_descriptors_[static_cast<std::size_t>(l)].rows ==
+                                          static_cast<int>(level.size()),
+                     "cv::ORB::compute returned one descriptor row per keypoint");
+      assigned += static_cast<int>(level.size());
+      total += static_cast<int>(level.size());
     }
-    // cv::ORB groups provided keypoints by octave; keep them in that order so rows line up.
-    std::stable_sort(keypoints.begin(), keypoints.end(),
-                     [](const cv::KeyPoint& x, const cv::KeyPoint& y) { return x.octave < y.octave; });
-
-    if (keypoints.empty()) {
-      out.descriptors.create(0, 32, CV_8U);
-    } else {
-      orb_->compute(gray, keypoints, out.descriptors);
+    // Level 0 first, as cv::ORB orders them; keypoints in level-0 pixels.
+    std::vector<cv::KeyPoint>& keypoints = out.keypoints;
+    keypoints.clear();
+    out.descriptors.create(total, 32, CV_8U);
+    for (int l = 0; l < levels; ++l) {
+      const float scale = static_cast<float>(std::pow(options_.scale_factor, l));
+      const cv::Mat& descriptors = level_descriptors_[static_cast<std::size_t>(l)];
+      for (std::size_t i = 0; i < level_keypoints_[static_cast<std::size_t>(l)].size(); ++i) {
+        cv::KeyPoint kp = level_keypoints_[static_cast<std::size_t>(l)][i];
+        kp.pt *= scale;
+        kp.octave = l;
+        kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
+        descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
+        keypoints.push_back(kp);
+      }
     }
-    SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
-                   "cv::ORB::compute returned one descriptor row per keypoint");
 
     out.image_width = gray.cols;
     out.image_height = gray.rows;
@@ -137,10 +152,11 @@ class GridOrbDetector {
   static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
 
   cv::Ptr<cv::ORB> make_orb() const {
-    // Only the pyramid parameters matter for compute(); the border lets every keypoint through.
-    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
-                           options_.levels, std::min(options_.border, 31), 0, 2,
-                           cv::ORB::HARRIS_SCORE, 2 * kPatchRadius + 1, options_.fast_threshold);
+    // One level: compute() describes keypoints (octave 0) on the pyramid level it is given;
+    // the border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor), 1,
+                           std::min(options_.border, 31), 0, 2, cv::ORB::HARRIS_SCORE,
+                           2 * kPatchRadius + 1, options_.fast_threshold);
   }
 
   void build_pyramid(const cv::Mat& gray) {
@@ -151,14 +167,15 @@ class GridOrbDetector {
       const double scale = std::pow(options_.scale_factor, l);
       const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
       if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
+      // As cv::ORB builds its pyramid, so that descriptors are bit for bit its own.
       cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
-                 size, 0, 0, cv::INTER_LINEAR);
+                 size, 0, 0, cv::INTER_LINEAR_EXACT);
       ++used;
     }
     pyramid_.resize(static_cast<std::size_t>(used));
   }
 
-  // Appends up to `share` keypoints of level `level` (in level-0 pixel coordinates) to `out`.
+  // Appends up to `share` keypoints of level `level` (in the level's pixels) to `out`.
   void detect_level(int level, int share, std::vector<cv::KeyPoint>& out) {
     const cv::Mat& image = pyramid_[static_cast<std::size_t>(level)];
     const int b = options_.border;
@@ -277,12 +294,11 @@ class GridOrbDetector {
                        extra_.begin() + static_cast<std::ptrdiff_t>(take));
     }
 
-    const float scale = static_cast<float>(std::pow(options_.scale_factor, level));
+    // In the level's pixels, octave 0, for the one-level cv::ORB that describes them.
     for (cv::KeyPoint kp : selected_) {
       kp.angle = orientation(image, cvRound(kp.pt.x), cvRound(kp.pt.y));
-      kp.pt *= scale;
-      kp.octave = level;
-      kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
+      kp.octave = 0;
+      kp.size = static_cast<float>(2 * kPatchRadius + 1);
       kp.class_id = -1;
       out.push_back(kp);
     }
@@ -312,6 +328,8 @@ class GridOrbDetector {
   std::array<int, kPatchRadius + 1> umax_{};
   // Scratch, reused across calls.
   std::vector<cv::Mat> pyramid_;
+  std::vector<std::vector<cv::KeyPoint>> level_keypoints_;
+  std::vector<cv::Mat> level_descriptors_;
   std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
   std::vector<int> cell_count_, cell_begin_;
   std::vector<char> short_;

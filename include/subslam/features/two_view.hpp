@@ -81,6 +81,11 @@ struct RelativePose {
   TwoViewModel model = TwoViewModel::fundamental;
   bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
   double median_parallax_deg = 0.0;  ///< over the triangulated points
+  /// First-order standard deviations of the rotation and of the translation direction, from
+  /// the epipolar residuals of `points` at `sigma_px` (infinite when unconstrained; 0 for a
+  /// rotation-only result). Large values mean the matches hardly fix the pose.
+  double rotation_sigma_deg = 0.0;
+  double direction_sigma_deg = 0.0;
   /// Triangulated matches that the pose explains (in front of both views, small reprojection
   /// error), in frame a at the unit-translation scale.
   std::vector<Vector3> points;
@@ -107,6 +112,8 @@ struct TwoViewOptions {
   double homography_ratio = 0.45; ///< choose H when R_H is above this (ORB-SLAM's value)
   int min_matches = 20;           ///< fewer matches fail with too_few_matches
   int min_inliers = 15;           ///< fewer inliers of the chosen model fail likewise
+  /// Fewer inliers than this share of the matches is `ambiguous` (0 switches it off).
+  double min_inlier_ratio = 0.0;
   double min_parallax_deg = 0.5;  ///< median parallax below this is no_parallax (or rotation)
   /// Share of the inliers that must triangulate in front of both cameras with small error.
   double min_good_ratio = 0.6;
@@ -119,6 +126,16 @@ struct TwoViewOptions {
   /// ... or when its inliers are at least this share of F's (F is then degenerate).
   double homography_inlier_share = 0.9;
   bool refine = true;             ///< polish a pose from F by Levenberg–Marquardt (Sampson error)
+  /// Calibrated RANSAC: every F hypothesis is replaced by the nearest essential matrix and
+  /// re-fitted on its inliers in the 5 dof of (R, t) (Levenberg–Marquardt on the Sampson
+  /// error) instead of by the linear 8-point fit. More KITTI pairs solved (docs/frontend.md),
+  /// but on a low-texture scene it also finds more wrong poses, and on a small baseline it
+  /// wins over H and leaves the pair `no_parallax`: off by default.
+  bool essential = false;
+  /// A pose whose first-order uncertainty (RelativePose::rotation_sigma_deg,
+  /// direction_sigma_deg) exceeds these is `ambiguous`: the matches hardly fix it.
+  double max_rotation_sigma_deg = std::numeric_limits<double>::infinity();
+  double max_direction_sigma_deg = std::numeric_limits<double>::infinity();
   bool allow_rotation_only = true;
   double min_rotation_deg = 0.5;  ///< a pure rotation smaller than this is "no motion"
   std::uint64_t seed = 0x5eed;
@@ -135,12 +152,15 @@ struct TwoViewOptions {
       fail("homography_inlier_share must be in (0, 1]");
     if (min_matches < 8) fail("min_matches must be at least 8 (the 8-point algorithm)");
     if (min_inliers < 8) fail("min_inliers must be at least 8");
+    if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0)) fail("min_inlier_ratio must be in [0, 1]");
     if (!(min_parallax_deg >= 0.0) || !std::isfinite(min_parallax_deg)) fail("min_parallax_deg must be >= 0");
     if (!(min_good_ratio > 0.0 && min_good_ratio <= 1.0)) fail("min_good_ratio must be in (0, 1]");
     if (!(ambiguity_ratio > 0.0 && ambiguity_ratio <= 1.0)) fail("ambiguity_ratio must be in (0, 1]");
     if (!(homography_ambiguity_ratio > 0.0 && homography_ambiguity_ratio <= 1.0))
       fail("homography_ambiguity_ratio must be in (0, 1]");
     if (!(min_rotation_deg >= 0.0) || !std::isfinite(min_rotation_deg)) fail("min_rotation_deg must be >= 0");
+    if (!(max_rotation_sigma_deg > 0.0)) fail("max_rotation_sigma_deg must be positive");
+    if (!(max_direction_sigma_deg > 0.0)) fail("max_direction_sigma_deg must be positive");
   }
 };
 
@@ -161,6 +181,8 @@ class TwoView {
     if (n < options_.min_matches) return fail(result, TwoViewFailure::too_few_matches);
     focal_x_ = camera.fx();
     focal_y_ = camera.fy();
+    k_ = camera.K();
+    k_inv_ = k_.inverse();
     load(a, b, matches);
 
     race(result);
@@ -179,6 +201,9 @@ class TwoView {
       if (inlier_flags[static_cast<std::size_t>(i)]) rel.inliers.push_back(i);
     rel.inlier_count = static_cast<int>(rel.inliers.size());
     if (rel.inlier_count < options_.min_inliers) return fail(result, TwoViewFailure::too_few_matches);
+    // A model that explains only a small share of the matches found a chance consensus
+    // among outliers as often as the motion (low texture, repeated edges).
+    if (rel.inlier_count < options_.min_inlier_ratio * n) return fail(result, TwoViewFailure::ambiguous);
 
     // Candidate poses from the chosen model.
     candidates_.clear();
@@ -197,15 +222,9 @@ class TwoView {
         if (t.norm() > 1e-9) candidates_.push_back({r, t.normalized()});
       }
     } else {
-      Matrix3 e = k.transpose() * f_ * k;
-      Eigen::JacobiSVD<Matrix3> svd(e, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      Matrix3 u = svd.matrixU(), v = svd.matrixV();
-      if (u.determinant() < 0) u = -u;
-      if (v.determinant() < 0) v = -v;
-      Matrix3 w;
-      w << 0, -1, 0, 1, 0, 0, 0, 0, 1;
-      const Matrix3 r1 = u * w * v.transpose(), r2 = u * w.transpose() * v.transpose();
-      const Vector3 t = u.col(2);
+      Matrix3 r1, r2;
+      Vector3 t;
+      essential_pose(k.transpose() * f_ * k, r1, t, &r2);
       candidates_ = {{r1, t}, {r1, -t}, {r2, t}, {r2, -t}};
     }
 
@@ -235,6 +254,8 @@ class TwoView {
     }
     rel.median_parallax_deg = parallax;
     if (best < 0 || parallax < options_.min_parallax_deg) {
+      // Too little parallax for a translation. With F chosen this is no rotation either: on
+      // low-texture scenes a wrong F often triangulates its points far away.
       if (use_h && options_.allow_rotation_only) return rotation_only(result, camera);
       return fail(result, TwoViewFailure::no_parallax);
     }
@@ -260,6 +281,11 @@ class TwoView {
     check_pose(r, t, all_, &parallax, &rel);
     rel.pose = SE3(r, t);
     rel.median_parallax_deg = parallax;
+    good_.assign(rel.point_match.begin(), rel.point_match.end());
+    pose_sigma(r, t, good_, rel.rotation_sigma_deg, rel.direction_sigma_deg);
+    if (rel.rotation_sigma_deg > options_.max_rotation_sigma_deg ||
+        rel.direction_sigma_deg > options_.max_direction_sigma_deg)
+      return fail(result, TwoViewFailure::ambiguous);
     result.ok = true;
     result.reason = TwoViewFailure::none;
     return result;
@@ -301,6 +327,20 @@ class TwoView {
         throw Error(ErrorKind::invalid_argument,
                     "TwoView::estimate: match " + std::to_string(m) + " has a non-finite coordinate");
     }
+  }
+
+  // The decomposition E = [t]×·R (Hartley & Zisserman 9.6.2): R = U·W·Vᵀ or U·Wᵀ·Vᵀ (into
+  // `r_twisted`), t = ±u₃; the four (R, t) share every match's epipolar error.
+  static void essential_pose(const Matrix3& e, Matrix3& r, Vector3& t, Matrix3* r_twisted = nullptr) {
+    Eigen::JacobiSVD<Matrix3> svd(e, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Matrix3 u = svd.matrixU(), v = svd.matrixV();
+    if (u.determinant() < 0) u = -u;
+    if (v.determinant() < 0) v = -v;
+    Matrix3 w;
+    w << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+    r = u * w * v.transpose();
+    if (r_twisted != nullptr) *r_twisted = u * w.transpose() * v.transpose();
+    t = u.col(2);
   }
 
   // Hartley normalization: centroid to the origin, mean distance √2.
@@ -367,7 +407,16 @@ class TwoView {
     s(2) = 0.0;
     fn = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
     f = ta_.transpose() * fn * tb_;
-    return f.allFinite() && f.norm() > 0.0;
+    if (!f.allFinite() || !(f.norm() > 0.0)) return false;
+    if (options_.essential) {
+      // The nearest essential matrix (singular values 1, 1, 0): the camera is calibrated, and
+      // on scenes close to a plane the 7-dof F fits the inliers with a wrong epipole.
+      Eigen::JacobiSVD<Matrix3> esvd(k_.transpose() * f * k_, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      f = k_inv_.transpose() * esvd.matrixU() * Vector3(1.0, 1.0, 0.0).asDiagonal() *
+          esvd.matrixV().transpose() * k_inv_;
+      if (!f.allFinite()) return false;
+    }
+    return true;
   }
 
   // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
@@ -496,7 +545,19 @@ class TwoView {
       for (std::size_t i = 0; i < f_inliers_.size(); ++i)
         if (f_inliers_[i]) indices_.push_back(static_cast<int>(i));
       Matrix3 model;
-      if (indices_.size() < 8 || !fit_f(indices_, model)) return;
+      if (indices_.size() < 8) return;
+      if (options_.essential) {
+        // Least squares in the 5 dof of (R, t): Levenberg–Marquardt on the Sampson error,
+        // from any of the essential matrix's four (R, t) (they share the error).
+        Matrix3 r;
+        Vector3 t;
+        essential_pose(k_.transpose() * f_ * k_, r, t);
+        polish(r, t, indices_);
+        model = k_inv_.transpose() * SO3::hat(t) * r * k_inv_;
+        if (!model.allFinite()) return;
+      } else if (!fit_f(indices_, model)) {
+        return;
+      }
       const double s = score_f(model, scratch_);
       if (s <= sf_) return;
       sf_ = s;
@@ -593,19 +654,54 @@ class TwoView {
     return num / std::sqrt(den + 1e-300);
   }
 
+  using Vector5 = Eigen::Matrix<double, 5, 1>;
+  using Matrix5 = Eigen::Matrix<double, 5, 5>;
+
+  // Tangent basis of the unit sphere at `dir`: the two directions a unit translation can move.
+  static void sphere_basis(const Vector3& dir, Vector3& b1, Vector3& b2) {
+    b1 = (std::abs(dir.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(dir).normalized();
+    b2 = dir.cross(b1);
+  }
+
+  // (R, t) moved by d = [δω; δt in the sphere's basis b1, b2].
+  static void apply_step(const Matrix3& r, const Vector3& t, const Vector5& d, const Vector3& b1,
+                         const Vector3& b2, Matrix3& r_out, Vector3& t_out) {
+    r_out = r * SO3::exp(d.head<3>()).matrix();
+    t_out = (t + d(3) * b1 + d(4) * b2).normalized();
+  }
+
+  // JᵀJ and Jᵀr of the Sampson residuals of `inliers` at (R, t), by central differences.
+  void normal_equations(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers,
+                        const Vector3& b1, const Vector3& b2, Matrix5& jtj, Vector5& jtr) const {
+    constexpr double h = 1e-7;
+    std::array<Matrix3, 5> e_plus, e_minus;
+    for (int k = 0; k < 5; ++k) {
+      Vector5 d = Vector5::Zero();
+      Matrix3 rr;
+      Vector3 tt;
+      d(k) = h;
+      apply_step(r, t, d, b1, b2, rr, tt);
+      e_plus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+      d(k) = -h;
+      apply_step(r, t, d, b1, b2, rr, tt);
+      e_minus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
+    }
+    const Matrix3 e0 = SO3::hat(t) * r;
+    jtj.setZero();
+    jtr.setZero();
+    for (int i : inliers) {
+      Vector5 j;
+      for (int k = 0; k < 5; ++k)
+        j(k) = (sampson(e_plus[static_cast<std::size_t>(k)], i) -
+                sampson(e_minus[static_cast<std::size_t>(k)], i)) / (2.0 * h);
+      jtj.selfadjointView<Eigen::Lower>().rankUpdate(j);
+      jtr += j * sampson(e0, i);
+    }
+    jtj = jtj.selfadjointView<Eigen::Lower>();
+  }
+
   // Levenberg–Marquardt on (R·Exp(δω), t on the unit sphere) minimizing Σ Sampson².
   void polish(Matrix3& r, Vector3& t, const std::vector<int>& inliers) {
-    using Vector5 = Eigen::Matrix<double, 5, 1>;
-    using Matrix5 = Eigen::Matrix<double, 5, 5>;
-    auto basis = [](const Vector3& dir, Vector3& b1, Vector3& b2) {
-      b1 = (std::abs(dir.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(dir).normalized();
-      b2 = dir.cross(b1);
-    };
-    auto apply = [&](const Vector5& d, Matrix3& r_out, Vector3& t_out, const Vector3& b1,
-                     const Vector3& b2) {
-      r_out = r * SO3::exp(d.head<3>()).matrix();
-      t_out = (t + d(3) * b1 + d(4) * b2).normalized();
-    };
     auto cost_of = [&](const Matrix3& rr, const Vector3& tt) {
       const Matrix3 e = SO3::hat(tt) * rr;
       double c = 0.0;
@@ -614,35 +710,12 @@ class TwoView {
     };
     double lambda = 1e-4;
     double cost = cost_of(r, t);
-    constexpr double h = 1e-7;
     for (int iteration = 0; iteration < 8; ++iteration) {
       Vector3 b1, b2;
-      basis(t, b1, b2);
-      Matrix5 jtj = Matrix5::Zero();
-      Vector5 jtr = Vector5::Zero();
-      std::array<Matrix3, 5> e_plus, e_minus;
-      for (int k = 0; k < 5; ++k) {
-        Vector5 d = Vector5::Zero();
-        Matrix3 rr;
-        Vector3 tt;
-        d(k) = h;
-        apply(d, rr, tt, b1, b2);
-        e_plus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
-        d(k) = -h;
-        apply(d, rr, tt, b1, b2);
-        e_minus[static_cast<std::size_t>(k)] = SO3::hat(tt) * rr;
-      }
-      const Matrix3 e0 = SO3::hat(t) * r;
-      for (int i : inliers) {
-        Vector5 j;
-        for (int k = 0; k < 5; ++k)
-          j(k) = (sampson(e_plus[static_cast<std::size_t>(k)], i) -
-                  sampson(e_minus[static_cast<std::size_t>(k)], i)) / (2.0 * h);
-        const double res = sampson(e0, i);
-        jtj.selfadjointView<Eigen::Lower>().rankUpdate(j);
-        jtr += j * res;
-      }
-      jtj = jtj.selfadjointView<Eigen::Lower>();
+      sphere_basis(t, b1, b2);
+      Matrix5 jtj;
+      Vector5 jtr;
+      normal_equations(r, t, inliers, b1, b2, jtj, jtr);
       bool improved = false;
       for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
         Matrix5 damped = jtj;
@@ -651,7 +724,7 @@ class TwoView {
         if (!step.allFinite()) return;
         Matrix3 rr;
         Vector3 tt;
-        apply(step, rr, tt, b1, b2);
+        apply_step(r, t, step, b1, b2, rr, tt);
         const double c = cost_of(rr, tt);
         if (c < cost) {
           const bool converged = cost - c < 1e-10 * cost;
@@ -667,6 +740,30 @@ class TwoView {
       }
       if (!improved) return;
     }
+  }
+
+  // First-order standard deviations (degrees) of the rotation and of the translation direction
+  // of (R, t) given the Sampson residuals of `inliers` with `sigma_px` noise: Σ = σ²·(JᵀJ)⁻¹,
+  // the largest eigenvalue of each block. A rotation that trades against the translation
+  // (few points, little depth range: the bas-relief ambiguity) shows up here.
+  void pose_sigma(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers,
+                  double& rotation_deg, double& direction_deg) const {
+    Vector3 b1, b2;
+    sphere_basis(t, b1, b2);
+    Matrix5 jtj;
+    Vector5 jtr;
+    normal_equations(r, t, inliers, b1, b2, jtj, jtr);
+    const double sigma = options_.sigma_px / (0.5 * (focal_x_ + focal_y_));
+    rotation_deg = direction_deg = std::numeric_limits<double>::infinity();
+    Eigen::LDLT<Matrix5> ldlt(jtj);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return;
+    const Matrix5 covariance = ldlt.solve(Matrix5::Identity()) * sigma * sigma;
+    if (!covariance.allFinite()) return;
+    constexpr double deg = 180.0 / 3.14159265358979323846;
+    Eigen::SelfAdjointEigenSolver<Matrix3> rotation(covariance.topLeftCorner<3, 3>());
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> direction(covariance.bottomRightCorner<2, 2>());
+    rotation_deg = std::sqrt(std::max(0.0, rotation.eigenvalues().maxCoeff())) * deg;
+    direction_deg = std::sqrt(std::max(0.0, direction.eigenvalues().maxCoeff())) * deg;
   }
 
   // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
@@ -695,6 +792,7 @@ class TwoView {
 
   Options options_;
   double focal_x_ = 1.0, focal_y_ = 1.0;
+  Matrix3 k_ = Matrix3::Identity(), k_inv_ = Matrix3::Identity();
   // Scratch, reused across calls.
   std::vector<Vector2> pa_, pb_, qa_, qb_, ra_, rb_;
   Matrix3 ta_ = Matrix3::Identity(), tb_ = Matrix3::Identity();
