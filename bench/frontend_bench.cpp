@@ -1,8 +1,8 @@
 // Front-end stages on the real images of the shared data folder, one thread, against OpenCV
 // in the same run: detect+describe (GridOrbDetector vs cv::ORB), match (HammingMatcher vs
 // cv::BFMatcher with cross-check), two-view (TwoView vs cv::findFundamentalMat +
-// cv::findHomography RANSAC). One JSON line per stage and dataset, each with `name` and
-// `median_ms`.
+// cv::findHomography RANSAC; TwoView_essential: the same with Options::essential). One JSON
+// line per stage and dataset, each with `name` and `median_ms`.
 //
 //     build/bin/subslam_frontend_bench [data folder] [max frames per dataset]
 
@@ -168,12 +168,15 @@ int main(int argc, char** argv) {
     // Match consecutive pairs (pair_gap apart).
     HammingMatcher matcher;
     TwoView two_view;
+    TwoView::Options essential_options;
+    essential_options.essential = true;
+    TwoView two_view_essential(essential_options);
     cv::BFMatcher bf(cv::NORM_HAMMING, true);
     std::vector<Match> matches;
     std::vector<cv::DMatch> cv_matches;
-    Timings match_ms, bf_ms, two_view_ms, f_ms, h_ms;
+    Timings match_ms, bf_ms, two_view_ms, essential_ms, f_ms, h_ms;
     std::vector<double> sizes;
-    int solved = 0, pairs = 0;
+    int solved = 0, solved_essential = 0, pairs = 0;
     for (std::size_t i = 0; i + static_cast<std::size_t>(d.pair_gap) < images.size(); ++i) {
       const Features& a = features[i];
       const Features& b = features[i + static_cast<std::size_t>(d.pair_gap)];
@@ -184,6 +187,8 @@ int main(int argc, char** argv) {
       two_view_ms.add([&] { result = two_view.estimate(a, b, matches, d.camera); });
       ++pairs;
       solved += result.ok;
+      essential_ms.add([&] { result = two_view_essential.estimate(a, b, matches, d.camera); });
+      solved_essential += result.ok;
       if (matches.size() >= 8) {
         std::vector<cv::Point2f> pa, pb;
         for (const Match& m : matches) {
@@ -201,6 +206,9 @@ int main(int argc, char** argv) {
     emit("cv::BFMatcher_crosscheck", d.name, bf_ms, extra);
     std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"solved\": %d, \"pair_gap\": %d", pairs, solved, d.pair_gap);
     emit("TwoView", d.name, two_view_ms, extra);
+    std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"solved\": %d, \"pair_gap\": %d", pairs, solved_essential,
+                  d.pair_gap);
+    emit("TwoView_essential", d.name, essential_ms, extra);
     emit("cv::findFundamentalMat_RANSAC", d.name, f_ms);
     emit("cv::findHomography_RANSAC", d.name, h_ms);
   }
