@@ -9,6 +9,7 @@
 
 #include "features/test_images.hpp"
 #include "subslam/features/grid_orb_detector.hpp"
+#include "subslam/core/so3.hpp"
 #include "subslam/features/hamming_matcher.hpp"
 
 using namespace subslam;
@@ -128,6 +129,46 @@ TEST_CASE("HammingMatcher guided mode compares only features of the same node") 
 
   CHECK_THROWS_WITH_AS(matcher.match(pair.a, pair.b, std::span(nodes_a).first(3), nodes_b, guided),
                        doctest::Contains("node ids"), Error);
+}
+
+TEST_CASE("HammingMatcher epipolar mode compares only features near the epipolar line") {
+  // A sideways camera motion: epipolar lines are the image rows (y_b = y_a). Every feature of
+  // a appears twice in b with the same descriptor: on its row, and 30 px lower (off the line).
+  const Camera camera(500.0, 500.0, 320.0, 240.0, 640, 480);
+  cv::RNG rng(5);
+  Features a, b;
+  const int n = 120;
+  a.descriptors.create(n, 32, CV_8U);
+  rng.fill(a.descriptors, cv::RNG::UNIFORM, 0, 256);
+  b.descriptors.create(2 * n, 32, CV_8U);
+  auto add = [&](Features& f, double x, double y) {
+    cv::KeyPoint kp(static_cast<float>(x), static_cast<float>(y), 31.0f);
+    kp.octave = 0;
+    f.keypoints.push_back(kp);
+    f.undistorted.push_back(Vector2(x, y));
+    f.normalized.push_back(camera.pixel_to_normalized(Vector2(x, y)));
+  };
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.uniform(60.0, 580.0), y = rng.uniform(20.0, 420.0);
+    add(a, x, y);
+    add(b, x - 25.0, y);
+    add(b, x - 25.0, y + 30.0);
+    a.descriptors.row(i).copyTo(b.descriptors.row(2 * i));
+    a.descriptors.row(i).copyTo(b.descriptors.row(2 * i + 1));
+  }
+  HammingMatcher matcher;
+  std::vector<Match> plain, epipolar;
+  matcher.match(a, b, plain);
+  CHECK(plain.empty());  // every best has an equal second best: the ratio test refuses all
+  const Matrix3 k_inv = camera.K().inverse();
+  const Matrix3 f = k_inv.transpose() * SO3::hat(Vector3(1.0, 0.0, 0.0)) * k_inv;
+  matcher.match(a, b, f, 2.0, epipolar);
+  CHECK(epipolar.size() == static_cast<std::size_t>(n));
+  for (const Match& m : epipolar) CHECK(m.train == 2 * m.query);
+  CHECK_THROWS_WITH_AS(matcher.match(a, b, f, 0.0, epipolar), doctest::Contains("band_px"), Error);
+  Features no_coordinates = a;
+  no_coordinates.undistorted.clear();
+  CHECK_THROWS_WITH_AS(matcher.match(no_coordinates, b, f, 2.0, epipolar), doctest::Contains("undistorted"), Error);
 }
 
 TEST_CASE("HammingMatcher handles empty features and rejects mismatched descriptors") {

@@ -9,7 +9,12 @@
 // repeat), the p · m_d bound is raised to `min_threshold` when it is lower.
 //
 // Guided mode compares only features that share a node id (e.g. a vocabulary node from the
-// place recognizer), which is faster and rejects matches across unrelated words.
+// place recognizer), which is faster and rejects matches across unrelated words. Epipolar mode
+// compares only features near the epipolar line of a predicted relative pose (e.g. the motion
+// model's), so that the ratio test and the mutual check are among a few candidates on the line
+// instead of the whole image: with an exact pose it finds twice as many geometrically
+// consistent matches on the TUM cabinet, with a pose 1° off no more than the plain mode
+// (docs/frontend.md).
 
 #include <algorithm>
 #include <bit>
@@ -25,6 +30,7 @@
 #include <opencv2/core.hpp>
 
 #include "subslam/core/error.hpp"
+#include "subslam/core/types.hpp"
 #include "subslam/features/descriptor_matcher.hpp"
 #include "subslam/features/features.hpp"
 #include "subslam/features/match.hpp"
@@ -136,6 +142,66 @@ class HammingMatcher {
     run(a.descriptors.rows, [&](int) { return std::pair<int, int>(0, b.descriptors.rows); }, out);
   }
 
+  /// Epipolar: a's feature i is compared only with b's features j whose undistorted pixel lies
+  /// within `band_px` of the epipolar line Fᵀ·x_a (x_aᵀ·F·x_b = 0, F in undistorted pixels,
+  /// e.g. K⁻ᵀ·[t]×·R·K⁻¹ for a predicted T_ab = (R, t)) and whose pyramid level differs by at
+  /// most `max_octave_difference`. The ratio test and the mutual check are among those.
+  void match(const Features& a, const Features& b, const Matrix3& fundamental, double band_px,
+             std::vector<Match>& out, int max_octave_difference = 1) {
+    check(a, b);
+    if (!fundamental.allFinite() || !(band_px > 0.0) || max_octave_difference < 0)
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: the epipolar mode needs a finite F, band_px > 0 and "
+                  "max_octave_difference >= 0");
+    if (a.undistorted.size() != a.size() || b.undistorted.size() != b.size())
+      throw Error(ErrorKind::invalid_argument,
+                  "HammingMatcher::match: the epipolar mode needs undistorted coordinates");
+    load(a.descriptors, words_a_);
+    load(b.descriptors, words_b_);
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    out.clear();
+    const int count_a = a.descriptors.rows, count_b = b.descriptors.rows;
+    if (count_a == 0 || count_b == 0) return;
+    constexpr int kFar = std::numeric_limits<int>::max();
+    column_best_.assign(static_cast<std::size_t>(count_b), kFar);
+    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
+    best_.resize(static_cast<std::size_t>(count_a));
+    for (int i = 0; i < count_a; ++i) {
+      const Vector2& xa = a.undistorted[static_cast<std::size_t>(i)];
+      const Vector3 line = fundamental.transpose() * Vector3(xa.x(), xa.y(), 1.0);
+      const double norm = line.head<2>().norm();
+      const int octave = a.keypoints[static_cast<std::size_t>(i)].octave;
+      const std::uint64_t* query = words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_;
+      int best = kFar, second = kFar, arg = -1;
+      if (norm > 0.0) {
+        const double limit = band_px * norm;
+        for (int j = 0; j < count_b; ++j) {
+          const Vector2& x = b.undistorted[static_cast<std::size_t>(j)];
+          if (std::abs(line.x() * x.x() + line.y() * x.y() + line.z()) > limit) continue;
+          if (std::abs(b.keypoints[static_cast<std::size_t>(j)].octave - octave) > max_octave_difference) continue;
+          const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
+          int d = 0;
+          for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
+          if (d < best) {
+            second = best;
+            best = d;
+            arg = j;
+          } else if (d < second) {
+            second = d;
+          }
+          if (d < column_best_[static_cast<std::size_t>(j)]) {
+            column_best_[static_cast<std::size_t>(j)] = d;
+            column_arg_[static_cast<std::size_t>(j)] = i;
+          }
+        }
+      }
+      best_[static_cast<std::size_t>(i)] = {i, arg, best};
+      if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
+    }
+    select(out);
+  }
+
   /// Guided: a's feature i is compared only with b's features j where nodes_b[j] == nodes_a[i].
   void match(const Features& a, const Features& b, std::span<const std::uint32_t> nodes_a,
              std::span<const std::uint32_t> nodes_b, std::vector<Match>& out) {
@@ -216,11 +282,22 @@ class HammingMatcher {
                                      words_b_.data(), words_, begin, end, i, column_best_.data(),
                                      column_arg_.data(), &best, &second, &arg});
       best_[static_cast<std::size_t>(i)] = {i, arg, best};
-      const bool keep = arg >= 0 && best <= options_.max_distance &&
-                        (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
-      if (!keep) best_[static_cast<std::size_t>(i)].train = -1;
+      if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
     }
-    // The mutual check needs every row's distances, hence a second pass.
+    select(out);
+  }
+
+  // The ceiling and the ratio test on one query's best and second-best distances.
+  bool passes(int arg, int best, int second) const {
+    constexpr int kFar = std::numeric_limits<int>::max();
+    return arg >= 0 && best <= options_.max_distance &&
+           (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
+  }
+
+  // The mutual check (it needs every row's distances, hence a second pass) and the paper's
+  // p·m_d band over best_, into out.
+  void select(std::vector<Match>& out) {
+    constexpr int kFar = std::numeric_limits<int>::max();
     int min_distance = kFar;
     for (Match& m : best_) {
       if (m.train < 0) continue;
