@@ -2,7 +2,9 @@
 // in the same run: detect+describe (GridOrbDetector vs cv::ORB), match (HammingMatcher vs
 // cv::BFMatcher with cross-check), two-view (TwoView vs cv::findFundamentalMat +
 // cv::findHomography RANSAC; TwoView_essential: the same with Options::essential). One JSON
-// line per stage and dataset, each with `name` and `median_ms`.
+// line per stage and dataset, each with `name` and `median_ms`; where the data has ground
+// truth, TwoView_accuracy rows count the pairs solved within 2° / 10° and the matches
+// consistent with the true epipolar geometry.
 //
 //     build/bin/subslam_frontend_bench [data folder] [max frames per dataset]
 
@@ -12,9 +14,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -32,6 +36,81 @@ struct Dataset {
   Camera camera;
   std::vector<fs::path> images;
   int pair_gap = 1;  // frames between the two views of a pair
+  std::vector<SE3> poses;  // ground truth T_world_cam per image, when known
+};
+
+// TUM-format ground truth, one pose per listed image (our sequences' groundtruth.txt).
+std::vector<SE3> tum_poses(const fs::path& file) {
+  std::vector<SE3> out;
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    double t, tx, ty, tz, qx, qy, qz, qw;
+    if (fields >> t >> tx >> ty >> tz >> qx >> qy >> qz >> qw)
+      out.push_back(SE3(Eigen::Quaterniond(qw, qx, qy, qz).normalized(), Vector3(tx, ty, tz)));
+  }
+  return out;
+}
+
+// KITTI poses: 3×4 row-major T_world_cam0 per line.
+std::vector<SE3> kitti_poses(const fs::path& file) {
+  std::vector<SE3> out;
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    Matrix4 m = Matrix4::Identity();
+    bool ok = true;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) ok = ok && static_cast<bool>(fields >> m(r, c));
+    if (ok) out.push_back(SE3::from_matrix(m));
+  }
+  return out;
+}
+
+// Two-view accuracy against the ground truth: a pose is right within 2° of rotation and 10°
+// of translation direction (a rotation-only result: rotation alone); a match is consistent
+// within 2 px Sampson error of the true epipolar geometry.
+struct Accuracy {
+  int pairs = 0, solved = 0, right = 0, strict_right = 0, strict_wrong = 0;
+  double matches = 0.0, consistent = 0.0;
+
+  void add(const TwoViewResult& result, const SE3& truth, const Features& a, const Features& b,
+           std::span<const Match> matches_ab, const Camera& camera, int strict) {
+    constexpr double deg = 180.0 / 3.14159265358979323846;
+    const Matrix3 k_inv = camera.K().inverse();
+    const Matrix3 f = k_inv.transpose() * SO3::hat(truth.translation().normalized()) * truth.so3().matrix() * k_inv;
+    ++pairs;
+    matches += static_cast<double>(matches_ab.size());
+    for (const Match& m : matches_ab) {
+      const Vector2& pa = a.undistorted[static_cast<std::size_t>(m.query)];
+      const Vector2& pb = b.undistorted[static_cast<std::size_t>(m.train)];
+      const Vector3 xa(pa.x(), pa.y(), 1.0), xb(pb.x(), pb.y(), 1.0);
+      const Vector3 fb = f * xb, fa = f.transpose() * xa;
+      consistent += std::abs(xa.dot(fb)) / std::sqrt(fb.head<2>().squaredNorm() + fa.head<2>().squaredNorm()) < 2.0;
+    }
+    if (!result.ok) return;
+    ++solved;
+    const SE3& pose = result.relative.pose;
+    const double rotation = (pose.so3().inverse() * truth.so3()).log().norm() * deg;
+    const double direction = std::acos(std::clamp(
+        pose.translation().normalized().dot(truth.translation().normalized()), -1.0, 1.0)) * deg;
+    const bool ok = rotation < 2.0 && (result.relative.rotation_only || direction < 10.0);
+    right += ok;
+    if (result.relative.inlier_count >= strict) (ok ? strict_right : strict_wrong) += 1;
+  }
+
+  std::string json() const {
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "\"pairs\": %d, \"solved\": %d, \"right_2deg_10deg\": %d, \"s30_right\": %d, "
+                  "\"s30_wrong\": %d, \"matches\": %.1f, \"consistent_matches\": %.1f",
+                  pairs, solved, right, strict_right, strict_wrong, matches / std::max(1, pairs),
+                  consistent / std::max(1, pairs));
+    return text;
+  }
 };
 
 std::vector<fs::path> list_from(const fs::path& index, const fs::path& base, int column, char separator) {
@@ -60,24 +139,25 @@ std::vector<Dataset> datasets(const fs::path& root) {
   std::vector<Dataset> out;
   const fs::path kitti = root / "sequences/kitti_07_first160/sequences/07/image_0";
   if (fs::exists(kitti)) {
-    Dataset d{"kitti_07", Camera(707.0912, 707.0912, 601.8873, 183.1104, 1226, 370), {}, 3};
+    Dataset d{"kitti_07", Camera(707.0912, 707.0912, 601.8873, 183.1104, 1226, 370), {}, 3, {}};
     for (const auto& entry : fs::directory_iterator(kitti)) d.images.push_back(entry.path());
     std::sort(d.images.begin(), d.images.end());
+    d.poses = kitti_poses(root / "sequences/kitti_07_first160/poses/07.txt");
     out.push_back(d);
   }
   const fs::path tum = root / "sequences/tum_fr3_cabinet_sub58";
   if (fs::exists(tum))
     out.push_back({"tum_fr3_cabinet", Camera(535.4, 539.2, 320.1, 247.6, 640, 480),
-                   list_from(tum / "rgb.txt", tum, 1, ' '), 1});
+                   list_from(tum / "rgb.txt", tum, 1, ' '), 1, tum_poses(tum / "groundtruth.txt")});
   const fs::path room = root / "sequences/rendered_room_loop";
   if (fs::exists(room))
     out.push_back({"rendered_room", Camera(500, 500, 319.5, 239.5, 640, 480),
-                   list_from(room / "rgb.txt", room, 1, ' '), 1});
+                   list_from(room / "rgb.txt", room, 1, ' '), 1, tum_poses(room / "groundtruth.txt")});
   const fs::path euroc = root / "sequences/euroc_v101_first20/mav0/cam0";
   if (fs::exists(euroc))
     out.push_back({"euroc_v101", Camera(458.654, 457.296, 367.215, 248.375, 752, 480,
                                         Distortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0}),
-                   list_from(euroc / "data.csv", euroc / "data", 1, ','), 1});
+                   list_from(euroc / "data.csv", euroc / "data", 1, ','), 1, {}});
   return out;
 }
 
@@ -177,6 +257,8 @@ int main(int argc, char** argv) {
     Timings match_ms, bf_ms, two_view_ms, essential_ms, f_ms, h_ms;
     std::vector<double> sizes;
     int solved = 0, solved_essential = 0, pairs = 0;
+    Accuracy accuracy, accuracy_essential;
+    constexpr int kStrict = 30;  // the system's strict threshold on s (SystemOptions)
     for (std::size_t i = 0; i + static_cast<std::size_t>(d.pair_gap) < images.size(); ++i) {
       const Features& a = features[i];
       const Features& b = features[i + static_cast<std::size_t>(d.pair_gap)];
@@ -187,8 +269,16 @@ int main(int argc, char** argv) {
       two_view_ms.add([&] { result = two_view.estimate(a, b, matches, d.camera); });
       ++pairs;
       solved += result.ok;
+      // Ground truth for pairs that moved (standing pairs have no direction to compare).
+      const std::size_t j = i + static_cast<std::size_t>(d.pair_gap);
+      const bool with_truth = j < d.poses.size() &&
+                              (d.poses[i].inverse() * d.poses[j]).translation().norm() > 0.01;
+      if (with_truth)
+        accuracy.add(result, d.poses[i].inverse() * d.poses[j], a, b, matches, d.camera, kStrict);
       essential_ms.add([&] { result = two_view_essential.estimate(a, b, matches, d.camera); });
       solved_essential += result.ok;
+      if (with_truth)
+        accuracy_essential.add(result, d.poses[i].inverse() * d.poses[j], a, b, matches, d.camera, kStrict);
       if (matches.size() >= 8) {
         std::vector<cv::Point2f> pa, pb;
         for (const Match& m : matches) {
@@ -209,6 +299,12 @@ int main(int argc, char** argv) {
     std::snprintf(extra, sizeof extra, "\"pairs\": %d, \"solved\": %d, \"pair_gap\": %d", pairs, solved_essential,
                   d.pair_gap);
     emit("TwoView_essential", d.name, essential_ms, extra);
+    if (accuracy.pairs > 0) {
+      std::printf("{\"name\": \"TwoView_accuracy\", \"dataset\": \"%s\", \"pair_gap\": %d, %s}\n",
+                  d.name.c_str(), d.pair_gap, accuracy.json().c_str());
+      std::printf("{\"name\": \"TwoView_essential_accuracy\", \"dataset\": \"%s\", \"pair_gap\": %d, %s}\n",
+                  d.name.c_str(), d.pair_gap, accuracy_essential.json().c_str());
+    }
     emit("cv::findFundamentalMat_RANSAC", d.name, f_ms);
     emit("cv::findHomography_RANSAC", d.name, h_ms);
   }
