@@ -224,7 +224,14 @@ int main(int argc, char** argv) {
     double ours_coverage = 0.0, orb_coverage = 0.0, ours_count = 0.0, orb_count = 0.0;
     std::vector<cv::KeyPoint> orb_keypoints;
     std::vector<cv::Mat> orb_descriptors(images.size());
+    GridOrbDetector::Options per_level_options;
+    per_level_options.describe_per_level = true;
+    GridOrbDetector per_level(per_level_options);
+    Features scratch;
+    Timings per_level_ms;
     for (std::size_t i = 0; i < images.size(); ++i) {
+      per_level.detect(images[i], d.camera, scratch);
+      per_level_ms.add([&] { per_level.detect(images[i], d.camera, scratch); });
       detector.detect(images[i], d.camera, features[i]);
       ours_ms.add([&] { detector.detect(images[i], d.camera, features[i]); });
       orb->detectAndCompute(images[i], cv::noArray(), orb_keypoints, orb_descriptors[i]);
@@ -244,6 +251,10 @@ int main(int argc, char** argv) {
     emit("cv::ORB", d.name, orb_ms, extra);
     std::printf("{\"name\": \"detect_describe_ratio_to_cv::ORB\", \"dataset\": \"%s\", \"wall\": %.3f, \"cpu\": %.3f}\n",
                 d.name.c_str(), median(ours_ms.wall) / median(orb_ms.wall), median(ours_ms.cpu) / median(orb_ms.cpu));
+    emit("GridOrbDetector_describe_per_level", d.name, per_level_ms, size);
+    std::printf("{\"name\": \"detect_describe_per_level_ratio_to_cv::ORB\", \"dataset\": \"%s\", \"wall\": %.3f, \"cpu\": %.3f}\n",
+                d.name.c_str(), median(per_level_ms.wall) / median(orb_ms.wall),
+                median(per_level_ms.cpu) / median(orb_ms.cpu));
 
     // Match consecutive pairs (pair_gap apart).
     HammingMatcher matcher;

@@ -2587,6 +2587,13 @@ struct GridOrbDetectorOptions {
   /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
   /// that the orientation patch (radius 15) fits.
   int border = 19;
+  /// Describe each pyramid level with a one-level cv::ORB (pyramid built as cv::ORB builds
+  /// it) instead of letting cv::ORB rebuild the pyramid from the image: the same descriptors
+  /// as cv::ORB either way, 0.7–1 ms less per 640×480 image, but the levels' pixels (so the
+  /// keypoints) differ slightly from the default's, which flips fragile pairs (a rendered
+  /// room pair becomes `ambiguous` between H's decompositions): off until the system's
+  /// tests are re-checked with it.
+  bool describe_per_level = false;
 
   void validate() const {
     auto fail = [](const std::string& what) {
@@ -2651,11 +2658,12 @@ class GridOrbDetector {
       if (share > 0) detect_level(l, share, level);
       // Described on the level itself by a one-level cv::ORB: the same bits as a cv::ORB
       // pyramid (our levels are built as its are), without building that pyramid again.
-      if (!level.empty())
+      if (options_.describe_per_level && !level.empty())
         orb_->compute(pyramid_[static_cast<std::size_t>(l)], level,
                       level_descriptors_[static_cast<std::size_t>(l)]);
-      SUBSLAM_ASSERT(level.empty() || level_descriptors_[static_cast<std::size_t>(l)].rows ==
-                                          static_cast<int>(level.size()),
+      SUBSLAM_ASSERT(!options_.describe_per_level || level.empty() ||
+                         level_descriptors_[static_cast<std::size_t>(l)].rows ==
+                             static_cast<int>(level.size()),
                      "cv::ORB::compute returned one descriptor row per keypoint");
       assigned += static_cast<int>(level.size());
       total += static_cast<int>(level.size());
@@ -2672,9 +2680,15 @@ class GridOrbDetector {
         kp.pt *= scale;
         kp.octave = l;
         kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
-        descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
+        if (options_.describe_per_level)
+          descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
         keypoints.push_back(kp);
       }
+    }
+    if (!options_.describe_per_level && !keypoints.empty()) {
+      orb_->compute(gray, keypoints, out.descriptors);
+      SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
+                     "cv::ORB::compute returned one descriptor row per keypoint");
     }
 
     out.image_width = gray.cols;
@@ -2693,9 +2707,11 @@ class GridOrbDetector {
   static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
 
   cv::Ptr<cv::ORB> make_orb() const {
-    // One level: compute() describes keypoints (octave 0) on the pyramid level it is given;
-    // the border lets every keypoint through.
-    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor), 1,
+    // Per level: one level, compute() describes keypoints (octave 0) on the pyramid level it
+    // is given. Otherwise: the whole pyramid, rebuilt by cv::ORB from the image. The border
+    // lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
+                           options_.describe_per_level ? 1 : options_.levels,
                            std::min(options_.border, 31), 0, 2, cv::ORB::HARRIS_SCORE,
                            2 * kPatchRadius + 1, options_.fast_threshold);
   }
@@ -2708,9 +2724,9 @@ class GridOrbDetector {
       const double scale = std::pow(options_.scale_factor, l);
       const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
       if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
-      // As cv::ORB builds its pyramid, so that descriptors are bit for bit its own.
+      // Per level: as cv::ORB builds its pyramid, so that descriptors are bit for bit its own.
       cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
-                 size, 0, 0, cv::INTER_LINEAR_EXACT);
+                 size, 0, 0, options_.describe_per_level ? cv::INTER_LINEAR_EXACT : cv::INTER_LINEAR);
       ++used;
     }
     pyramid_.resize(static_cast<std::size_t>(used));

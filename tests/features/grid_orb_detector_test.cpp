@@ -50,7 +50,11 @@ TEST_CASE("GridOrbDetector finds N features spread over the grid") {
 
 TEST_CASE("GridOrbDetector descriptors equal cv::ORB::compute on the same keypoints") {
   const cv::Mat image = test::textured_image(640, 480, 11);
-  GridOrbDetector detector;
+  for (const bool per_level : {false, true}) {
+  CAPTURE(per_level);
+  GridOrbDetector::Options options;
+  options.describe_per_level = per_level;
+  GridOrbDetector detector(options);
   Features features;
   detector.detect(image, camera_for(image), features);
   // OpenCV's defaults: its border (31 px) drops some of our keypoints, the rest must agree.
@@ -67,6 +71,7 @@ TEST_CASE("GridOrbDetector descriptors equal cv::ORB::compute on the same keypoi
     REQUIRE(ours < features.size());
     CHECK(cv::norm(reference.row(row), features.descriptors.row(static_cast<int>(ours)),
                    cv::NORM_HAMMING) == 0.0);
+  }
   }
 }
 
