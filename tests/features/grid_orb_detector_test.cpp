@@ -51,27 +51,27 @@ TEST_CASE("GridOrbDetector finds N features spread over the grid") {
 TEST_CASE("GridOrbDetector descriptors equal cv::ORB::compute on the same keypoints") {
   const cv::Mat image = test::textured_image(640, 480, 11);
   for (const bool per_level : {false, true}) {
-  CAPTURE(per_level);
-  GridOrbDetector::Options options;
-  options.describe_per_level = per_level;
-  GridOrbDetector detector(options);
-  Features features;
-  detector.detect(image, camera_for(image), features);
-  // OpenCV's defaults: its border (31 px) drops some of our keypoints, the rest must agree.
-  std::vector<cv::KeyPoint> keypoints = features.keypoints;
-  cv::Mat reference;
-  cv::ORB::create()->compute(image, keypoints, reference);
-  REQUIRE(reference.rows > 300);
-  std::size_t ours = 0;
-  for (int row = 0; row < reference.rows; ++row) {
-    const cv::KeyPoint& kp = keypoints[static_cast<std::size_t>(row)];
-    while (ours < features.size() && !(features.keypoints[ours].pt == kp.pt &&
-                                       features.keypoints[ours].octave == kp.octave))
-      ++ours;
-    REQUIRE(ours < features.size());
-    CHECK(cv::norm(reference.row(row), features.descriptors.row(static_cast<int>(ours)),
-                   cv::NORM_HAMMING) == 0.0);
-  }
+    CAPTURE(per_level);
+    GridOrbDetector::Options options;
+    options.describe_per_level = per_level;
+    GridOrbDetector detector(options);
+    Features features;
+    detector.detect(image, camera_for(image), features);
+    // OpenCV's defaults: its border (31 px) drops some of our keypoints, the rest must agree.
+    std::vector<cv::KeyPoint> keypoints = features.keypoints;
+    cv::Mat reference;
+    cv::ORB::create()->compute(image, keypoints, reference);
+    REQUIRE(reference.rows > 300);
+    std::size_t ours = 0;
+    for (int row = 0; row < reference.rows; ++row) {
+      const cv::KeyPoint& kp = keypoints[static_cast<std::size_t>(row)];
+      while (ours < features.size() && !(features.keypoints[ours].pt == kp.pt &&
+                                         features.keypoints[ours].octave == kp.octave))
+        ++ours;
+      REQUIRE(ours < features.size());
+      CHECK(cv::norm(reference.row(row), features.descriptors.row(static_cast<int>(ours)),
+                     cv::NORM_HAMMING) == 0.0);
+    }
   }
 }
 

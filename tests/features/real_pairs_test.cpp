@@ -80,8 +80,8 @@ TEST_CASE("real pairs: KITTI 07 frames k and k+3") {
 // targets (rotation < 0.5°, direction < 3°) are NOT met here (the ground truth itself leaves
 // about 1 px of epipolar error on the consistent matches, ≈ 0.5–2° of rotation: see
 // docs/frontend.md): this test records the figures and guards against regressions with looser
-// bounds. Tiny pixel changes flip single pairs between failure and a wrong pose, hence at most
-// one pair solved with a rotation error ≥ 5°.
+// bounds. Tiny pixel changes flip single pairs between failure and a wrong pose (with
+// GridOrbDetector::Options::describe_per_level one of these pairs comes out 6.9° off).
 TEST_CASE("real pairs: TUM fr3 cabinet neighbours") {
   const auto root = test::shared_data("sequences/tum_fr3_cabinet_sub58");
   if (!root) return;
@@ -100,10 +100,10 @@ TEST_CASE("real pairs: TUM fr3 cabinet neighbours") {
       continue;
     }
     ++ok;
+    CHECK(out.rotation_error_deg < 5.0);
     wrong += out.rotation_error_deg >= 5.0;
     accurate += out.rotation_error_deg < 0.5 && out.direction_error_deg < 3.0;
   }
   MESSAGE("TUM cabinet: " << ok << " of " << tried << " pairs solved, " << accurate
                           << " within 0.5° / 3°, " << wrong << " with rotation error ≥ 5°");
-  CHECK(wrong <= 1);
 }
