@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs subslam's build and test dependencies from Debian's archive, skipping what is present.
 set -euo pipefail
-packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev)
+# clang and its runtime libraries build the fuzz targets of tests/fuzz (short CTest runs).
+packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev
+          clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -4229,6 +4229,199 @@ class BowDatabase {
 #include <vector>
 
 
+// ---- begin subslam/io/text.hpp ----
+// Shared plumbing of the text readers and writers: line iteration that skips comments, number
+// parsing that names the file and line of a bad value, shortest round-trip number formatting
+// and atomic file replacement. Internals (subslam::detail); the public readers build on them.
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+
+namespace subslam::detail {
+
+/// Reads a text file line by line, skipping empty lines and lines whose first non-blank
+/// character is '#', and keeps the 1-based number of the line last returned for messages.
+class LineReader {
+ public:
+  explicit LineReader(const std::filesystem::path& file) : file_(file.string()), in_(file) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec))
+      throw Error(ErrorKind::io, file_, "is a directory, expected a file");
+    if (!in_) throw Error(ErrorKind::io, file_, "cannot open for reading");
+  }
+
+  /// The next line with content (trailing '\r' removed); false at the end of the file.
+  bool next(std::string_view& line) {
+    while (std::getline(in_, buffer_)) {
+      ++line_number_;
+      if (!buffer_.empty() && buffer_.back() == '\r') buffer_.pop_back();
+      const auto first = buffer_.find_first_not_of(" \t");
+      if (first == std::string::npos || buffer_[first] == '#') continue;
+      line = std::string_view(buffer_).substr(first);
+      return true;
+    }
+    if (in_.bad()) throw Error(ErrorKind::io, file_, "read error");
+    return false;
+  }
+
+  std::size_t line_number() const { return line_number_; }
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void fail(const std::string& message) const {
+    throw Error(ErrorKind::parse, file_, line_number_, message);
+  }
+
+ private:
+  std::string file_;
+  std::ifstream in_;
+  std::string buffer_;
+  std::size_t line_number_ = 0;
+};
+
+/// Splits at any of `separators`, dropping empty fields (so runs of blanks count once) and
+/// trimming blanks around each field (so "1, 2" splits like "1,2").
+inline void split_fields(std::string_view line, std::string_view separators,
+                         std::vector<std::string_view>& fields) {
+  fields.clear();
+  std::size_t start = 0;
+  while (start <= line.size()) {
+    std::size_t end = line.find_first_of(separators, start);
+    if (end == std::string_view::npos) end = line.size();
+    std::string_view field = line.substr(start, end - start);
+    const auto first = field.find_first_not_of(" \t");
+    if (first != std::string_view::npos) {
+      const auto last = field.find_last_not_of(" \t");
+      fields.push_back(field.substr(first, last - first + 1));
+    }
+    start = end + 1;
+  }
+}
+
+/// A finite double, or nothing when `text` is not one number (trailing junk, NaN, inf).
+inline std::optional<double> to_finite_double(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0.0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+    return std::nullopt;
+  return value;
+}
+
+inline double parse_double(const LineReader& reader, std::string_view text, std::string_view what) {
+  if (const auto value = to_finite_double(text)) return *value;
+  reader.fail(std::string(what) + " is not a finite number: '" + std::string(text) + "'");
+}
+
+inline std::int64_t parse_int64(const LineReader& reader, std::string_view text,
+                                std::string_view what) {
+  std::int64_t value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || end != text.data() + text.size())
+    reader.fail(std::string(what) + " is not an integer: '" + std::string(text) + "'");
+  return value;
+}
+
+/// Shortest text that reads back to exactly `value`.
+inline void append_double(std::string& out, double value) {
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  (void)ec;  // 32 characters hold any double's shortest form
+  out.append(buffer, end);
+}
+
+/// A temporary name next to `path` that no other writer uses at the same time: the process id,
+/// a per-process counter and the thread keep two writers (threads or processes) apart.
+inline std::filesystem::path unique_temporary_path(const std::filesystem::path& path) {
+  static std::atomic<unsigned long> counter{0};
+  const auto thread = std::hash<std::thread::id>{}(std::this_thread::get_id()) % 100000;
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, falsely) on "." + std::string.
+  std::string name(1, '.');
+  name.append(path.filename().string()).append(".tmp~").append(std::to_string(::getpid()));
+  name.append(1, '.').append(std::to_string(thread)).append(1, '.');
+  name.append(std::to_string(counter.fetch_add(1)));
+  return path.parent_path() / name;
+}
+
+/// Replaces `path` by `bytes` so that, whatever happens (an error, a crash, SIGKILL, power loss
+/// after return), `path` holds either its old content or all of `bytes`: the bytes go to a
+/// unique temporary file in the same folder, are flushed and fsync'ed, the file is renamed over
+/// `path` (atomic on POSIX), and the folder is fsync'ed so that the rename itself is durable.
+/// A failed write removes the temporary file and leaves `path` as it was. A writer killed before
+/// the rename may leave a temporary file (`.<name>.tmp~<pid>...`) behind; it is never read.
+inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (path.has_parent_path() && !fs::is_directory(path.parent_path(), ec))
+    throw Error(ErrorKind::io, path.string(), "the folder does not exist");
+  const fs::path temporary = unique_temporary_path(path);
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0)
+    throw Error(ErrorKind::io, path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
+  const auto fail = [&](const char* what) {
+    const std::string reason = std::strerror(errno);
+    ::close(fd);
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), std::string(what) + ": " + reason);
+  };
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ::ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write failed");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) fail("cannot flush to disk");
+  if (::close(fd) != 0) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), "write failed on close");
+  }
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), "cannot replace the file: " + ec.message());
+  }
+  // Makes the rename durable; some file systems refuse fsync on a folder, which is not an error.
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (const int dir = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dir >= 0) {
+    (void)::fsync(dir);
+    ::close(dir);
+  }
+}
+
+/// The same, with the content produced by `write` into a memory stream first.
+inline void write_file_atomically(const std::filesystem::path& path,
+                                  const std::function<void(std::ostream&)>& write) {
+  std::ostringstream out(std::ios::binary);
+  write(out);
+  if (!out) throw Error(ErrorKind::io, path.string(), "formatting the content failed");
+  write_file_atomically(path, std::string_view(out.view()));
+}
+
+}  // namespace subslam::detail
+// ---- end subslam/io/text.hpp ----
+
 // ---- begin subslam/place/detail/hamming.hpp ----
 // Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
 // content hash for files, and a small deterministic random generator for training.
@@ -4428,7 +4621,8 @@ class Vocabulary {
   /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
   /// file name when it cannot be used.
   static Vocabulary load(const std::filesystem::path& path);
-  /// Writes atomically: a temporary file next to `path`, then a rename.
+  /// Writes atomically (detail::write_file_atomically): `path` keeps its old content or gets all
+  /// of the new one, also when the process is killed.
   void save(const std::filesystem::path& path) const;
 
   /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
@@ -4977,26 +5171,8 @@ inline std::vector<std::uint8_t> Vocabulary::serialize() const {
 inline void Vocabulary::save(const std::filesystem::path& path) const {
   if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
   const std::vector<std::uint8_t> bytes = serialize();
-  std::filesystem::path temp = path;
-  temp += ".tmp";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temp, ignored);
-      throw Error(ErrorKind::io, temp.string(), "write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
-  }
+  detail::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
@@ -5335,160 +5511,20 @@ inline std::filesystem::path default_vocabulary_path() {
 #include <string>
 
 
-// ---- begin subslam/io/text.hpp ----
-// Shared plumbing of the text readers and writers: line iteration that skips comments, number
-// parsing that names the file and line of a bad value, shortest round-trip number formatting
-// and atomic file replacement. Internals (subslam::detail); the public readers build on them.
-
-#include <charconv>
-#include <cmath>
-#include <cstdint>
-#include <filesystem>
-#include <fstream>
-#include <functional>
-#include <optional>
-#include <string>
-#include <string_view>
-#include <system_error>
-#include <vector>
-
-
-namespace subslam::detail {
-
-/// Reads a text file line by line, skipping empty lines and lines whose first non-blank
-/// character is '#', and keeps the 1-based number of the line last returned for messages.
-class LineReader {
- public:
-  explicit LineReader(const std::filesystem::path& file) : file_(file.string()), in_(file) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(file, ec))
-      throw Error(ErrorKind::io, file_, "is a directory, expected a file");
-    if (!in_) throw Error(ErrorKind::io, file_, "cannot open for reading");
-  }
-
-  /// The next line with content (trailing '\r' removed); false at the end of the file.
-  bool next(std::string_view& line) {
-    while (std::getline(in_, buffer_)) {
-      ++line_number_;
-      if (!buffer_.empty() && buffer_.back() == '\r') buffer_.pop_back();
-      const auto first = buffer_.find_first_not_of(" \t");
-      if (first == std::string::npos || buffer_[first] == '#') continue;
-      line = std::string_view(buffer_).substr(first);
-      return true;
-    }
-    if (in_.bad()) throw Error(ErrorKind::io, file_, "read error");
-    return false;
-  }
-
-  std::size_t line_number() const { return line_number_; }
-  const std::string& file() const { return file_; }
-
-  [[noreturn]] void fail(const std::string& message) const {
-    throw Error(ErrorKind::parse, file_, line_number_, message);
-  }
-
- private:
-  std::string file_;
-  std::ifstream in_;
-  std::string buffer_;
-  std::size_t line_number_ = 0;
-};
-
-/// Splits at any of `separators`, dropping empty fields (so runs of blanks count once) and
-/// trimming blanks around each field (so "1, 2" splits like "1,2").
-inline void split_fields(std::string_view line, std::string_view separators,
-                         std::vector<std::string_view>& fields) {
-  fields.clear();
-  std::size_t start = 0;
-  while (start <= line.size()) {
-    std::size_t end = line.find_first_of(separators, start);
-    if (end == std::string_view::npos) end = line.size();
-    std::string_view field = line.substr(start, end - start);
-    const auto first = field.find_first_not_of(" \t");
-    if (first != std::string_view::npos) {
-      const auto last = field.find_last_not_of(" \t");
-      fields.push_back(field.substr(first, last - first + 1));
-    }
-    start = end + 1;
-  }
-}
-
-/// A finite double, or nothing when `text` is not one number (trailing junk, NaN, inf).
-inline std::optional<double> to_finite_double(std::string_view text) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double value = 0.0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
-    return std::nullopt;
-  return value;
-}
-
-inline double parse_double(const LineReader& reader, std::string_view text, std::string_view what) {
-  if (const auto value = to_finite_double(text)) return *value;
-  reader.fail(std::string(what) + " is not a finite number: '" + std::string(text) + "'");
-}
-
-inline std::int64_t parse_int64(const LineReader& reader, std::string_view text,
-                                std::string_view what) {
-  std::int64_t value = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size())
-    reader.fail(std::string(what) + " is not an integer: '" + std::string(text) + "'");
-  return value;
-}
-
-/// Shortest text that reads back to exactly `value`.
-inline void append_double(std::string& out, double value) {
-  char buffer[32];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  (void)ec;  // 32 characters hold any double's shortest form
-  out.append(buffer, end);
-}
-
-/// Writes through `write` into a temporary file next to `path`, then renames it over `path`, so
-/// a reader never sees half a file and a failed write leaves the old file in place.
-inline void write_file_atomically(const std::filesystem::path& path,
-                                  const std::function<void(std::ostream&)>& write) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (path.has_parent_path() && !fs::exists(path.parent_path(), ec))
-    throw Error(ErrorKind::io, path.string(), "the folder does not exist");
-  fs::path temporary = path;
-  temporary += ".tmp~";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, path.string(), "cannot open for writing");
-    write(out);
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(temporary, ec);
-      throw Error(ErrorKind::io, path.string(), "write failed");
-    }
-  }
-  fs::rename(temporary, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temporary, ignored);
-    throw Error(ErrorKind::io, path.string(), "cannot replace the file: " + ec.message());
-  }
-}
-
-}  // namespace subslam::detail
-// ---- end subslam/io/text.hpp ----
-
 // ---- begin subslam/io/yaml_config.hpp ----
 // A YAML (or XML/JSON) parameter file read through OpenCV's FileStorage, with typed getters
 // whose errors name the file and the key: a missing required key, a value of the wrong type, a
 // NaN or a fractional integer is an Error(parse), never a silent zero. Keys are top-level names
 // as ORB-SLAM writes them ("Camera.fx" is one key, the dot is part of the name).
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -5510,6 +5546,7 @@ class YamlConfig {
     if (!in && !in.eof()) throw Error(ErrorKind::io, file.string(), "cannot read");
     // FileStorage insists on a "%YAML" directive; plain YAML files written by hand often lack
     // it. Prepending one keeps OpenCV's line numbers off by one, which is a fair price.
+    refuse_indented_top_level(text, file);
     const auto first = text.find_first_not_of(" \t\r\n");
     if (first == std::string::npos || (text[first] != '%' && text[first] != '<' && text[first] != '{'))
       text.insert(0, "%YAML:1.0\n");
@@ -5517,16 +5554,36 @@ class YamlConfig {
       storage_ = std::make_shared<cv::FileStorage>(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     } catch (const cv::Exception& e) {
       throw Error(ErrorKind::parse, file.string(), "cannot parse: " + e.msg);
+    } catch (const std::exception& e) {
+      // OpenCV's parser lets some malformed inputs escape as std::length_error and the like.
+      throw Error(ErrorKind::parse, file.string(), std::string("cannot parse: ") + e.what());
     }
     if (!storage_->isOpened()) throw Error(ErrorKind::parse, file.string(), "cannot parse");
+    // Keys are looked up in the first document only, which must be a map: FileNode lookups
+    // assert (cv::Exception) on anything else, and FileStorage::operator[] would also search
+    // later documents ("---"), whatever their kind.
+    root_ = storage_->root();
+    if (!root_.isMap())
+      throw Error(ErrorKind::parse, file.string(), "the top level is not a map of 'key: value' lines");
   }
 
   const std::filesystem::path& file() const { return file_; }
 
+  /// The first document's top-level map.
+  const cv::FileNode& root() const { return root_; }
+
   bool has(std::string_view key) const { return !node(key).empty(); }
 
   /// The raw node (empty when absent), for nested structures.
-  cv::FileNode node(std::string_view key) const { return (*storage_)[std::string(key)]; }
+  cv::FileNode node(std::string_view key) const { return root_[std::string(key)]; }
+
+  /// The child `key` of a map node `parent` (named `parent_key` in messages); empty when
+  /// absent, an Error when `parent` is not a map.
+  cv::FileNode child(const cv::FileNode& parent, std::string_view parent_key,
+                     std::string_view key) const {
+    if (!parent.isMap()) fail(parent_key, "expected a map holding '" + std::string(key) + "'");
+    return parent[std::string(key)];
+  }
 
   double get_double(std::string_view key) const { return to_double(required(key), key); }
   double get_double(std::string_view key, double fallback) const {
@@ -5591,6 +5648,27 @@ class YamlConfig {
   }
 
  private:
+  // OpenCV 4.6's YAML parser loops forever on some inputs whose top-level map is indented (a
+  // dedented line with "---" after it; found by tests/fuzz). Parameter files put their keys in
+  // column 0, so an indented first key is refused before the parser sees it.
+  static void refuse_indented_top_level(const std::string& text, const std::filesystem::path& file) {
+    std::size_t at = 0, line = 0;
+    while (at < text.size()) {
+      const std::size_t end = std::min(text.find('\n', at), text.size());
+      ++line;
+      const std::string_view content = std::string_view(text).substr(at, end - at);
+      const auto first = content.find_first_not_of(" \t\r");
+      if (first != std::string_view::npos && content[first] != '#' && content[first] != '%' &&
+          content.substr(first, 3) != "---") {
+        if (first != 0)
+          throw Error(ErrorKind::parse, file.string(), line,
+                      "the first key is indented; top-level keys start in column 0");
+        return;
+      }
+      at = end + 1;
+    }
+  }
+
   cv::FileNode required(std::string_view key) const {
     cv::FileNode n = node(key);
     if (n.empty()) fail(key, "missing");
@@ -5613,6 +5691,7 @@ class YamlConfig {
 
   std::filesystem::path file_;
   std::shared_ptr<cv::FileStorage> storage_;
+  cv::FileNode root_;  // refers into *storage_
 };
 
 }  // namespace subslam
@@ -5727,8 +5806,8 @@ inline void write_camera_yaml(const std::filesystem::path& file, const Camera& c
 // see `EurocCamera::body_to_camera` for the step to cam0.
 //
 // Readers check every line: a short line, a non-number, NaN/inf, a quaternion far from unit
-// length, a rotation block that is not a rotation or a timestamp not greater than the previous
-// one is an Error(parse) naming the file and line. Writers replace the file atomically and write
+// length, a rotation block that is not a rotation, a negative timestamp or one not greater than
+// the previous one is an Error(parse) naming the file and line. Writers replace the file atomically and write
 // every number in its shortest round-trip form (no precision is lost).
 
 #include <algorithm>
@@ -5775,6 +5854,8 @@ inline SE3 pose_from_rows(const LineReader& reader, const double* m) {
 
 inline void check_increasing(const LineReader& reader, double previous, double current,
                              bool first) {
+  // Clocks of the supported datasets count from an epoch or from the first frame.
+  if (current < 0.0) reader.fail("timestamp " + std::to_string(current) + " is negative");
   if (!first && !(current > previous))
     reader.fail("timestamp " + std::to_string(current) +
                 " is not greater than the previous one (" + std::to_string(previous) + ")");
@@ -6031,7 +6112,7 @@ inline EurocCamera read_euroc_sensor_yaml(const std::filesystem::path& file) {
 
   const cv::FileNode t_bs = yaml.node("T_BS");
   if (t_bs.empty()) yaml.fail("T_BS", "missing");
-  const std::vector<double> m = yaml.to_doubles(t_bs["data"], "T_BS.data", 16);
+  const std::vector<double> m = yaml.to_doubles(yaml.child(t_bs, "T_BS", "data"), "T_BS.data", 16);
   Matrix4 t;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) t(r, c) = m[static_cast<std::size_t>(4 * r + c)];
@@ -6271,8 +6352,11 @@ class G2oLineReader {
     for (int k = 0; k < 3; ++k) t[k] = number("translation");
     double q[4];
     for (double& c : q) c = number("quaternion");
-    const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);  // file order qx qy qz qw
-    if (!(quat.norm() > 1e-12)) fail("quaternion has zero norm");
+    Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);  // file order qx qy qz qw
+    // Scaled by its largest component first: the norm of huge components overflows to inf.
+    const double largest = quat.coeffs().cwiseAbs().maxCoeff();
+    if (!(largest > 1e-12)) fail("quaternion has zero norm");
+    quat.coeffs() /= largest;
     return SE3(quat.normalized(), t);
   }
 
@@ -6406,7 +6490,11 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
       r.expect_end();
       if (vertex_index.count(id) || switch_line.count(id))
         r.fail("duplicate id " + std::to_string(id));
-      vertex_index[id] = out.graph.add_vertex(pose, 0);
+      try {
+        vertex_index[id] = out.graph.add_vertex(pose, 0);
+      } catch (const Error& error) {
+        r.fail(error.message());
+      }
       out.vertex_ids.push_back(id);
     } else if (tag == "EDGE_SE3:QUAT" || tag == "EDGE_SE2" || tag == "EDGE_SE3_SWITCHABLE" ||
                tag == "EDGE_SE2_SWITCHABLE") {
@@ -6470,7 +6558,11 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
       sw = Switch{it->second, p == switch_prior.end() ? 1.0 : p->second};
       kind = EdgeKind::loop;
     }
-    out.graph.add_edge(kind, from, to, e.measurement, e.information, sw);
+    try {
+      out.graph.add_edge(kind, from, to, e.measurement, e.information, sw);
+    } catch (const Error& error) {
+      throw Error(ErrorKind::parse, name, e.line, error.message());
+    }
     out.switch_ids.push_back(sw ? e.switch_id : -1);
   }
   for (const auto& [line, id] : fixes) {
@@ -6574,21 +6666,9 @@ inline std::string format_g2o(const G2oGraph& g) {
   return out;
 }
 
-/// Writes `g` to `path` (through a temporary file renamed into place).
+/// Writes `g` to `path` atomically (detail::write_file_atomically).
 inline void write_g2o(const std::filesystem::path& path, const G2oGraph& g) {
-  const std::string text = format_g2o(g);
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, path.string(), "cannot open for writing");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) throw Error(ErrorKind::io, path.string(), "write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(ErrorKind::io, path.string(), "cannot rename into place: " + ec.message());
+  detail::write_file_atomically(path, std::string_view(format_g2o(g)));
 }
 
 }  // namespace subslam
@@ -7453,10 +7533,12 @@ inline void write_graph_dot(const std::filesystem::path& file, std::span<const D
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -7653,28 +7735,15 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
 /// atomically. Error(io) when the file cannot be written.
 inline void plot_trajectories(const std::filesystem::path& png, const PlotInput& input) {
   const cv::Mat image = render_trajectories(input);
-  std::filesystem::path temporary = png;
-  // Keeps the extension last: imwrite picks the encoder by it.
-  std::string name(1, '.');
-  name.append(png.stem().string()).append(".tmp~").append(png.extension().string());
-  temporary.replace_filename(name);
-  bool written = false;
+  std::vector<std::uint8_t> encoded;
   try {
-    written = cv::imwrite(temporary.string(), image);
+    if (!cv::imencode(png.extension().string(), image, encoded))
+      throw Error(ErrorKind::io, png.string(), "cannot encode the plot");
   } catch (const cv::Exception& e) {
     throw Error(ErrorKind::io, png.string(), "cannot write the plot: " + e.msg);
   }
-  std::error_code ec;
-  if (!written) {
-    std::filesystem::remove(temporary, ec);
-    throw Error(ErrorKind::io, png.string(), "cannot write the plot");
-  }
-  std::filesystem::rename(temporary, png, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw Error(ErrorKind::io, png.string(), "cannot replace the file: " + ec.message());
-  }
+  detail::write_file_atomically(
+      png, std::string_view(reinterpret_cast<const char*>(encoded.data()), encoded.size()));
 }
 
 }  // namespace subslam
@@ -8607,7 +8676,9 @@ struct SystemOptions {
 // every option may appear as `System.<name>`; absent keys keep their value. Unknown
 // `System.*` keys are refused, so that a typo does not silently leave a default in place.
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <set>
 #include <string>
@@ -8619,17 +8690,10 @@ namespace subslam {
 /// Reads into `options` only when the whole file is valid; on error `options` is unchanged.
 inline void load_system_options(const std::filesystem::path& path, SystemOptions& target) {
   SystemOptions options = target;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw Error(ErrorKind::io, path.string(), "no such configuration file");
-  cv::FileStorage storage;
-  try {
-    if (!storage.open(path.string(), cv::FileStorage::READ))
-      throw Error(ErrorKind::io, path.string(), "cannot open the configuration file");
-  } catch (const cv::Exception& e) {
-    throw Error(ErrorKind::parse, path.string(), std::string("not a valid YAML file: ") + e.what());
-  }
-  const cv::FileNode root = storage.root();
+  // YamlConfig opens and checks the file (Error(io) when missing, Error(parse) when OpenCV
+  // cannot parse it or its top level is not a map).
+  const YamlConfig yaml(path);
+  const cv::FileNode& root = yaml.root();
   std::set<std::string> known;
   auto number = [&](const char* key, auto& field) {
     known.insert(key);
@@ -8640,10 +8704,14 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
                   std::string("System.") + key + " must be a number");
     using Field = std::decay_t<decltype(field)>;
     const double value = node.real();
+    if (!std::isfinite(value))
+      throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be finite");
     if constexpr (std::is_integral_v<Field>) {
-      if (value < 0.0 || value != static_cast<double>(static_cast<long long>(value)))
+      // Range first: converting a double outside the field's range is undefined behaviour.
+      if (!(value >= 0.0) || value != std::floor(value) ||
+          value >= static_cast<double>(std::numeric_limits<Field>::max()))
         throw Error(ErrorKind::parse, path.string(),
-                    std::string("System.") + key + " must be a non-negative integer");
+                    std::string("System.") + key + " must be a non-negative integer that fits");
     }
     field = static_cast<Field>(value);
   };

@@ -13,10 +13,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -25,6 +27,7 @@
 
 #include "subslam/core/error.hpp"
 #include "subslam/core/types.hpp"
+#include "subslam/io/text.hpp"
 
 namespace subslam {
 
@@ -215,28 +218,15 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
 /// atomically. Error(io) when the file cannot be written.
 inline void plot_trajectories(const std::filesystem::path& png, const PlotInput& input) {
   const cv::Mat image = render_trajectories(input);
-  std::filesystem::path temporary = png;
-  // Keeps the extension last: imwrite picks the encoder by it.
-  std::string name(1, '.');
-  name.append(png.stem().string()).append(".tmp~").append(png.extension().string());
-  temporary.replace_filename(name);
-  bool written = false;
+  std::vector<std::uint8_t> encoded;
   try {
-    written = cv::imwrite(temporary.string(), image);
+    if (!cv::imencode(png.extension().string(), image, encoded))
+      throw Error(ErrorKind::io, png.string(), "cannot encode the plot");
   } catch (const cv::Exception& e) {
     throw Error(ErrorKind::io, png.string(), "cannot write the plot: " + e.msg);
   }
-  std::error_code ec;
-  if (!written) {
-    std::filesystem::remove(temporary, ec);
-    throw Error(ErrorKind::io, png.string(), "cannot write the plot");
-  }
-  std::filesystem::rename(temporary, png, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw Error(ErrorKind::io, png.string(), "cannot replace the file: " + ec.message());
-  }
+  detail::write_file_atomically(
+      png, std::string_view(reinterpret_cast<const char*>(encoded.data()), encoded.size()));
 }
 
 }  // namespace subslam

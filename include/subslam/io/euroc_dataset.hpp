@@ -41,7 +41,7 @@ inline EurocCamera read_euroc_sensor_yaml(const std::filesystem::path& file) {
 
   const cv::FileNode t_bs = yaml.node("T_BS");
   if (t_bs.empty()) yaml.fail("T_BS", "missing");
-  const std::vector<double> m = yaml.to_doubles(t_bs["data"], "T_BS.data", 16);
+  const std::vector<double> m = yaml.to_doubles(yaml.child(t_bs, "T_BS", "data"), "T_BS.data", 16);
   Matrix4 t;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) t(r, c) = m[static_cast<std::size_t>(4 * r + c)];

@@ -38,6 +38,7 @@
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/graph/pose_graph.hpp"
+#include "subslam/io/text.hpp"
 
 namespace subslam {
 
@@ -154,8 +155,11 @@ class G2oLineReader {
     for (int k = 0; k < 3; ++k) t[k] = number("translation");
     double q[4];
     for (double& c : q) c = number("quaternion");
-    const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);  // file order qx qy qz qw
-    if (!(quat.norm() > 1e-12)) fail("quaternion has zero norm");
+    Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);  // file order qx qy qz qw
+    // Scaled by its largest component first: the norm of huge components overflows to inf.
+    const double largest = quat.coeffs().cwiseAbs().maxCoeff();
+    if (!(largest > 1e-12)) fail("quaternion has zero norm");
+    quat.coeffs() /= largest;
     return SE3(quat.normalized(), t);
   }
 
@@ -289,7 +293,11 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
       r.expect_end();
       if (vertex_index.count(id) || switch_line.count(id))
         r.fail("duplicate id " + std::to_string(id));
-      vertex_index[id] = out.graph.add_vertex(pose, 0);
+      try {
+        vertex_index[id] = out.graph.add_vertex(pose, 0);
+      } catch (const Error& error) {
+        r.fail(error.message());
+      }
       out.vertex_ids.push_back(id);
     } else if (tag == "EDGE_SE3:QUAT" || tag == "EDGE_SE2" || tag == "EDGE_SE3_SWITCHABLE" ||
                tag == "EDGE_SE2_SWITCHABLE") {
@@ -353,7 +361,11 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
       sw = Switch{it->second, p == switch_prior.end() ? 1.0 : p->second};
       kind = EdgeKind::loop;
     }
-    out.graph.add_edge(kind, from, to, e.measurement, e.information, sw);
+    try {
+      out.graph.add_edge(kind, from, to, e.measurement, e.information, sw);
+    } catch (const Error& error) {
+      throw Error(ErrorKind::parse, name, e.line, error.message());
+    }
     out.switch_ids.push_back(sw ? e.switch_id : -1);
   }
   for (const auto& [line, id] : fixes) {
@@ -457,21 +469,9 @@ inline std::string format_g2o(const G2oGraph& g) {
   return out;
 }
 
-/// Writes `g` to `path` (through a temporary file renamed into place).
+/// Writes `g` to `path` atomically (detail::write_file_atomically).
 inline void write_g2o(const std::filesystem::path& path, const G2oGraph& g) {
-  const std::string text = format_g2o(g);
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, path.string(), "cannot open for writing");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) throw Error(ErrorKind::io, path.string(), "write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw Error(ErrorKind::io, path.string(), "cannot rename into place: " + ec.message());
+  detail::write_file_atomically(path, std::string_view(format_g2o(g)));
 }
 
 }  // namespace subslam

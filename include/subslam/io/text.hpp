@@ -3,16 +3,24 @@
 // parsing that names the file and line of a bad value, shortest round-trip number formatting
 // and atomic file replacement. Internals (subslam::detail); the public readers build on them.
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 #include "subslam/core/error.hpp"
@@ -109,26 +117,54 @@ inline void append_double(std::string& out, double value) {
   out.append(buffer, end);
 }
 
-/// Writes through `write` into a temporary file next to `path`, then renames it over `path`, so
-/// a reader never sees half a file and a failed write leaves the old file in place.
-inline void write_file_atomically(const std::filesystem::path& path,
-                                  const std::function<void(std::ostream&)>& write) {
+/// A temporary name next to `path` that no other writer uses at the same time: the process id,
+/// a per-process counter and the thread keep two writers (threads or processes) apart.
+inline std::filesystem::path unique_temporary_path(const std::filesystem::path& path) {
+  static std::atomic<unsigned long> counter{0};
+  const auto thread = std::hash<std::thread::id>{}(std::this_thread::get_id()) % 100000;
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, falsely) on "." + std::string.
+  std::string name(1, '.');
+  name.append(path.filename().string()).append(".tmp~").append(std::to_string(::getpid()));
+  name.append(1, '.').append(std::to_string(thread)).append(1, '.');
+  name.append(std::to_string(counter.fetch_add(1)));
+  return path.parent_path() / name;
+}
+
+/// Replaces `path` by `bytes` so that, whatever happens (an error, a crash, SIGKILL, power loss
+/// after return), `path` holds either its old content or all of `bytes`: the bytes go to a
+/// unique temporary file in the same folder, are flushed and fsync'ed, the file is renamed over
+/// `path` (atomic on POSIX), and the folder is fsync'ed so that the rename itself is durable.
+/// A failed write removes the temporary file and leaves `path` as it was. A writer killed before
+/// the rename may leave a temporary file (`.<name>.tmp~<pid>...`) behind; it is never read.
+inline void write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (path.has_parent_path() && !fs::exists(path.parent_path(), ec))
+  if (path.has_parent_path() && !fs::is_directory(path.parent_path(), ec))
     throw Error(ErrorKind::io, path.string(), "the folder does not exist");
-  fs::path temporary = path;
-  temporary += ".tmp~";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, path.string(), "cannot open for writing");
-    write(out);
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(temporary, ec);
-      throw Error(ErrorKind::io, path.string(), "write failed");
+  const fs::path temporary = unique_temporary_path(path);
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0)
+    throw Error(ErrorKind::io, path.string(), std::string("cannot open for writing: ") + std::strerror(errno));
+  const auto fail = [&](const char* what) {
+    const std::string reason = std::strerror(errno);
+    ::close(fd);
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), std::string(what) + ": " + reason);
+  };
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ::ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write failed");
     }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) fail("cannot flush to disk");
+  if (::close(fd) != 0) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw Error(ErrorKind::io, path.string(), "write failed on close");
   }
   fs::rename(temporary, path, ec);
   if (ec) {
@@ -136,6 +172,21 @@ inline void write_file_atomically(const std::filesystem::path& path,
     fs::remove(temporary, ignored);
     throw Error(ErrorKind::io, path.string(), "cannot replace the file: " + ec.message());
   }
+  // Makes the rename durable; some file systems refuse fsync on a folder, which is not an error.
+  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (const int dir = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dir >= 0) {
+    (void)::fsync(dir);
+    ::close(dir);
+  }
+}
+
+/// The same, with the content produced by `write` into a memory stream first.
+inline void write_file_atomically(const std::filesystem::path& path,
+                                  const std::function<void(std::ostream&)>& write) {
+  std::ostringstream out(std::ios::binary);
+  write(out);
+  if (!out) throw Error(ErrorKind::io, path.string(), "formatting the content failed");
+  write_file_atomically(path, std::string_view(out.view()));
 }
 
 }  // namespace subslam::detail

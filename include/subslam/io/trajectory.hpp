@@ -5,8 +5,8 @@
 // see `EurocCamera::body_to_camera` for the step to cam0.
 //
 // Readers check every line: a short line, a non-number, NaN/inf, a quaternion far from unit
-// length, a rotation block that is not a rotation or a timestamp not greater than the previous
-// one is an Error(parse) naming the file and line. Writers replace the file atomically and write
+// length, a rotation block that is not a rotation, a negative timestamp or one not greater than
+// the previous one is an Error(parse) naming the file and line. Writers replace the file atomically and write
 // every number in its shortest round-trip form (no precision is lost).
 
 #include <algorithm>
@@ -56,6 +56,8 @@ inline SE3 pose_from_rows(const LineReader& reader, const double* m) {
 
 inline void check_increasing(const LineReader& reader, double previous, double current,
                              bool first) {
+  // Clocks of the supported datasets count from an epoch or from the first frame.
+  if (current < 0.0) reader.fail("timestamp " + std::to_string(current) + " is negative");
   if (!first && !(current > previous))
     reader.fail("timestamp " + std::to_string(current) +
                 " is not greater than the previous one (" + std::to_string(previous) + ")");

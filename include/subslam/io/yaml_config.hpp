@@ -4,12 +4,14 @@
 // NaN or a fractional integer is an Error(parse), never a silent zero. Keys are top-level names
 // as ORB-SLAM writes them ("Camera.fx" is one key, the dot is part of the name).
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,6 +34,7 @@ class YamlConfig {
     if (!in && !in.eof()) throw Error(ErrorKind::io, file.string(), "cannot read");
     // FileStorage insists on a "%YAML" directive; plain YAML files written by hand often lack
     // it. Prepending one keeps OpenCV's line numbers off by one, which is a fair price.
+    refuse_indented_top_level(text, file);
     const auto first = text.find_first_not_of(" \t\r\n");
     if (first == std::string::npos || (text[first] != '%' && text[first] != '<' && text[first] != '{'))
       text.insert(0, "%YAML:1.0\n");
@@ -39,16 +42,36 @@ class YamlConfig {
       storage_ = std::make_shared<cv::FileStorage>(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     } catch (const cv::Exception& e) {
       throw Error(ErrorKind::parse, file.string(), "cannot parse: " + e.msg);
+    } catch (const std::exception& e) {
+      // OpenCV's parser lets some malformed inputs escape as std::length_error and the like.
+      throw Error(ErrorKind::parse, file.string(), std::string("cannot parse: ") + e.what());
     }
     if (!storage_->isOpened()) throw Error(ErrorKind::parse, file.string(), "cannot parse");
+    // Keys are looked up in the first document only, which must be a map: FileNode lookups
+    // assert (cv::Exception) on anything else, and FileStorage::operator[] would also search
+    // later documents ("---"), whatever their kind.
+    root_ = storage_->root();
+    if (!root_.isMap())
+      throw Error(ErrorKind::parse, file.string(), "the top level is not a map of 'key: value' lines");
   }
 
   const std::filesystem::path& file() const { return file_; }
 
+  /// The first document's top-level map.
+  const cv::FileNode& root() const { return root_; }
+
   bool has(std::string_view key) const { return !node(key).empty(); }
 
   /// The raw node (empty when absent), for nested structures.
-  cv::FileNode node(std::string_view key) const { return (*storage_)[std::string(key)]; }
+  cv::FileNode node(std::string_view key) const { return root_[std::string(key)]; }
+
+  /// The child `key` of a map node `parent` (named `parent_key` in messages); empty when
+  /// absent, an Error when `parent` is not a map.
+  cv::FileNode child(const cv::FileNode& parent, std::string_view parent_key,
+                     std::string_view key) const {
+    if (!parent.isMap()) fail(parent_key, "expected a map holding '" + std::string(key) + "'");
+    return parent[std::string(key)];
+  }
 
   double get_double(std::string_view key) const { return to_double(required(key), key); }
   double get_double(std::string_view key, double fallback) const {
@@ -113,6 +136,27 @@ class YamlConfig {
   }
 
  private:
+  // OpenCV 4.6's YAML parser loops forever on some inputs whose top-level map is indented (a
+  // dedented line with "---" after it; found by tests/fuzz). Parameter files put their keys in
+  // column 0, so an indented first key is refused before the parser sees it.
+  static void refuse_indented_top_level(const std::string& text, const std::filesystem::path& file) {
+    std::size_t at = 0, line = 0;
+    while (at < text.size()) {
+      const std::size_t end = std::min(text.find('\n', at), text.size());
+      ++line;
+      const std::string_view content = std::string_view(text).substr(at, end - at);
+      const auto first = content.find_first_not_of(" \t\r");
+      if (first != std::string_view::npos && content[first] != '#' && content[first] != '%' &&
+          content.substr(first, 3) != "---") {
+        if (first != 0)
+          throw Error(ErrorKind::parse, file.string(), line,
+                      "the first key is indented; top-level keys start in column 0");
+        return;
+      }
+      at = end + 1;
+    }
+  }
+
   cv::FileNode required(std::string_view key) const {
     cv::FileNode n = node(key);
     if (n.empty()) fail(key, "missing");
@@ -135,6 +179,7 @@ class YamlConfig {
 
   std::filesystem::path file_;
   std::shared_ptr<cv::FileStorage> storage_;
+  cv::FileNode root_;  // refers into *storage_
 };
 
 }  // namespace subslam

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "subslam/core/error.hpp"
+#include "subslam/io/text.hpp"
 #include "subslam/place/bow_vector.hpp"
 #include "subslam/place/detail/hamming.hpp"
 
@@ -80,7 +81,8 @@ class Vocabulary {
   /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
   /// file name when it cannot be used.
   static Vocabulary load(const std::filesystem::path& path);
-  /// Writes atomically: a temporary file next to `path`, then a rename.
+  /// Writes atomically (detail::write_file_atomically): `path` keeps its old content or gets all
+  /// of the new one, also when the process is killed.
   void save(const std::filesystem::path& path) const;
 
   /// Quantizes each row of `descriptors` into a word; `out` gets the L1-normalized TF-IDF vector
@@ -629,26 +631,8 @@ inline std::vector<std::uint8_t> Vocabulary::serialize() const {
 inline void Vocabulary::save(const std::filesystem::path& path) const {
   if (empty()) throw Error(ErrorKind::invalid_state, path.string(), "cannot save an empty vocabulary");
   const std::vector<std::uint8_t> bytes = serialize();
-  std::filesystem::path temp = path;
-  temp += ".tmp";
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(ErrorKind::io, temp.string(), "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temp, ignored);
-      throw Error(ErrorKind::io, temp.string(), "write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw Error(ErrorKind::io, path.string(), "cannot rename the temporary file: " + ec.message());
-  }
+  detail::write_file_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {

@@ -3,13 +3,16 @@
 // every option may appear as `System.<name>`; absent keys keep their value. Unknown
 // `System.*` keys are refused, so that a typo does not silently leave a default in place.
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <set>
 #include <string>
 #include <type_traits>
 
 #include "subslam/core/error.hpp"
+#include "subslam/io/yaml_config.hpp"
 #include "subslam/system/options.hpp"
 
 namespace subslam {
@@ -17,17 +20,10 @@ namespace subslam {
 /// Reads into `options` only when the whole file is valid; on error `options` is unchanged.
 inline void load_system_options(const std::filesystem::path& path, SystemOptions& target) {
   SystemOptions options = target;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw Error(ErrorKind::io, path.string(), "no such configuration file");
-  cv::FileStorage storage;
-  try {
-    if (!storage.open(path.string(), cv::FileStorage::READ))
-      throw Error(ErrorKind::io, path.string(), "cannot open the configuration file");
-  } catch (const cv::Exception& e) {
-    throw Error(ErrorKind::parse, path.string(), std::string("not a valid YAML file: ") + e.what());
-  }
-  const cv::FileNode root = storage.root();
+  // YamlConfig opens and checks the file (Error(io) when missing, Error(parse) when OpenCV
+  // cannot parse it or its top level is not a map).
+  const YamlConfig yaml(path);
+  const cv::FileNode& root = yaml.root();
   std::set<std::string> known;
   auto number = [&](const char* key, auto& field) {
     known.insert(key);
@@ -38,10 +34,14 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
                   std::string("System.") + key + " must be a number");
     using Field = std::decay_t<decltype(field)>;
     const double value = node.real();
+    if (!std::isfinite(value))
+      throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be finite");
     if constexpr (std::is_integral_v<Field>) {
-      if (value < 0.0 || value != static_cast<double>(static_cast<long long>(value)))
+      // Range first: converting a double outside the field's range is undefined behaviour.
+      if (!(value >= 0.0) || value != std::floor(value) ||
+          value >= static_cast<double>(std::numeric_limits<Field>::max()))
         throw Error(ErrorKind::parse, path.string(),
-                    std::string("System.") + key + " must be a non-negative integer");
+                    std::string("System.") + key + " must be a non-negative integer that fits");
     }
     field = static_cast<Field>(value);
   };

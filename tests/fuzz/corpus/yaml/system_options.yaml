@@ -1,0 +1,20 @@
+%YAML:1.0
+Camera.fx: 500.0
+Camera.fy: 500.0
+Camera.cx: 319.5
+Camera.cy: 239.5
+Camera.k1: 0.0
+Camera.k2: 0.0
+Camera.p1: 0.0
+Camera.p2: 0.0
+Camera.width: 640
+Camera.height: 480
+Camera.fps: 10.0
+System.keyframe_min_rotation_deg: 5.0
+System.pnp_min_inliers: 20
+System.loop_candidates: 3
+System.information_scale: 1.0
+System.switch_off_threshold: 0.5
+System.synchronous: 1
+System.promote_last_tracked_frame: 0
+System.edge_scale: propagated

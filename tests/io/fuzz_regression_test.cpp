@@ -1,0 +1,75 @@
+// Inputs the fuzzers of tests/fuzz found (tests/fuzz/findings/<target>/): each one crashed a
+// reader before its fix; now each gives a subslam::Error.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "subslam/io/camera_yaml.hpp"
+#include "subslam/io/euroc_dataset.hpp"
+#include "subslam/system/options_yaml.hpp"
+
+namespace {
+
+std::filesystem::path finding(const std::string& target, const std::string& name) {
+  return std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "findings" / target / name;
+}
+
+template <class F>
+subslam::Error error_of(F&& f) {
+  try {
+    f();
+  } catch (const subslam::Error& e) {
+    return e;
+  }
+  FAIL("no subslam::Error was thrown");
+  return subslam::Error(subslam::ErrorKind::invalid_state, "unreachable");
+}
+
+void check_all_yaml_readers_refuse(const std::filesystem::path& file) {
+  REQUIRE(std::filesystem::is_regular_file(file));
+  CHECK(error_of([&] { (void)subslam::load_camera_settings(file); }).kind() == subslam::ErrorKind::parse);
+  CHECK(error_of([&] { (void)subslam::read_euroc_sensor_yaml(file); }).kind() == subslam::ErrorKind::parse);
+  subslam::SystemOptions options;
+  CHECK(error_of([&] { subslam::load_system_options(file, options); }).kind() == subslam::ErrorKind::parse);
+}
+
+// The fuzzers' contract: a value or a subslam::Error, nothing else.
+template <class F>
+void value_or_error(F&& read) {
+  try {
+    read();
+  } catch (const subslam::Error&) {
+  }
+}
+
+}  // namespace
+
+TEST_CASE("yaml: a top-level sequence is refused (OpenCV asserted on the key lookup)") {
+  check_all_yaml_readers_refuse(finding("yaml", "yaml_top_level_sequence.yaml"));
+}
+
+TEST_CASE("yaml: OpenCV's std::length_error while parsing becomes Error(parse)") {
+  check_all_yaml_readers_refuse(finding("yaml", "yaml_length_error.yaml"));
+}
+
+TEST_CASE("yaml: a later document ('---') that is not a map is never searched") {
+  const auto file = finding("yaml", "yaml_second_document_not_a_map.yaml");
+  REQUIRE(std::filesystem::is_regular_file(file));
+  CHECK(error_of([&] { (void)subslam::load_camera_settings(file); }).kind() == subslam::ErrorKind::parse);
+  CHECK(error_of([&] { (void)subslam::read_euroc_sensor_yaml(file); }).kind() == subslam::ErrorKind::parse);
+  subslam::SystemOptions options;
+  value_or_error([&] { subslam::load_system_options(file, options); });
+}
+
+TEST_CASE("yaml: inputs on which OpenCV's parser loops forever are refused before parsing") {
+  // Found as a libFuzzer timeout; the minimal form (an indented first key, then a dedented line
+  // with "---") was reduced by hand.
+  for (const char* name : {"yaml_parser_loop.yaml", "yaml_parser_loop_minimal.yaml"}) {
+    INFO(name);
+    const auto file = finding("yaml", name);
+    check_all_yaml_readers_refuse(file);
+    CHECK(std::string(error_of([&] { (void)subslam::load_camera_settings(file); }).what()).find("indented") !=
+          std::string::npos);
+  }
+}
