@@ -9118,6 +9118,14 @@ struct SystemOptions {
   /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
   std::size_t local_refinement_window = 6;
   int local_refinement_iterations = 8;
+  /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
+  /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
+  /// than that, the drift is spread over the chain before the loop edges are added
+  /// (system/scale_drift.hpp); loops already in the graph weigh `scale_drift_loop_weight`
+  /// tracking edges each there.
+  bool correct_scale_drift = true;
+  double scale_drift_tolerance = 0.1;
+  double scale_drift_loop_weight = 100.0;
 
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
@@ -9168,6 +9176,9 @@ struct SystemOptions {
     require(local_refinement_window == 0 || local_refinement_window >= 3,
             "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
     require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
+    require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
+    require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
+            "scale_drift_loop_weight must be positive");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");
@@ -9288,7 +9299,7 @@ struct Map {
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 1:
+// Layout (little endian), version 2:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
@@ -9320,7 +9331,7 @@ struct Map {
 
 namespace subslam {
 
-inline constexpr std::uint32_t map_file_version = 1;
+inline constexpr std::uint32_t map_file_version = 2;
 
 namespace detail {
 
@@ -9358,6 +9369,9 @@ void visit_map_options(Options& o, F&& f) {
   f(o.recovery_keyframes);
   f(o.local_refinement_window);
   f(o.local_refinement_iterations);
+  f(o.correct_scale_drift);
+  f(o.scale_drift_tolerance);
+  f(o.scale_drift_loop_weight);
 }
 
 class MapWriter {
@@ -9917,6 +9931,8 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("min_scale_points", options.min_scale_points);
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
+  number("scale_drift_tolerance", options.scale_drift_tolerance);
+  number("scale_drift_loop_weight", options.scale_drift_loop_weight);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);
   number("free_time_iterations", options.free_time_iterations);
@@ -9934,6 +9950,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   };
   flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
   flag("synchronous", options.synchronous);
+  flag("correct_scale_drift", options.correct_scale_drift);
   flag("keep_keyframe_images", options.keep_keyframe_images);
 
   known.insert("edge_scale");
@@ -10375,6 +10392,107 @@ class Relocalizer {
 #include <vector>
 
 
+// ---- begin subslam/system/scale_drift.hpp ----
+// Scale drift along monocular tracking chains, measured by loop closures and spread over the
+// chain.
+//
+// A loop inside one merged component sees the same points at the old keyframe's scale and at the
+// scale the chain has reached; their ratio f is the drift in between. SE(3) edges carry lengths,
+// so a graph of them cannot absorb f and the loop's switch turns it off. Instead the log-scale
+// correction σ of every vertex of the component comes from one small linear least-squares
+// problem: each tracking edge asks σ_to = σ_from, each switched-on loop already in the graph asks
+// the same `loop_weight` times as firmly (its two ends agree already), the new loop asks
+// σ_to − σ_from = log f as firmly as that, and the component's oldest vertex keeps σ = 0. Edges
+// weigh in proportion to their translation information (a loop whose length was unknown holds
+// no scale; a standard edge, diag(1,1,1) in translation, weighs 1). The
+// drift spreads over the stretch of chain that no earlier loop holds, as a Sim(3) pose graph
+// would spread it (Strasdat, Montiel and Davison, RSS 2010), with one unknown per vertex.
+
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+
+namespace subslam {
+
+/// The loop that measured the drift: lengths at `to` times exp(log_factor) are lengths at
+/// `from`'s scale.
+struct ScaleDriftLoop {
+  VertexId from = invalid_id<VertexId>;
+  VertexId to = invalid_id<VertexId>;
+  double log_factor = 0.0;
+};
+
+struct ScaleDriftCorrection {
+  /// exp(σ) per vertex id, 1 outside the component: multiplying the lengths around vertex v by
+  /// factor[v] makes the loop's two ends agree.
+  std::vector<double> factor;
+  VertexId anchor = invalid_id<VertexId>;  ///< the component's oldest vertex, factor 1
+};
+
+/// `components[v]` labels vertex v's component (tracking edges and switched-on loops).
+inline ScaleDriftCorrection solve_scale_drift(const PoseGraph& graph,
+                                             std::span<const std::size_t> components,
+                                             const ScaleDriftLoop& loop, double loop_weight,
+                                             double switch_off_threshold) {
+  if (loop.from >= components.size() || loop.to >= components.size() ||
+      components[loop.from] != components[loop.to])
+    throw Error(ErrorKind::invalid_argument,
+                "solve_scale_drift: the loop's vertices must lie in one component");
+  const std::size_t component = components[loop.from];
+  constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  std::vector<std::size_t> local(components.size(), none);
+  std::vector<VertexId> members;
+  for (VertexId v = 0; v < components.size(); ++v)
+    if (components[v] == component) {
+      local[v] = members.size();
+      members.push_back(v);
+    }
+
+  const auto n = static_cast<Eigen::Index>(members.size());
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  auto add_difference = [&](VertexId from, VertexId to, double weight, double target) {
+    const auto i = static_cast<Eigen::Index>(local[from]);
+    const auto j = static_cast<Eigen::Index>(local[to]);
+    entries.emplace_back(i, i, weight);
+    entries.emplace_back(j, j, weight);
+    entries.emplace_back(i, j, -weight);
+    entries.emplace_back(j, i, -weight);
+    rhs[i] -= weight * target;
+    rhs[j] += weight * target;
+  };
+  for (const Edge& e : graph.edges()) {
+    if (local[e.from] == none || local[e.to] == none) continue;
+    if (e.kind == EdgeKind::loop && e.switch_ && e.switch_->value < switch_off_threshold) continue;
+    const double holds_scale = e.information.topLeftCorner<3, 3>().trace() / 3.0;
+    add_difference(e.from, e.to, (e.kind == EdgeKind::loop ? loop_weight : 1.0) * holds_scale, 0.0);
+  }
+  add_difference(loop.from, loop.to, loop_weight, loop.log_factor);
+  // The oldest vertex holds the gauge; a tiny diagonal keeps vertices that only a switched-off
+  // loop joined from making the system singular.
+  entries.emplace_back(0, 0, 1e6 * (1.0 + loop_weight));
+  for (Eigen::Index i = 0; i < n; ++i) entries.emplace_back(i, i, 1e-9);
+
+  Eigen::SparseMatrix<double> normal(n, n);
+  normal.setFromTriplets(entries.begin(), entries.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  ScaleDriftCorrection correction{std::vector<double>(components.size(), 1.0), members.front()};
+  if (solver.info() != Eigen::Success) return correction;
+  const Eigen::VectorXd solution = solver.solve(rhs);
+  if (solver.info() != Eigen::Success || !solution.allFinite()) return correction;
+  for (std::size_t k = 0; k < members.size(); ++k)
+    correction.factor[members[k]] = std::exp(solution[static_cast<Eigen::Index>(k)]);
+  return correction;
+}
+
+}  // namespace subslam
+// ---- end subslam/system/scale_drift.hpp ----
+
 namespace subslam {
 
 /// One processed frame, stored relative to its reference keyframe so that it moves with the
@@ -10409,6 +10527,7 @@ struct SystemStatistics {
   std::size_t loops_accepted = 0;
   std::size_t promoted_frames = 0;
   std::size_t submap_rescales = 0;
+  std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t regular_optimizations = 0;
@@ -10896,6 +11015,7 @@ class System {
     FrameRecord record;
     record.id = frames_.size();
     record.timestamp = timestamp;
+    current_timestamp_ = timestamp;
 
     if (keyframes_.empty()) {
       const FrameResult result = start_submap(record, FrameStatus::first_frame);
@@ -10933,7 +11053,7 @@ class System {
   PairEstimate track_from_reference() {
     const Keyframe& ref = keyframes_[reference_];
     PairEstimate tracking =
-        estimate_pair(ref, current_, options_.tracking_min_inliers, reference_scale());
+        estimate_pair(ref, current_, options_.tracking_min_inliers, expected_length_from(ref.id));
     if (options_.edge_scale == EdgeScale::propagated &&
         static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
         ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
@@ -10971,6 +11091,19 @@ class System {
 
   double reference_scale() const {
     return reference_ < last_edge_scale_.size() ? last_edge_scale_[reference_] : 1.0;
+  }
+
+  /// The translation from keyframe `ref` to the current frame when the two views share too few
+  /// of ref's points to measure it: ref's own edge length at the speed it was driven, since
+  /// keyframes are not evenly spaced in time (the length alone stretches or shrinks the scale).
+  double expected_length_from(KeyframeId ref) const {
+    const double length = reference_scale_of(ref);
+    const KeyframeId parent = tracking_parent_[ref];
+    if (parent == invalid_id<KeyframeId>) return length;
+    const double driven = keyframes_[ref].timestamp - keyframes_[parent].timestamp;
+    const double elapsed = current_timestamp_ - keyframes_[ref].timestamp;
+    if (!(driven > 0.0) || !(elapsed > 0.0)) return length;
+    return length * elapsed / driven;
   }
 
   bool needs_keyframe(const PairEstimate& tracking) {
@@ -11308,8 +11441,14 @@ class System {
   }
 
   void add_loop_edges(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
+    const std::vector<double> drift = options_.edge_scale == EdgeScale::propagated &&
+                                              options_.correct_scale_drift
+                                          ? correct_scale_drift(kf, loops)
+                                          : std::vector<double>();
     for (const LoopEstimate& loop : loops) {
       SE3 measurement = loop.estimate.relative;
+      if (!drift.empty())
+        measurement.translation() *= drift[keyframes_[loop.candidate].vertex];
       Matrix6 information = edge_information(loop.estimate.inliers, loop.estimate.features);
       if (options_.edge_scale == EdgeScale::propagated) {
         if (!loop.estimate.scale_known) {
@@ -11327,6 +11466,49 @@ class System {
     }
   }
 
+  /// (point at the target's scale) / (same point at the new keyframe's scale), over the points
+  /// the loop pair and the new keyframe share; nothing with fewer than `min_count`.
+  std::optional<double> loop_scale_factor(const Keyframe& kf, const LoopEstimate& loop,
+                                          std::size_t min_count) {
+    ratios_.clear();
+    for (const PairPoint& p : loop.estimate.points_b)
+      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
+        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
+    return median_ratio(ratios_, min_count);
+  }
+
+  /// Loops of the new keyframe that stay inside its component measure the chain's scale drift.
+  /// Where at least two of them, each on twice `min_scale_points` points, agree within
+  /// `scale_drift_tolerance` on a drift beyond it, the drift is spread over the chain
+  /// (system/scale_drift.hpp). Returns the factor applied per vertex, or nothing.
+  std::vector<double> correct_scale_drift(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
+    std::lock_guard lock(graph_mutex_);
+    const std::vector<std::size_t> components = vertex_components_locked();
+    drift_factors_.clear();
+    const LoopEstimate* best = nullptr;
+    for (const LoopEstimate& loop : loops) {
+      if (!loop.estimate.scale_known ||
+          components[keyframes_[loop.candidate].vertex] != components[kf.vertex])
+        continue;
+      if (const auto f = loop_scale_factor(kf, loop, 2 * options_.min_scale_points)) {
+        drift_factors_.push_back(*f);
+        if (!best) best = &loop;
+      }
+    }
+    if (drift_factors_.size() < 2) return {};
+    const auto [low, high] = std::minmax_element(drift_factors_.begin(), drift_factors_.end());
+    const double agreement = std::log1p(options_.scale_drift_tolerance);
+    if (std::log(*high / *low) > agreement) return {};
+    const double log_factor = std::log(*median_ratio(drift_factors_, 2));
+    if (std::abs(log_factor) <= agreement) return {};
+    ScaleDriftCorrection correction = solve_scale_drift(
+        graph_, components, {keyframes_[best->candidate].vertex, kf.vertex, log_factor},
+        options_.scale_drift_loop_weight, options_.switch_off_threshold);
+    rescale_vertices_locked(correction.factor, graph_.vertex(correction.anchor).pose.translation());
+    ++stats_.scale_drift_corrections;
+    return std::move(correction.factor);
+  }
+
   /// When a loop joins two components that were never merged, their scales differ: rescale the
   /// smaller one so that both agree, using the points the new keyframe and the loop pair share.
   /// Returns the loop measurement at the scale that holds afterwards.
@@ -11335,55 +11517,61 @@ class System {
     const std::vector<std::size_t> components = vertex_components_locked();
     const VertexId target_vertex = keyframes_[loop.candidate].vertex;
     if (components[kf.vertex] == components[target_vertex]) return measurement;
-    // factor = (point at the target's scale) / (same point at the new keyframe's scale)
-    ratios_.clear();
-    for (const PairPoint& p : loop.estimate.points_b)
-      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
-        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
-    const auto factor = median_ratio(ratios_, options_.min_scale_points);
+    const auto factor = loop_scale_factor(kf, loop, options_.min_scale_points);
     if (!factor) return measurement;
     std::size_t own_size = 0, target_size = 0;
     for (std::size_t c : components) {
       own_size += c == components[kf.vertex] ? 1 : 0;
       target_size += c == components[target_vertex] ? 1 : 0;
     }
-    if (own_size <= target_size) {
-      rescale_component_locked(components, components[kf.vertex], *factor);
-      return measurement;
-    }
-    rescale_component_locked(components, components[target_vertex], 1.0 / *factor);
-    return SE3(measurement.so3(), measurement.translation() / *factor);
+    const bool own_rescaled = own_size <= target_size;
+    const std::size_t rescaled = own_rescaled ? components[kf.vertex] : components[target_vertex];
+    std::vector<double> factors(graph_.vertex_count(), 1.0);
+    for (std::size_t v = 0; v < factors.size(); ++v)
+      if (components[v] == rescaled) factors[v] = own_rescaled ? *factor : 1.0 / *factor;
+    rescale_vertices_locked(factors, Vector3::Zero());
+    ++stats_.submap_rescales;
+    return own_rescaled ? measurement : SE3(measurement.so3(), measurement.translation() / *factor);
   }
 
-  /// Scales one component's positions, edges, points and frame offsets by `factor`.
-  void rescale_component_locked(const std::vector<std::size_t>& components, std::size_t component,
-                                double factor) {
-    ++stats_.submap_rescales;
+  /// Multiplies the lengths around each vertex v by factors[v] (1 leaves them): positions along
+  /// the tracking chains (a chain's root scales about `centre`), edge measurements by the
+  /// geometric mean of their ends' factors, keyframe points, frame offsets.
+  void rescale_vertices_locked(const std::vector<double>& factors, const Vector3& centre) {
     ++rescale_epoch_;
-    for (const Vertex& v : graph_.vertices())
-      if (components[v.id] == component) {
-        SE3 pose = v.pose;
-        pose.translation() *= factor;
-        graph_.set_pose(v.id, pose);
+    old_positions_.clear();
+    for (const Vertex& v : graph_.vertices()) old_positions_.push_back(v.pose.translation());
+    for (const Vertex& v : graph_.vertices()) {
+      const VertexId parent = v.id < parent_of_vertex_.size() ? parent_of_vertex_[v.id]
+                                                              : invalid_id<VertexId>;
+      SE3 pose = v.pose;
+      if (parent != invalid_id<VertexId> && parent < v.id) {
+        const double f = std::sqrt(factors[parent] * factors[v.id]);
+        pose.translation() = graph_.vertex(parent).pose.translation() +
+                             f * (old_positions_[v.id] - old_positions_[parent]);
+      } else {
+        pose.translation() = centre + factors[v.id] * (old_positions_[v.id] - centre);
       }
-    for (const Edge& e : graph_.edges())
-      if (components[e.from] == component && components[e.to] == component) {
-        SE3 z = e.measurement;
-        z.translation() *= factor;
-        graph_.set_measurement(e.id, z);
-      }
+      if (pose.translation() != v.pose.translation()) graph_.set_pose(v.id, pose);
+    }
+    for (const Edge& e : graph_.edges()) {
+      const double f = std::sqrt(factors[e.from] * factors[e.to]);
+      if (f == 1.0) continue;
+      SE3 z = e.measurement;
+      z.translation() *= f;
+      graph_.set_measurement(e.id, z);
+    }
     for (Keyframe& kf : keyframes_) {
-      if (components[kf.vertex] != component) continue;
-      for (Vector3& p : kf.points) p *= factor;
-      last_edge_scale_[kf.id] *= factor;
+      const double f = factors[kf.vertex];
+      if (f == 1.0) continue;
+      for (Vector3& p : kf.points) p *= f;
+      last_edge_scale_[kf.id] *= f;
     }
     for (FrameRecord& record : frames_)
-      if (record.reference != invalid_id<KeyframeId> &&
-          components[keyframes_[record.reference].vertex] == component)
-        record.reference_to_frame.translation() *= factor;
-    if (last_tracked_.valid &&
-        components[keyframes_[reference_].vertex] == component)
-      last_tracked_.estimate.relative.translation() *= factor;
+      if (record.reference != invalid_id<KeyframeId>)
+        record.reference_to_frame.translation() *= factors[keyframes_[record.reference].vertex];
+    if (last_tracked_.valid)
+      last_tracked_.estimate.relative.translation() *= factors[keyframes_[reference_].vertex];
   }
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
@@ -11573,6 +11761,7 @@ class System {
   std::vector<double> last_edge_scale_;     ///< per keyframe: length of the edge that made it
   std::vector<VertexId> parent_of_vertex_;  ///< tracking parent per vertex
   std::vector<KeyframeId> tracking_parent_;  ///< per keyframe: the keyframe it was tracked from
+  double current_timestamp_ = 0.0;            ///< of the frame being processed
   std::vector<EdgeId> tracking_edge_;        ///< per keyframe: its tracking edge
   LandmarkId next_landmark_ = 0;
   KeyframeId reference_ = 0;
@@ -11585,6 +11774,8 @@ class System {
   Features current_;
   std::vector<Match> matches_;
   std::vector<double> ratios_;
+  std::vector<double> drift_factors_;   ///< correct_scale_drift's scratch
+  std::vector<Vector3> old_positions_;  ///< rescale_vertices_locked's scratch
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
   std::size_t loops_tried_last_ = 0;

@@ -178,9 +178,9 @@ TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary 
   CHECK(load_error({}, &message) == ErrorKind::corrupt_data);
 
   std::vector<std::byte> version = good;
-  version[8] = std::byte{2};
+  version[8] = static_cast<std::byte>(map_file_version + 1);
   CHECK(load_error(version, &message) == ErrorKind::version_mismatch);
-  CHECK(message.find("version 2") != std::string::npos);
+  CHECK(message.find("version " + std::to_string(map_file_version + 1)) != std::string::npos);
 
   Map other = cabinet_map(cabinet().size());
   other.vocabulary_checksum ^= 1;

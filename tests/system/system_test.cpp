@@ -27,10 +27,14 @@ struct RunResult {
   std::optional<AteResult> ate;
 };
 
-RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_frames = 100000) {
+/// Runs the frames of `sequence` (the first `max_frames`; with `drop_every` k > 0, all but every
+/// k-th), ATE over the frames it was given.
+RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_frames = 100000,
+              std::size_t drop_every = 0) {
   System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(default_vocabulary()));
   const std::size_t n = std::min(max_frames, sequence.size());
   for (std::size_t i = 0; i < n; ++i) {
+    if (drop_every > 0 && i % drop_every == drop_every - 1) continue;
     const FrameResult result = slam.process(sequence.load_gray(i), sequence.frames()[i].timestamp);
     REQUIRE(result.status != FrameStatus::invalid_input);
   }
@@ -151,4 +155,25 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   // Measured 0.53% (0.077 m over 14.65 m) with the local refinement, 2.7% without.
   CHECK(result.ate->relative_rmse() < 0.01);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
+}
+
+TEST_CASE("System: the rendered room at other frame rates keeps one scale around the loop") {
+  const auto path = test::shared_data("sequences/rendered_room_loop");
+  if (!path) return;
+  const Sequence sequence = Sequence::open(DatasetKind::tum, *path);
+  // Every 2nd frame (5 Hz): keyframes come at uneven times, so a pair that cannot measure its
+  // scale must assume the speed, not the length, of the last edge. Every 5th frame dropped: lap 1
+  // drifts in scale by about 1.4 and the loops of lap 2 must correct it, not be switched off.
+  // Measured 0.63% and 0.79% (0.092 m and 0.116 m over 14.65 m); 3.7% and 3.1% before the
+  // speed-based guess and the drift correction.
+  for (const std::size_t drop_every : {std::size_t{2}, std::size_t{5}}) {
+    CAPTURE(drop_every);
+    const RunResult result = run(sequence, synchronous(), 100000, drop_every);
+    REQUIRE(result.ate.has_value());
+    MESSAGE("rendered room, one frame in " << drop_every << " dropped: ATE " << result.ate->rmse
+                                       << " m, scale-drift corrections "
+                                       << result.statistics.scale_drift_corrections);
+    CHECK(result.ate->relative_rmse() < 0.01);
+    CHECK(result.merged_fraction == doctest::Approx(1.0));
+  }
 }

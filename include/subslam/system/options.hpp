@@ -60,6 +60,14 @@ struct SystemOptions {
   /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
   std::size_t local_refinement_window = 6;
   int local_refinement_iterations = 8;
+  /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
+  /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
+  /// than that, the drift is spread over the chain before the loop edges are added
+  /// (system/scale_drift.hpp); loops already in the graph weigh `scale_drift_loop_weight`
+  /// tracking edges each there.
+  bool correct_scale_drift = true;
+  double scale_drift_tolerance = 0.1;
+  double scale_drift_loop_weight = 100.0;
 
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
@@ -110,6 +118,9 @@ struct SystemOptions {
     require(local_refinement_window == 0 || local_refinement_window >= 3,
             "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
     require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
+    require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
+    require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
+            "scale_drift_loop_weight must be positive");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");

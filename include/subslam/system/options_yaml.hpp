@@ -62,6 +62,8 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("min_scale_points", options.min_scale_points);
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
+  number("scale_drift_tolerance", options.scale_drift_tolerance);
+  number("scale_drift_loop_weight", options.scale_drift_loop_weight);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);
   number("free_time_iterations", options.free_time_iterations);
@@ -79,6 +81,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   };
   flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
   flag("synchronous", options.synchronous);
+  flag("correct_scale_drift", options.correct_scale_drift);
   flag("keep_keyframe_images", options.keep_keyframe_images);
 
   known.insert("edge_scale");

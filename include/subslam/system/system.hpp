@@ -45,6 +45,7 @@
 #include "subslam/system/map.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/scale.hpp"
+#include "subslam/system/scale_drift.hpp"
 
 namespace subslam {
 
@@ -80,6 +81,7 @@ struct SystemStatistics {
   std::size_t loops_accepted = 0;
   std::size_t promoted_frames = 0;
   std::size_t submap_rescales = 0;
+  std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t regular_optimizations = 0;
@@ -567,6 +569,7 @@ class System {
     FrameRecord record;
     record.id = frames_.size();
     record.timestamp = timestamp;
+    current_timestamp_ = timestamp;
 
     if (keyframes_.empty()) {
       const FrameResult result = start_submap(record, FrameStatus::first_frame);
@@ -604,7 +607,7 @@ class System {
   PairEstimate track_from_reference() {
     const Keyframe& ref = keyframes_[reference_];
     PairEstimate tracking =
-        estimate_pair(ref, current_, options_.tracking_min_inliers, reference_scale());
+        estimate_pair(ref, current_, options_.tracking_min_inliers, expected_length_from(ref.id));
     if (options_.edge_scale == EdgeScale::propagated &&
         static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
         ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
@@ -642,6 +645,19 @@ class System {
 
   double reference_scale() const {
     return reference_ < last_edge_scale_.size() ? last_edge_scale_[reference_] : 1.0;
+  }
+
+  /// The translation from keyframe `ref` to the current frame when the two views share too few
+  /// of ref's points to measure it: ref's own edge length at the speed it was driven, since
+  /// keyframes are not evenly spaced in time (the length alone stretches or shrinks the scale).
+  double expected_length_from(KeyframeId ref) const {
+    const double length = reference_scale_of(ref);
+    const KeyframeId parent = tracking_parent_[ref];
+    if (parent == invalid_id<KeyframeId>) return length;
+    const double driven = keyframes_[ref].timestamp - keyframes_[parent].timestamp;
+    const double elapsed = current_timestamp_ - keyframes_[ref].timestamp;
+    if (!(driven > 0.0) || !(elapsed > 0.0)) return length;
+    return length * elapsed / driven;
   }
 
   bool needs_keyframe(const PairEstimate& tracking) {
@@ -979,8 +995,14 @@ class System {
   }
 
   void add_loop_edges(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
+    const std::vector<double> drift = options_.edge_scale == EdgeScale::propagated &&
+                                              options_.correct_scale_drift
+                                          ? correct_scale_drift(kf, loops)
+                                          : std::vector<double>();
     for (const LoopEstimate& loop : loops) {
       SE3 measurement = loop.estimate.relative;
+      if (!drift.empty())
+        measurement.translation() *= drift[keyframes_[loop.candidate].vertex];
       Matrix6 information = edge_information(loop.estimate.inliers, loop.estimate.features);
       if (options_.edge_scale == EdgeScale::propagated) {
         if (!loop.estimate.scale_known) {
@@ -998,6 +1020,49 @@ class System {
     }
   }
 
+  /// (point at the target's scale) / (same point at the new keyframe's scale), over the points
+  /// the loop pair and the new keyframe share; nothing with fewer than `min_count`.
+  std::optional<double> loop_scale_factor(const Keyframe& kf, const LoopEstimate& loop,
+                                          std::size_t min_count) {
+    ratios_.clear();
+    for (const PairPoint& p : loop.estimate.points_b)
+      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
+        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
+    return median_ratio(ratios_, min_count);
+  }
+
+  /// Loops of the new keyframe that stay inside its component measure the chain's scale drift.
+  /// Where at least two of them, each on twice `min_scale_points` points, agree within
+  /// `scale_drift_tolerance` on a drift beyond it, the drift is spread over the chain
+  /// (system/scale_drift.hpp). Returns the factor applied per vertex, or nothing.
+  std::vector<double> correct_scale_drift(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
+    std::lock_guard lock(graph_mutex_);
+    const std::vector<std::size_t> components = vertex_components_locked();
+    drift_factors_.clear();
+    const LoopEstimate* best = nullptr;
+    for (const LoopEstimate& loop : loops) {
+      if (!loop.estimate.scale_known ||
+          components[keyframes_[loop.candidate].vertex] != components[kf.vertex])
+        continue;
+      if (const auto f = loop_scale_factor(kf, loop, 2 * options_.min_scale_points)) {
+        drift_factors_.push_back(*f);
+        if (!best) best = &loop;
+      }
+    }
+    if (drift_factors_.size() < 2) return {};
+    const auto [low, high] = std::minmax_element(drift_factors_.begin(), drift_factors_.end());
+    const double agreement = std::log1p(options_.scale_drift_tolerance);
+    if (std::log(*high / *low) > agreement) return {};
+    const double log_factor = std::log(*median_ratio(drift_factors_, 2));
+    if (std::abs(log_factor) <= agreement) return {};
+    ScaleDriftCorrection correction = solve_scale_drift(
+        graph_, components, {keyframes_[best->candidate].vertex, kf.vertex, log_factor},
+        options_.scale_drift_loop_weight, options_.switch_off_threshold);
+    rescale_vertices_locked(correction.factor, graph_.vertex(correction.anchor).pose.translation());
+    ++stats_.scale_drift_corrections;
+    return std::move(correction.factor);
+  }
+
   /// When a loop joins two components that were never merged, their scales differ: rescale the
   /// smaller one so that both agree, using the points the new keyframe and the loop pair share.
   /// Returns the loop measurement at the scale that holds afterwards.
@@ -1006,55 +1071,61 @@ class System {
     const std::vector<std::size_t> components = vertex_components_locked();
     const VertexId target_vertex = keyframes_[loop.candidate].vertex;
     if (components[kf.vertex] == components[target_vertex]) return measurement;
-    // factor = (point at the target's scale) / (same point at the new keyframe's scale)
-    ratios_.clear();
-    for (const PairPoint& p : loop.estimate.points_b)
-      if (kf.has_point(static_cast<std::size_t>(p.feature_b)))
-        ratios_.push_back(p.point.norm() / kf.points[static_cast<std::size_t>(p.feature_b)].norm());
-    const auto factor = median_ratio(ratios_, options_.min_scale_points);
+    const auto factor = loop_scale_factor(kf, loop, options_.min_scale_points);
     if (!factor) return measurement;
     std::size_t own_size = 0, target_size = 0;
     for (std::size_t c : components) {
       own_size += c == components[kf.vertex] ? 1 : 0;
       target_size += c == components[target_vertex] ? 1 : 0;
     }
-    if (own_size <= target_size) {
-      rescale_component_locked(components, components[kf.vertex], *factor);
-      return measurement;
-    }
-    rescale_component_locked(components, components[target_vertex], 1.0 / *factor);
-    return SE3(measurement.so3(), measurement.translation() / *factor);
+    const bool own_rescaled = own_size <= target_size;
+    const std::size_t rescaled = own_rescaled ? components[kf.vertex] : components[target_vertex];
+    std::vector<double> factors(graph_.vertex_count(), 1.0);
+    for (std::size_t v = 0; v < factors.size(); ++v)
+      if (components[v] == rescaled) factors[v] = own_rescaled ? *factor : 1.0 / *factor;
+    rescale_vertices_locked(factors, Vector3::Zero());
+    ++stats_.submap_rescales;
+    return own_rescaled ? measurement : SE3(measurement.so3(), measurement.translation() / *factor);
   }
 
-  /// Scales one component's positions, edges, points and frame offsets by `factor`.
-  void rescale_component_locked(const std::vector<std::size_t>& components, std::size_t component,
-                                double factor) {
-    ++stats_.submap_rescales;
+  /// Multiplies the lengths around each vertex v by factors[v] (1 leaves them): positions along
+  /// the tracking chains (a chain's root scales about `centre`), edge measurements by the
+  /// geometric mean of their ends' factors, keyframe points, frame offsets.
+  void rescale_vertices_locked(const std::vector<double>& factors, const Vector3& centre) {
     ++rescale_epoch_;
-    for (const Vertex& v : graph_.vertices())
-      if (components[v.id] == component) {
-        SE3 pose = v.pose;
-        pose.translation() *= factor;
-        graph_.set_pose(v.id, pose);
+    old_positions_.clear();
+    for (const Vertex& v : graph_.vertices()) old_positions_.push_back(v.pose.translation());
+    for (const Vertex& v : graph_.vertices()) {
+      const VertexId parent = v.id < parent_of_vertex_.size() ? parent_of_vertex_[v.id]
+                                                              : invalid_id<VertexId>;
+      SE3 pose = v.pose;
+      if (parent != invalid_id<VertexId> && parent < v.id) {
+        const double f = std::sqrt(factors[parent] * factors[v.id]);
+        pose.translation() = graph_.vertex(parent).pose.translation() +
+                             f * (old_positions_[v.id] - old_positions_[parent]);
+      } else {
+        pose.translation() = centre + factors[v.id] * (old_positions_[v.id] - centre);
       }
-    for (const Edge& e : graph_.edges())
-      if (components[e.from] == component && components[e.to] == component) {
-        SE3 z = e.measurement;
-        z.translation() *= factor;
-        graph_.set_measurement(e.id, z);
-      }
+      if (pose.translation() != v.pose.translation()) graph_.set_pose(v.id, pose);
+    }
+    for (const Edge& e : graph_.edges()) {
+      const double f = std::sqrt(factors[e.from] * factors[e.to]);
+      if (f == 1.0) continue;
+      SE3 z = e.measurement;
+      z.translation() *= f;
+      graph_.set_measurement(e.id, z);
+    }
     for (Keyframe& kf : keyframes_) {
-      if (components[kf.vertex] != component) continue;
-      for (Vector3& p : kf.points) p *= factor;
-      last_edge_scale_[kf.id] *= factor;
+      const double f = factors[kf.vertex];
+      if (f == 1.0) continue;
+      for (Vector3& p : kf.points) p *= f;
+      last_edge_scale_[kf.id] *= f;
     }
     for (FrameRecord& record : frames_)
-      if (record.reference != invalid_id<KeyframeId> &&
-          components[keyframes_[record.reference].vertex] == component)
-        record.reference_to_frame.translation() *= factor;
-    if (last_tracked_.valid &&
-        components[keyframes_[reference_].vertex] == component)
-      last_tracked_.estimate.relative.translation() *= factor;
+      if (record.reference != invalid_id<KeyframeId>)
+        record.reference_to_frame.translation() *= factors[keyframes_[record.reference].vertex];
+    if (last_tracked_.valid)
+      last_tracked_.estimate.relative.translation() *= factors[keyframes_[reference_].vertex];
   }
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
@@ -1244,6 +1315,7 @@ class System {
   std::vector<double> last_edge_scale_;     ///< per keyframe: length of the edge that made it
   std::vector<VertexId> parent_of_vertex_;  ///< tracking parent per vertex
   std::vector<KeyframeId> tracking_parent_;  ///< per keyframe: the keyframe it was tracked from
+  double current_timestamp_ = 0.0;            ///< of the frame being processed
   std::vector<EdgeId> tracking_edge_;        ///< per keyframe: its tracking edge
   LandmarkId next_landmark_ = 0;
   KeyframeId reference_ = 0;
@@ -1256,6 +1328,8 @@ class System {
   Features current_;
   std::vector<Match> matches_;
   std::vector<double> ratios_;
+  std::vector<double> drift_factors_;   ///< correct_scale_drift's scratch
+  std::vector<Vector3> old_positions_;  ///< rescale_vertices_locked's scratch
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
   std::size_t loops_tried_last_ = 0;
