@@ -1,5 +1,5 @@
-// Parameter YAML read through OpenCV FileStorage: the camera keys (ORB-SLAM names), an ASL
-// sensor.yaml and the System.* options, all from the same input.
+// Parameter YAML (io/yaml_config.hpp's own parser of the ORB-SLAM/ASL subset): the camera keys
+// (ORB-SLAM names), an ASL sensor.yaml and the System.* options, all from the same input.
 #include "fuzz_support.hpp"
 #include "subslam/io/camera_yaml.hpp"
 #include "subslam/io/euroc_dataset.hpp"

@@ -159,3 +159,81 @@ TEST_CASE("Shipped config files load") {
     CHECK(load_camera_yaml(*p).fx() == 500.0);
   }
 }
+
+TEST_CASE("YamlConfig: the YAML subset of ORB-SLAM and ASL files, and what lies outside it") {
+  const auto dir = test::scratch_dir("io_yaml_subset");
+  write_text(dir / "all.yaml",
+             "%YAML:1.0\n---\n# a comment\n\n"
+             "Camera.fx: 535.4   # trailing comment\r\n"
+             "name: \"a # not a comment\"\n"
+             "quoted: 'it''s'\n"
+             "plain: VI-Sensor cam0 (MT9M034)\n"
+             "number_text: \"12\"\n"
+             "big: 1e400\n"
+             "tiny: -1e-400\n"
+             "ints: [1, -2, +3]\n"
+             "empty: []\n"
+             "T_BS: !!opencv-matrix\n"
+             "   rows: 4\n"
+             "   dt: f\n"
+             "   data: [1.0, 2.0,\n"
+             "          3.0, 4.0]  # continued\n"
+             "   inner:\n"
+             "      deep: 1\n"
+             "after: 2\n"
+             "---\n"
+             "later: [ not read\n");
+  const YamlConfig c(dir / "all.yaml");
+  CHECK(c.get_double("Camera.fx") == 535.4);
+  CHECK(c.get_string("name") == "a # not a comment");
+  CHECK(c.get_string("quoted") == "it's");
+  CHECK(c.get_string("plain") == "VI-Sensor cam0 (MT9M034)");
+  CHECK(c.get_string("number_text") == "12");  // quoted: a string, not a number
+  CHECK_THROWS_WITH_AS((void)c.get_double("number_text"), doctest::Contains("expected a number"), Error);
+  CHECK_THROWS_WITH_AS((void)c.get_double("big"), doctest::Contains("finite"), Error);
+  CHECK(c.get_double("tiny") == 0.0);
+  CHECK(c.get_doubles("ints") == std::vector<double>{1, -2, 3});
+  CHECK(c.get_doubles("empty").empty());
+  CHECK(c.get_int("after") == 2);
+  CHECK_FALSE(c.has("later"));
+  const YamlNode& t = c.node("T_BS");
+  REQUIRE(t.is_map());
+  CHECK(c.to_doubles(c.child(t, "T_BS", "data"), "T_BS.data", 4) == std::vector<double>{1, 2, 3, 4});
+  CHECK(c.child(t, "T_BS", "rows").is_integer());
+  CHECK(c.child(t, "T_BS", "dt").text() == "f");
+  CHECK(c.child(c.child(t, "T_BS", "inner"), "inner", "deep").number() == 1.0);
+  CHECK_THROWS_WITH_AS((void)c.child(c.node("after"), "after", "x"), doctest::Contains("expected a map"), Error);
+
+  // Outside the subset: an Error(parse) naming the line, never a hang or a guess.
+  struct Bad { const char* text; std::size_t line; const char* words; };
+  for (const Bad& b : {Bad{"a: 1\nb: {x: 1}\n", 2, "flow maps"},
+                       Bad{"a: 1\nb:\n  - 1\n", 3, "block sequences"},
+                       Bad{"- 1\n", 1, "block sequences"},
+                       Bad{"a: |\n  text\n", 1, "block scalars"},
+                       Bad{"a: &x 1\n", 1, "anchors"},
+                       Bad{"a: [1, 2\nb: 3\n", 1, "not closed"},
+                       Bad{"a: [1, [2]]\n", 1, "nested"},
+                       Bad{"a: [1,, 2]\n", 1, "empty item"},
+                       Bad{"a: [1 2] x\n", 1, "after ']'"},
+                       Bad{"a: \"open\n", 1, "not closed"},
+                       Bad{"a: 1\na: 2\n", 2, "duplicate key"},
+                       Bad{" a: 1\n", 1, "indented"},
+                       Bad{"a: 1\n  b: 2\n", 2, "indented line"},
+                       Bad{"a:\n    b: 1\n  c: 2\n", 3, "indentation"},
+                       Bad{"a: 1\n\tb: 2\n", 2, "tab"},
+                       Bad{"a: 1\n%YAML:1.0\n", 2, "directive"},
+                       Bad{"just text\n", 1, "key: value"},
+                       Bad{"a:\n b:\n  c:\n   d:\n    e:\n     f:\n      g:\n       h:\n        i:\n         j: 1\n",
+                           10, "nested deeper"}}) {
+    INFO(b.text);
+    write_text(dir / "bad.yaml", b.text);
+    try {
+      (void)YamlConfig(dir / "bad.yaml");
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(e.kind() == ErrorKind::parse);
+      CHECK(e.line() == b.line);
+      CHECK_MESSAGE(e.message().find(b.words) != std::string::npos, e.what());
+    }
+  }
+}

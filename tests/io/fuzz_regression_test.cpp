@@ -62,9 +62,9 @@ TEST_CASE("yaml: a later document ('---') that is not a map is never searched") 
   value_or_error([&] { subslam::load_system_options(file, options); });
 }
 
-TEST_CASE("yaml: inputs on which OpenCV's parser loops forever are refused before parsing") {
-  // Found as a libFuzzer timeout; the minimal form (an indented first key, then a dedented line
-  // with "---") was reduced by hand.
+TEST_CASE("yaml: inputs on which OpenCV's parser looped forever are refused (own parser since)") {
+  // Found as libFuzzer timeouts in cv::FileStorage; the minimal form (an indented first key,
+  // then a dedented line with "---") was reduced by hand.
   for (const char* name : {"yaml_parser_loop.yaml", "yaml_parser_loop_minimal.yaml"}) {
     INFO(name);
     const auto file = finding("yaml", name);
@@ -73,3 +73,14 @@ TEST_CASE("yaml: inputs on which OpenCV's parser loops forever are refused befor
           std::string::npos);
   }
 }
+
+TEST_CASE("yaml: the two later OpenCV parser hangs end with an Error") {
+  // A "---" inside lines after flow sequences that never close (a 30 s random-seed CTest run),
+  // and the input the deterministic CTest run (seed 1) reached at about 18 000 inputs. Both
+  // made cv::FileStorage loop forever; YamlConfig's own parser reads each line once.
+  for (const char* name : {"yaml_parser_loop_unclosed_flow.yaml", "yaml_parser_loop_seed1.yaml"}) {
+    INFO(name);
+    check_all_yaml_readers_refuse(finding("yaml", name));
+  }
+}
+

@@ -1,5 +1,5 @@
 #pragma once
-// Camera files with ORB-SLAM's key names, read and written through OpenCV FileStorage:
+// Camera files with ORB-SLAM's key names (read by io/yaml_config.hpp, written as plain text):
 //
 //   %YAML:1.0
 //   Camera.fx: 535.4        # required: fx fy cx cy (pixels), width height (pixels)
@@ -80,7 +80,7 @@ inline void write_camera_yaml(const std::filesystem::path& file, const Camera& c
     const auto put = [&](const char* key, double value) {
       text.append(key).append(": ");
       detail::append_double(text, value);
-      // FileStorage reads "500" as an int; keep reals real so the file round-trips by type.
+      // "500" reads as an integer; keep reals real so the file round-trips by type.
       if (text.find_first_of(".eE", text.rfind(' ') + 1) == std::string::npos) text.append(".0");
       text.push_back('\n');
     };

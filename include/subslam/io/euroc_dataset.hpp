@@ -39,7 +39,7 @@ inline EurocCamera read_euroc_sensor_yaml(const std::filesystem::path& file) {
     yaml.fail("distortion_coefficients", "expected 4 or 5 numbers (k1 k2 p1 p2 [k3])");
   Distortion d{dc[0], dc[1], dc[2], dc[3], dc.size() == 5 ? dc[4] : 0.0};
 
-  const cv::FileNode t_bs = yaml.node("T_BS");
+  const YamlNode& t_bs = yaml.node("T_BS");
   if (t_bs.empty()) yaml.fail("T_BS", "missing");
   const std::vector<double> m = yaml.to_doubles(yaml.child(t_bs, "T_BS", "data"), "T_BS.data", 16);
   Matrix4 t;

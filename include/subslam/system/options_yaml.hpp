@@ -1,12 +1,11 @@
 #pragma once
-// SystemOptions from a YAML file (OpenCV FileStorage), beside the camera's `Camera.*` keys:
+// SystemOptions from a YAML parameter file (io/yaml_config.hpp), beside the camera's `Camera.*` keys:
 // every option may appear as `System.<name>`; absent keys keep their value. Unknown
 // `System.*` keys are refused, so that a typo does not silently leave a default in place.
 
 #include <cmath>
 #include <filesystem>
 #include <limits>
-#include <opencv2/core.hpp>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -20,20 +19,20 @@ namespace subslam {
 /// Reads into `options` only when the whole file is valid; on error `options` is unchanged.
 inline void load_system_options(const std::filesystem::path& path, SystemOptions& target) {
   SystemOptions options = target;
-  // YamlConfig opens and checks the file (Error(io) when missing, Error(parse) when OpenCV
-  // cannot parse it or its top level is not a map).
+  // YamlConfig opens and parses the file (Error(io) when missing, Error(parse) when it is not
+  // a map of 'key: value' lines in the supported subset).
   const YamlConfig yaml(path);
-  const cv::FileNode& root = yaml.root();
+  const YamlNode& root = yaml.root();
   std::set<std::string> known;
   auto number = [&](const char* key, auto& field) {
     known.insert(key);
-    const cv::FileNode node = root[std::string("System.") + key];
+    const YamlNode& node = root[std::string("System.") + key];
     if (node.empty()) return;
-    if (!node.isReal() && !node.isInt())
+    if (!node.is_number())
       throw Error(ErrorKind::parse, path.string(),
                   std::string("System.") + key + " must be a number");
     using Field = std::decay_t<decltype(field)>;
-    const double value = node.real();
+    const double value = node.number();
     if (!std::isfinite(value))
       throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be finite");
     if constexpr (std::is_integral_v<Field>) {
@@ -71,26 +70,25 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
 
   auto flag = [&](const char* key, bool& field) {
     known.insert(key);
-    const cv::FileNode node = root[std::string("System.") + key];
+    const YamlNode& node = root[std::string("System.") + key];
     if (node.empty()) return;
-    if (!node.isInt())
+    if (!node.is_integer() || (node.number() != 0.0 && node.number() != 1.0))
       throw Error(ErrorKind::parse, path.string(), std::string("System.") + key + " must be 0 or 1");
-    field = static_cast<int>(node) != 0;
+    field = node.number() == 1.0;
   };
   flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
   flag("synchronous", options.synchronous);
   flag("keep_keyframe_images", options.keep_keyframe_images);
 
   known.insert("edge_scale");
-  if (const cv::FileNode node = root["System.edge_scale"]; !node.empty()) {
-    const std::string value = node.isString() ? static_cast<std::string>(node) : std::string();
+  if (const YamlNode& node = root["System.edge_scale"]; !node.empty()) {
+    const std::string value = node.is_string() ? node.text() : std::string();
     if (value == "unit") options.edge_scale = EdgeScale::unit;
     else if (value == "propagated") options.edge_scale = EdgeScale::propagated;
     else throw Error(ErrorKind::parse, path.string(), "System.edge_scale must be unit or propagated");
   }
 
-  for (const cv::FileNode& node : root) {
-    const std::string name = node.name();
+  for (const auto& [name, node] : root.entries()) {
     if (name.rfind("System.", 0) == 0 && !known.count(name.substr(7)))
       throw Error(ErrorKind::parse, path.string(), "unknown option " + name);
   }
