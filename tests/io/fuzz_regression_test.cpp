@@ -2,11 +2,16 @@
 // reader before its fix; now each gives a subslam::Error.
 #include <doctest/doctest.h>
 
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include "subslam/io/camera_yaml.hpp"
 #include "subslam/io/euroc_dataset.hpp"
+#include "subslam/system/map_file.hpp"
 #include "subslam/system/options_yaml.hpp"
 
 namespace {
@@ -84,3 +89,24 @@ TEST_CASE("yaml: the two later OpenCV parser hangs end with an Error") {
   }
 }
 
+TEST_CASE("map_file: a keyframe PNG whose header claims a huge image is refused before decoding") {
+  // Found by reading the reader, confirmed with the map_file harness (-malloc_limit_mb): the
+  // PNG's size was checked against the camera's only, and the camera is in the file too, so a
+  // 7 KB map claiming a 32768x32768 camera made OpenCV allocate 8 GB (16-bit RGBA) or 1 GB
+  // (8-bit gray) before finding the pixel data missing.
+  for (const char* name : {"map_png_16bit_rgba_32768x32768.bin", "map_png_gray_32768x32768.bin"}) {
+    INFO(name);
+    std::ifstream in(finding("map_file", name), std::ios::binary);
+    const std::vector<char> input((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(input.size() > 33);
+    // As the harness does for a control byte with bit 0 set: drop it, fix the header's hash.
+    std::vector<std::byte> file(input.size() - 1);
+    std::memcpy(file.data(), input.data() + 1, file.size());
+    const std::uint64_t hash =
+        subslam::detail::content_hash(reinterpret_cast<const std::uint8_t*>(file.data()) + 32, file.size() - 32);
+    std::memcpy(file.data() + 24, &hash, 8);
+    const subslam::Error e = error_of([&] { (void)subslam::load_map_from_bytes(file, name); });
+    CHECK(e.kind() == subslam::ErrorKind::corrupt_data);
+    CHECK_MESSAGE(std::string(e.what()).find("before decoding") != std::string::npos, e.what());
+  }
+}

@@ -409,6 +409,20 @@ inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, 
     if (be32(16) != static_cast<std::uint32_t>(camera.width()) ||
         be32(20) != static_cast<std::uint32_t>(camera.height()))
       r.fail("keyframe image is not of the camera's size");
+    // The camera's size comes from the file too, so a forged header could make the decoder
+    // allocate gigabytes: accept 8-bit images only (what Map::problem() allows and save_map
+    // writes: IHDR bit depth 8, colour type gray, gray+alpha, RGB or RGBA) and bound their
+    // decoded bytes by what the PNG's bytes can hold (deflate expands at most 1032:1).
+    const int channels = png_bytes < 26 || png[24] != 8 ? 0
+                         : png[25] == 0                 ? 1
+                         : png[25] == 4                 ? 2
+                         : png[25] == 2                 ? 3
+                         : png[25] == 6                 ? 4
+                                                        : 0;
+    if (channels == 0) r.fail("keyframe image is not an 8-bit PNG (refused before decoding)");
+    if (std::uint64_t{be32(16)} * be32(20) * static_cast<std::uint64_t>(channels) > std::uint64_t{1032} * png_bytes)
+      r.fail("keyframe image claims more pixels than its " + std::to_string(png_bytes) +
+             " PNG bytes can hold (refused before decoding)");
     try {
       const cv::Mat encoded(1, static_cast<int>(png_bytes), CV_8UC1, const_cast<std::uint8_t*>(png));
       kf.image = cv::imdecode(encoded, cv::IMREAD_UNCHANGED);
