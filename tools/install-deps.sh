@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs subslam's build and test dependencies from Debian's archive, skipping what is present.
 set -euo pipefail
-# clang and its runtime libraries build the fuzz targets of tests/fuzz (short CTest runs).
+# clang and its runtime libraries build the fuzz targets of tests/fuzz (short CTest runs);
+# ninja builds the sanitizer targets of tools/sanitize.sh in parallel (make serializes them).
 packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev
-          clang libclang-rt-14-dev)
+          clang libclang-rt-14-dev ninja-build)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
