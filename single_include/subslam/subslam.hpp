@@ -1949,6 +1949,13 @@ namespace subslam {
 
 enum class SolveMethod { gauss_newton, levenberg_marquardt };
 
+/// How a step δ = [υ; ω] moves a pose. `exp` (default): X·Exp(δ) on SE(3); `product` (g2o's):
+/// t + R·υ, R·Exp(ω), rotation and translation separately. Same first derivative at δ = 0, so
+/// the same Jacobians and the same optimum; they differ only in how large steps travel (Exp
+/// swings the translation along an arc). Neither changed an outcome measured in
+/// docs/benchmarks.md; `product` reproduces g2o's iterations more closely.
+enum class Retraction { product, exp };
+
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
   gradient_tolerance,  // max |gradient| below tolerance (converged)
@@ -1993,6 +2000,12 @@ struct SolveOptions {
   /// as LM does, and lets that damping decay 10× per accepted step back to 0 (below 1e-3 ×
   /// initial_lambda). Levenberg–Marquardt damps throughout.
   SolveMethod method = SolveMethod::gauss_newton;
+  /// true: a step must not increase χ² (it is damped until it does not). false (Gauss–Newton
+  /// only): every undamped step is taken, as g2o's GN does, and the best state met is returned;
+  /// converged when |relative change| < function_tolerance. On switchable problems from an
+  /// odometry start the early uphill steps are what escapes the minimum where true loops stay
+  /// switched off (docs/benchmarks.md, "Outlier loops").
+  bool monotone = true;
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
   double function_tolerance = 1e-6;
@@ -2010,10 +2023,19 @@ struct SolveOptions {
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
   double gauge_prior_information = 1e-6;
   ErrorModel error_model = ErrorModel::log;
+  Retraction retraction = Retraction::exp;
   /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
   /// 8× fewer factorization flops than the full problem, the same optimum.
   bool planar = false;
+  /// Switched loops whose ψ(s) is below this at the start of an iteration leave the pattern of
+  /// H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the Hessian, while χ², the
+  /// gradient and the diagonal blocks keep them. Wrong loops join far-apart vertices, so their
+  /// couplings fill the factor in (one GN iteration on sphere2500 with 1000 of them costs 30×
+  /// one without); once switched off they carry almost no weight. The step is then an
+  /// approximate Newton step with the same fixed points (the gradient is exact); the pattern is
+  /// rebuilt (a new symbolic analysis) whenever the set of decoupled loops changes. 0 disables.
+  double decouple_switch_below = 0.0;
   /// Called after every iteration; return false to stop the solve.
   std::function<bool(const IterationRow&)> callback;
 
@@ -2027,6 +2049,10 @@ struct SolveOptions {
     if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
     if (!(initial_lambda > 0.0) || !(max_lambda >= initial_lambda))
       fail("need 0 < initial_lambda <= max_lambda");
+    if (!monotone && method != SolveMethod::gauss_newton)
+      fail("monotone = false needs method gauss_newton");
+    if (!(decouple_switch_below >= 0.0 && decouple_switch_below < 1.0))
+      fail("decouple_switch_below must be in [0, 1)");
     if (!(gauge_prior_information > 0.0) || gauge_prior_information > 1e300)
       fail("gauge_prior_information must be positive and finite");
   }
@@ -2043,6 +2069,7 @@ struct SolveReport {
   std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks)
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
+  int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
   double initial_chi2 = 0.0;
   double final_chi2 = 0.0;
   int iterations = 0;
@@ -2146,6 +2173,12 @@ class GaussNewtonSolver {
       return report;
     }
 
+    // A non-monotone solve returns the best state it met, not the last.
+    double best_chi2 = chi2;
+    if (!options.monotone) {
+      best_poses_ = poses_;
+      best_switches_ = switches_;
+    }
     const bool lm = options.method == SolveMethod::levenberg_marquardt;
     double lambda = lm ? options.initial_lambda : 0.0;
     report.stop_reason = StopReason::max_iterations;
@@ -2154,6 +2187,11 @@ class GaussNewtonSolver {
       row.iteration = it;
       const auto t_iter = Clock::now();
       auto t = Clock::now();
+      if (update_coupling(options.decouple_switch_below)) {
+        build_pattern();
+        linear_.analyze(h_);
+        ++report.pattern_rebuilds;
+      }
       linearize();
       row.linearize_seconds = seconds_since(t);
       t = Clock::now();
@@ -2183,7 +2221,7 @@ class GaussNewtonSolver {
           row.solve_seconds += seconds_since(t);
           if (std::isfinite(trial_chi2)) {
             const double rel = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
-            if (rel >= 0.0) {
+            if (rel >= 0.0 || !options.monotone) {
               accepted = true;
               break;
             }
@@ -2214,6 +2252,11 @@ class GaussNewtonSolver {
       std::swap(poses_, trial_poses_);
       std::swap(switches_, trial_switches_);
       chi2 = trial_chi2;
+      if (!options.monotone && chi2 < best_chi2) {
+        best_chi2 = chi2;
+        best_poses_ = poses_;
+        best_switches_ = switches_;
+      }
       // LM relaxes its damping; GN returns to the undamped step once the damping it needed has
       // decayed far below where it started (resetting at once would waste a trial per iteration
       // on problems where the undamped step keeps failing).
@@ -2228,7 +2271,7 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::callback;
         break;
       }
-      if (row.relative_decrease < options.function_tolerance) {
+      if (std::abs(row.relative_decrease) < options.function_tolerance) {
         report.converged = true;
         report.stop_reason = StopReason::function_tolerance;
         break;
@@ -2238,6 +2281,11 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::step_tolerance;
         break;
       }
+    }
+    if (!options.monotone && best_chi2 < chi2) {
+      std::swap(poses_, best_poses_);
+      std::swap(switches_, best_switches_);
+      chi2 = best_chi2;
     }
     store_state(graph);
     report.final_chi2 = chi2;
@@ -2280,6 +2328,8 @@ class GaussNewtonSolver {
     SE3 z_inv;
     Matrix6 w;
     Slot ii, jj, ij, ss, is, js;
+    // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
+    bool coupled = true;
   };
 
   struct Linearization {
@@ -2338,8 +2388,7 @@ class GaussNewtonSolver {
       }
       terms_.push_back(term);
     }
-    const int nblocks = nv + static_cast<int>(switch_terms_.size());
-    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+    vertex_count_ = nv;
 
     // Gauge: components over the edges without a switch.
     std::vector<VertexId> parent(vertices.size());
@@ -2366,6 +2415,31 @@ class GaussNewtonSolver {
         priors_.push_back(p);
       }
     }
+    rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
+    step_.resize(rhs_.size());
+    linearization_.resize(terms_.size());
+    build_pattern();
+  }
+
+  // Sets which switched loops are coupled in H (ψ ≥ threshold, all when threshold is 0);
+  // true when that changed.
+  bool update_coupling(double threshold) {
+    bool changed = false;
+    for (Term& t : terms_) {
+      if (t.sw < 0) continue;
+      const bool c = !(threshold > 0.0) || switches_[static_cast<std::size_t>(t.sw)] >= threshold;
+      changed = changed || c != t.coupled;
+      t.coupled = c;
+    }
+    return changed;
+  }
+
+  // The CSC pattern of H (upper triangle) from the terms and their coupling, and every term's
+  // slots in it.
+  void build_pattern() {
+    const int nv = vertex_count_;
+    const int nblocks = nv + static_cast<int>(switch_terms_.size());
+    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
 
     // Block pattern of the upper triangle: for each block column, its row blocks above it.
     std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
@@ -2374,6 +2448,7 @@ class GaussNewtonSolver {
       rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
     };
     for (const Term& t : terms_) {
+      if (!t.coupled) continue;
       const int s = switch_block(t);
       if (t.bi != t.bj) couple(t.bi, t.bj);
       couple(t.bi, s);
@@ -2438,18 +2513,13 @@ class GaussNewtonSolver {
       const int s = switch_block(t);
       t.ii = slot(t.bi, t.bi);
       t.jj = slot(t.bj, t.bj);
-      t.ij = t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
       t.ss = slot(s, s);
-      t.is = slot(t.bi, s);
-      t.js = slot(t.bj, s);
+      t.ij = t.coupled && t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
+      t.is = t.coupled ? slot(t.bi, s) : Slot{};
+      t.js = t.coupled ? slot(t.bj, s) : Slot{};
     }
     for (Prior& p : priors_) p.slot = slot(p.block, p.block);
-
-    rhs_.resize(unknowns_);
-    step_.resize(unknowns_);
-    linearization_.resize(terms_.size());
     saved_diagonal_.resize(diagonal_index_.size());
-    vertex_count_ = nv;
   }
 
   void load_state(const PoseGraph& graph, const SolveOptions& options) {
@@ -2468,6 +2538,7 @@ class GaussNewtonSolver {
       t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
     }
     model_ = options.error_model;
+    retraction_ = options.retraction;
     prior_information_ = options.gauge_prior_information;
     for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
   }
@@ -2563,14 +2634,14 @@ class GaussNewtonSolver {
         add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
         g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
         const int s = D * nv + t.sw;
         add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
         g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.bi >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
-        if (t.bj >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
+        if (t.is.base >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
+        if (t.js.base >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
       }
     }
     for (const Prior& p : priors_) {
@@ -2593,6 +2664,13 @@ class GaussNewtonSolver {
     }
   }
 
+  // X ⊞ δ. Both retractions have the derivative of X·Exp(δ) at δ = 0, so the Jacobians hold for
+  // either; they differ for large steps, where Exp swings the translation along an arc.
+  SE3 retract(const SE3& x, const Vector6& d) const {
+    if (retraction_ == Retraction::exp) return x * SE3::exp(d);
+    return SE3(x.so3() * SO3::exp(Vector3(d.tail<3>())), x.translation() + x.so3() * Vector3(d.head<3>()));
+  }
+
   void apply_step(const Eigen::VectorXd& dx) {
     trial_poses_ = poses_;
     for (VertexId v : free_vertices_) {
@@ -2600,7 +2678,7 @@ class GaussNewtonSolver {
       const Eigen::Index o = dof_ * vertex_block_[v];
       if (dof_ == 6) d = dx.segment<6>(o);
       else d << dx[o], dx[o + 1], 0.0, 0.0, 0.0, dx[o + 2];
-      trial_poses_[v] = poses_[v] * SE3::exp(d);
+      trial_poses_[v] = retract(poses_[v], d);
     }
     for (std::size_t k = 0; k < switches_.size(); ++k)
       trial_switches_[k] = std::clamp(
@@ -2612,6 +2690,7 @@ class GaussNewtonSolver {
   bool have_structure_ = false;
   Key key_;
   ErrorModel model_ = ErrorModel::log;
+  Retraction retraction_ = Retraction::exp;
   double prior_information_ = 1e-6;
   int vertex_count_ = 0;
   int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
@@ -2631,8 +2710,8 @@ class GaussNewtonSolver {
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
   std::vector<Linearization> linearization_;
-  std::vector<SE3> poses_, trial_poses_;
-  std::vector<double> switches_, trial_switches_;
+  std::vector<SE3> poses_, trial_poses_, best_poses_;
+  std::vector<double> switches_, trial_switches_, best_switches_;
 };
 
 static_assert(PoseGraphSolver<GaussNewtonSolver<>>);

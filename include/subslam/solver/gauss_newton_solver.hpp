@@ -81,6 +81,12 @@ class GaussNewtonSolver {
       return report;
     }
 
+    // A non-monotone solve returns the best state it met, not the last.
+    double best_chi2 = chi2;
+    if (!options.monotone) {
+      best_poses_ = poses_;
+      best_switches_ = switches_;
+    }
     const bool lm = options.method == SolveMethod::levenberg_marquardt;
     double lambda = lm ? options.initial_lambda : 0.0;
     report.stop_reason = StopReason::max_iterations;
@@ -89,6 +95,11 @@ class GaussNewtonSolver {
       row.iteration = it;
       const auto t_iter = Clock::now();
       auto t = Clock::now();
+      if (update_coupling(options.decouple_switch_below)) {
+        build_pattern();
+        linear_.analyze(h_);
+        ++report.pattern_rebuilds;
+      }
       linearize();
       row.linearize_seconds = seconds_since(t);
       t = Clock::now();
@@ -118,7 +129,7 @@ class GaussNewtonSolver {
           row.solve_seconds += seconds_since(t);
           if (std::isfinite(trial_chi2)) {
             const double rel = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
-            if (rel >= 0.0) {
+            if (rel >= 0.0 || !options.monotone) {
               accepted = true;
               break;
             }
@@ -149,6 +160,11 @@ class GaussNewtonSolver {
       std::swap(poses_, trial_poses_);
       std::swap(switches_, trial_switches_);
       chi2 = trial_chi2;
+      if (!options.monotone && chi2 < best_chi2) {
+        best_chi2 = chi2;
+        best_poses_ = poses_;
+        best_switches_ = switches_;
+      }
       // LM relaxes its damping; GN returns to the undamped step once the damping it needed has
       // decayed far below where it started (resetting at once would waste a trial per iteration
       // on problems where the undamped step keeps failing).
@@ -163,7 +179,7 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::callback;
         break;
       }
-      if (row.relative_decrease < options.function_tolerance) {
+      if (std::abs(row.relative_decrease) < options.function_tolerance) {
         report.converged = true;
         report.stop_reason = StopReason::function_tolerance;
         break;
@@ -173,6 +189,11 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::step_tolerance;
         break;
       }
+    }
+    if (!options.monotone && best_chi2 < chi2) {
+      std::swap(poses_, best_poses_);
+      std::swap(switches_, best_switches_);
+      chi2 = best_chi2;
     }
     store_state(graph);
     report.final_chi2 = chi2;
@@ -215,6 +236,8 @@ class GaussNewtonSolver {
     SE3 z_inv;
     Matrix6 w;
     Slot ii, jj, ij, ss, is, js;
+    // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
+    bool coupled = true;
   };
 
   struct Linearization {
@@ -273,8 +296,7 @@ class GaussNewtonSolver {
       }
       terms_.push_back(term);
     }
-    const int nblocks = nv + static_cast<int>(switch_terms_.size());
-    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+    vertex_count_ = nv;
 
     // Gauge: components over the edges without a switch.
     std::vector<VertexId> parent(vertices.size());
@@ -301,6 +323,31 @@ class GaussNewtonSolver {
         priors_.push_back(p);
       }
     }
+    rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
+    step_.resize(rhs_.size());
+    linearization_.resize(terms_.size());
+    build_pattern();
+  }
+
+  // Sets which switched loops are coupled in H (ψ ≥ threshold, all when threshold is 0);
+  // true when that changed.
+  bool update_coupling(double threshold) {
+    bool changed = false;
+    for (Term& t : terms_) {
+      if (t.sw < 0) continue;
+      const bool c = !(threshold > 0.0) || switches_[static_cast<std::size_t>(t.sw)] >= threshold;
+      changed = changed || c != t.coupled;
+      t.coupled = c;
+    }
+    return changed;
+  }
+
+  // The CSC pattern of H (upper triangle) from the terms and their coupling, and every term's
+  // slots in it.
+  void build_pattern() {
+    const int nv = vertex_count_;
+    const int nblocks = nv + static_cast<int>(switch_terms_.size());
+    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
 
     // Block pattern of the upper triangle: for each block column, its row blocks above it.
     std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
@@ -309,6 +356,7 @@ class GaussNewtonSolver {
       rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
     };
     for (const Term& t : terms_) {
+      if (!t.coupled) continue;
       const int s = switch_block(t);
       if (t.bi != t.bj) couple(t.bi, t.bj);
       couple(t.bi, s);
@@ -373,18 +421,13 @@ class GaussNewtonSolver {
       const int s = switch_block(t);
       t.ii = slot(t.bi, t.bi);
       t.jj = slot(t.bj, t.bj);
-      t.ij = t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
       t.ss = slot(s, s);
-      t.is = slot(t.bi, s);
-      t.js = slot(t.bj, s);
+      t.ij = t.coupled && t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
+      t.is = t.coupled ? slot(t.bi, s) : Slot{};
+      t.js = t.coupled ? slot(t.bj, s) : Slot{};
     }
     for (Prior& p : priors_) p.slot = slot(p.block, p.block);
-
-    rhs_.resize(unknowns_);
-    step_.resize(unknowns_);
-    linearization_.resize(terms_.size());
     saved_diagonal_.resize(diagonal_index_.size());
-    vertex_count_ = nv;
   }
 
   void load_state(const PoseGraph& graph, const SolveOptions& options) {
@@ -403,6 +446,7 @@ class GaussNewtonSolver {
       t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
     }
     model_ = options.error_model;
+    retraction_ = options.retraction;
     prior_information_ = options.gauge_prior_information;
     for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
   }
@@ -498,14 +542,14 @@ class GaussNewtonSolver {
         add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
         g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.bi >= 0 && t.bj >= 0 && t.bi != t.bj) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
         const int s = D * nv + t.sw;
         add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
         g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.bi >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
-        if (t.bj >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
+        if (t.is.base >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
+        if (t.js.base >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
       }
     }
     for (const Prior& p : priors_) {
@@ -528,6 +572,13 @@ class GaussNewtonSolver {
     }
   }
 
+  // X ⊞ δ. Both retractions have the derivative of X·Exp(δ) at δ = 0, so the Jacobians hold for
+  // either; they differ for large steps, where Exp swings the translation along an arc.
+  SE3 retract(const SE3& x, const Vector6& d) const {
+    if (retraction_ == Retraction::exp) return x * SE3::exp(d);
+    return SE3(x.so3() * SO3::exp(Vector3(d.tail<3>())), x.translation() + x.so3() * Vector3(d.head<3>()));
+  }
+
   void apply_step(const Eigen::VectorXd& dx) {
     trial_poses_ = poses_;
     for (VertexId v : free_vertices_) {
@@ -535,7 +586,7 @@ class GaussNewtonSolver {
       const Eigen::Index o = dof_ * vertex_block_[v];
       if (dof_ == 6) d = dx.segment<6>(o);
       else d << dx[o], dx[o + 1], 0.0, 0.0, 0.0, dx[o + 2];
-      trial_poses_[v] = poses_[v] * SE3::exp(d);
+      trial_poses_[v] = retract(poses_[v], d);
     }
     for (std::size_t k = 0; k < switches_.size(); ++k)
       trial_switches_[k] = std::clamp(
@@ -547,6 +598,7 @@ class GaussNewtonSolver {
   bool have_structure_ = false;
   Key key_;
   ErrorModel model_ = ErrorModel::log;
+  Retraction retraction_ = Retraction::exp;
   double prior_information_ = 1e-6;
   int vertex_count_ = 0;
   int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
@@ -566,8 +618,8 @@ class GaussNewtonSolver {
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
   std::vector<Linearization> linearization_;
-  std::vector<SE3> poses_, trial_poses_;
-  std::vector<double> switches_, trial_switches_;
+  std::vector<SE3> poses_, trial_poses_, best_poses_;
+  std::vector<double> switches_, trial_switches_, best_switches_;
 };
 
 static_assert(PoseGraphSolver<GaussNewtonSolver<>>);

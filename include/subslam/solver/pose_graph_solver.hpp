@@ -29,6 +29,13 @@ namespace subslam {
 
 enum class SolveMethod { gauss_newton, levenberg_marquardt };
 
+/// How a step δ = [υ; ω] moves a pose. `exp` (default): X·Exp(δ) on SE(3); `product` (g2o's):
+/// t + R·υ, R·Exp(ω), rotation and translation separately. Same first derivative at δ = 0, so
+/// the same Jacobians and the same optimum; they differ only in how large steps travel (Exp
+/// swings the translation along an arc). Neither changed an outcome measured in
+/// docs/benchmarks.md; `product` reproduces g2o's iterations more closely.
+enum class Retraction { product, exp };
+
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
   gradient_tolerance,  // max |gradient| below tolerance (converged)
@@ -73,6 +80,12 @@ struct SolveOptions {
   /// as LM does, and lets that damping decay 10× per accepted step back to 0 (below 1e-3 ×
   /// initial_lambda). Levenberg–Marquardt damps throughout.
   SolveMethod method = SolveMethod::gauss_newton;
+  /// true: a step must not increase χ² (it is damped until it does not). false (Gauss–Newton
+  /// only): every undamped step is taken, as g2o's GN does, and the best state met is returned;
+  /// converged when |relative change| < function_tolerance. On switchable problems from an
+  /// odometry start the early uphill steps are what escapes the minimum where true loops stay
+  /// switched off (docs/benchmarks.md, "Outlier loops").
+  bool monotone = true;
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
   double function_tolerance = 1e-6;
@@ -90,10 +103,19 @@ struct SolveOptions {
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
   double gauge_prior_information = 1e-6;
   ErrorModel error_model = ErrorModel::log;
+  Retraction retraction = Retraction::exp;
   /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
   /// 8× fewer factorization flops than the full problem, the same optimum.
   bool planar = false;
+  /// Switched loops whose ψ(s) is below this at the start of an iteration leave the pattern of
+  /// H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the Hessian, while χ², the
+  /// gradient and the diagonal blocks keep them. Wrong loops join far-apart vertices, so their
+  /// couplings fill the factor in (one GN iteration on sphere2500 with 1000 of them costs 30×
+  /// one without); once switched off they carry almost no weight. The step is then an
+  /// approximate Newton step with the same fixed points (the gradient is exact); the pattern is
+  /// rebuilt (a new symbolic analysis) whenever the set of decoupled loops changes. 0 disables.
+  double decouple_switch_below = 0.0;
   /// Called after every iteration; return false to stop the solve.
   std::function<bool(const IterationRow&)> callback;
 
@@ -107,6 +129,10 @@ struct SolveOptions {
     if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
     if (!(initial_lambda > 0.0) || !(max_lambda >= initial_lambda))
       fail("need 0 < initial_lambda <= max_lambda");
+    if (!monotone && method != SolveMethod::gauss_newton)
+      fail("monotone = false needs method gauss_newton");
+    if (!(decouple_switch_below >= 0.0 && decouple_switch_below < 1.0))
+      fail("decouple_switch_below must be in [0, 1)");
     if (!(gauge_prior_information > 0.0) || gauge_prior_information > 1e300)
       fail("gauge_prior_information must be positive and finite");
   }
@@ -123,6 +149,7 @@ struct SolveReport {
   std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks)
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
+  int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
   double initial_chi2 = 0.0;
   double final_chi2 = 0.0;
   int iterations = 0;

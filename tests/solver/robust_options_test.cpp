@@ -1,0 +1,134 @@
+// SolveOptions for switchable problems: non-monotone Gauss–Newton, decoupling switched-off
+// loops from the pattern of H, and the retraction.
+#include <doctest/doctest.h>
+
+#include <random>
+#include <subslam/graph/synthetic.hpp>
+#include <subslam/solver/gauss_newton_solver.hpp>
+#include <subslam/solver/switch_prior.hpp>
+
+using namespace subslam;
+
+namespace {
+
+// A synthetic sphere with a switch (prior λ) on every loop, plus `outliers` wrong loops between
+// random far-apart vertices, also switched. `clean` is the same graph without the wrong loops.
+struct Spoiled {
+  PoseGraph graph;
+  PoseGraph clean;
+  std::vector<EdgeId> wrong;
+};
+
+Spoiled make_spoiled(int outliers, double lambda, std::uint64_t seed) {
+  SyntheticOptions so;
+  so.vertices = 144;
+  so.seed = seed;
+  SyntheticGraph s = make_synthetic_graph(so);
+  Spoiled out;
+  out.clean = s.graph;
+  for (const Edge& e : s.graph.edges())
+    if (e.kind == EdgeKind::loop) s.graph.set_switch(e.id, Switch{1.0, lambda});
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  std::uniform_int_distribution<VertexId> pick(0, s.graph.vertex_count() - 1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  while (static_cast<int>(out.wrong.size()) < outliers) {
+    const VertexId a = pick(rng), b = pick(rng);
+    if (a + 20 > b) continue;  // far apart along the trajectory
+    const SE3 z(SO3::exp(Vector3(u(rng), u(rng), 3.0 * u(rng))), Vector3(3 * u(rng), 3 * u(rng), u(rng)));
+    out.wrong.push_back(s.graph.add_edge(EdgeKind::loop, a, b, z, s.graph.edge(0).information,
+                                         Switch{1.0, lambda}));
+  }
+  out.graph = std::move(s.graph);
+  return out;
+}
+
+double max_translation_gap(const PoseGraph& a, const PoseGraph& b) {
+  double worst = 0.0;
+  for (const Vertex& v : a.vertices())
+    worst = std::max(worst, (v.pose.translation() - b.vertex(v.id).pose.translation()).norm());
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("non-monotone GN and decoupled switched-off loops: wrong loops off, same optimum") {
+  Spoiled sp = make_spoiled(12, chi2_switch_prior(6), 3);
+  GaussNewtonSolver<> clean_solver;
+  SolveOptions co;
+  co.max_iterations = 100;
+  REQUIRE(clean_solver.solve(sp.clean, co).converged);
+
+  SolveOptions o;
+  o.monotone = false;
+  o.function_tolerance = 0.0;
+  o.max_iterations = 200;
+  o.step_tolerance = 1e-10;
+  PoseGraph full = sp.graph;
+  GaussNewtonSolver<> a;
+  const SolveReport ra = a.solve(full, o);
+  INFO(ra.full_report());
+  CHECK(ra.converged);
+  CHECK(ra.pattern_rebuilds == 0);
+
+  o.decouple_switch_below = 0.01;
+  PoseGraph decoupled = sp.graph;
+  GaussNewtonSolver<> b;
+  const SolveReport rb = b.solve(decoupled, o);
+  INFO(rb.full_report());
+  CHECK(rb.converged);
+  CHECK(rb.pattern_rebuilds > 0);
+  // The gradient is exact, so the decoupled (approximate) steps reach the same fixed point.
+  CHECK(rb.final_chi2 == doctest::Approx(ra.final_chi2).epsilon(1e-9));
+  CHECK(max_translation_gap(full, decoupled) < 1e-6);
+
+  for (const PoseGraph* g : {&full, &decoupled}) {
+    std::size_t wrong_off = 0, true_off = 0;
+    for (const Edge& e : g->edges()) {
+      if (!e.switch_) continue;
+      const bool wrong = std::find(sp.wrong.begin(), sp.wrong.end(), e.id) != sp.wrong.end();
+      if (e.switch_->value < 0.5) (wrong ? wrong_off : true_off) += 1;
+    }
+    CHECK(wrong_off == sp.wrong.size());
+    CHECK(true_off <= 2);  // of 132 true loops; λ is the 99.9% quantile
+    // True loops keep s = λ/(λ + q) slightly below 1, so the map stays close to, not at, the
+    // outlier-free optimum.
+    CHECK(max_translation_gap(*g, sp.clean) < 0.05);
+  }
+}
+
+TEST_CASE("robustness options are validated") {
+  SolveOptions o;
+  o.monotone = false;
+  CHECK_NOTHROW(o.validate());
+  o.method = SolveMethod::levenberg_marquardt;
+  CHECK_THROWS_AS(o.validate(), Error);
+  o = SolveOptions{};
+  o.decouple_switch_below = 1.0;
+  CHECK_THROWS_AS(o.validate(), Error);
+  o.decouple_switch_below = -0.1;
+  CHECK_THROWS_AS(o.validate(), Error);
+}
+
+TEST_CASE("product and exp retractions reach the same optimum") {
+  SyntheticOptions so;
+  so.vertices = 100;
+  so.seed = 5;
+  SyntheticGraph s = make_synthetic_graph(so);
+  PoseGraph a = s.graph, b = s.graph;
+  SolveOptions o;
+  o.function_tolerance = 0.0;
+  o.max_iterations = 30;
+  o.retraction = Retraction::product;
+  GaussNewtonSolver<> sa, sb;
+  const SolveReport ra = sa.solve(a, o);
+  o.retraction = Retraction::exp;
+  const SolveReport rb = sb.solve(b, o);
+  INFO(ra.full_report());
+  INFO(rb.full_report());
+  CHECK(ra.converged);
+  CHECK(rb.converged);
+  // Both have the derivative of X·Exp(δ) at 0, so both converge quadratically to one optimum.
+  CHECK(ra.iterations <= 10);
+  CHECK(ra.final_chi2 == doctest::Approx(rb.final_chi2).epsilon(1e-10));
+  CHECK(max_translation_gap(a, b) < 1e-8);
+}
