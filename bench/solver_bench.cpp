@@ -4,7 +4,7 @@
 //
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
-//                        [--switch-prior file|chi2|both]
+//                        [--switch-prior file|chi2|both] [--monotone-too] [--polish]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
 // are wall-clock, best of N repeats, and include parsing for subslam (as the whole
@@ -56,6 +56,10 @@ struct Run {
   int iterations = 0;
   bool converged = false;
   double seconds = 0, cpu_seconds = 0, solve_seconds = 0, seconds_per_iteration = 0;
+  int pattern_rebuilds = 0;
+  int polish_iterations = 0;
+  std::vector<double> switch_values;  // before the polish (empty without one)
+  std::vector<SE3> raw_poses;         // before the polish
   G2oGraph result;
 };
 
@@ -64,6 +68,13 @@ struct Config {
   SolveMethod method;
   bool chordal;
   bool chi2_switch_prior = false;
+  // Switchable runs: every GN step taken (SolveOptions::monotone = false) and switched-off
+  // loops decoupled from H below this ψ, as subslam_optimize does by default on such graphs.
+  bool robust = false;
+  double decouple = 0.01;
+  // Then re-solve with the switches held at 0/1 (binarize_switches), the subslam_optimize
+  // --polish step.
+  bool polish = false;
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
@@ -83,9 +94,25 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
   o.max_iterations = max_iterations;
   o.error_model = ErrorModel::quaternion;
   o.planar = r.result.planar;
+  if (c.robust) {
+    o.monotone = false;
+    o.decouple_switch_below = c.decouple;
+  }
   GaussNewtonSolver<> solver;
   if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
   const SolveReport rep = solver.solve(g, o);
+  if (c.polish) {
+    // Detection and the raw map are what the switchable solve gave; the polish only re-solves.
+    for (const Edge& e : g.edges()) r.switch_values.push_back(e.switch_ ? e.switch_->value : 1.0);
+    for (const Vertex& v : g.vertices()) r.raw_poses.push_back(v.pose);
+    binarize_switches(g);
+    SolveOptions po = o;
+    po.monotone = true;
+    po.optimize_switches = false;
+    po.decouple_switch_below = std::max(c.decouple, 0.01);
+    const SolveReport pr = solver.solve(g, po);
+    r.polish_iterations = pr.iterations;
+  }
   r.solve_seconds = solve_clock.wall_seconds();
   r.seconds = clock.wall_seconds();
   r.cpu_seconds = clock.cpu_seconds();
@@ -93,6 +120,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
   r.chi2_final = rep.final_chi2;
   r.iterations = rep.iterations;
   r.converged = rep.converged;
+  r.pattern_rebuilds = rep.pattern_rebuilds;
   double it = 0;
   for (const auto& row : rep.rows) it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
   r.seconds_per_iteration = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
@@ -250,7 +278,7 @@ struct Reference {
 };
 
 void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
-                    const std::string& priors) {
+                    const std::string& priors, bool monotone_too, bool polish) {
   const std::map<std::string, fs::path> originals = {
       {"manhattan", root / "2d/manhattanOlson3500.g2o"},
       {"sphere2500", root / "3d/sphere2500.g2o"},
@@ -299,9 +327,27 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     std::vector<Config> configs;
     if (switchable) {
       if (priors != "chi2")
-        configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false});
+        configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false, true});
       if (priors != "file")
-        configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true});
+        configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true, true});
+      if (polish) {
+        const std::size_t n = configs.size();
+        for (std::size_t k = 0; k < n; ++k) {
+          Config m = configs[k];
+          m.polish = true;
+          m.name = m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish" : "subslam_gn_switchable_polish";
+          configs.push_back(m);
+        }
+      }
+      if (monotone_too) {
+        const std::size_t n = configs.size();
+        for (std::size_t k = 0; k < n; ++k) {
+          Config m = configs[k];
+          m.robust = false;
+          m.name = m.chi2_switch_prior ? "subslam_gn_monotone_chi2prior" : "subslam_gn_monotone";
+          configs.push_back(m);
+        }
+      }
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
     }
@@ -312,20 +358,28 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     for (const Edge& e : g.edges()) {
       const bool outlier = !ref.pairs.count({r.result.vertex_ids[e.from], r.result.vertex_ids[e.to]});
       outliers += outlier;
-      if (e.switch_ && e.switch_->value < 0.5) {
+      const double value = r.switch_values.empty() ? (e.switch_ ? e.switch_->value : 1.0) : r.switch_values[e.id];
+      if (e.switch_ && value < 0.5) {
         ++off;
         true_off += outlier;
       }
     }
+    double raw_rmse = rmse(g, clean);
+    if (!r.raw_poses.empty()) {
+      PoseGraph raw = g;
+      for (const Vertex& v : g.vertices()) raw.set_pose(v.id, r.raw_poses[v.id]);
+      raw_rmse = rmse(raw, clean);
+    }
     std::printf(
         "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
-        "\"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, "
-        "\"cpu_seconds\": %.4f}\n",
+        "\"rmse_raw\": %.5g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
+        "\"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, clean), r.chi2_final, r.iterations, r.converged ? "true" : "false",
+        rmse(g, clean), raw_rmse, r.chi2_final, r.iterations, r.polish_iterations, r.pattern_rebuilds,
+        r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);
     }
@@ -383,6 +437,7 @@ int main(int argc, char** argv) {
   std::string only;
   int max_iterations = 50;
   std::string priors = "both";
+  bool monotone_too = false, polish = false;
   std::size_t max_vertices = 100000;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
@@ -393,6 +448,8 @@ int main(int argc, char** argv) {
     else if (a == "--max-vertices" && k + 1 < argc) max_vertices = std::strtoul(argv[++k], nullptr, 10);
     else if (a == "--switch-prior" && k + 1 < argc) priors = argv[++k];
     else if (a == "--datasets") datasets = true;
+    else if (a == "--monotone-too") monotone_too = true;
+    else if (a == "--polish") polish = true;
     else if (a == "--outliers") outliers = true;
     else if (a == "--scaling") scaling = true;
     else {
@@ -406,7 +463,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (datasets) bench_datasets(root, repeat, only);
-  if (outliers) bench_outliers(root, repeat, only, max_iterations, priors);
+  if (outliers) bench_outliers(root, repeat, only, max_iterations, priors, monotone_too, polish);
   if (scaling) bench_scaling(max_vertices);
   return 0;
 }

@@ -3,7 +3,8 @@
 //   subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] [--max-iterations N]
 //                    [--init odometry|chordal] [--linear cholmod|ldlt]
 //                    [--robust none|switchable] [--error g2o|log]
-//                    [--switch-prior file|chi2|X] [--repair-information] [--json]
+//                    [--switch-prior file|chi2|X] [--steps auto|monotone|all]
+//                    [--decouple X] [--polish] [--repair-information] [--json]
 //
 // One progress line per iteration (JSON with --json), then one JSON line with dataset,
 // vertices, edges, chi2_initial, chi2_final, iterations, solve_seconds, total_seconds.
@@ -15,9 +16,17 @@
 // (default), `chi2` uses the 99.9% χ² quantile of the edge's degrees of freedom (see
 // solver/switch_prior.hpp), a number sets it. Switches added by `--robust switchable` get the
 // χ² rule unless a number is given.
+// `--steps`: `monotone` damps any GN step that would raise χ², `all` takes every GN step and
+// returns the best state met (SolveOptions::monotone = false); `auto` (default) is `all` for GN
+// on a graph with switches, `monotone` otherwise. `--decouple X` drops switched loops with
+// ψ(s) < X from the pattern of H (SolveOptions::decouple_switch_below); default 0.01 on graphs
+// with switches, 0 (off) otherwise. `--polish`: after the solve, every switch is set to 1 (s ≥ 0.5)
+// or 0 and the map is solved again with the switches held, i.e. from the loops judged true at
+// full weight and without the others (OUT.g2o then carries 0/1 switch values).
 // `--repair-information` accepts information matrices that are not positive definite by clamping
 // their eigenvalues (see G2oReadOptions); without it such a file is rejected.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -40,6 +49,9 @@ struct Arguments {
   bool switchable = false;
   bool json = false;
   double switch_prior = 0.0;  // 0: the file's (added switches: the χ² rule)
+  int steps = 0;              // 0 auto, 1 monotone, 2 all
+  double decouple = -1.0;     // < 0: auto
+  bool polish = false;
   subslam::G2oReadOptions read;
 };
 
@@ -47,7 +59,8 @@ struct Arguments {
   std::fprintf(stderr,
                "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
                "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
-               "[--robust none|switchable] [--error g2o|log] [--switch-prior file|chi2|X] [--repair-information] [--json]\n",
+               "[--robust none|switchable] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
+               "[--polish] [--repair-information] [--json]\n",
                message);
   std::exit(2);
 }
@@ -100,6 +113,20 @@ Arguments parse(int argc, char** argv) {
         if (end == v.c_str() || *end != '\0' || !(a.switch_prior > 0.0))
           usage(("bad value '" + v + "' for --switch-prior").c_str());
       }
+    } else if (arg == "--steps") {
+      const std::string v = value();
+      if (v == "auto") a.steps = 0;
+      else if (v == "monotone") a.steps = 1;
+      else if (v == "all") a.steps = 2;
+      else usage(("bad value '" + v + "' for --steps").c_str());
+    } else if (arg == "--decouple") {
+      const std::string v = value();
+      char* end = nullptr;
+      a.decouple = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(a.decouple >= 0.0 && a.decouple < 1.0))
+        usage(("bad value '" + v + "' for --decouple (need 0 <= X < 1)").c_str());
+    } else if (arg == "--polish") {
+      a.polish = true;
     } else if (arg == "--repair-information") {
       a.read.repair_information = true;
     } else if (arg == "--json") {
@@ -153,6 +180,12 @@ int main(int argc, char** argv) {
     if (args.switch_prior != 0.0)
       subslam::set_switch_priors(graph, args.switch_prior > 0.0 ? args.switch_prior
                                                          : subslam::chi2_switch_prior(g.planar ? 3 : 6));
+    bool has_switches = false;
+    for (const subslam::Edge& e : graph.edges()) has_switches = has_switches || e.switch_.has_value();
+    const bool gn = args.solve.method == subslam::SolveMethod::gauss_newton;
+    args.solve.monotone = args.steps == 1 || (args.steps == 0 && !(gn && has_switches));
+    args.solve.decouple_switch_below = args.decouple >= 0.0 ? args.decouple : (has_switches ? 0.01 : 0.0);
+    args.solve.validate();
     const auto t_solve = std::chrono::steady_clock::now();
     double init_seconds = 0.0;
     if (args.chordal) init_seconds = subslam::chordal_initialization(graph).seconds;
@@ -175,22 +208,41 @@ int main(int argc, char** argv) {
       subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver;
       report = run(solver, graph, args.solve);
     }
-    const double solve_seconds = since(t_solve);
-    if (!json) std::fprintf(stderr, "%s", report.full_report().c_str());
-    if (auto_fixed) graph.set_fixed(0, false);
-    subslam::write_g2o(args.output, g);
     std::size_t off = 0, switches = 0;
     for (const subslam::Edge& e : graph.edges())
       if (e.switch_) {
         ++switches;
         off += e.switch_->value < 0.5 ? 1 : 0;
       }
+    int polish_iterations = 0;
+    if (args.polish && switches > 0) {
+      subslam::binarize_switches(graph);
+      subslam::SolveOptions po = args.solve;
+      po.monotone = true;
+      po.optimize_switches = false;
+      po.decouple_switch_below = std::max(po.decouple_switch_below, 0.01);
+      subslam::SolveReport pr;
+      if (args.ldlt) {
+        subslam::GaussNewtonSolver<subslam::EigenLDLT> solver;
+        pr = run(solver, graph, po);
+      } else {
+        subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver;
+        pr = run(solver, graph, po);
+      }
+      polish_iterations = pr.iterations;
+      report.converged = report.converged && pr.converged;
+      report.final_chi2 = pr.final_chi2;
+    }
+    const double solve_seconds = since(t_solve);
+    if (!json) std::fprintf(stderr, "%s", report.full_report().c_str());
+    if (auto_fixed) graph.set_fixed(0, false);
+    subslam::write_g2o(args.output, g);
     const std::string dataset = std::filesystem::path(args.input).stem().string();
     std::printf(
         "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
         "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
-        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"read_seconds\": %.4f, "
+        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
         g.repaired_information,
@@ -198,7 +250,7 @@ int main(int argc, char** argv) {
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
         report.initial_chi2, report.final_chi2, report.iterations,
-        report.converged ? "true" : "false", subslam::to_string(report.stop_reason),
+        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations,
         read_seconds, init_seconds, solve_seconds, since(t0));
     return report.converged ? 0 : 3;
   } catch (const subslam::Error& e) {

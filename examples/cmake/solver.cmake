@@ -29,3 +29,10 @@ add_test(NAME examples/optimize_switchable
           --switch-prior chi2)
 set_tests_properties(examples/optimize_switchable PROPERTIES
   FIXTURES_REQUIRED solver_outliers PASS_REGULAR_EXPRESSION "\"switches_off\": 2[0-9],")
+
+add_test(NAME examples/optimize_switchable_polish
+  COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_out}/outliers.g2o" -o "${_solver_out}/polished.g2o"
+          --switch-prior chi2 --steps all --decouple 0.01 --polish)
+set_tests_properties(examples/optimize_switchable_polish PROPERTIES
+  FIXTURES_REQUIRED solver_outliers
+  PASS_REGULAR_EXPRESSION "\"switches_off\": 2[0-9],.*\"converged\": true.*\"polish_iterations\": [1-9]")

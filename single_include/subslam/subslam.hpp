@@ -2028,8 +2028,9 @@ struct SolveOptions {
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
   /// 8× fewer factorization flops than the full problem, the same optimum.
   bool planar = false;
-  /// Switched loops whose ψ(s) is below this at the start of an iteration leave the pattern of
-  /// H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the Hessian, while χ², the
+  /// Switched loops whose ψ(s) is below this at the start of an iteration (switches optimized or
+  /// held) leave the pattern of H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the
+  /// Hessian, while χ², the
   /// gradient and the diagonal blocks keep them. Wrong loops join far-apart vertices, so their
   /// couplings fill the factor in (one GN iteration on sphere2500 with 1000 of them costs 30×
   /// one without); once switched off they carry almost no weight. The step is then an
@@ -2421,13 +2422,12 @@ class GaussNewtonSolver {
     build_pattern();
   }
 
-  // Sets which switched loops are coupled in H (ψ ≥ threshold, all when threshold is 0);
-  // true when that changed.
+  // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
+  // threshold < 1), all when threshold is 0. True when that changed.
   bool update_coupling(double threshold) {
     bool changed = false;
     for (Term& t : terms_) {
-      if (t.sw < 0) continue;
-      const bool c = !(threshold > 0.0) || switches_[static_cast<std::size_t>(t.sw)] >= threshold;
+      const bool c = !(threshold > 0.0) || weight(t, switches_) >= threshold;
       changed = changed || c != t.coupled;
       t.coupled = c;
     }
@@ -2750,6 +2750,21 @@ inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
     ++n;
   }
   return n;
+}
+
+/// Sets every switch to 1 (on: s ≥ threshold) or 0 (off); returns how many are off. Solving
+/// again with `SolveOptions::optimize_switches = false` then re-estimates the map from the loops
+/// judged true at full weight and without the wrong ones (with `decouple_switch_below > 0`
+/// the off loops also leave H's pattern): the "polish" of subslam_optimize and the bench.
+inline std::size_t binarize_switches(PoseGraph& graph, double threshold = 0.5) {
+  std::size_t off = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    const bool on = e.switch_->value >= threshold;
+    graph.set_switch_value(e.id, on ? 1.0 : 0.0);
+    off += on ? 0 : 1;
+  }
+  return off;
 }
 
 }  // namespace subslam

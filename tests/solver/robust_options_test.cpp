@@ -96,6 +96,28 @@ TEST_CASE("non-monotone GN and decoupled switched-off loops: wrong loops off, sa
   }
 }
 
+TEST_CASE("held switches at 0 leave the pattern: the solve equals the outlier-free graph's") {
+  Spoiled sp = make_spoiled(12, chi2_switch_prior(6), 4);
+  for (const Edge& e : sp.graph.edges())
+    if (e.switch_) sp.graph.set_switch_value(e.id, 0.9);
+  for (EdgeId w : sp.wrong) sp.graph.set_switch_value(w, 0.2);
+  CHECK(binarize_switches(sp.graph) == sp.wrong.size());
+  SolveOptions o;
+  o.function_tolerance = 0.0;
+  o.max_iterations = 30;
+  GaussNewtonSolver<> clean_solver;
+  REQUIRE(clean_solver.solve(sp.clean, o).converged);
+  o.optimize_switches = false;
+  o.decouple_switch_below = 0.01;
+  GaussNewtonSolver<> solver;
+  const SolveReport r = solver.solve(sp.graph, o);
+  INFO(r.full_report());
+  CHECK(r.converged);
+  CHECK(r.switches == 0);
+  CHECK(r.pattern_rebuilds == 1);
+  CHECK(max_translation_gap(sp.graph, sp.clean) < 1e-8);
+}
+
 TEST_CASE("robustness options are validated") {
   SolveOptions o;
   o.monotone = false;

@@ -329,13 +329,12 @@ class GaussNewtonSolver {
     build_pattern();
   }
 
-  // Sets which switched loops are coupled in H (ψ ≥ threshold, all when threshold is 0);
-  // true when that changed.
+  // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
+  // threshold < 1), all when threshold is 0. True when that changed.
   bool update_coupling(double threshold) {
     bool changed = false;
     for (Term& t : terms_) {
-      if (t.sw < 0) continue;
-      const bool c = !(threshold > 0.0) || switches_[static_cast<std::size_t>(t.sw)] >= threshold;
+      const bool c = !(threshold > 0.0) || weight(t, switches_) >= threshold;
       changed = changed || c != t.coupled;
       t.coupled = c;
     }

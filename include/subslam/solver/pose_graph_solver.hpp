@@ -108,8 +108,9 @@ struct SolveOptions {
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
   /// 8× fewer factorization flops than the full problem, the same optimum.
   bool planar = false;
-  /// Switched loops whose ψ(s) is below this at the start of an iteration leave the pattern of
-  /// H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the Hessian, while χ², the
+  /// Switched loops whose ψ(s) is below this at the start of an iteration (switches optimized or
+  /// held) leave the pattern of H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the
+  /// Hessian, while χ², the
   /// gradient and the diagonal blocks keep them. Wrong loops join far-apart vertices, so their
   /// couplings fill the factor in (one GN iteration on sphere2500 with 1000 of them costs 30×
   /// one without); once switched off they carry almost no weight. The step is then an

@@ -33,4 +33,19 @@ inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
   return n;
 }
 
+/// Sets every switch to 1 (on: s ≥ threshold) or 0 (off); returns how many are off. Solving
+/// again with `SolveOptions::optimize_switches = false` then re-estimates the map from the loops
+/// judged true at full weight and without the wrong ones (with `decouple_switch_below > 0`
+/// the off loops also leave H's pattern): the "polish" of subslam_optimize and the bench.
+inline std::size_t binarize_switches(PoseGraph& graph, double threshold = 0.5) {
+  std::size_t off = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    const bool on = e.switch_->value >= threshold;
+    graph.set_switch_value(e.id, on ? 1.0 : 0.0);
+    off += on ? 0 : 1;
+  }
+  return off;
+}
+
 }  // namespace subslam
