@@ -274,7 +274,17 @@ double rmse(const PoseGraph& a, const PoseGraph& b) {
 
 struct Reference {
   G2oGraph solved;
-  std::map<std::pair<std::int64_t, std::int64_t>, int> pairs;  // true edges by file ids
+  // The original file's edges by file ids. A spoiled file's edge is true when the original has
+  // an edge between the same ids with the same measurement: a random wrong loop may land on a
+  // pair the original joins (one in manhattan and in sphere2500 random1000), and is still wrong.
+  std::map<std::pair<std::int64_t, std::int64_t>, std::vector<SE3>> pairs;
+  bool is_true(std::int64_t from, std::int64_t to, const SE3& z) const {
+    const auto it = pairs.find({from, to});
+    if (it == pairs.end()) return false;
+    for (const SE3& m : it->second)
+      if (m.between(z).log().norm() < 1e-4) return true;  // the files print 6 digits
+    return false;
+  }
 };
 
 void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
@@ -299,12 +309,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       Reference ref;
       ref.solved = run_subslam(original->second, {"ref", SolveMethod::gauss_newton, true}).result;
       for (const Edge& e : ref.solved.graph.edges())
-        ++ref.pairs[{ref.solved.vertex_ids[e.from], ref.solved.vertex_ids[e.to]}];
+        ref.pairs[{ref.solved.vertex_ids[e.from], ref.solved.vertex_ids[e.to]}].push_back(e.measurement);
       references[base] = std::move(ref);
     }
     const Reference& ref = references[base];
-    // The outlier-free solution: this file without its wrong loops (the loops of the original
-    // file are the true ones), switches dropped, solved by chordal initialization + GN. Vertigo's
+    // The outlier-free solution: this file without its wrong loops (see Reference), switches
+    // dropped, solved by chordal initialization + GN. Vertigo's
     // files may differ from the originals in initial values and measurements, so the original's
     // own solution is not the reference.
     PoseGraph clean;
@@ -313,7 +323,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       clean.new_submap();
       for (const Vertex& v : spoiled.graph.vertices()) clean.add_vertex(v.pose, 0, v.id == 0);
       for (const Edge& e : spoiled.graph.edges())
-        if (ref.pairs.count({spoiled.vertex_ids[e.from], spoiled.vertex_ids[e.to]}))
+        if (ref.is_true(spoiled.vertex_ids[e.from], spoiled.vertex_ids[e.to], e.measurement))
           clean.add_edge(e.kind, e.from, e.to, e.measurement, e.information);
       chordal_initialization(clean);
       SolveOptions o;
@@ -356,7 +366,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     const PoseGraph& g = r.result.graph;
     std::size_t outliers = 0, off = 0, true_off = 0;
     for (const Edge& e : g.edges()) {
-      const bool outlier = !ref.pairs.count({r.result.vertex_ids[e.from], r.result.vertex_ids[e.to]});
+      const bool outlier = !ref.is_true(r.result.vertex_ids[e.from], r.result.vertex_ids[e.to], e.measurement);
       outliers += outlier;
       const double value = r.switch_values.empty() ? (e.switch_ ? e.switch_->value : 1.0) : r.switch_values[e.id];
       if (e.switch_ && value < 0.5) {
