@@ -1902,6 +1902,8 @@ static_assert(LinearSolver<EigenLDLT>);
 // r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
 // (6×6 / 6×1 / 1×1 blocks) that is built, with the symbolic factorization, once per topology
 // (PoseGraph::topology_version); every iteration only refills the values and refactorizes.
+// With SolveOptions::decouple_switch_below, the pattern (and analysis) is also rebuilt when the
+// set of switched-off loops left out of it changes.
 //
 // Gauge: fixed vertices are not unknowns. Each component of the graph (over the edges without
 // a switch) with no fixed vertex gets a weak prior on its lowest-id vertex, pulling it to its
