@@ -153,7 +153,13 @@ TEST_CASE("Images: corrupt, 16-bit and 4-channel files") {
 
 TEST_CASE("Image folder") {
   const auto dir = test::scratch_dir("io_folder");
-  for (int i : {2, 0, 1, 10}) write_image(dir / ("f" + std::to_string(100 + i) + ".png"), 64, 48, i);
+  for (int i : {2, 0, 1, 10}) {
+    // Appended, not `"f" + std::to_string(...)`: gcc 12 warns falsely (-Wrestrict) on that form.
+    std::string name = "f";
+    name += std::to_string(100 + i);
+    name += ".png";
+    write_image(dir / name, 64, 48, i);
+  }
   write_text(dir / "notes.txt", "not an image\n");
   write_text(dir / "camera.yaml", camera_64x48);
   const Sequence seq = Sequence::open(DatasetKind::folder, dir, std::nullopt, 20.0);
