@@ -10,11 +10,23 @@
 // Swap one by deriving from the defaults:
 //   struct MyPolicies : subslam::DefaultPolicies { using Detector = MyDetector; };
 //   subslam::System<MyPolicies> slam(camera, options, place_recognizer);
+//
+// Descriptors are the policies' business: a detector that declares its DescriptorType and a
+// matcher that declares the DescriptorKind it compares must agree (checked at compile time),
+// and a vocabulary must be trained for the detector's descriptors (checked when the System is
+// built). Binary descriptors go with HammingMatcher, real ones (SIFT) with L2Matcher.
+// See docs/policies.md.
 
+#include <concepts>
+#include <string>
+
+#include "subslam/core/error.hpp"
+#include "subslam/features/descriptor.hpp"
 #include "subslam/features/descriptor_matcher.hpp"
 #include "subslam/features/feature_detector.hpp"
 #include "subslam/features/grid_orb_detector.hpp"
 #include "subslam/features/hamming_matcher.hpp"
+#include "subslam/features/l2_matcher.hpp"
 #include "subslam/place/bow_place_recognizer.hpp"
 #include "subslam/place/place_recognizer.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"
@@ -30,11 +42,48 @@ struct DefaultPolicies {
   using Solver = GaussNewtonSolver<CholmodSupernodal>;
 };
 
-/// A policy bundle whose four member types satisfy their concepts.
+/// A policy bundle whose four member types satisfy their concepts and can be moved into the
+/// System that owns them (a solver holding a non-movable factorization, e.g. EigenLDLT, goes
+/// behind a std::unique_ptr).
 template <class P>
 concept SystemPolicies = FeatureDetector<typename P::Detector> &&
                          DescriptorMatcher<typename P::Matcher> &&
                          PlaceRecognizer<typename P::PlaceRecognizer> &&
-                         PoseGraphSolver<typename P::Solver>;
+                         PoseGraphSolver<typename P::Solver> &&
+                         std::move_constructible<typename P::Detector> &&
+                         std::move_constructible<typename P::Matcher> &&
+                         std::move_constructible<typename P::PlaceRecognizer> &&
+                         std::move_constructible<typename P::Solver>;
+
+/// Whether the bundle's Detector makes the kind of descriptors its Matcher compares (true when
+/// either does not declare it).
+template <class P>
+constexpr bool descriptors_agree() {
+  constexpr auto type = declared_descriptor_type<typename P::Detector>();
+  constexpr auto kind = declared_descriptor_kind<typename P::Matcher>();
+  if constexpr (type.has_value() && kind.has_value())
+    return type->kind == *kind;
+  else
+    return true;
+}
+
+namespace detail {
+
+/// Throws Error(invalid_argument) naming `who` when the place recognizer's vocabulary is for
+/// other descriptors than the ones the Detector declares.
+template <class Detector, class Recognizer>
+void check_vocabulary_descriptors(const Recognizer& place, const char* who) {
+  constexpr auto type = declared_descriptor_type<Detector>();
+  if constexpr (type.has_value() && requires { place.vocabulary().descriptor_type(); }) {
+    const DescriptorType vocabulary = place.vocabulary().descriptor_type();
+    if (vocabulary != *type)
+      throw Error(ErrorKind::invalid_argument,
+                  std::string(who) + ": the detector makes " + type->to_string() +
+                      " descriptors but the vocabulary is for " + vocabulary.to_string() +
+                      " ones (train a vocabulary for this detector)");
+  }
+}
+
+}  // namespace detail
 
 }  // namespace subslam

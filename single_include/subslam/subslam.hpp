@@ -2681,6 +2681,81 @@ inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
 // features/: the visual front-end — detector, matcher and two-view geometry policies.
 
 
+// ---- begin subslam/features/descriptor.hpp ----
+// What a descriptor row is: binary (CV_8UC1 bytes compared by Hamming distance: ORB 32 bytes,
+// BRISK 64, AKAZE's MLDB 61) or real (CV_32FC1 floats compared by L2 distance: SIFT 128).
+// Vocabularies and map files record it and refuse descriptors of another type; a detector may
+// declare the type it makes (`static constexpr DescriptorType descriptor_type`), so that a
+// System checks its vocabulary, matcher and maps against it before the first frame.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace subslam {
+
+enum class DescriptorKind : std::uint32_t {
+  binary = 0,  ///< CV_8UC1 rows, Hamming distance
+  real = 1,    ///< CV_32FC1 rows, L2 distance
+};
+
+struct DescriptorType {
+  DescriptorKind kind = DescriptorKind::binary;
+  /// Bytes per row (binary) or floats per row (real).
+  int width = 0;
+
+  constexpr int cv_type() const { return kind == DescriptorKind::binary ? CV_8UC1 : CV_32FC1; }
+  constexpr int row_bytes() const { return kind == DescriptorKind::binary ? width : 4 * width; }
+  /// "32-byte binary" or "128-float".
+  std::string to_string() const {
+    return kind == DescriptorKind::binary ? std::to_string(width) + "-byte binary"
+                                          : std::to_string(width) + "-float";
+  }
+  friend constexpr bool operator==(const DescriptorType&, const DescriptorType&) = default;
+};
+
+/// The type of a descriptor matrix; nullopt when it is neither CV_8UC1 nor CV_32FC1 or has no
+/// columns.
+inline std::optional<DescriptorType> descriptor_type_of(const cv::Mat& descriptors) {
+  if (descriptors.cols <= 0) return std::nullopt;
+  if (descriptors.type() == CV_8UC1) return DescriptorType{DescriptorKind::binary, descriptors.cols};
+  if (descriptors.type() == CV_32FC1) return DescriptorType{DescriptorKind::real, descriptors.cols};
+  return std::nullopt;
+}
+
+/// "32-byte binary (CV_8UC1)", "128-float (CV_32FC1)", or the OpenCV type name and width of
+/// anything else.
+inline std::string describe_descriptors(const cv::Mat& descriptors) {
+  if (const auto type = descriptor_type_of(descriptors))
+    return type->to_string() + " (" + cv::typeToString(descriptors.type()) + ")";
+  return cv::typeToString(descriptors.type()) + " with " + std::to_string(descriptors.cols) +
+         " columns";
+}
+
+/// The descriptor type a detector declares, if it declares one.
+template <class Detector>
+constexpr std::optional<DescriptorType> declared_descriptor_type() {
+  if constexpr (requires { Detector::descriptor_type; })
+    return DescriptorType(Detector::descriptor_type);
+  else
+    return std::nullopt;
+}
+
+/// The descriptor kind a matcher compares, if it declares one
+/// (`static constexpr DescriptorKind descriptor_kind`).
+template <class Matcher>
+constexpr std::optional<DescriptorKind> declared_descriptor_kind() {
+  if constexpr (requires { Matcher::descriptor_kind; })
+    return DescriptorKind(Matcher::descriptor_kind);
+  else
+    return std::nullopt;
+}
+
+}  // namespace subslam
+// ---- end subslam/features/descriptor.hpp ----
+
 // ---- begin subslam/features/descriptor_matcher.hpp ----
 // The DescriptorMatcher policy: correspondences between the features of two images.
 //
@@ -2713,7 +2788,8 @@ struct Features {
   /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
   /// orientation in degrees, `response` the detector score.
   std::vector<cv::KeyPoint> keypoints;
-  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
+  /// One row per keypoint: binary descriptors CV_8UC1 (ORB 32 bytes, BRISK 64, AKAZE 61),
+  /// real ones CV_32FC1 (SIFT 128 floats); see features/descriptor.hpp.
   cv::Mat descriptors;
   /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
   std::vector<Vector2> undistorted;
@@ -2775,6 +2851,11 @@ concept DescriptorMatcher =
 //       void detect(const cv::Mat& gray, const subslam::Camera& camera, subslam::Features& out);
 //     };
 //
+// Optionally it declares the descriptors it makes, checked by the System against its matcher,
+// vocabulary and maps before the first frame:
+//       static constexpr subslam::DescriptorType descriptor_type{subslam::DescriptorKind::binary, 32};
+// `set_feature_geometry` fills everything but the keypoints and descriptors.
+//
 // A detector may keep scratch buffers: one object per thread. The default is GridOrbDetector.
 
 #include <concepts>
@@ -2803,6 +2884,21 @@ inline void check_detector_input(const cv::Mat& gray, const Camera& camera, cons
                 std::string(who) + ": image is " + std::to_string(gray.cols) + "x" +
                     std::to_string(gray.rows) + " but the camera is " +
                     std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+}
+
+/// Sets `out`'s image size and the undistorted and normalized coordinates of its keypoints
+/// (through `camera`): what a detector owes besides keypoints and descriptors.
+inline void set_feature_geometry(const Camera& camera, int image_width, int image_height,
+                                 Features& out) {
+  out.image_width = image_width;
+  out.image_height = image_height;
+  out.undistorted.resize(out.keypoints.size());
+  out.normalized.resize(out.keypoints.size());
+  for (std::size_t i = 0; i < out.keypoints.size(); ++i) {
+    const Vector2 pixel(out.keypoints[i].pt.x, out.keypoints[i].pt.y);
+    out.normalized[i] = camera.pixel_to_normalized(pixel);
+    out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
+  }
 }
 
 }  // namespace subslam
@@ -2878,6 +2974,8 @@ struct GridOrbDetectorOptions {
 class GridOrbDetector {
  public:
   using Options = GridOrbDetectorOptions;
+  /// ORB: 256 bits.
+  static constexpr DescriptorType descriptor_type{DescriptorKind::binary, 32};
 
   explicit GridOrbDetector(Options options = {}) : options_(options) {
     options_.validate();
@@ -2955,15 +3053,7 @@ class GridOrbDetector {
                      "cv::ORB::compute returned one descriptor row per keypoint");
     }
 
-    out.image_width = gray.cols;
-    out.image_height = gray.rows;
-    out.undistorted.resize(keypoints.size());
-    out.normalized.resize(keypoints.size());
-    for (std::size_t i = 0; i < keypoints.size(); ++i) {
-      const Vector2 pixel(keypoints[i].pt.x, keypoints[i].pt.y);
-      out.normalized[i] = camera.pixel_to_normalized(pixel);
-      out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
-    }
+    set_feature_geometry(camera, gray.cols, gray.rows, out);
   }
 
  private:
@@ -3177,7 +3267,9 @@ inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_w
 // ---- end subslam/features/grid_orb_detector.hpp ----
 
 // ---- begin subslam/features/hamming_matcher.hpp ----
-// HammingMatcher: brute-force matching of binary descriptors (the default DescriptorMatcher).
+// HammingMatcher: brute-force matching of binary descriptors of any width (the default
+// DescriptorMatcher); 32-byte rows (ORB) take an unrolled path. Real-valued descriptors (SIFT)
+// are matched by L2Matcher (features/l2_matcher.hpp) under the same rules.
 //
 // Each feature of a gets its nearest feature of b by Hamming distance. A match survives an
 // absolute ceiling, optionally Lowe's ratio test (best < ratio · second best) and a mutual
@@ -3207,6 +3299,74 @@ inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_w
 
 #include <opencv2/core.hpp>
 
+
+// ---- begin subslam/features/detail/match_rule.hpp ----
+// The match filters that HammingMatcher and L2Matcher share: the absolute ceiling, Lowe's ratio
+// test, the mutual check and the paper's p·m_d band (section IV), on whatever distance type the
+// matcher computes (Hamming bits, L2 distances).
+
+#include <algorithm>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+
+namespace subslam::detail {
+
+/// One query's nearest neighbour; train < 0 when it has none or it was filtered out.
+template <class Distance>
+struct NearestCandidate {
+  int query = -1;
+  int train = -1;
+  Distance distance{};
+};
+
+struct MatchRule {
+  double p;
+  double min_threshold;
+  double max_distance;
+  double ratio;
+  bool mutual;
+
+  template <class Distance>
+  static constexpr Distance far() {
+    return std::numeric_limits<Distance>::max();
+  }
+
+  /// The ceiling and the ratio test on one query's best and second-best distances.
+  template <class Distance>
+  bool passes(int arg, Distance best, Distance second) const {
+    return arg >= 0 && best <= max_distance &&
+           (ratio >= 1.0 || second == far<Distance>() || best < ratio * second);
+  }
+
+  /// The mutual check (`column_arg[j]`: the query nearest to train row j) and the p·m_d band
+  /// over `best`, appended to `out` with train rows mapped through `train_index`. `to_match`
+  /// turns a distance into Match::distance.
+  template <class Candidate, class ToMatch>
+  void select(std::span<Candidate> best, std::span<const int> column_arg,
+              std::span<const int> train_index, std::vector<Match>& out, ToMatch to_match) const {
+    using Distance = decltype(best[0].distance);
+    Distance min_distance = far<Distance>();
+    for (Candidate& m : best) {
+      if (m.train < 0) continue;
+      if (mutual && column_arg[static_cast<std::size_t>(m.train)] != m.query) {
+        m.train = -1;
+        continue;
+      }
+      min_distance = std::min(min_distance, m.distance);
+    }
+    if (min_distance == far<Distance>()) return;
+    const double bound = std::max<double>(p * min_distance, min_threshold);
+    for (const Candidate& m : best)
+      if (m.train >= 0 && m.distance <= bound)
+        out.push_back({m.query, train_index[static_cast<std::size_t>(m.train)], to_match(m.distance)});
+  }
+};
+
+}  // namespace subslam::detail
+// ---- end subslam/features/detail/match_rule.hpp ----
 
 namespace subslam {
 
@@ -3301,7 +3461,13 @@ class HammingMatcher {
  public:
   using Options = HammingMatcherOptions;
 
-  explicit HammingMatcher(Options options = {}) : options_(options) { options_.validate(); }
+  /// The kind of descriptors it compares (the System checks it against the detector's).
+  static constexpr DescriptorKind descriptor_kind = DescriptorKind::binary;
+
+  explicit HammingMatcher(Options options = {})
+      : options_((options.validate(), options)),
+        rule_{options_.p, static_cast<double>(options_.min_threshold),
+              static_cast<double>(options_.max_distance), options_.ratio, options_.mutual} {}
 
   const Options& options() const { return options_; }
 
@@ -3411,7 +3577,8 @@ class HammingMatcher {
       if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
         throw Error(ErrorKind::invalid_argument,
                     std::string("HammingMatcher::match: descriptors of ") + name +
-                        " must be binary (CV_8UC1), got " + cv::typeToString(f.descriptors.type()));
+                        " must be binary (CV_8UC1), got " + describe_descriptors(f.descriptors) +
+                        (f.descriptors.depth() == CV_32F ? " (match float descriptors with L2Matcher)" : ""));
       if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
         throw Error(ErrorKind::invalid_argument,
                     std::string("HammingMatcher::match: ") + name + " has " +
@@ -3460,34 +3627,14 @@ class HammingMatcher {
     select(out);
   }
 
-  // The ceiling and the ratio test on one query's best and second-best distances.
-  bool passes(int arg, int best, int second) const {
-    constexpr int kFar = std::numeric_limits<int>::max();
-    return arg >= 0 && best <= options_.max_distance &&
-           (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
-  }
+  bool passes(int arg, int best, int second) const { return rule_.passes(arg, best, second); }
 
-  // The mutual check (it needs every row's distances, hence a second pass) and the paper's
-  // p·m_d band over best_, into out.
   void select(std::vector<Match>& out) {
-    constexpr int kFar = std::numeric_limits<int>::max();
-    int min_distance = kFar;
-    for (Match& m : best_) {
-      if (m.train < 0) continue;
-      if (options_.mutual && column_arg_[static_cast<std::size_t>(m.train)] != m.query) {
-        m.train = -1;
-        continue;
-      }
-      min_distance = std::min(min_distance, m.distance);
-    }
-    if (min_distance == kFar) return;
-    const double bound = std::max<double>(options_.p * min_distance, options_.min_threshold);
-    for (const Match& m : best_)
-      if (m.train >= 0 && m.distance <= bound)
-        out.push_back({m.query, b_index_[static_cast<std::size_t>(m.train)], m.distance});
+    rule_.select(std::span<Match>(best_), column_arg_, b_index_, out, [](int d) { return d; });
   }
 
   Options options_;
+  detail::MatchRule rule_;
   int words_ = 4;
   // Scratch, reused across calls.
   std::vector<std::uint64_t> words_a_, words_b_;
@@ -3500,6 +3647,166 @@ static_assert(DescriptorMatcher<HammingMatcher>);
 
 }  // namespace subslam
 // ---- end subslam/features/hamming_matcher.hpp ----
+
+// ---- begin subslam/features/l2_matcher.hpp ----
+// L2Matcher: brute-force matching of real-valued descriptors (CV_32FC1 rows, e.g. SIFT's 128
+// floats) by Euclidean distance, under the rules of HammingMatcher: an absolute ceiling, Lowe's
+// ratio test, the mutual check and the paper's p · m_d band (section IV), raised to
+// `min_threshold` when lower. Match::distance is the L2 distance rounded to an integer.
+//
+// The default thresholds are for cv::SIFT, whose descriptors have an L2 norm of about 512:
+// rescale them for descriptors of another norm (for unit vectors, divide by 512).
+//
+// All squared distances come from one matrix product, |a|² + |b|² − 2·a·bᵀ (Eigen's blocked
+// GEMM), into buffers reused across calls.
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <numeric>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+struct L2MatcherOptions {
+  double p = 3.0;                ///< keep matches with distance ≤ p · m_d (the paper's rule)
+  double min_threshold = 160.0;  ///< the p · m_d bound is never lower than this
+  double max_distance = 250.0;   ///< absolute ceiling on a match's L2 distance
+  /// Lowe's ratio test: keep a match only if best < ratio · second best; 1 switches it off.
+  double ratio = 0.8;
+  bool mutual = true;  ///< keep a match only if it is also the best from b's side
+
+  void validate() const {
+    auto fail = [](const std::string& what) {
+      throw Error(ErrorKind::invalid_argument, "L2Matcher::Options: " + what);
+    };
+    if (!(p >= 1.0) || !std::isfinite(p)) fail("p must be finite and at least 1");
+    if (!(min_threshold >= 0.0) || !std::isfinite(min_threshold))
+      fail("min_threshold must be finite and not negative");
+    if (!(max_distance >= 0.0) || !std::isfinite(max_distance))
+      fail("max_distance must be finite and not negative");
+    if (!(ratio > 0.0 && ratio <= 1.0)) fail("ratio must be in (0, 1]");
+  }
+};
+
+class L2Matcher {
+ public:
+  using Options = L2MatcherOptions;
+  static constexpr DescriptorKind descriptor_kind = DescriptorKind::real;
+
+  explicit L2Matcher(Options options = {})
+      : options_((options.validate(), options)),
+        rule_{options_.p, options_.min_threshold, options_.max_distance, options_.ratio,
+              options_.mutual} {}
+
+  const Options& options() const { return options_; }
+
+  /// All features of a against all features of b.
+  void match(const Features& a, const Features& b, std::vector<Match>& out) {
+    check(a, b);
+    out.clear();
+    const int count_a = a.descriptors.rows, count_b = b.descriptors.rows;
+    if (count_a == 0 || count_b == 0) return;
+    using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> da(
+        a.descriptors.ptr<float>(), count_a, a.descriptors.cols,
+        Eigen::OuterStride<>(static_cast<Eigen::Index>(a.descriptors.step1())));
+    const Eigen::Map<const RowMajor, 0, Eigen::OuterStride<>> db(
+        b.descriptors.ptr<float>(), count_b, b.descriptors.cols,
+        Eigen::OuterStride<>(static_cast<Eigen::Index>(b.descriptors.step1())));
+    norm_a_.resize(static_cast<std::size_t>(count_a));
+    norm_b_.resize(static_cast<std::size_t>(count_b));
+    Eigen::Map<Eigen::VectorXf>(norm_a_.data(), count_a) = da.rowwise().squaredNorm();
+    Eigen::Map<Eigen::VectorXf>(norm_b_.data(), count_b) = db.rowwise().squaredNorm();
+    // A NaN or infinity anywhere in a row makes its squared norm non-finite.
+    auto finite = [](const std::vector<float>& v) {
+      return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
+    };
+    if (!finite(norm_a_) || !finite(norm_b_))
+      throw Error(ErrorKind::invalid_argument, "L2Matcher::match: a descriptor is not finite");
+    products_.resize(static_cast<std::size_t>(count_a) * static_cast<std::size_t>(count_b));
+    Eigen::Map<RowMajor> products(products_.data(), count_a, count_b);
+    products.noalias() = da * db.transpose();
+
+    constexpr float far = std::numeric_limits<float>::max();
+    column_best_.assign(static_cast<std::size_t>(count_b), far);
+    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
+    best_.resize(static_cast<std::size_t>(count_a));
+    for (int i = 0; i < count_a; ++i) {
+      const float* row = products_.data() + static_cast<std::ptrdiff_t>(i) * count_b;
+      const float na = norm_a_[static_cast<std::size_t>(i)];
+      float best = far, second = far;
+      int arg = -1;
+      for (int j = 0; j < count_b; ++j) {
+        const float d2 = std::max(0.0F, na + norm_b_[static_cast<std::size_t>(j)] - 2.0F * row[j]);
+        if (d2 < best) {
+          second = best;
+          best = d2;
+          arg = j;
+        } else if (d2 < second) {
+          second = d2;
+        }
+        if (d2 < column_best_[static_cast<std::size_t>(j)]) {
+          column_best_[static_cast<std::size_t>(j)] = d2;
+          column_arg_[static_cast<std::size_t>(j)] = i;
+        }
+      }
+      // The filters compare distances, not their squares (the ratio test is on distances).
+      best = best == far ? far : std::sqrt(best);
+      second = second == far ? far : std::sqrt(second);
+      best_[static_cast<std::size_t>(i)] = {i, rule_.passes(arg, best, second) ? arg : -1, best};
+    }
+    b_index_.resize(static_cast<std::size_t>(count_b));
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+    rule_.select(std::span<Candidate>(best_), column_arg_, b_index_, out,
+                 [](float d) { return static_cast<int>(std::lround(d)); });
+  }
+
+ private:
+  using Candidate = detail::NearestCandidate<float>;
+
+  static void check(const Features& a, const Features& b) {
+    auto check_one = [](const Features& f, const char* name) {
+      if (f.descriptors.empty() && f.empty()) return;
+      if (f.descriptors.type() != CV_32FC1)
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("L2Matcher::match: descriptors of ") + name +
+                        " must be real (CV_32FC1), got " + describe_descriptors(f.descriptors) +
+                        (f.descriptors.depth() == CV_8U ? " (match binary descriptors with HammingMatcher)" : ""));
+      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
+        throw Error(ErrorKind::invalid_argument,
+                    std::string("L2Matcher::match: ") + name + " has " +
+                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
+                        std::to_string(f.size()) + " keypoints");
+    };
+    check_one(a, "a");
+    check_one(b, "b");
+    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
+      throw Error(ErrorKind::invalid_argument,
+                  "L2Matcher::match: descriptor widths differ (" + std::to_string(a.descriptors.cols) +
+                      " and " + std::to_string(b.descriptors.cols) + " floats)");
+  }
+
+  Options options_;
+  detail::MatchRule rule_;
+  // Scratch, reused across calls.
+  std::vector<float> norm_a_, norm_b_, products_, column_best_;
+  std::vector<int> column_arg_, b_index_;
+  std::vector<Candidate> best_;
+};
+
+static_assert(DescriptorMatcher<L2Matcher>);
+
+}  // namespace subslam
+// ---- end subslam/features/l2_matcher.hpp ----
 
 // ---- begin subslam/features/two_view.hpp ----
 // TwoView: the relative pose of two calibrated views from feature matches (the paper's tracking
@@ -4668,17 +4975,20 @@ class BowDatabase {
 
 
 // ---- begin subslam/place/vocabulary.hpp ----
-// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
-// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
-// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
-// their inverse document frequency over the training images.
+// Vocabulary tree (Nistér & Stewénius 2006; binary form of Gálvez-López & Tardós 2012): a k-ary
+// tree of depth L; its leaves are the words, weighted by their inverse document frequency over
+// the training images. Binary descriptors of any width up to 128 bytes (ORB 32, BRISK 64, AKAZE
+// 61) are clustered by k-majority (Hamming distance, bitwise-majority centres), real ones
+// (CV_32FC1, e.g. SIFT's 128 floats) by k-means (squared L2, mean centres), both seeded by
+// k-means++. The vocabulary knows its descriptor type and refuses descriptors of another.
 //
 // Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
 // concurrently from several threads on one instance.
 //
 // File format (little endian), version 1:
 //   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
-//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
+//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 descriptor kind (0 = binary, 1 = real:
+//   little-endian f32, descriptor_bytes = 4 × floats; files before real vocabularies wrote 0)
 //   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
 //   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
 //   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
@@ -4691,11 +5001,13 @@ class BowDatabase {
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -4895,8 +5207,9 @@ inline void write_file_atomically(const std::filesystem::path& path,
 // ---- end subslam/io/text.hpp ----
 
 // ---- begin subslam/place/detail/hamming.hpp ----
-// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
-// content hash for files, and a small deterministic random generator for training.
+// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words,
+// squared L2 distances on real ones, a content hash for files, and a small deterministic random
+// generator for training.
 //
 // The build must not assume a CPU (no -march=native), yet with a software popcount the descent
 // takes 2.5 times as long (0.27 against 0.11 ms per 500 ORB descriptors, k = 10, L = 5). The
@@ -4924,6 +5237,8 @@ namespace subslam::detail {
 /// Longest descriptor the vocabulary handles, in bytes (1024 bits).
 inline constexpr int max_descriptor_bytes = 128;
 inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
+/// Longest real descriptor the vocabulary handles, in bytes (1024 floats).
+inline constexpr int max_real_descriptor_bytes = 4096;
 
 constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
 
@@ -4950,6 +5265,23 @@ SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint6
     for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
     return d;
   }
+}
+
+/// Squared L2 distance of two rows of `n` floats. Eight partial sums, so that the compiler
+/// vectorizes the loop without reassociating (results are the same on every build).
+inline float squared_l2(const float* a, const float* b, int n) {
+  float s[8] = {};
+  int i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int k = 0; k < 8; ++k) {
+      const float d = a[i + k] - b[i + k];
+      s[k] += d * d;
+    }
+  for (; i < n; ++i) {
+    const float d = a[i] - b[i];
+    s[0] += d * d;
+  }
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
 }
 
 inline bool cpu_has_popcnt() {
@@ -5086,8 +5418,8 @@ class Vocabulary {
   /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
   Vocabulary() = default;
 
-  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
-  /// Deterministic for a given input and seed.
+  /// Trains on one descriptor matrix per image (all CV_8UC1 or all CV_32FC1, one row per
+  /// feature, equal widths). Deterministic for a given input and seed.
   static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
 
   /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
@@ -5107,7 +5439,7 @@ class Vocabulary {
     transform(descriptors, out);
     return out;
   }
-  /// The word of one descriptor of `descriptor_bytes()` bytes.
+  /// The word of one descriptor of `descriptor_bytes()` bytes (floats for a real vocabulary).
   WordId quantize(const std::uint8_t* descriptor) const;
 
   /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
@@ -5119,7 +5451,12 @@ class Vocabulary {
   bool empty() const { return links_.empty(); }
   int branching() const { return branching_; }
   int depth() const { return depth_; }
+  /// Bytes per descriptor row (4 × floats for a real vocabulary).
   int descriptor_bytes() const { return descriptor_bytes_; }
+  /// The descriptors this vocabulary quantizes (what it was trained on).
+  DescriptorType descriptor_type() const {
+    return {kind_, kind_ == DescriptorKind::binary ? descriptor_bytes_ : descriptor_bytes_ / 4};
+  }
   std::size_t num_nodes() const { return links_.size(); }
   std::size_t num_words() const { return node_of_word_.size(); }
   float word_weight(WordId word) const { return word_weight_.at(word); }
@@ -5129,6 +5466,9 @@ class Vocabulary {
   std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
   /// The node's centre, `descriptor_bytes()` bytes.
   const std::uint8_t* node_descriptor(NodeId node) const {
+    if (kind_ == DescriptorKind::real)
+      return reinterpret_cast<const std::uint8_t*>(
+          node_floats_.data() + static_cast<std::size_t>(node) * static_cast<std::size_t>(descriptor_bytes_ / 4));
     return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
                                                  static_cast<std::size_t>(node) * words_);
   }
@@ -5151,6 +5491,8 @@ class Vocabulary {
 #endif
   void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
                        int level) const;
+  void descend_real(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                    int level) const;
 
   std::vector<std::uint8_t> serialize() const;
   void finish();  // derives the words from the leaves
@@ -5158,10 +5500,12 @@ class Vocabulary {
 
   int branching_ = 0;
   int depth_ = 0;
+  DescriptorKind kind_ = DescriptorKind::binary;
   int descriptor_bytes_ = 0;
-  int words_ = 0;  // 64-bit words per packed descriptor
+  int words_ = 0;  // 64-bit words per packed descriptor (binary)
   std::vector<Links> links_;
-  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
+  std::vector<std::uint64_t> node_descriptors_;  // binary: num_nodes × words_
+  std::vector<float> node_floats_;               // real: num_nodes × floats
   std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
   std::vector<NodeId> node_of_word_;
   std::vector<float> word_weight_;
@@ -5249,8 +5593,41 @@ inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* wo
   }
 }
 
+// One descriptor at a time: a real centre is a few cache lines, the distance dominates.
+inline void Vocabulary::descend_real(const cv::Mat& descriptors, BowEntry* words,
+                                     NodeId* level_nodes, int level) const {
+  const int n = descriptor_bytes_ / 4;
+  const Links* links = links_.data();
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const float* q = descriptors.ptr<float>(r);
+    NodeId node = 0, at_level = 0;
+    for (int depth = 1; links[node].child_count != 0; ++depth) {
+      const Links l = links[node];
+      std::uint32_t best = 0;
+      float best_distance = std::numeric_limits<float>::max();
+      const float* c = node_floats_.data() + static_cast<std::size_t>(l.first_child) * static_cast<std::size_t>(n);
+      for (std::uint32_t i = 0; i < l.child_count; ++i, c += n) {
+        const float d = detail::squared_l2(q, c, n);
+        if (d < best_distance) {
+          best_distance = d;
+          best = i;
+        }
+      }
+      node = l.first_child + best;
+      if (depth == level) at_level = node;
+    }
+    if (level > 0 && at_level == 0) at_level = node;
+    words[r].word = word_of_node_[node];
+    if (level_nodes != nullptr) level_nodes[r] = at_level;
+  }
+}
+
 inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
                                 int level) const {
+  if (kind_ == DescriptorKind::real) {
+    descend_real(descriptors, words, level_nodes, level);
+    return;
+  }
 #if SUBSLAM_PLACE_POPCNT_DISPATCH
   if (detail::cpu_has_popcnt() && !detail::force_generic_popcount().load(std::memory_order_relaxed)) {
     descend_popcnt(descriptors, words, level_nodes, level);
@@ -5270,12 +5647,11 @@ inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
   const int level = std::min(direct_index_level, depth_);
   if (direct_index != nullptr) direct_index->level = level;
   if (descriptors.empty()) return;
-  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
+  if (descriptor_type_of(descriptors) != descriptor_type())
     throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
-                    std::to_string(descriptor_bytes_) + " columns, got type " +
-                    std::to_string(descriptors.type()) + " with " +
-                    std::to_string(descriptors.cols) + " columns");
+                "Vocabulary::transform: the vocabulary is for " + descriptor_type().to_string() +
+                    " descriptors, got " + describe_descriptors(descriptors) +
+                    " (train a vocabulary for this detector)");
   const auto rows = static_cast<std::size_t>(descriptors.rows);
   out.entries.resize(rows);
   NodeId* level_nodes = nullptr;
@@ -5312,7 +5688,8 @@ inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
 
 inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
   if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
-  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
+  const DescriptorType type = descriptor_type();
+  const cv::Mat row(1, type.width, type.cv_type(), const_cast<std::uint8_t*>(descriptor));
   BowEntry entry;
   descend(row, &entry, nullptr, 0);
   return entry.word;
@@ -5323,17 +5700,107 @@ inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
 
 namespace detail {
 
-/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
-/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
-class KMajorityTree {
+/// Binary descriptors packed into 64-bit words: Hamming distance, bitwise-majority centres
+/// (k-majority).
+class BinarySpace {
  public:
-  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
-      : data_(data), words_(words), options_(options), rng_(options.seed) {}
+  using Element = std::uint64_t;
+  using Distance = int;
+  explicit BinarySpace(int words) : width(words) {}
+  const int width;  ///< elements per row
+
+  Distance distance(const Element* a, const Element* b) const { return hamming<0>(a, b, width); }
+  /// k-means++ samples proportionally to the squared distance.
+  static double seed_weight(Distance d) { return static_cast<double>(d) * d; }
+
+  /// Each non-empty cluster's centre becomes the bitwise majority of its rows; `size` gets the
+  /// cluster sizes.
+  template <class RowOf>
+  void update(std::size_t n, RowOf row_of, const std::vector<std::uint32_t>& label, std::size_t m,
+              std::vector<Element>& centres, std::vector<std::uint32_t>& size) {
+    const std::size_t w = static_cast<std::size_t>(width);
+    const std::size_t bits = w * 64;
+    votes_.assign(m * bits, 0);
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Element* x = row_of(i);
+      std::uint32_t* v = votes_.data() + label[i] * bits;
+      ++size[label[i]];
+      for (std::size_t j = 0; j < w; ++j) {
+        std::uint64_t word = x[j];
+        std::uint32_t* vj = v + j * 64;
+        while (word != 0) {
+          ++vj[std::countr_zero(word)];
+          word &= word - 1;
+        }
+      }
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped later
+      for (std::size_t j = 0; j < w; ++j) {
+        std::uint64_t word = 0;
+        for (std::size_t b = 0; b < 64; ++b)
+          if (2 * votes_[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
+        centres[c * w + j] = word;
+      }
+    }
+  }
+
+ private:
+  std::vector<std::uint32_t> votes_;
+};
+
+/// Real descriptors (floats): squared L2 distance, mean centres (k-means).
+class RealSpace {
+ public:
+  using Element = float;
+  using Distance = float;  ///< squared L2
+  explicit RealSpace(int floats) : width(floats) {}
+  const int width;
+
+  Distance distance(const Element* a, const Element* b) const { return squared_l2(a, b, width); }
+  static double seed_weight(Distance d) { return d; }
+
+  template <class RowOf>
+  void update(std::size_t n, RowOf row_of, const std::vector<std::uint32_t>& label, std::size_t m,
+              std::vector<Element>& centres, std::vector<std::uint32_t>& size) {
+    const std::size_t w = static_cast<std::size_t>(width);
+    sums_.assign(m * w, 0.0);
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Element* x = row_of(i);
+      double* sum = sums_.data() + label[i] * w;
+      ++size[label[i]];
+      for (std::size_t j = 0; j < w; ++j) sum[j] += x[j];
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;
+      for (std::size_t j = 0; j < w; ++j)
+        centres[c * w + j] = static_cast<float>(sums_[c * w + j] / size[c]);
+    }
+  }
+
+ private:
+  std::vector<double> sums_;
+};
+
+/// Hierarchical clustering of descriptor rows in `Space` (k-majority for binary rows, k-means
+/// for real ones), k-means++ seeding. Each split allocates its children as one contiguous
+/// block, so that the descent reads a node's children from adjacent memory.
+template <class Space>
+class ClusterTree {
+ public:
+  using Element = typename Space::Element;
+  using Distance = typename Space::Distance;
+
+  ClusterTree(const std::vector<Element>& data, Space space, const TrainOptions& options)
+      : data_(data), space_(std::move(space)), words_(space_.width), options_(options),
+        rng_(options.seed) {}
 
   struct Result {
     std::vector<std::uint32_t> first_child;
     std::vector<std::uint32_t> child_count;
-    std::vector<std::uint64_t> centres;
+    std::vector<Element> centres;
   };
 
   Result build() {
@@ -5346,43 +5813,38 @@ class KMajorityTree {
   }
 
  private:
-  const std::uint64_t* row(std::uint32_t i) const {
+  const Element* row(std::uint32_t i) const {
     return data_.data() + static_cast<std::size_t>(i) * words_;
   }
-  std::uint32_t add_node(const std::uint64_t* centre) {
+  std::uint32_t add_node(const Element* centre) {
     result_.first_child.push_back(0);
     result_.child_count.push_back(0);
     const auto old = result_.centres.size();
-    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
+    result_.centres.resize(old + static_cast<std::size_t>(words_), Element{});
     if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
     return static_cast<std::uint32_t>(result_.first_child.size() - 1);
-  }
-
-  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
-    return hamming<0>(a, b, words_);
   }
 
   // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
   // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
   void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
-               std::vector<std::uint64_t>& centres) {
+               std::vector<Element>& centres) {
     const std::size_t n = end - begin;
     const std::size_t w = static_cast<std::size_t>(words_);
     const auto k = static_cast<std::size_t>(options_.branching);
 
-    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
+    // k-means++ seeding (Arthur & Vassilvitskii 2007).
     centres.clear();
     std::vector<double>& d2 = d2_;
     d2.assign(n, std::numeric_limits<double>::max());
     std::size_t pick = begin + rng_.below(n);
     for (;;) {
-      const std::uint64_t* c = row(order_[pick]);
+      const Element* c = row(order_[pick]);
       centres.insert(centres.end(), c, c + w);
       if (centres.size() / w == k) break;
       double total = 0.0;
       for (std::size_t i = 0; i < n; ++i) {
-        const double d = distance(row(order_[begin + i]), c);
-        d2[i] = std::min(d2[i], d * d);
+        d2[i] = std::min(d2[i], Space::seed_weight(space_.distance(row(order_[begin + i]), c)));
         total += d2[i];
       }
       if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
@@ -5397,17 +5859,17 @@ class KMajorityTree {
     }
     const std::size_t m = centres.size() / w;
 
-    // Lloyd iterations with bitwise-majority centres.
+    // Lloyd iterations.
     std::vector<std::uint32_t>& label = label_;
     label.assign(n, std::numeric_limits<std::uint32_t>::max());
     auto assign = [&] {
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
+        const Element* x = row(order_[begin + i]);
         std::uint32_t best = 0;
-        int best_d = std::numeric_limits<int>::max();
+        Distance best_d = std::numeric_limits<Distance>::max();
         for (std::size_t c = 0; c < m; ++c) {
-          const int d = distance(x, centres.data() + c * w);
+          const Distance d = space_.distance(x, centres.data() + c * w);
           if (d < best_d) {
             best_d = d;
             best = static_cast<std::uint32_t>(c);
@@ -5419,34 +5881,9 @@ class KMajorityTree {
       return changed;
     };
     assign();
-    const std::size_t bits = w * 64;
-    std::vector<std::uint32_t>& votes = votes_;
     std::vector<std::uint32_t>& size = size_;
     for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
-      votes.assign(m * bits, 0);
-      size.assign(m, 0);
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
-        std::uint32_t* v = votes.data() + label[i] * bits;
-        ++size[label[i]];
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = x[j];
-          std::uint32_t* vj = v + j * 64;
-          while (word != 0) {
-            ++vj[std::countr_zero(word)];
-            word &= word - 1;
-          }
-        }
-      }
-      for (std::size_t c = 0; c < m; ++c) {
-        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = 0;
-          for (std::size_t b = 0; b < 64; ++b)
-            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
-          centres[c * w + j] = word;
-        }
-      }
+      space_.update(n, [&](std::size_t i) { return row(order_[begin + i]); }, label, m, centres, size);
       if (!assign()) break;
     }
 
@@ -5461,7 +5898,7 @@ class KMajorityTree {
     for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
     std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
     bounds.clear();
-    std::vector<std::uint64_t> kept;
+    std::vector<Element> kept;
     for (std::size_t c = 0; c < m; ++c) {
       if (size[c] == 0) continue;
       bounds.push_back(begin + start[c + 1]);
@@ -5472,7 +5909,7 @@ class KMajorityTree {
   }
 
   bool all_equal(std::size_t begin, std::size_t end) const {
-    const std::uint64_t* first = row(order_[begin]);
+    const Element* first = row(order_[begin]);
     for (std::size_t i = begin + 1; i < end; ++i)
       if (!std::equal(first, first + words_, row(order_[i]))) return false;
     return true;
@@ -5481,7 +5918,7 @@ class KMajorityTree {
   void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
     if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
     std::vector<std::size_t> bounds;
-    std::vector<std::uint64_t> centres;
+    std::vector<Element> centres;
     cluster(begin, end, bounds, centres);
     if (bounds.size() < 2) return;  // no split found: the node stays a leaf
     const std::uint32_t first = add_node(centres.data());
@@ -5497,14 +5934,15 @@ class KMajorityTree {
     }
   }
 
-  const std::vector<std::uint64_t>& data_;
+  const std::vector<Element>& data_;
+  Space space_;
   int words_;
   const TrainOptions& options_;
   SplitMix64 rng_;
   std::vector<std::uint32_t> order_;
   Result result_;
   std::vector<double> d2_;
-  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
+  std::vector<std::uint32_t> label_, size_, sorted_;
 };
 
 inline void put_u32(std::uint8_t* out, std::uint32_t v) {
@@ -5524,46 +5962,66 @@ inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
 inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
                                     const TrainOptions& options) {
   options.validate();
-  int bytes = 0;
+  std::optional<DescriptorType> type;
   std::size_t total = 0;
   for (std::size_t i = 0; i < descriptors.size(); ++i) {
     const cv::Mat& d = descriptors[i];
     if (d.empty()) continue;
-    if (d.type() != CV_8UC1)
+    const std::optional<DescriptorType> t = descriptor_type_of(d);
+    if (!t)
       throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
-                      " are not CV_8UC1 (binary descriptors)");
-    if (bytes == 0) bytes = d.cols;
-    if (d.cols != bytes)
+                  "Vocabulary::train: descriptors of image " + std::to_string(i) + " are " +
+                      describe_descriptors(d) + ", neither binary (CV_8UC1) nor real (CV_32FC1)");
+    if (!type) type = t;
+    if (*t != *type)
       throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
-                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
+                  "Vocabulary::train: image " + std::to_string(i) + " has " + t->to_string() +
+                      " descriptors, earlier images " + type->to_string());
+    if (t->kind == DescriptorKind::real && !cv::checkRange(d))
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: a descriptor of image " + std::to_string(i) + " is not finite");
     total += static_cast<std::size_t>(d.rows);
   }
   if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
-  if (bytes > detail::max_descriptor_bytes)
+  const int limit = type->kind == DescriptorKind::binary ? detail::max_descriptor_bytes
+                                                         : detail::max_real_descriptor_bytes;
+  if (type->row_bytes() > limit)
     throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
-                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
+                "Vocabulary::train: descriptors of " + std::to_string(type->row_bytes()) +
+                    " bytes exceed the supported " + std::to_string(limit));
   if (total > std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
 
   Vocabulary v;
   v.branching_ = options.branching;
   v.depth_ = options.depth;
-  v.descriptor_bytes_ = bytes;
-  v.words_ = detail::descriptor_words(bytes);
-  const auto w = static_cast<std::size_t>(v.words_);
-  std::vector<std::uint64_t> data(total * w);
-  std::size_t r = 0;
-  for (const cv::Mat& d : descriptors)
-    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
-
-  auto tree = detail::KMajorityTree(data, v.words_, options).build();
-  v.links_.resize(tree.first_child.size());
-  for (std::size_t i = 0; i < v.links_.size(); ++i)
-    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
-  v.node_descriptors_ = std::move(tree.centres);
+  v.kind_ = type->kind;
+  v.descriptor_bytes_ = type->row_bytes();
+  auto take_tree = [&v](auto&& tree) {
+    v.links_.resize(tree.first_child.size());
+    for (std::size_t i = 0; i < v.links_.size(); ++i)
+      v.links_[i] = {tree.first_child[i], tree.child_count[i]};
+    return std::move(tree.centres);
+  };
+  if (type->kind == DescriptorKind::binary) {
+    const int bytes = type->width;
+    v.words_ = detail::descriptor_words(bytes);
+    const auto w = static_cast<std::size_t>(v.words_);
+    std::vector<std::uint64_t> data(total * w);
+    std::size_t r = 0;
+    for (const cv::Mat& d : descriptors)
+      for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
+    v.node_descriptors_ =
+        take_tree(detail::ClusterTree(data, detail::BinarySpace(v.words_), options).build());
+  } else {
+    const auto w = static_cast<std::size_t>(type->width);
+    std::vector<float> data(total * w);
+    std::size_t r = 0;
+    for (const cv::Mat& d : descriptors)
+      for (int i = 0; i < d.rows; ++i, ++r) std::memcpy(data.data() + r * w, d.ptr<float>(i), w * 4);
+    v.node_floats_ =
+        take_tree(detail::ClusterTree(data, detail::RealSpace(type->width), options).build());
+  }
   v.word_weight_.clear();
   v.finish();  // words from leaves, provisional weights
 
@@ -5622,7 +6080,7 @@ inline std::vector<std::uint8_t> Vocabulary::serialize() const {
   for (const std::uint32_t v :
        {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
         static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
-        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
+        static_cast<std::uint32_t>(num_words()), 0U, static_cast<std::uint32_t>(kind_)}) {
     detail::put_u32(out.data() + at, v);
     at += 4;
   }
@@ -5687,9 +6145,14 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   const std::uint32_t nodes = detail::get_u32(header + 24);
   const std::uint32_t words = detail::get_u32(header + 28);
   const std::uint32_t weighting = detail::get_u32(header + 32);
-  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
-      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
-      words > nodes)
+  const std::uint32_t kind = detail::get_u32(header + 36);
+  if (kind > static_cast<std::uint32_t>(DescriptorKind::real))
+    throw Error(ErrorKind::unsupported, name, "unknown descriptor kind " + std::to_string(kind));
+  const bool real = kind == static_cast<std::uint32_t>(DescriptorKind::real);
+  const auto byte_limit = static_cast<std::uint32_t>(real ? detail::max_real_descriptor_bytes
+                                                          : detail::max_descriptor_bytes);
+  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 || bytes > byte_limit ||
+      (real && bytes % 4 != 0) || nodes < 1 || words < 1 || words > nodes)
     throw Error(ErrorKind::corrupt_data, name,
                 "implausible parameters: branching " + std::to_string(k) + ", depth " +
                     std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
@@ -5709,12 +6172,17 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   Vocabulary v;
   v.branching_ = static_cast<int>(k);
   v.depth_ = static_cast<int>(depth);
+  v.kind_ = static_cast<DescriptorKind>(kind);
   v.descriptor_bytes_ = static_cast<int>(bytes);
-  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
+  v.words_ = real ? 0 : detail::descriptor_words(v.descriptor_bytes_);
   v.links_.resize(nodes);
   read(v.links_.data(), std::size_t{nodes} * 8);
   std::uint8_t padding[8] = {};
-  if (bytes % 8 == 0) {
+  if (real) {
+    v.node_floats_.resize(centre_bytes / 4);
+    read(v.node_floats_.data(), centre_bytes);
+    read(padding, detail::pad8(centre_bytes) - centre_bytes);
+  } else if (bytes % 8 == 0) {
     v.node_descriptors_.resize(std::size_t{nodes} * static_cast<std::size_t>(v.words_));
     read(v.node_descriptors_.data(), centre_bytes);
   } else {
@@ -5735,6 +6203,8 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   if (detail::get_u64(stored_bytes) != actual)
     throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
   v.check_structure(name);
+  if (!std::all_of(v.node_floats_.begin(), v.node_floats_.end(), [](float x) { return std::isfinite(x); }))
+    throw Error(ErrorKind::corrupt_data, name, "a node centre is not finite");
   v.checksum_ = actual;
   return v;
 }
@@ -8881,6 +9351,15 @@ struct Sequence {
 // Swap one by deriving from the defaults:
 //   struct MyPolicies : subslam::DefaultPolicies { using Detector = MyDetector; };
 //   subslam::System<MyPolicies> slam(camera, options, place_recognizer);
+//
+// Descriptors are the policies' business: a detector that declares its DescriptorType and a
+// matcher that declares the DescriptorKind it compares must agree (checked at compile time),
+// and a vocabulary must be trained for the detector's descriptors (checked when the System is
+// built). Binary descriptors go with HammingMatcher, real ones (SIFT) with L2Matcher.
+// See docs/policies.md.
+
+#include <concepts>
+#include <string>
 
 
 namespace subslam {
@@ -8892,12 +9371,49 @@ struct DefaultPolicies {
   using Solver = GaussNewtonSolver<CholmodSupernodal>;
 };
 
-/// A policy bundle whose four member types satisfy their concepts.
+/// A policy bundle whose four member types satisfy their concepts and can be moved into the
+/// System that owns them (a solver holding a non-movable factorization, e.g. EigenLDLT, goes
+/// behind a std::unique_ptr).
 template <class P>
 concept SystemPolicies = FeatureDetector<typename P::Detector> &&
                          DescriptorMatcher<typename P::Matcher> &&
                          PlaceRecognizer<typename P::PlaceRecognizer> &&
-                         PoseGraphSolver<typename P::Solver>;
+                         PoseGraphSolver<typename P::Solver> &&
+                         std::move_constructible<typename P::Detector> &&
+                         std::move_constructible<typename P::Matcher> &&
+                         std::move_constructible<typename P::PlaceRecognizer> &&
+                         std::move_constructible<typename P::Solver>;
+
+/// Whether the bundle's Detector makes the kind of descriptors its Matcher compares (true when
+/// either does not declare it).
+template <class P>
+constexpr bool descriptors_agree() {
+  constexpr auto type = declared_descriptor_type<typename P::Detector>();
+  constexpr auto kind = declared_descriptor_kind<typename P::Matcher>();
+  if constexpr (type.has_value() && kind.has_value())
+    return type->kind == *kind;
+  else
+    return true;
+}
+
+namespace detail {
+
+/// Throws Error(invalid_argument) naming `who` when the place recognizer's vocabulary is for
+/// other descriptors than the ones the Detector declares.
+template <class Detector, class Recognizer>
+void check_vocabulary_descriptors(const Recognizer& place, const char* who) {
+  constexpr auto type = declared_descriptor_type<Detector>();
+  if constexpr (type.has_value() && requires { place.vocabulary().descriptor_type(); }) {
+    const DescriptorType vocabulary = place.vocabulary().descriptor_type();
+    if (vocabulary != *type)
+      throw Error(ErrorKind::invalid_argument,
+                  std::string(who) + ": the detector makes " + type->to_string() +
+                      " descriptors but the vocabulary is for " + vocabulary.to_string() +
+                      " ones (train a vocabulary for this detector)");
+  }
+}
+
+}  // namespace detail
 
 }  // namespace subslam
 // ---- end subslam/policies.hpp ----
@@ -9052,6 +9568,7 @@ struct Keyframe {
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -9214,6 +9731,14 @@ struct Map {
   std::size_t size() const { return keyframes.size(); }
   bool empty() const { return keyframes.empty(); }
 
+  /// The keyframes' descriptor type (every keyframe's is the same); nullopt when no keyframe
+  /// has features.
+  std::optional<DescriptorType> descriptor_type() const {
+    for (const Keyframe& kf : keyframes)
+      if (!kf.features.empty()) return descriptor_type_of(kf.features.descriptors);
+    return std::nullopt;
+  }
+
   SE3 keyframe_pose(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).pose; }
   bool keyframe_active(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).active; }
 
@@ -9245,6 +9770,7 @@ struct Map {
       return "edge_scales has " + std::to_string(edge_scales.size()) + " entries for " +
              std::to_string(keyframes.size()) + " keyframes";
     std::vector<char> vertex_used(graph.vertex_count(), 0);
+    std::optional<DescriptorType> descriptors;  // of the first keyframe with features
     for (std::size_t i = 0; i < keyframes.size(); ++i) {
       const Keyframe& kf = keyframes[i];
       if (kf.id != i) return at("keyframe", i) + "id " + std::to_string(kf.id) + " is not its index";
@@ -9261,8 +9787,16 @@ struct Map {
         return at("keyframe", i) + "feature arrays differ in length";
       if (!kf.landmarks.empty() && kf.landmarks.size() != n)
         return at("keyframe", i) + "landmark ids must be none or one per feature";
-      if (n > 0 && (f.descriptors.rows != static_cast<int>(n) || f.descriptors.type() != CV_8UC1))
-        return at("keyframe", i) + "descriptors must be one 8-bit row per keypoint";
+      if (n > 0) {
+        const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
+        if (f.descriptors.rows != static_cast<int>(n) || !type)
+          return at("keyframe", i) +
+                 "descriptors must be one binary (CV_8UC1) or real (CV_32FC1) row per keypoint";
+        if (!descriptors) descriptors = type;
+        if (*type != *descriptors)
+          return at("keyframe", i) + "descriptors are " + type->to_string() +
+                 ", an earlier keyframe's are " + descriptors->to_string();
+      }
       if (f.image_width != camera.width() || f.image_height != camera.height())
         return at("keyframe", i) + "features are of another image size than the camera's";
       for (const Vector3& p : kf.points)
@@ -9281,6 +9815,20 @@ struct Map {
   }
 };
 
+/// Throws Error(invalid_argument) naming `who` when the map's descriptors are not those the
+/// Detector declares (a map of ORB keyframes cannot be continued with SIFT).
+template <class Detector>
+void check_map_descriptors(const Map& map, const char* who) {
+  constexpr auto declared = declared_descriptor_type<Detector>();
+  if constexpr (declared.has_value()) {
+    const std::optional<DescriptorType> type = map.descriptor_type();
+    if (type && *type != *declared)
+      throw Error(ErrorKind::invalid_argument,
+                  std::string(who) + ": the map's descriptors are " + type->to_string() +
+                      ", the detector makes " + declared->to_string());
+  }
+}
+
 }  // namespace subslam
 // ---- end subslam/system/map.hpp ----
 
@@ -9295,6 +9843,10 @@ struct Map {
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
 // whole reader (easy to fuzz). Keyframe images are optional, PNG-compressed.
+// Descriptors: each keyframe records a u32 descriptor format, the bytes per row in the low 31
+// bits and, in bit 31, whether the rows are real (little-endian f32, CV_32FC1) rather than
+// binary (CV_8UC1); files of binary maps are those of before real descriptors existed, and a
+// reader of that time refuses a real map as an implausible descriptor size.
 //
 // Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
 // Error(corrupt_data); another format version or (with a vocabulary given) another vocabulary
@@ -9326,6 +9878,8 @@ namespace detail {
 
 inline constexpr char map_magic[8] = {'S', 'U', 'B', 'S', 'L', 'M', 'A', 'P'};
 inline constexpr std::size_t map_header_bytes = 32;
+/// Bit 31 of a keyframe's descriptor format: the rows are f32 (see the top of this file).
+inline constexpr std::uint32_t map_real_descriptor_flag = 0x80000000U;
 
 /// Every SystemOptions field in file order; `f` is called with a reference to each. One list
 /// for the writer and the reader. A field added later goes at the end with a new file version.
@@ -9580,9 +10134,11 @@ inline void write_map_keyframe(MapWriter& w, const Keyframe& kf, double edge_sca
   w.put<std::int32_t>(f.image_width);
   w.put<std::int32_t>(f.image_height);
   const std::size_t n = f.size();
-  const auto row_bytes = static_cast<std::uint32_t>(n > 0 ? f.descriptors.cols : 0);
+  const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
+  const auto row_bytes = static_cast<std::uint32_t>(n > 0 && type ? type->row_bytes() : 0);
+  const bool real = n > 0 && type && type->kind == DescriptorKind::real;
   w.put_count(n);
-  w.put(row_bytes);
+  w.put(row_bytes | (real ? map_real_descriptor_flag : 0U));
   for (const cv::KeyPoint& k : f.keypoints) {
     for (float v : {k.pt.x, k.pt.y, k.size, k.angle, k.response}) w.put(v);
     w.put<std::int32_t>(k.octave);
@@ -9630,8 +10186,11 @@ inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, 
   f.image_width = r.get<std::int32_t>("image width");
   f.image_height = r.get<std::int32_t>("image height");
   const std::size_t n = r.get_count(keypoint_bytes + 32, "feature count");
-  const auto row_bytes = r.get<std::uint32_t>("descriptor bytes");
-  if (n > 0 && (row_bytes == 0 || row_bytes > 4096)) r.fail("implausible descriptor size");
+  const auto format = r.get<std::uint32_t>("descriptor format");
+  const bool real = (format & map_real_descriptor_flag) != 0;
+  const std::uint32_t row_bytes = format & ~map_real_descriptor_flag;
+  if (n > 0 && (row_bytes == 0 || row_bytes > 4096 || (real && row_bytes % 4 != 0)))
+    r.fail("implausible descriptor size");
   if (n > 0 && n * (keypoint_bytes + row_bytes + 32) > r.remaining())
     r.fail("truncated: " + std::to_string(n) + " features do not fit");
   f.keypoints.resize(n);
@@ -9646,9 +10205,11 @@ inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, 
     k = cv::KeyPoint(v[0], v[1], v[2], v[3], v[4], octave, class_id);
   }
   if (n > 0) {
-    f.descriptors.create(static_cast<int>(n), static_cast<int>(row_bytes), CV_8UC1);
+    f.descriptors.create(static_cast<int>(n), static_cast<int>(real ? row_bytes / 4 : row_bytes),
+                         real ? CV_32FC1 : CV_8UC1);
     for (std::size_t i = 0; i < n; ++i)
       std::memcpy(f.descriptors.ptr(static_cast<int>(i)), r.take(row_bytes, "descriptors"), row_bytes);
+    if (real && !cv::checkRange(f.descriptors)) r.fail("a descriptor is not finite");
   }
   f.undistorted.resize(n);
   f.normalized.resize(n);
@@ -9739,7 +10300,8 @@ inline std::vector<std::uint8_t> serialize_map(const Map& map) {
   std::size_t estimate = detail::map_header_bytes + 1024 + map.graph.vertex_count() * 64 +
                          map.graph.edge_count() * 256 + map.frames.size() * 96;
   for (const Keyframe& kf : map.keyframes)
-    estimate += 128 + kf.features.size() * (100 + static_cast<std::size_t>(kf.features.descriptors.cols)) +
+    estimate += 128 + kf.features.size() * (100 + kf.features.descriptors.elemSize() *
+                                                      static_cast<std::size_t>(kf.features.descriptors.cols)) +
                 kf.image.total() * kf.image.elemSize();
   w.bytes.reserve(estimate);  // one allocation instead of a doubling series
   w.bytes.resize(detail::map_header_bytes, 0);
@@ -10080,6 +10642,9 @@ class Relocalizer {
   using Matcher = typename Policies::Matcher;
   using PlaceRecognizer = typename Policies::PlaceRecognizer;
   using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "Relocalizer: the policies' Detector makes descriptors of another kind than its "
+                "Matcher compares");
 
   /// Fills `place_recognizer` with the map's active keyframes. Throws Error(invalid_argument)
   /// for an empty or inconsistent map, Error(version_mismatch) when the recognizer's vocabulary
@@ -10097,6 +10662,8 @@ class Relocalizer {
     if (!map_ || map_->empty()) throw Error(ErrorKind::invalid_argument, "Relocalizer: the map is empty");
     if (const std::string why = map_->problem(); !why.empty())
       throw Error(ErrorKind::invalid_argument, "Relocalizer: inconsistent map: " + why);
+    check_map_descriptors<Detector>(*map_, "Relocalizer");
+    detail::check_vocabulary_descriptors<Detector>(place_, "Relocalizer");
     if constexpr (requires { place_.vocabulary().checksum(); }) {
       if (place_.vocabulary().checksum() != map_->vocabulary_checksum)
         throw Error(ErrorKind::version_mismatch,
@@ -10424,6 +10991,9 @@ class System {
   using Matcher = typename Policies::Matcher;
   using PlaceRecognizer = typename Policies::PlaceRecognizer;
   using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "System: the policies' Detector makes descriptors of another kind than its Matcher "
+                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
 
   System(const Camera& camera, const SystemOptions& options, PlaceRecognizer place_recognizer,
          Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
@@ -10437,6 +11007,7 @@ class System {
         two_view_(std::move(two_view)),
         end_condition_(options.regular_optimization_edges, options.loop_candidates,
                        options.end_condition_count) {
+    detail::check_vocabulary_descriptors<Detector>(place_, "System");
     if (!options_.synchronous) worker_ = std::thread([this] { worker_loop(); });
   }
 
@@ -10599,6 +11170,7 @@ class System {
       throw Error(kind, "System: cannot continue from the map: " + why);
     };
     if (const std::string why = map.problem(); !why.empty()) refuse_map(ErrorKind::invalid_argument, why);
+    check_map_descriptors<Detector>(map, "System: cannot continue from the map");
     if constexpr (requires { place_.vocabulary().checksum(); }) {
       if (place_.vocabulary().checksum() != map.vocabulary_checksum)
         refuse_map(ErrorKind::version_mismatch, "the place recognizer's vocabulary is not the map's");

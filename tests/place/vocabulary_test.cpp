@@ -190,7 +190,9 @@ TEST_CASE("transform and train refuse bad input with clear errors") {
   CHECK_THROWS_AS(Vocabulary().transform(images[0], bow), Error);
 
   CHECK_THROWS_AS(Vocabulary::train({}, options), Error);
-  CHECK_THROWS_AS(Vocabulary::train({cv::Mat(4, 32, CV_32FC1, cv::Scalar(0))}, options), Error);
+  // Real descriptors train a k-means vocabulary (vocabulary_descriptors_test); others are refused.
+  CHECK_THROWS_AS(Vocabulary::train({cv::Mat(4, 32, CV_64FC1, cv::Scalar(0))}, options), Error);
+  CHECK_THROWS_AS(Vocabulary::train({images[0], cv::Mat(4, 32, CV_32FC1, cv::Scalar(0))}, options), Error);
   CHECK_THROWS_AS(Vocabulary::train({images[0], cv::Mat(4, 16, CV_8UC1, cv::Scalar(0))}, options),
                   Error);
   TrainOptions bad = options;

@@ -9,6 +9,11 @@
 //       void detect(const cv::Mat& gray, const subslam::Camera& camera, subslam::Features& out);
 //     };
 //
+// Optionally it declares the descriptors it makes, checked by the System against its matcher,
+// vocabulary and maps before the first frame:
+//       static constexpr subslam::DescriptorType descriptor_type{subslam::DescriptorKind::binary, 32};
+// `set_feature_geometry` fills everything but the keypoints and descriptors.
+//
 // A detector may keep scratch buffers: one object per thread. The default is GridOrbDetector.
 
 #include <concepts>
@@ -18,6 +23,7 @@
 
 #include "subslam/core/camera.hpp"
 #include "subslam/core/error.hpp"
+#include "subslam/features/descriptor.hpp"
 #include "subslam/features/features.hpp"
 
 namespace subslam {
@@ -40,6 +46,21 @@ inline void check_detector_input(const cv::Mat& gray, const Camera& camera, cons
                 std::string(who) + ": image is " + std::to_string(gray.cols) + "x" +
                     std::to_string(gray.rows) + " but the camera is " +
                     std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+}
+
+/// Sets `out`'s image size and the undistorted and normalized coordinates of its keypoints
+/// (through `camera`): what a detector owes besides keypoints and descriptors.
+inline void set_feature_geometry(const Camera& camera, int image_width, int image_height,
+                                 Features& out) {
+  out.image_width = image_width;
+  out.image_height = image_height;
+  out.undistorted.resize(out.keypoints.size());
+  out.normalized.resize(out.keypoints.size());
+  for (std::size_t i = 0; i < out.keypoints.size(); ++i) {
+    const Vector2 pixel(out.keypoints[i].pt.x, out.keypoints[i].pt.y);
+    out.normalized[i] = camera.pixel_to_normalized(pixel);
+    out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
+  }
 }
 
 }  // namespace subslam

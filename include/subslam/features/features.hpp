@@ -13,7 +13,8 @@ struct Features {
   /// Pixel positions in the (distorted) input image; `octave` is the pyramid level, `angle` the
   /// orientation in degrees, `response` the detector score.
   std::vector<cv::KeyPoint> keypoints;
-  /// One row per keypoint. Binary descriptors are CV_8U (ORB: 32 bytes = 256 bits per row).
+  /// One row per keypoint: binary descriptors CV_8UC1 (ORB 32 bytes, BRISK 64, AKAZE 61),
+  /// real ones CV_32FC1 (SIFT 128 floats); see features/descriptor.hpp.
   cv::Mat descriptors;
   /// Undistorted pixel coordinates (same K, no distortion), one per keypoint.
   std::vector<Vector2> undistorted;

@@ -73,6 +73,8 @@ struct GridOrbDetectorOptions {
 class GridOrbDetector {
  public:
   using Options = GridOrbDetectorOptions;
+  /// ORB: 256 bits.
+  static constexpr DescriptorType descriptor_type{DescriptorKind::binary, 32};
 
   explicit GridOrbDetector(Options options = {}) : options_(options) {
     options_.validate();
@@ -150,15 +152,7 @@ class GridOrbDetector {
                      "cv::ORB::compute returned one descriptor row per keypoint");
     }
 
-    out.image_width = gray.cols;
-    out.image_height = gray.rows;
-    out.undistorted.resize(keypoints.size());
-    out.normalized.resize(keypoints.size());
-    for (std::size_t i = 0; i < keypoints.size(); ++i) {
-      const Vector2 pixel(keypoints[i].pt.x, keypoints[i].pt.y);
-      out.normalized[i] = camera.pixel_to_normalized(pixel);
-      out.undistorted[i] = camera.normalized_to_pixel(out.normalized[i]);
-    }
+    set_feature_geometry(camera, gray.cols, gray.rows, out);
   }
 
  private:

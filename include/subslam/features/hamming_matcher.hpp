@@ -1,5 +1,7 @@
 #pragma once
-// HammingMatcher: brute-force matching of binary descriptors (the default DescriptorMatcher).
+// HammingMatcher: brute-force matching of binary descriptors of any width (the default
+// DescriptorMatcher); 32-byte rows (ORB) take an unrolled path. Real-valued descriptors (SIFT)
+// are matched by L2Matcher (features/l2_matcher.hpp) under the same rules.
 //
 // Each feature of a gets its nearest feature of b by Hamming distance. A match survives an
 // absolute ceiling, optionally Lowe's ratio test (best < ratio · second best) and a mutual
@@ -31,7 +33,9 @@
 
 #include "subslam/core/error.hpp"
 #include "subslam/core/types.hpp"
+#include "subslam/features/descriptor.hpp"
 #include "subslam/features/descriptor_matcher.hpp"
+#include "subslam/features/detail/match_rule.hpp"
 #include "subslam/features/features.hpp"
 #include "subslam/features/match.hpp"
 
@@ -128,7 +132,13 @@ class HammingMatcher {
  public:
   using Options = HammingMatcherOptions;
 
-  explicit HammingMatcher(Options options = {}) : options_(options) { options_.validate(); }
+  /// The kind of descriptors it compares (the System checks it against the detector's).
+  static constexpr DescriptorKind descriptor_kind = DescriptorKind::binary;
+
+  explicit HammingMatcher(Options options = {})
+      : options_((options.validate(), options)),
+        rule_{options_.p, static_cast<double>(options_.min_threshold),
+              static_cast<double>(options_.max_distance), options_.ratio, options_.mutual} {}
 
   const Options& options() const { return options_; }
 
@@ -238,7 +248,8 @@ class HammingMatcher {
       if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
         throw Error(ErrorKind::invalid_argument,
                     std::string("HammingMatcher::match: descriptors of ") + name +
-                        " must be binary (CV_8UC1), got " + cv::typeToString(f.descriptors.type()));
+                        " must be binary (CV_8UC1), got " + describe_descriptors(f.descriptors) +
+                        (f.descriptors.depth() == CV_32F ? " (match float descriptors with L2Matcher)" : ""));
       if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
         throw Error(ErrorKind::invalid_argument,
                     std::string("HammingMatcher::match: ") + name + " has " +
@@ -287,34 +298,14 @@ class HammingMatcher {
     select(out);
   }
 
-  // The ceiling and the ratio test on one query's best and second-best distances.
-  bool passes(int arg, int best, int second) const {
-    constexpr int kFar = std::numeric_limits<int>::max();
-    return arg >= 0 && best <= options_.max_distance &&
-           (options_.ratio >= 1.0 || second == kFar || best < options_.ratio * second);
-  }
+  bool passes(int arg, int best, int second) const { return rule_.passes(arg, best, second); }
 
-  // The mutual check (it needs every row's distances, hence a second pass) and the paper's
-  // p·m_d band over best_, into out.
   void select(std::vector<Match>& out) {
-    constexpr int kFar = std::numeric_limits<int>::max();
-    int min_distance = kFar;
-    for (Match& m : best_) {
-      if (m.train < 0) continue;
-      if (options_.mutual && column_arg_[static_cast<std::size_t>(m.train)] != m.query) {
-        m.train = -1;
-        continue;
-      }
-      min_distance = std::min(min_distance, m.distance);
-    }
-    if (min_distance == kFar) return;
-    const double bound = std::max<double>(options_.p * min_distance, options_.min_threshold);
-    for (const Match& m : best_)
-      if (m.train >= 0 && m.distance <= bound)
-        out.push_back({m.query, b_index_[static_cast<std::size_t>(m.train)], m.distance});
+    rule_.select(std::span<Match>(best_), column_arg_, b_index_, out, [](int d) { return d; });
   }
 
   Options options_;
+  detail::MatchRule rule_;
   int words_ = 4;
   // Scratch, reused across calls.
   std::vector<std::uint64_t> words_a_, words_b_;

@@ -1,15 +1,18 @@
 #pragma once
-// Vocabulary tree over binary descriptors (Nistér & Stewénius 2006, binary form of
-// Gálvez-López & Tardós 2012): a k-ary tree of depth L built by k-majority (k-means with Hamming
-// distance, bitwise-majority centres, k-means++ seeding); its leaves are the words, weighted by
-// their inverse document frequency over the training images.
+// Vocabulary tree (Nistér & Stewénius 2006; binary form of Gálvez-López & Tardós 2012): a k-ary
+// tree of depth L; its leaves are the words, weighted by their inverse document frequency over
+// the training images. Binary descriptors of any width up to 128 bytes (ORB 32, BRISK 64, AKAZE
+// 61) are clustered by k-majority (Hamming distance, bitwise-majority centres), real ones
+// (CV_32FC1, e.g. SIFT's 128 floats) by k-means (squared L2, mean centres), both seeded by
+// k-means++. The vocabulary knows its descriptor type and refuses descriptors of another.
 //
 // Thread safety: a Vocabulary is immutable after train/load; `transform` is const and may run
 // concurrently from several threads on one instance.
 //
 // File format (little endian), version 1:
 //   "SUBSLVOC" | u32 version | u32 branching | u32 depth | u32 descriptor_bytes | u32 num_nodes
-//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 reserved (0)
+//   | u32 num_words | u32 weighting (0 = TF-IDF) | u32 descriptor kind (0 = binary, 1 = real:
+//   little-endian f32, descriptor_bytes = 4 × floats; files before real vocabularies wrote 0)
 //   | num_nodes × (u32 first_child, u32 child_count)   children of a node are contiguous
 //   | num_nodes × descriptor_bytes (node 0, the root, is all zero), zero-padded to 8 bytes
 //   | num_words × f32 word weight (words = leaves in node order), zero-padded to 8 bytes
@@ -22,16 +25,19 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
 
 #include "subslam/core/error.hpp"
+#include "subslam/features/descriptor.hpp"
 #include "subslam/io/text.hpp"
 #include "subslam/place/bow_vector.hpp"
 #include "subslam/place/detail/hamming.hpp"
@@ -74,8 +80,8 @@ class Vocabulary {
   /// An empty vocabulary; `transform` refuses it. Obtain real ones from `train` or `load`.
   Vocabulary() = default;
 
-  /// Trains on one descriptor matrix per image (CV_8UC1, one row per feature, equal widths).
-  /// Deterministic for a given input and seed.
+  /// Trains on one descriptor matrix per image (all CV_8UC1 or all CV_32FC1, one row per
+  /// feature, equal widths). Deterministic for a given input and seed.
   static Vocabulary train(const std::vector<cv::Mat>& descriptors, const TrainOptions& options = {});
 
   /// Reads a vocabulary file; throws subslam::Error (io, corrupt_data, version_mismatch) with the
@@ -95,7 +101,7 @@ class Vocabulary {
     transform(descriptors, out);
     return out;
   }
-  /// The word of one descriptor of `descriptor_bytes()` bytes.
+  /// The word of one descriptor of `descriptor_bytes()` bytes (floats for a real vocabulary).
   WordId quantize(const std::uint8_t* descriptor) const;
 
   /// L1 score of DBoW2 in [0, 1], 1 for equal vectors (see l1_score).
@@ -107,7 +113,12 @@ class Vocabulary {
   bool empty() const { return links_.empty(); }
   int branching() const { return branching_; }
   int depth() const { return depth_; }
+  /// Bytes per descriptor row (4 × floats for a real vocabulary).
   int descriptor_bytes() const { return descriptor_bytes_; }
+  /// The descriptors this vocabulary quantizes (what it was trained on).
+  DescriptorType descriptor_type() const {
+    return {kind_, kind_ == DescriptorKind::binary ? descriptor_bytes_ : descriptor_bytes_ / 4};
+  }
   std::size_t num_nodes() const { return links_.size(); }
   std::size_t num_words() const { return node_of_word_.size(); }
   float word_weight(WordId word) const { return word_weight_.at(word); }
@@ -117,6 +128,9 @@ class Vocabulary {
   std::uint32_t child_count(NodeId node) const { return links_.at(node).child_count; }
   /// The node's centre, `descriptor_bytes()` bytes.
   const std::uint8_t* node_descriptor(NodeId node) const {
+    if (kind_ == DescriptorKind::real)
+      return reinterpret_cast<const std::uint8_t*>(
+          node_floats_.data() + static_cast<std::size_t>(node) * static_cast<std::size_t>(descriptor_bytes_ / 4));
     return reinterpret_cast<const std::uint8_t*>(node_descriptors_.data() +
                                                  static_cast<std::size_t>(node) * words_);
   }
@@ -139,6 +153,8 @@ class Vocabulary {
 #endif
   void descend_generic(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
                        int level) const;
+  void descend_real(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
+                    int level) const;
 
   std::vector<std::uint8_t> serialize() const;
   void finish();  // derives the words from the leaves
@@ -146,10 +162,12 @@ class Vocabulary {
 
   int branching_ = 0;
   int depth_ = 0;
+  DescriptorKind kind_ = DescriptorKind::binary;
   int descriptor_bytes_ = 0;
-  int words_ = 0;  // 64-bit words per packed descriptor
+  int words_ = 0;  // 64-bit words per packed descriptor (binary)
   std::vector<Links> links_;
-  std::vector<std::uint64_t> node_descriptors_;  // num_nodes × words_
+  std::vector<std::uint64_t> node_descriptors_;  // binary: num_nodes × words_
+  std::vector<float> node_floats_;               // real: num_nodes × floats
   std::vector<WordId> word_of_node_;             // invalid_word for inner nodes
   std::vector<NodeId> node_of_word_;
   std::vector<float> word_weight_;
@@ -237,8 +255,41 @@ inline void Vocabulary::descend_generic(const cv::Mat& descriptors, BowEntry* wo
   }
 }
 
+// One descriptor at a time: a real centre is a few cache lines, the distance dominates.
+inline void Vocabulary::descend_real(const cv::Mat& descriptors, BowEntry* words,
+                                     NodeId* level_nodes, int level) const {
+  const int n = descriptor_bytes_ / 4;
+  const Links* links = links_.data();
+  for (int r = 0; r < descriptors.rows; ++r) {
+    const float* q = descriptors.ptr<float>(r);
+    NodeId node = 0, at_level = 0;
+    for (int depth = 1; links[node].child_count != 0; ++depth) {
+      const Links l = links[node];
+      std::uint32_t best = 0;
+      float best_distance = std::numeric_limits<float>::max();
+      const float* c = node_floats_.data() + static_cast<std::size_t>(l.first_child) * static_cast<std::size_t>(n);
+      for (std::uint32_t i = 0; i < l.child_count; ++i, c += n) {
+        const float d = detail::squared_l2(q, c, n);
+        if (d < best_distance) {
+          best_distance = d;
+          best = i;
+        }
+      }
+      node = l.first_child + best;
+      if (depth == level) at_level = node;
+    }
+    if (level > 0 && at_level == 0) at_level = node;
+    words[r].word = word_of_node_[node];
+    if (level_nodes != nullptr) level_nodes[r] = at_level;
+  }
+}
+
 inline void Vocabulary::descend(const cv::Mat& descriptors, BowEntry* words, NodeId* level_nodes,
                                 int level) const {
+  if (kind_ == DescriptorKind::real) {
+    descend_real(descriptors, words, level_nodes, level);
+    return;
+  }
 #if SUBSLAM_PLACE_POPCNT_DISPATCH
   if (detail::cpu_has_popcnt() && !detail::force_generic_popcount().load(std::memory_order_relaxed)) {
     descend_popcnt(descriptors, words, level_nodes, level);
@@ -258,12 +309,11 @@ inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
   const int level = std::min(direct_index_level, depth_);
   if (direct_index != nullptr) direct_index->level = level;
   if (descriptors.empty()) return;
-  if (descriptors.type() != CV_8UC1 || descriptors.cols != descriptor_bytes_)
+  if (descriptor_type_of(descriptors) != descriptor_type())
     throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::transform: descriptors must be CV_8UC1 with " +
-                    std::to_string(descriptor_bytes_) + " columns, got type " +
-                    std::to_string(descriptors.type()) + " with " +
-                    std::to_string(descriptors.cols) + " columns");
+                "Vocabulary::transform: the vocabulary is for " + descriptor_type().to_string() +
+                    " descriptors, got " + describe_descriptors(descriptors) +
+                    " (train a vocabulary for this detector)");
   const auto rows = static_cast<std::size_t>(descriptors.rows);
   out.entries.resize(rows);
   NodeId* level_nodes = nullptr;
@@ -300,7 +350,8 @@ inline void Vocabulary::transform(const cv::Mat& descriptors, BowVector& out,
 
 inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
   if (empty()) throw Error(ErrorKind::invalid_state, "Vocabulary::quantize on an empty vocabulary");
-  const cv::Mat row(1, descriptor_bytes_, CV_8UC1, const_cast<std::uint8_t*>(descriptor));
+  const DescriptorType type = descriptor_type();
+  const cv::Mat row(1, type.width, type.cv_type(), const_cast<std::uint8_t*>(descriptor));
   BowEntry entry;
   descend(row, &entry, nullptr, 0);
   return entry.word;
@@ -311,17 +362,107 @@ inline WordId Vocabulary::quantize(const std::uint8_t* descriptor) const {
 
 namespace detail {
 
-/// Hierarchical k-majority clustering of packed descriptors. Each split allocates its children
-/// as one contiguous block, so that the descent reads a node's children from adjacent memory.
-class KMajorityTree {
+/// Binary descriptors packed into 64-bit words: Hamming distance, bitwise-majority centres
+/// (k-majority).
+class BinarySpace {
  public:
-  KMajorityTree(const std::vector<std::uint64_t>& data, int words, const TrainOptions& options)
-      : data_(data), words_(words), options_(options), rng_(options.seed) {}
+  using Element = std::uint64_t;
+  using Distance = int;
+  explicit BinarySpace(int words) : width(words) {}
+  const int width;  ///< elements per row
+
+  Distance distance(const Element* a, const Element* b) const { return hamming<0>(a, b, width); }
+  /// k-means++ samples proportionally to the squared distance.
+  static double seed_weight(Distance d) { return static_cast<double>(d) * d; }
+
+  /// Each non-empty cluster's centre becomes the bitwise majority of its rows; `size` gets the
+  /// cluster sizes.
+  template <class RowOf>
+  void update(std::size_t n, RowOf row_of, const std::vector<std::uint32_t>& label, std::size_t m,
+              std::vector<Element>& centres, std::vector<std::uint32_t>& size) {
+    const std::size_t w = static_cast<std::size_t>(width);
+    const std::size_t bits = w * 64;
+    votes_.assign(m * bits, 0);
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Element* x = row_of(i);
+      std::uint32_t* v = votes_.data() + label[i] * bits;
+      ++size[label[i]];
+      for (std::size_t j = 0; j < w; ++j) {
+        std::uint64_t word = x[j];
+        std::uint32_t* vj = v + j * 64;
+        while (word != 0) {
+          ++vj[std::countr_zero(word)];
+          word &= word - 1;
+        }
+      }
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped later
+      for (std::size_t j = 0; j < w; ++j) {
+        std::uint64_t word = 0;
+        for (std::size_t b = 0; b < 64; ++b)
+          if (2 * votes_[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
+        centres[c * w + j] = word;
+      }
+    }
+  }
+
+ private:
+  std::vector<std::uint32_t> votes_;
+};
+
+/// Real descriptors (floats): squared L2 distance, mean centres (k-means).
+class RealSpace {
+ public:
+  using Element = float;
+  using Distance = float;  ///< squared L2
+  explicit RealSpace(int floats) : width(floats) {}
+  const int width;
+
+  Distance distance(const Element* a, const Element* b) const { return squared_l2(a, b, width); }
+  static double seed_weight(Distance d) { return d; }
+
+  template <class RowOf>
+  void update(std::size_t n, RowOf row_of, const std::vector<std::uint32_t>& label, std::size_t m,
+              std::vector<Element>& centres, std::vector<std::uint32_t>& size) {
+    const std::size_t w = static_cast<std::size_t>(width);
+    sums_.assign(m * w, 0.0);
+    size.assign(m, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Element* x = row_of(i);
+      double* sum = sums_.data() + label[i] * w;
+      ++size[label[i]];
+      for (std::size_t j = 0; j < w; ++j) sum[j] += x[j];
+    }
+    for (std::size_t c = 0; c < m; ++c) {
+      if (size[c] == 0) continue;
+      for (std::size_t j = 0; j < w; ++j)
+        centres[c * w + j] = static_cast<float>(sums_[c * w + j] / size[c]);
+    }
+  }
+
+ private:
+  std::vector<double> sums_;
+};
+
+/// Hierarchical clustering of descriptor rows in `Space` (k-majority for binary rows, k-means
+/// for real ones), k-means++ seeding. Each split allocates its children as one contiguous
+/// block, so that the descent reads a node's children from adjacent memory.
+template <class Space>
+class ClusterTree {
+ public:
+  using Element = typename Space::Element;
+  using Distance = typename Space::Distance;
+
+  ClusterTree(const std::vector<Element>& data, Space space, const TrainOptions& options)
+      : data_(data), space_(std::move(space)), words_(space_.width), options_(options),
+        rng_(options.seed) {}
 
   struct Result {
     std::vector<std::uint32_t> first_child;
     std::vector<std::uint32_t> child_count;
-    std::vector<std::uint64_t> centres;
+    std::vector<Element> centres;
   };
 
   Result build() {
@@ -334,43 +475,38 @@ class KMajorityTree {
   }
 
  private:
-  const std::uint64_t* row(std::uint32_t i) const {
+  const Element* row(std::uint32_t i) const {
     return data_.data() + static_cast<std::size_t>(i) * words_;
   }
-  std::uint32_t add_node(const std::uint64_t* centre) {
+  std::uint32_t add_node(const Element* centre) {
     result_.first_child.push_back(0);
     result_.child_count.push_back(0);
     const auto old = result_.centres.size();
-    result_.centres.resize(old + static_cast<std::size_t>(words_), 0);
+    result_.centres.resize(old + static_cast<std::size_t>(words_), Element{});
     if (centre != nullptr) std::copy(centre, centre + words_, result_.centres.begin() + static_cast<std::ptrdiff_t>(old));
     return static_cast<std::uint32_t>(result_.first_child.size() - 1);
-  }
-
-  int distance(const std::uint64_t* a, const std::uint64_t* b) const {
-    return hamming<0>(a, b, words_);
   }
 
   // Clusters order_[begin, end) into at most k groups; on return the range is permuted so that
   // the groups are contiguous, `bounds` holds their ends and `centres` their centres.
   void cluster(std::size_t begin, std::size_t end, std::vector<std::size_t>& bounds,
-               std::vector<std::uint64_t>& centres) {
+               std::vector<Element>& centres) {
     const std::size_t n = end - begin;
     const std::size_t w = static_cast<std::size_t>(words_);
     const auto k = static_cast<std::size_t>(options_.branching);
 
-    // k-means++ seeding (Arthur & Vassilvitskii 2007) with squared Hamming distances.
+    // k-means++ seeding (Arthur & Vassilvitskii 2007).
     centres.clear();
     std::vector<double>& d2 = d2_;
     d2.assign(n, std::numeric_limits<double>::max());
     std::size_t pick = begin + rng_.below(n);
     for (;;) {
-      const std::uint64_t* c = row(order_[pick]);
+      const Element* c = row(order_[pick]);
       centres.insert(centres.end(), c, c + w);
       if (centres.size() / w == k) break;
       double total = 0.0;
       for (std::size_t i = 0; i < n; ++i) {
-        const double d = distance(row(order_[begin + i]), c);
-        d2[i] = std::min(d2[i], d * d);
+        d2[i] = std::min(d2[i], Space::seed_weight(space_.distance(row(order_[begin + i]), c)));
         total += d2[i];
       }
       if (total <= 0.0) break;  // fewer distinct descriptors than k: each is a centre already
@@ -385,17 +521,17 @@ class KMajorityTree {
     }
     const std::size_t m = centres.size() / w;
 
-    // Lloyd iterations with bitwise-majority centres.
+    // Lloyd iterations.
     std::vector<std::uint32_t>& label = label_;
     label.assign(n, std::numeric_limits<std::uint32_t>::max());
     auto assign = [&] {
       bool changed = false;
       for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
+        const Element* x = row(order_[begin + i]);
         std::uint32_t best = 0;
-        int best_d = std::numeric_limits<int>::max();
+        Distance best_d = std::numeric_limits<Distance>::max();
         for (std::size_t c = 0; c < m; ++c) {
-          const int d = distance(x, centres.data() + c * w);
+          const Distance d = space_.distance(x, centres.data() + c * w);
           if (d < best_d) {
             best_d = d;
             best = static_cast<std::uint32_t>(c);
@@ -407,34 +543,9 @@ class KMajorityTree {
       return changed;
     };
     assign();
-    const std::size_t bits = w * 64;
-    std::vector<std::uint32_t>& votes = votes_;
     std::vector<std::uint32_t>& size = size_;
     for (int it = 0; it < options_.max_iterations && m > 1; ++it) {
-      votes.assign(m * bits, 0);
-      size.assign(m, 0);
-      for (std::size_t i = 0; i < n; ++i) {
-        const std::uint64_t* x = row(order_[begin + i]);
-        std::uint32_t* v = votes.data() + label[i] * bits;
-        ++size[label[i]];
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = x[j];
-          std::uint32_t* vj = v + j * 64;
-          while (word != 0) {
-            ++vj[std::countr_zero(word)];
-            word &= word - 1;
-          }
-        }
-      }
-      for (std::size_t c = 0; c < m; ++c) {
-        if (size[c] == 0) continue;  // an empty cluster keeps its centre and is dropped below
-        for (std::size_t j = 0; j < w; ++j) {
-          std::uint64_t word = 0;
-          for (std::size_t b = 0; b < 64; ++b)
-            if (2 * votes[c * bits + j * 64 + b] > size[c]) word |= std::uint64_t{1} << b;
-          centres[c * w + j] = word;
-        }
-      }
+      space_.update(n, [&](std::size_t i) { return row(order_[begin + i]); }, label, m, centres, size);
       if (!assign()) break;
     }
 
@@ -449,7 +560,7 @@ class KMajorityTree {
     for (std::size_t i = 0; i < n; ++i) sorted[cursor[label[i]]++] = order_[begin + i];
     std::copy(sorted.begin(), sorted.end(), order_.begin() + static_cast<std::ptrdiff_t>(begin));
     bounds.clear();
-    std::vector<std::uint64_t> kept;
+    std::vector<Element> kept;
     for (std::size_t c = 0; c < m; ++c) {
       if (size[c] == 0) continue;
       bounds.push_back(begin + start[c + 1]);
@@ -460,7 +571,7 @@ class KMajorityTree {
   }
 
   bool all_equal(std::size_t begin, std::size_t end) const {
-    const std::uint64_t* first = row(order_[begin]);
+    const Element* first = row(order_[begin]);
     for (std::size_t i = begin + 1; i < end; ++i)
       if (!std::equal(first, first + words_, row(order_[i]))) return false;
     return true;
@@ -469,7 +580,7 @@ class KMajorityTree {
   void split(std::uint32_t node, std::size_t begin, std::size_t end, int level) {
     if (level >= options_.depth || end - begin < 2 || all_equal(begin, end)) return;
     std::vector<std::size_t> bounds;
-    std::vector<std::uint64_t> centres;
+    std::vector<Element> centres;
     cluster(begin, end, bounds, centres);
     if (bounds.size() < 2) return;  // no split found: the node stays a leaf
     const std::uint32_t first = add_node(centres.data());
@@ -485,14 +596,15 @@ class KMajorityTree {
     }
   }
 
-  const std::vector<std::uint64_t>& data_;
+  const std::vector<Element>& data_;
+  Space space_;
   int words_;
   const TrainOptions& options_;
   SplitMix64 rng_;
   std::vector<std::uint32_t> order_;
   Result result_;
   std::vector<double> d2_;
-  std::vector<std::uint32_t> label_, votes_, size_, sorted_;
+  std::vector<std::uint32_t> label_, size_, sorted_;
 };
 
 inline void put_u32(std::uint8_t* out, std::uint32_t v) {
@@ -512,46 +624,66 @@ inline std::size_t pad8(std::size_t bytes) { return (bytes + 7) / 8 * 8; }
 inline Vocabulary Vocabulary::train(const std::vector<cv::Mat>& descriptors,
                                     const TrainOptions& options) {
   options.validate();
-  int bytes = 0;
+  std::optional<DescriptorType> type;
   std::size_t total = 0;
   for (std::size_t i = 0; i < descriptors.size(); ++i) {
     const cv::Mat& d = descriptors[i];
     if (d.empty()) continue;
-    if (d.type() != CV_8UC1)
+    const std::optional<DescriptorType> t = descriptor_type_of(d);
+    if (!t)
       throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: descriptors of image " + std::to_string(i) +
-                      " are not CV_8UC1 (binary descriptors)");
-    if (bytes == 0) bytes = d.cols;
-    if (d.cols != bytes)
+                  "Vocabulary::train: descriptors of image " + std::to_string(i) + " are " +
+                      describe_descriptors(d) + ", neither binary (CV_8UC1) nor real (CV_32FC1)");
+    if (!type) type = t;
+    if (*t != *type)
       throw Error(ErrorKind::invalid_argument,
-                  "Vocabulary::train: image " + std::to_string(i) + " has descriptors of " +
-                      std::to_string(d.cols) + " bytes, earlier images " + std::to_string(bytes));
+                  "Vocabulary::train: image " + std::to_string(i) + " has " + t->to_string() +
+                      " descriptors, earlier images " + type->to_string());
+    if (t->kind == DescriptorKind::real && !cv::checkRange(d))
+      throw Error(ErrorKind::invalid_argument,
+                  "Vocabulary::train: a descriptor of image " + std::to_string(i) + " is not finite");
     total += static_cast<std::size_t>(d.rows);
   }
   if (total == 0) throw Error(ErrorKind::invalid_argument, "Vocabulary::train: no descriptors");
-  if (bytes > detail::max_descriptor_bytes)
+  const int limit = type->kind == DescriptorKind::binary ? detail::max_descriptor_bytes
+                                                         : detail::max_real_descriptor_bytes;
+  if (type->row_bytes() > limit)
     throw Error(ErrorKind::invalid_argument,
-                "Vocabulary::train: descriptors of " + std::to_string(bytes) +
-                    " bytes exceed the supported " + std::to_string(detail::max_descriptor_bytes));
+                "Vocabulary::train: descriptors of " + std::to_string(type->row_bytes()) +
+                    " bytes exceed the supported " + std::to_string(limit));
   if (total > std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorKind::invalid_argument, "Vocabulary::train: more than 2^32 descriptors");
 
   Vocabulary v;
   v.branching_ = options.branching;
   v.depth_ = options.depth;
-  v.descriptor_bytes_ = bytes;
-  v.words_ = detail::descriptor_words(bytes);
-  const auto w = static_cast<std::size_t>(v.words_);
-  std::vector<std::uint64_t> data(total * w);
-  std::size_t r = 0;
-  for (const cv::Mat& d : descriptors)
-    for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
-
-  auto tree = detail::KMajorityTree(data, v.words_, options).build();
-  v.links_.resize(tree.first_child.size());
-  for (std::size_t i = 0; i < v.links_.size(); ++i)
-    v.links_[i] = {tree.first_child[i], tree.child_count[i]};
-  v.node_descriptors_ = std::move(tree.centres);
+  v.kind_ = type->kind;
+  v.descriptor_bytes_ = type->row_bytes();
+  auto take_tree = [&v](auto&& tree) {
+    v.links_.resize(tree.first_child.size());
+    for (std::size_t i = 0; i < v.links_.size(); ++i)
+      v.links_[i] = {tree.first_child[i], tree.child_count[i]};
+    return std::move(tree.centres);
+  };
+  if (type->kind == DescriptorKind::binary) {
+    const int bytes = type->width;
+    v.words_ = detail::descriptor_words(bytes);
+    const auto w = static_cast<std::size_t>(v.words_);
+    std::vector<std::uint64_t> data(total * w);
+    std::size_t r = 0;
+    for (const cv::Mat& d : descriptors)
+      for (int i = 0; i < d.rows; ++i, ++r) detail::pack_descriptor(d.ptr<std::uint8_t>(i), bytes, data.data() + r * w);
+    v.node_descriptors_ =
+        take_tree(detail::ClusterTree(data, detail::BinarySpace(v.words_), options).build());
+  } else {
+    const auto w = static_cast<std::size_t>(type->width);
+    std::vector<float> data(total * w);
+    std::size_t r = 0;
+    for (const cv::Mat& d : descriptors)
+      for (int i = 0; i < d.rows; ++i, ++r) std::memcpy(data.data() + r * w, d.ptr<float>(i), w * 4);
+    v.node_floats_ =
+        take_tree(detail::ClusterTree(data, detail::RealSpace(type->width), options).build());
+  }
   v.word_weight_.clear();
   v.finish();  // words from leaves, provisional weights
 
@@ -610,7 +742,7 @@ inline std::vector<std::uint8_t> Vocabulary::serialize() const {
   for (const std::uint32_t v :
        {file_version, static_cast<std::uint32_t>(branching_), static_cast<std::uint32_t>(depth_),
         static_cast<std::uint32_t>(descriptor_bytes_), static_cast<std::uint32_t>(nodes),
-        static_cast<std::uint32_t>(num_words()), 0U, 0U}) {
+        static_cast<std::uint32_t>(num_words()), 0U, static_cast<std::uint32_t>(kind_)}) {
     detail::put_u32(out.data() + at, v);
     at += 4;
   }
@@ -675,9 +807,14 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   const std::uint32_t nodes = detail::get_u32(header + 24);
   const std::uint32_t words = detail::get_u32(header + 28);
   const std::uint32_t weighting = detail::get_u32(header + 32);
-  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 ||
-      bytes > static_cast<std::uint32_t>(detail::max_descriptor_bytes) || nodes < 1 || words < 1 ||
-      words > nodes)
+  const std::uint32_t kind = detail::get_u32(header + 36);
+  if (kind > static_cast<std::uint32_t>(DescriptorKind::real))
+    throw Error(ErrorKind::unsupported, name, "unknown descriptor kind " + std::to_string(kind));
+  const bool real = kind == static_cast<std::uint32_t>(DescriptorKind::real);
+  const auto byte_limit = static_cast<std::uint32_t>(real ? detail::max_real_descriptor_bytes
+                                                          : detail::max_descriptor_bytes);
+  if (k < 2 || k > 4096 || depth < 1 || depth > 16 || bytes < 1 || bytes > byte_limit ||
+      (real && bytes % 4 != 0) || nodes < 1 || words < 1 || words > nodes)
     throw Error(ErrorKind::corrupt_data, name,
                 "implausible parameters: branching " + std::to_string(k) + ", depth " +
                     std::to_string(depth) + ", descriptor bytes " + std::to_string(bytes) +
@@ -697,12 +834,17 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   Vocabulary v;
   v.branching_ = static_cast<int>(k);
   v.depth_ = static_cast<int>(depth);
+  v.kind_ = static_cast<DescriptorKind>(kind);
   v.descriptor_bytes_ = static_cast<int>(bytes);
-  v.words_ = detail::descriptor_words(v.descriptor_bytes_);
+  v.words_ = real ? 0 : detail::descriptor_words(v.descriptor_bytes_);
   v.links_.resize(nodes);
   read(v.links_.data(), std::size_t{nodes} * 8);
   std::uint8_t padding[8] = {};
-  if (bytes % 8 == 0) {
+  if (real) {
+    v.node_floats_.resize(centre_bytes / 4);
+    read(v.node_floats_.data(), centre_bytes);
+    read(padding, detail::pad8(centre_bytes) - centre_bytes);
+  } else if (bytes % 8 == 0) {
     v.node_descriptors_.resize(std::size_t{nodes} * static_cast<std::size_t>(v.words_));
     read(v.node_descriptors_.data(), centre_bytes);
   } else {
@@ -723,6 +865,8 @@ inline Vocabulary Vocabulary::load(const std::filesystem::path& path) {
   if (detail::get_u64(stored_bytes) != actual)
     throw Error(ErrorKind::corrupt_data, name, "checksum mismatch: the file is corrupt");
   v.check_structure(name);
+  if (!std::all_of(v.node_floats_.begin(), v.node_floats_.end(), [](float x) { return std::isfinite(x); }))
+    throw Error(ErrorKind::corrupt_data, name, "a node centre is not finite");
   v.checksum_ = actual;
   return v;
 }

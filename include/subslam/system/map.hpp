@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "subslam/core/error.hpp"
 #include "subslam/core/ids.hpp"
 #include "subslam/core/se3.hpp"
+#include "subslam/features/descriptor.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
@@ -58,6 +60,14 @@ struct Map {
   std::size_t size() const { return keyframes.size(); }
   bool empty() const { return keyframes.empty(); }
 
+  /// The keyframes' descriptor type (every keyframe's is the same); nullopt when no keyframe
+  /// has features.
+  std::optional<DescriptorType> descriptor_type() const {
+    for (const Keyframe& kf : keyframes)
+      if (!kf.features.empty()) return descriptor_type_of(kf.features.descriptors);
+    return std::nullopt;
+  }
+
   SE3 keyframe_pose(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).pose; }
   bool keyframe_active(KeyframeId id) const { return graph.vertex(keyframes.at(id).vertex).active; }
 
@@ -89,6 +99,7 @@ struct Map {
       return "edge_scales has " + std::to_string(edge_scales.size()) + " entries for " +
              std::to_string(keyframes.size()) + " keyframes";
     std::vector<char> vertex_used(graph.vertex_count(), 0);
+    std::optional<DescriptorType> descriptors;  // of the first keyframe with features
     for (std::size_t i = 0; i < keyframes.size(); ++i) {
       const Keyframe& kf = keyframes[i];
       if (kf.id != i) return at("keyframe", i) + "id " + std::to_string(kf.id) + " is not its index";
@@ -105,8 +116,16 @@ struct Map {
         return at("keyframe", i) + "feature arrays differ in length";
       if (!kf.landmarks.empty() && kf.landmarks.size() != n)
         return at("keyframe", i) + "landmark ids must be none or one per feature";
-      if (n > 0 && (f.descriptors.rows != static_cast<int>(n) || f.descriptors.type() != CV_8UC1))
-        return at("keyframe", i) + "descriptors must be one 8-bit row per keypoint";
+      if (n > 0) {
+        const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
+        if (f.descriptors.rows != static_cast<int>(n) || !type)
+          return at("keyframe", i) +
+                 "descriptors must be one binary (CV_8UC1) or real (CV_32FC1) row per keypoint";
+        if (!descriptors) descriptors = type;
+        if (*type != *descriptors)
+          return at("keyframe", i) + "descriptors are " + type->to_string() +
+                 ", an earlier keyframe's are " + descriptors->to_string();
+      }
       if (f.image_width != camera.width() || f.image_height != camera.height())
         return at("keyframe", i) + "features are of another image size than the camera's";
       for (const Vector3& p : kf.points)
@@ -124,5 +143,19 @@ struct Map {
     return {};
   }
 };
+
+/// Throws Error(invalid_argument) naming `who` when the map's descriptors are not those the
+/// Detector declares (a map of ORB keyframes cannot be continued with SIFT).
+template <class Detector>
+void check_map_descriptors(const Map& map, const char* who) {
+  constexpr auto declared = declared_descriptor_type<Detector>();
+  if constexpr (declared.has_value()) {
+    const std::optional<DescriptorType> type = map.descriptor_type();
+    if (type && *type != *declared)
+      throw Error(ErrorKind::invalid_argument,
+                  std::string(who) + ": the map's descriptors are " + type->to_string() +
+                      ", the detector makes " + declared->to_string());
+  }
+}
 
 }  // namespace subslam

@@ -9,6 +9,10 @@
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
 // whole reader (easy to fuzz). Keyframe images are optional, PNG-compressed.
+// Descriptors: each keyframe records a u32 descriptor format, the bytes per row in the low 31
+// bits and, in bit 31, whether the rows are real (little-endian f32, CV_32FC1) rather than
+// binary (CV_8UC1); files of binary maps are those of before real descriptors existed, and a
+// reader of that time refuses a real map as an implausible descriptor size.
 //
 // Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
 // Error(corrupt_data); another format version or (with a vocabulary given) another vocabulary
@@ -46,6 +50,8 @@ namespace detail {
 
 inline constexpr char map_magic[8] = {'S', 'U', 'B', 'S', 'L', 'M', 'A', 'P'};
 inline constexpr std::size_t map_header_bytes = 32;
+/// Bit 31 of a keyframe's descriptor format: the rows are f32 (see the top of this file).
+inline constexpr std::uint32_t map_real_descriptor_flag = 0x80000000U;
 
 /// Every SystemOptions field in file order; `f` is called with a reference to each. One list
 /// for the writer and the reader. A field added later goes at the end with a new file version.
@@ -300,9 +306,11 @@ inline void write_map_keyframe(MapWriter& w, const Keyframe& kf, double edge_sca
   w.put<std::int32_t>(f.image_width);
   w.put<std::int32_t>(f.image_height);
   const std::size_t n = f.size();
-  const auto row_bytes = static_cast<std::uint32_t>(n > 0 ? f.descriptors.cols : 0);
+  const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
+  const auto row_bytes = static_cast<std::uint32_t>(n > 0 && type ? type->row_bytes() : 0);
+  const bool real = n > 0 && type && type->kind == DescriptorKind::real;
   w.put_count(n);
-  w.put(row_bytes);
+  w.put(row_bytes | (real ? map_real_descriptor_flag : 0U));
   for (const cv::KeyPoint& k : f.keypoints) {
     for (float v : {k.pt.x, k.pt.y, k.size, k.angle, k.response}) w.put(v);
     w.put<std::int32_t>(k.octave);
@@ -350,8 +358,11 @@ inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, 
   f.image_width = r.get<std::int32_t>("image width");
   f.image_height = r.get<std::int32_t>("image height");
   const std::size_t n = r.get_count(keypoint_bytes + 32, "feature count");
-  const auto row_bytes = r.get<std::uint32_t>("descriptor bytes");
-  if (n > 0 && (row_bytes == 0 || row_bytes > 4096)) r.fail("implausible descriptor size");
+  const auto format = r.get<std::uint32_t>("descriptor format");
+  const bool real = (format & map_real_descriptor_flag) != 0;
+  const std::uint32_t row_bytes = format & ~map_real_descriptor_flag;
+  if (n > 0 && (row_bytes == 0 || row_bytes > 4096 || (real && row_bytes % 4 != 0)))
+    r.fail("implausible descriptor size");
   if (n > 0 && n * (keypoint_bytes + row_bytes + 32) > r.remaining())
     r.fail("truncated: " + std::to_string(n) + " features do not fit");
   f.keypoints.resize(n);
@@ -366,9 +377,11 @@ inline void read_map_keyframe(MapReader& r, const Camera& camera, Keyframe& kf, 
     k = cv::KeyPoint(v[0], v[1], v[2], v[3], v[4], octave, class_id);
   }
   if (n > 0) {
-    f.descriptors.create(static_cast<int>(n), static_cast<int>(row_bytes), CV_8UC1);
+    f.descriptors.create(static_cast<int>(n), static_cast<int>(real ? row_bytes / 4 : row_bytes),
+                         real ? CV_32FC1 : CV_8UC1);
     for (std::size_t i = 0; i < n; ++i)
       std::memcpy(f.descriptors.ptr(static_cast<int>(i)), r.take(row_bytes, "descriptors"), row_bytes);
+    if (real && !cv::checkRange(f.descriptors)) r.fail("a descriptor is not finite");
   }
   f.undistorted.resize(n);
   f.normalized.resize(n);
@@ -459,7 +472,8 @@ inline std::vector<std::uint8_t> serialize_map(const Map& map) {
   std::size_t estimate = detail::map_header_bytes + 1024 + map.graph.vertex_count() * 64 +
                          map.graph.edge_count() * 256 + map.frames.size() * 96;
   for (const Keyframe& kf : map.keyframes)
-    estimate += 128 + kf.features.size() * (100 + static_cast<std::size_t>(kf.features.descriptors.cols)) +
+    estimate += 128 + kf.features.size() * (100 + kf.features.descriptors.elemSize() *
+                                                      static_cast<std::size_t>(kf.features.descriptors.cols)) +
                 kf.image.total() * kf.image.elemSize();
   w.bytes.reserve(estimate);  // one allocation instead of a doubling series
   w.bytes.resize(detail::map_header_bytes, 0);

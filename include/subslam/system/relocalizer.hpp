@@ -98,6 +98,9 @@ class Relocalizer {
   using Matcher = typename Policies::Matcher;
   using PlaceRecognizer = typename Policies::PlaceRecognizer;
   using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "Relocalizer: the policies' Detector makes descriptors of another kind than its "
+                "Matcher compares");
 
   /// Fills `place_recognizer` with the map's active keyframes. Throws Error(invalid_argument)
   /// for an empty or inconsistent map, Error(version_mismatch) when the recognizer's vocabulary
@@ -115,6 +118,8 @@ class Relocalizer {
     if (!map_ || map_->empty()) throw Error(ErrorKind::invalid_argument, "Relocalizer: the map is empty");
     if (const std::string why = map_->problem(); !why.empty())
       throw Error(ErrorKind::invalid_argument, "Relocalizer: inconsistent map: " + why);
+    check_map_descriptors<Detector>(*map_, "Relocalizer");
+    detail::check_vocabulary_descriptors<Detector>(place_, "Relocalizer");
     if constexpr (requires { place_.vocabulary().checksum(); }) {
       if (place_.vocabulary().checksum() != map_->vocabulary_checksum)
         throw Error(ErrorKind::version_mismatch,

@@ -95,6 +95,9 @@ class System {
   using Matcher = typename Policies::Matcher;
   using PlaceRecognizer = typename Policies::PlaceRecognizer;
   using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "System: the policies' Detector makes descriptors of another kind than its Matcher "
+                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
 
   System(const Camera& camera, const SystemOptions& options, PlaceRecognizer place_recognizer,
          Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
@@ -108,6 +111,7 @@ class System {
         two_view_(std::move(two_view)),
         end_condition_(options.regular_optimization_edges, options.loop_candidates,
                        options.end_condition_count) {
+    detail::check_vocabulary_descriptors<Detector>(place_, "System");
     if (!options_.synchronous) worker_ = std::thread([this] { worker_loop(); });
   }
 
@@ -270,6 +274,7 @@ class System {
       throw Error(kind, "System: cannot continue from the map: " + why);
     };
     if (const std::string why = map.problem(); !why.empty()) refuse_map(ErrorKind::invalid_argument, why);
+    check_map_descriptors<Detector>(map, "System: cannot continue from the map");
     if constexpr (requires { place_.vocabulary().checksum(); }) {
       if (place_.vocabulary().checksum() != map.vocabulary_checksum)
         refuse_map(ErrorKind::version_mismatch, "the place recognizer's vocabulary is not the map's");

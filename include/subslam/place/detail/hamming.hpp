@@ -1,6 +1,7 @@
 #pragma once
-// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words, a
-// content hash for files, and a small deterministic random generator for training.
+// Internals of the vocabulary: Hamming distances on descriptors packed into 64-bit words,
+// squared L2 distances on real ones, a content hash for files, and a small deterministic random
+// generator for training.
 //
 // The build must not assume a CPU (no -march=native), yet with a software popcount the descent
 // takes 2.5 times as long (0.27 against 0.11 ms per 500 ORB descriptors, k = 10, L = 5). The
@@ -28,6 +29,8 @@ namespace subslam::detail {
 /// Longest descriptor the vocabulary handles, in bytes (1024 bits).
 inline constexpr int max_descriptor_bytes = 128;
 inline constexpr int max_descriptor_words = max_descriptor_bytes / 8;
+/// Longest real descriptor the vocabulary handles, in bytes (1024 floats).
+inline constexpr int max_real_descriptor_bytes = 4096;
 
 constexpr int descriptor_words(int bytes) { return (bytes + 7) / 8; }
 
@@ -54,6 +57,23 @@ SUBSLAM_PLACE_ALWAYS_INLINE int hamming(const std::uint64_t* a, const std::uint6
     for (int i = 0; i < words; ++i) d += popcount64(a[i] ^ b[i]);
     return d;
   }
+}
+
+/// Squared L2 distance of two rows of `n` floats. Eight partial sums, so that the compiler
+/// vectorizes the loop without reassociating (results are the same on every build).
+inline float squared_l2(const float* a, const float* b, int n) {
+  float s[8] = {};
+  int i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int k = 0; k < 8; ++k) {
+      const float d = a[i + k] - b[i + k];
+      s[k] += d * d;
+    }
+  for (; i < n; ++i) {
+    const float d = a[i] - b[i];
+    s[0] += d * d;
+  }
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
 }
 
 inline bool cpu_has_popcnt() {
