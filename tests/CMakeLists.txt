@@ -6,7 +6,7 @@ add_library(subslam_doctest_main OBJECT support/doctest_main.cpp)
 target_include_directories(subslam_doctest_main SYSTEM PUBLIC "${DOCTEST_INCLUDE_DIR}")
 target_compile_features(subslam_doctest_main PUBLIC cxx_std_20)
 
-set(SUBSLAM_TEST_MODULES core graph solver io features place sim eval system)
+set(SUBSLAM_TEST_MODULES core graph solver io features place sim eval system policies)
 foreach(module IN LISTS SUBSLAM_TEST_MODULES)
   file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
   if(NOT module_sources)
@@ -26,6 +26,20 @@ foreach(module IN LISTS SUBSLAM_TEST_MODULES)
     get_filename_component(name "${source}" NAME)
     add_test(NAME ${module}/${stem} COMMAND ${target} "--source-file=*${module}/${name}")
   endforeach()
+endforeach()
+
+# Policies that break their concept must not compile, and the diagnostic must name the concept
+# (tests/policies/must_fail/*.cpp, each with an "// expect: ..." line).
+file(GLOB must_fail_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/policies/must_fail/*.cpp")
+set(must_fail_flags "-std=c++20|-I${PROJECT_SOURCE_DIR}/include")
+foreach(dir IN LISTS EIGEN3_INCLUDE_DIR OpenCV_INCLUDE_DIRS CHOLMOD_INCLUDE_DIR)
+  string(APPEND must_fail_flags "|-isystem|${dir}")
+endforeach()
+foreach(source IN LISTS must_fail_sources)
+  get_filename_component(stem "${source}" NAME_WE)
+  add_test(NAME policies/must_fail_${stem}
+    COMMAND ${CMAKE_COMMAND} -DCOMPILER=${CMAKE_CXX_COMPILER} -DSOURCE=${source}
+      "-DFLAGS=${must_fail_flags}" -P "${CMAKE_CURRENT_SOURCE_DIR}/policies/expect_compile_failure.cmake")
 endforeach()
 
 # Every public header compiles on its own: one generated translation unit per header.
