@@ -1,11 +1,10 @@
 // subslam_run: the SLAM system on an image sequence, with trajectory files, a plot and the ATE.
-#include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
+#include <set>
+#include <string>
 
 #include "common/args.hpp"
 #include "common/run_support.hpp"
@@ -16,11 +15,9 @@ using namespace subslam;
 
 namespace {
 
-const char* usage =
-    "usage: subslam_run --dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
-    "                   [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
-    "                   [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
-    "                   [--synchronous] [--quiet] [--verbose] [--json] [--save-map FILE] [--load-map FILE]\n"
+const std::string usage =
+    std::string("usage: subslam_run ") + examples::run_usage +
+    "       [--save-map FILE] [--load-map FILE]\n"
     "Runs the submap pose-graph SLAM system on a sequence. --output writes every frame's pose\n"
     "(TUM format), --output-keyframes the keyframes; --plot draws the trajectory (colored by\n"
     "submap, ground truth in gray). A final JSON line reports frames, keyframes, submaps,\n"
@@ -32,11 +29,9 @@ const char* usage =
 }  // namespace
 
 int main(int argc, char** argv) {
-  examples::Args args(argc, argv, usage,
-                      {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes",
-                       "--plot", "--fps", "--max-frames", "--progress", "--edge-scale", "--save-map",
-                       "--load-map"},
-                      {"--synchronous", "--quiet", "--verbose", "--json"});
+  std::set<std::string> options = examples::run_options();
+  options.insert({"--save-map", "--load-map"});
+  examples::Args args(argc, argv, usage, options, examples::run_flags());
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
   if (args.flag("--verbose")) set_log_level(LogLevel::debug);
   try {
@@ -51,29 +46,7 @@ int main(int argc, char** argv) {
                                      setup.camera, setup.options, BowPlaceRecognizer(setup.vocabulary));
     System<DefaultPolicies>& slam = *system;
 
-    const std::size_t total = examples::frame_limit(args, sequence.size());
-    const std::size_t progress_every =
-        static_cast<std::size_t>(args.number("--progress", total >= 200 ? 50 : 10));
-    const bool quiet = args.flag("--quiet");
-    const auto started = std::chrono::steady_clock::now();
-    std::size_t unreadable = 0;
-    for (std::size_t i = 0; i < total; ++i) {
-      cv::Mat image;
-      try {
-        image = sequence.load_gray(i);
-      } catch (const Error& e) {
-        ++unreadable;
-        std::cerr << "warning: skipping frame " << i << ": " << e.what() << '\n';
-        continue;
-      }
-      slam.process(image, sequence.frames()[i].timestamp);
-      if (!quiet && ((i + 1) % progress_every == 0 || i + 1 == total))
-        examples::print_progress(slam, i + 1, total, started);
-    }
-    slam.finish();
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    examples::report_run(args, slam, sequence, total, unreadable, seconds);
+    examples::report_run(args, slam, sequence, examples::run_sequence(args, slam, sequence));
     if (auto out = args.get("--save-map")) save_map(*out, slam.export_map());
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << '\n';

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "common/image_list.hpp"
 #include "subslam/core/error.hpp"
 #include "subslam/place/vocabulary.hpp"
 
@@ -40,53 +41,6 @@ cv::Mat extract_descriptors(const cv::Mat& gray, int features) {
   cv::Mat descriptors;
   orb->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
   return descriptors;
-}
-
-bool is_image(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".pgm" || ext == ".ppm" ||
-         ext == ".bmp" || ext == ".tif" || ext == ".tiff";
-}
-
-std::vector<fs::path> images_of_list(const fs::path& list) {
-  std::ifstream in(list);
-  if (!in) throw subslam::Error(subslam::ErrorKind::io, list.string(), "cannot open the image list");
-  const fs::path base = list.parent_path();
-  const bool csv = list.extension() == ".csv";
-  std::vector<fs::path> out;
-  std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    if (csv) std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    std::string token, last;
-    while (fields >> token) last = token;
-    if (last.empty()) continue;
-    fs::path p = base / last;
-    if (csv && !fs::exists(p)) p = base / "data" / last;
-    if (!fs::exists(p))
-      throw subslam::Error(subslam::ErrorKind::parse, list.string(), number,
-                           "image " + p.string() + " does not exist");
-    out.push_back(p);
-  }
-  return out;
-}
-
-std::vector<fs::path> images_of(const fs::path& input) {
-  if (fs::is_directory(input)) {
-    std::vector<fs::path> out;
-    for (const auto& e : fs::recursive_directory_iterator(input))
-      if (e.is_regular_file() && is_image(e.path())) out.push_back(e.path());
-    std::sort(out.begin(), out.end());
-    return out;
-  }
-  if (!fs::exists(input))
-    throw subslam::Error(subslam::ErrorKind::io, input.string(), "no such file or folder");
-  if (is_image(input)) return {input};
-  return images_of_list(input);
 }
 
 int usage(const char* argv0) {
@@ -134,7 +88,7 @@ int main(int argc, char** argv) {
 
     std::vector<fs::path> images;
     for (const auto& input : inputs) {
-      const auto found = images_of(input);
+      const auto found = subslam::examples::images_of(input);
       for (std::size_t i = 0; i < found.size(); i += static_cast<std::size_t>(every)) images.push_back(found[i]);
     }
     if (images.empty()) throw subslam::Error(subslam::ErrorKind::invalid_argument, "no images found in the inputs");

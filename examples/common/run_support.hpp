@@ -8,6 +8,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,6 +17,20 @@
 #include "subslam/subslam.hpp"
 
 namespace subslam::examples {
+
+/// The options and flags every sequence-running example takes (see run_usage).
+inline std::set<std::string> run_options() {
+  return {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes", "--plot",
+          "--fps", "--max-frames", "--progress", "--edge-scale"};
+}
+inline std::set<std::string> run_flags() { return {"--synchronous", "--quiet", "--verbose", "--json"}; }
+
+/// The usage lines of run_options() and run_flags(), after the program's name.
+inline constexpr const char* run_usage =
+    "--dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
+    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
+    "       [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
+    "       [--synchronous] [--quiet] [--verbose] [--json]\n";
 
 struct RunSetup {
   Sequence sequence;
@@ -32,7 +47,9 @@ inline std::shared_ptr<const Vocabulary> load_vocabulary(const Args& args) {
   return std::make_shared<const Vocabulary>(Vocabulary::load(path));
 }
 
-inline RunSetup prepare_run(const Args& args) {
+/// The sequence, camera and options of the command line, and the vocabulary unless
+/// `with_vocabulary` is false (a policy that brings its own).
+inline RunSetup prepare_run(const Args& args, bool with_vocabulary = true) {
   const DatasetKind kind = parse_dataset_kind(args.required("--dataset"));
   std::optional<std::filesystem::path> config;
   if (auto c = args.get("--config")) config = *c;
@@ -53,7 +70,8 @@ inline RunSetup prepare_run(const Args& args) {
   }
   if (args.flag("--synchronous")) options.synchronous = true;
   options.validate();
-  return RunSetup{std::move(sequence), *camera, options, load_vocabulary(args)};
+  return RunSetup{std::move(sequence), *camera, options,
+                  with_vocabulary ? load_vocabulary(args) : nullptr};
 }
 
 inline std::size_t frame_limit(const Args& args, std::size_t size) {
@@ -73,6 +91,39 @@ void print_progress(const SystemType& slam, std::size_t done, std::size_t total,
                s.submaps, s.loops_accepted, s.loops_tried);
 }
 
+struct RunCounts {
+  std::size_t frames = 0;      ///< frames fed (readable or not)
+  std::size_t unreadable = 0;  ///< skipped with a warning
+  double seconds = 0.0;        ///< processing and the final optimization
+};
+
+/// Feeds the sequence (up to --max-frames) to `slam` with progress lines, then finishes it.
+template <typename SystemType>
+RunCounts run_sequence(const Args& args, SystemType& slam, const Sequence& sequence) {
+  RunCounts counts;
+  counts.frames = frame_limit(args, sequence.size());
+  const std::size_t progress_every =
+      static_cast<std::size_t>(args.number("--progress", counts.frames >= 200 ? 50 : 10));
+  const bool quiet = args.flag("--quiet");
+  const auto started = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < counts.frames; ++i) {
+    cv::Mat image;
+    try {
+      image = sequence.load_gray(i);
+    } catch (const Error& e) {
+      ++counts.unreadable;
+      std::cerr << "warning: skipping frame " << i << ": " << e.what() << '\n';
+      continue;
+    }
+    slam.process(image, sequence.frames()[i].timestamp);
+    if (!quiet && ((i + 1) % progress_every == 0 || i + 1 == counts.frames))
+      print_progress(slam, i + 1, counts.frames, started);
+  }
+  slam.finish();
+  counts.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return counts;
+}
+
 inline std::vector<StampedPose> to_stamped(const std::vector<StampedFramePose>& poses,
                                            bool active_only) {
   std::vector<StampedPose> out;
@@ -83,10 +134,13 @@ inline std::vector<StampedPose> to_stamped(const std::vector<StampedFramePose>& 
 }
 
 /// Writes the requested files, evaluates against ground truth when there is one, draws the
-/// plot and prints the final JSON line (or a readable summary without --json).
+/// plot and prints the final JSON line (or a readable summary without --json); `extra_json`
+/// (",\"key\":value...") goes at the end of the line.
 template <typename SystemType>
 void report_run(const Args& args, const SystemType& slam, const Sequence& sequence,
-                std::size_t frames_fed, std::size_t unreadable, double seconds) {
+                const RunCounts& counts, const std::string& extra_json = {}) {
+  const std::size_t frames_fed = counts.frames, unreadable = counts.unreadable;
+  const double seconds = counts.seconds;
   const std::vector<StampedFramePose> frame_poses = slam.frame_poses();
   const std::vector<StampedFramePose> keyframe_poses = slam.keyframe_poses();
   if (auto out = args.get("--output")) write_tum_trajectory(*out, to_stamped(frame_poses, false));
@@ -139,7 +193,8 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
        << ",\"seconds\":" << seconds;
   if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count;
   json << ",\"edge_scale\":\""
-       << (slam.options().edge_scale == EdgeScale::unit ? "unit" : "propagated") << "\"}";
+       << (slam.options().edge_scale == EdgeScale::unit ? "unit" : "propagated") << '"'
+       << extra_json << '}';
   if (args.flag("--json")) {
     std::cout << json.str() << '\n';
   } else {

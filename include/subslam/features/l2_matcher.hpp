@@ -4,8 +4,10 @@
 // ratio test, the mutual check and the paper's p · m_d band (section IV), raised to
 // `min_threshold` when lower. Match::distance is the L2 distance rounded to an integer.
 //
-// The default thresholds are for cv::SIFT, whose descriptors have an L2 norm of about 512:
-// rescale them for descriptors of another norm (for unit vectors, divide by 512).
+// The default thresholds are for cv::SIFT, whose descriptors have an L2 norm of about 512 and
+// unrelated pairs a distance of about 550: they stand to that as HammingMatcher's (50 and 80
+// bits) stand to the 128 bits of two unrelated ORB descriptors. Rescale them for descriptors of
+// another norm (for unit vectors, divide by 512).
 //
 // All squared distances come from one matrix product, |a|² + |b|² − 2·a·bᵀ (Eigen's blocked
 // GEMM), into buffers reused across calls.
@@ -34,8 +36,8 @@ namespace subslam {
 
 struct L2MatcherOptions {
   double p = 3.0;                ///< keep matches with distance ≤ p · m_d (the paper's rule)
-  double min_threshold = 160.0;  ///< the p · m_d bound is never lower than this
-  double max_distance = 250.0;   ///< absolute ceiling on a match's L2 distance
+  double min_threshold = 215.0;  ///< the p · m_d bound is never lower than this
+  double max_distance = 345.0;   ///< absolute ceiling on a match's L2 distance
   /// Lowe's ratio test: keep a match only if best < ratio · second best; 1 switches it off.
   double ratio = 0.8;
   bool mutual = true;  ///< keep a match only if it is also the best from b's side
