@@ -73,7 +73,11 @@ TEST_CASE("Map files round-trip binary descriptors of any width and real descrip
   REQUIRE(brisk.descriptor_type() == DescriptorType{DescriptorKind::binary, 64});
   check_same_descriptors(brisk, round_trip(brisk));
 
-  const Map akaze = with_descriptors([](const cv::Mat& d) { return cv::Mat(d.colRange(0, 61).clone()); });
+  const Map akaze = with_descriptors([](const cv::Mat& d) {  // 61 bytes (AKAZE's MLDB)
+    cv::Mat out;
+    cv::hconcat(d, ~d, out);
+    return cv::Mat(out.colRange(0, 61).clone());
+  });
   check_same_descriptors(akaze, round_trip(akaze));
 
   const Map sift = with_descriptors([](const cv::Mat& d) {
