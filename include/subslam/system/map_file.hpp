@@ -2,7 +2,7 @@
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 2:
+// Layout (little endian), version 1:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
@@ -44,7 +44,7 @@
 
 namespace subslam {
 
-inline constexpr std::uint32_t map_file_version = 2;
+inline constexpr std::uint32_t map_file_version = 1;
 
 namespace detail {
 
@@ -84,9 +84,6 @@ void visit_map_options(Options& o, F&& f) {
   f(o.recovery_keyframes);
   f(o.local_refinement_window);
   f(o.local_refinement_iterations);
-  f(o.correct_scale_drift);
-  f(o.scale_drift_tolerance);
-  f(o.scale_drift_loop_weight);
 }
 
 class MapWriter {
