@@ -3396,6 +3396,64 @@ inline double grid_coverage(std::span<const cv::KeyPoint> keypoints, int image_w
 #include <opencv2/core.hpp>
 
 
+// ---- begin subslam/features/detail/match_input.hpp ----
+// The input check that HammingMatcher and L2Matcher share: each side holds descriptors of the
+// matcher's type with one row per keypoint (or nothing at all), and both sides are equally wide.
+
+#include <cstddef>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam::detail {
+
+/// What a matcher takes: its name for messages, the descriptor type (`CV_8UC1`, `CV_32FC1`) and
+/// how that type is named, the unit of a row's width, and the advice given to descriptors of
+/// `other_depth` (the type the other matcher takes).
+struct MatchInput {
+  const char* matcher;
+  int type;
+  const char* type_name;
+  const char* width_unit;
+  int other_depth;
+  const char* other_advice;
+};
+
+inline void check_match_input(const MatchInput& input, const Features& a, const Features& b) {
+  const std::string where = std::string(input.matcher) + "::match: ";
+  auto check_one = [&](const Features& f, const char* name) {
+    if (f.descriptors.empty() && f.empty()) return;
+    if (f.descriptors.type() != input.type) {
+      std::string message = where + "descriptors of " + name + " must be " + input.type_name + ", got ";
+      message += describe_descriptors(f.descriptors);
+      if (f.descriptors.depth() == input.other_depth) message += input.other_advice;
+      throw Error(ErrorKind::invalid_argument, message);
+    }
+    if (static_cast<std::size_t>(f.descriptors.rows) != f.size()) {
+      std::string message = where + name + " has ";
+      message += std::to_string(f.descriptors.rows);
+      message += " descriptor rows for ";
+      message += std::to_string(f.size());
+      message += " keypoints";
+      throw Error(ErrorKind::invalid_argument, message);
+    }
+  };
+  check_one(a, "a");
+  check_one(b, "b");
+  if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols) {
+    std::string message = where + "descriptor widths differ (";
+    message += std::to_string(a.descriptors.cols);
+    message += " and ";
+    message += std::to_string(b.descriptors.cols);
+    message += std::string(" ") + input.width_unit + ")";
+    throw Error(ErrorKind::invalid_argument, message);
+  }
+}
+
+}  // namespace subslam::detail
+// ---- end subslam/features/detail/match_input.hpp ----
+
 // ---- begin subslam/features/detail/match_rule.hpp ----
 // The match filters that HammingMatcher and L2Matcher share: the absolute ceiling, Lowe's ratio
 // test, the mutual check and the paper's p·m_d band (section IV), on whatever distance type the
@@ -3487,6 +3545,24 @@ struct HammingMatcherOptions {
 
 namespace detail {
 
+// Query `query_index`'s distance d to b row j: its best and second best so far, and b row j's
+// nearest query (for the mutual check).
+[[gnu::always_inline]] inline void record_distance(int d, int j, int query_index, int* column_best,
+                                                   int* column_arg, int& best, int& second,
+                                                   int& best_arg) {
+  if (d < best) {
+    second = best;
+    best = d;
+    best_arg = j;
+  } else if (d < second) {
+    second = d;
+  }
+  if (d < column_best[j]) {
+    column_best[j] = d;
+    column_arg[j] = query_index;
+  }
+}
+
 // Distances to the b rows [begin, end): best and second best, their arg, and the running best
 // per b row (for the mutual check). Inlined into the two entry points below so that the one
 // built for CPUs with POPCNT gets the instruction.
@@ -3500,17 +3576,7 @@ template <int Words>
     const std::uint64_t* row = rows + static_cast<std::ptrdiff_t>(j) * w;
     int d = 0;
     for (int k = 0; k < w; ++k) d += std::popcount(query[k] ^ row[k]);
-    if (d < best) {
-      second = best;
-      best = d;
-      best_arg = j;
-    } else if (d < second) {
-      second = d;
-    }
-    if (d < column_best[j]) {
-      column_best[j] = d;
-      column_arg[j] = query_index;
-    }
+    record_distance(d, j, query_index, column_best, column_arg, best, second, best_arg);
   }
 }
 
@@ -3618,17 +3684,7 @@ class HammingMatcher {
           const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
           int d = 0;
           for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
-          if (d < best) {
-            second = best;
-            best = d;
-            arg = j;
-          } else if (d < second) {
-            second = d;
-          }
-          if (d < column_best_[static_cast<std::size_t>(j)]) {
-            column_best_[static_cast<std::size_t>(j)] = d;
-            column_arg_[static_cast<std::size_t>(j)] = i;
-          }
+          detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
         }
       }
       best_[static_cast<std::size_t>(i)] = {i, arg, best};
@@ -3668,26 +3724,9 @@ class HammingMatcher {
 
  private:
   static void check(const Features& a, const Features& b) {
-    auto check_one = [](const Features& f, const char* name) {
-      if (f.descriptors.empty() && f.empty()) return;
-      if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("HammingMatcher::match: descriptors of ") + name +
-                        " must be binary (CV_8UC1), got " + describe_descriptors(f.descriptors) +
-                        (f.descriptors.depth() == CV_32F ? " (match float descriptors with L2Matcher)" : ""));
-      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("HammingMatcher::match: ") + name + " has " +
-                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
-                        std::to_string(f.size()) + " keypoints");
-    };
-    check_one(a, "a");
-    check_one(b, "b");
-    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
-      throw Error(ErrorKind::invalid_argument,
-                  "HammingMatcher::match: descriptor widths differ (" +
-                      std::to_string(a.descriptors.cols) + " and " +
-                      std::to_string(b.descriptors.cols) + " bytes)");
+    detail::check_match_input({"HammingMatcher", CV_8UC1, "binary (CV_8UC1)", "bytes", CV_32F,
+                               " (match float descriptors with L2Matcher)"},
+                              a, b);
   }
 
   // Rows of `descriptors` (in `order` when given) as zero-padded 64-bit words.
@@ -3872,25 +3911,9 @@ class L2Matcher {
   using Candidate = detail::NearestCandidate<float>;
 
   static void check(const Features& a, const Features& b) {
-    auto check_one = [](const Features& f, const char* name) {
-      if (f.descriptors.empty() && f.empty()) return;
-      if (f.descriptors.type() != CV_32FC1)
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("L2Matcher::match: descriptors of ") + name +
-                        " must be real (CV_32FC1), got " + describe_descriptors(f.descriptors) +
-                        (f.descriptors.depth() == CV_8U ? " (match binary descriptors with HammingMatcher)" : ""));
-      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("L2Matcher::match: ") + name + " has " +
-                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
-                        std::to_string(f.size()) + " keypoints");
-    };
-    check_one(a, "a");
-    check_one(b, "b");
-    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
-      throw Error(ErrorKind::invalid_argument,
-                  "L2Matcher::match: descriptor widths differ (" + std::to_string(a.descriptors.cols) +
-                      " and " + std::to_string(b.descriptors.cols) + " floats)");
+    detail::check_match_input({"L2Matcher", CV_32FC1, "real (CV_32FC1)", "floats", CV_8U,
+                               " (match binary descriptors with HammingMatcher)"},
+                              a, b);
   }
 
   Options options_;

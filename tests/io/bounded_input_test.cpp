@@ -12,21 +12,11 @@
 #include "support/data.hpp"
 
 using namespace subslam;
+using subslam::test::error_of;
 using subslam::test::write_image;
 using subslam::test::write_text;
 
 namespace {
-
-template <class F>
-Error error_of(F&& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e;
-  }
-  FAIL("no subslam::Error was thrown");
-  return Error(ErrorKind::invalid_state, "unreachable");
-}
 
 bool contains(const Error& e, const std::string& text) {
   INFO(e.what());

@@ -9,26 +9,18 @@
 #include <string>
 #include <vector>
 
+#include "io/test_files.hpp"
 #include "subslam/io/camera_yaml.hpp"
 #include "subslam/io/euroc_dataset.hpp"
 #include "subslam/system/map_file.hpp"
 #include "subslam/system/options_yaml.hpp"
 
+using subslam::test::error_of;
+
 namespace {
 
 std::filesystem::path finding(const std::string& target, const std::string& name) {
   return std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "findings" / target / name;
-}
-
-template <class F>
-subslam::Error error_of(F&& f) {
-  try {
-    f();
-  } catch (const subslam::Error& e) {
-    return e;
-  }
-  FAIL("no subslam::Error was thrown");
-  return subslam::Error(subslam::ErrorKind::invalid_state, "unreachable");
 }
 
 void check_all_yaml_readers_refuse(const std::filesystem::path& file) {

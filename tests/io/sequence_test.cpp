@@ -9,21 +9,11 @@
 #include "support/data.hpp"
 
 using namespace subslam;
+using subslam::test::error_of;
 using subslam::test::write_image;
 using subslam::test::write_text;
 
 namespace {
-
-template <typename F>
-Error error_of(F&& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e;
-  }
-  FAIL("expected a subslam::Error");
-  return Error(ErrorKind::io, "unreachable");
-}
 
 const char* const camera_64x48 =
     "%YAML:1.0\nCamera.fx: 50.0\nCamera.fy: 50.0\nCamera.cx: 31.5\nCamera.cy: 23.5\n"

@@ -5,13 +5,28 @@
 #include <fstream>
 #include <string>
 
+#include <doctest/doctest.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/io/trajectory.hpp"
 
 namespace subslam::test {
+
+/// The Error a call throws (fails the test when it throws none).
+template <typename F>
+Error error_of(F&& call) {
+  try {
+    call();
+  } catch (const Error& e) {
+    return e;
+  }
+  FAIL("expected a subslam::Error");
+  return Error(ErrorKind::invalid_state, "unreachable");
+}
 
 inline void write_text(const std::filesystem::path& file, const std::string& text) {
   std::filesystem::create_directories(file.parent_path());

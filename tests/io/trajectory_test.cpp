@@ -11,23 +11,8 @@
 #include "support/data.hpp"
 
 using namespace subslam;
+using subslam::test::error_of;
 using subslam::test::write_text;
-
-namespace {
-
-/// The Error a call throws (fails the test when it throws none).
-template <typename F>
-Error error_of(F&& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e;
-  }
-  FAIL("expected a subslam::Error");
-  return Error(ErrorKind::io, "unreachable");
-}
-
-}  // namespace
 
 TEST_CASE("TUM trajectory round-trips bit for bit") {
   const auto dir = test::scratch_dir("io_tum_roundtrip");

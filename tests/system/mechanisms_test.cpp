@@ -1,7 +1,9 @@
 // The system's pieces that stand alone: options, end-condition, scale ratio, options YAML.
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/options.hpp"
@@ -27,6 +29,17 @@ TEST_CASE("SystemOptions::validate names what is wrong") {
   SystemOptions bad_threshold;
   bad_threshold.switch_off_threshold = 1.0;
   CHECK_THROWS_AS(bad_threshold.validate(), Error);
+  SystemOptions negative_tolerance;
+  negative_tolerance.scale_drift_tolerance = -0.1;
+  CHECK_THROWS_WITH_AS(negative_tolerance.validate(), doctest::Contains("scale_drift_tolerance"), Error);
+  SystemOptions infinite_tolerance;
+  infinite_tolerance.scale_drift_tolerance = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH_AS(infinite_tolerance.validate(), doctest::Contains("scale_drift_tolerance"), Error);
+  for (const double weight : {0.0, -1.0, std::nan("")}) {
+    SystemOptions bad_weight;
+    bad_weight.scale_drift_loop_weight = weight;
+    CHECK_THROWS_WITH_AS(bad_weight.validate(), doctest::Contains("scale_drift_loop_weight"), Error);
+  }
 }
 
 TEST_CASE("EndCondition counts consecutive dense rounds: S_nv <= T_e/(k+1), c times") {

@@ -35,6 +35,7 @@
 #include "subslam/core/types.hpp"
 #include "subslam/features/descriptor.hpp"
 #include "subslam/features/descriptor_matcher.hpp"
+#include "subslam/features/detail/match_input.hpp"
 #include "subslam/features/detail/match_rule.hpp"
 #include "subslam/features/features.hpp"
 #include "subslam/features/match.hpp"
@@ -62,6 +63,24 @@ struct HammingMatcherOptions {
 
 namespace detail {
 
+// Query `query_index`'s distance d to b row j: its best and second best so far, and b row j's
+// nearest query (for the mutual check).
+[[gnu::always_inline]] inline void record_distance(int d, int j, int query_index, int* column_best,
+                                                   int* column_arg, int& best, int& second,
+                                                   int& best_arg) {
+  if (d < best) {
+    second = best;
+    best = d;
+    best_arg = j;
+  } else if (d < second) {
+    second = d;
+  }
+  if (d < column_best[j]) {
+    column_best[j] = d;
+    column_arg[j] = query_index;
+  }
+}
+
 // Distances to the b rows [begin, end): best and second best, their arg, and the running best
 // per b row (for the mutual check). Inlined into the two entry points below so that the one
 // built for CPUs with POPCNT gets the instruction.
@@ -75,17 +94,7 @@ template <int Words>
     const std::uint64_t* row = rows + static_cast<std::ptrdiff_t>(j) * w;
     int d = 0;
     for (int k = 0; k < w; ++k) d += std::popcount(query[k] ^ row[k]);
-    if (d < best) {
-      second = best;
-      best = d;
-      best_arg = j;
-    } else if (d < second) {
-      second = d;
-    }
-    if (d < column_best[j]) {
-      column_best[j] = d;
-      column_arg[j] = query_index;
-    }
+    record_distance(d, j, query_index, column_best, column_arg, best, second, best_arg);
   }
 }
 
@@ -193,17 +202,7 @@ class HammingMatcher {
           const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
           int d = 0;
           for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
-          if (d < best) {
-            second = best;
-            best = d;
-            arg = j;
-          } else if (d < second) {
-            second = d;
-          }
-          if (d < column_best_[static_cast<std::size_t>(j)]) {
-            column_best_[static_cast<std::size_t>(j)] = d;
-            column_arg_[static_cast<std::size_t>(j)] = i;
-          }
+          detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
         }
       }
       best_[static_cast<std::size_t>(i)] = {i, arg, best};
@@ -243,26 +242,9 @@ class HammingMatcher {
 
  private:
   static void check(const Features& a, const Features& b) {
-    auto check_one = [](const Features& f, const char* name) {
-      if (f.descriptors.empty() && f.empty()) return;
-      if (f.descriptors.depth() != CV_8U || f.descriptors.channels() != 1)
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("HammingMatcher::match: descriptors of ") + name +
-                        " must be binary (CV_8UC1), got " + describe_descriptors(f.descriptors) +
-                        (f.descriptors.depth() == CV_32F ? " (match float descriptors with L2Matcher)" : ""));
-      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("HammingMatcher::match: ") + name + " has " +
-                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
-                        std::to_string(f.size()) + " keypoints");
-    };
-    check_one(a, "a");
-    check_one(b, "b");
-    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
-      throw Error(ErrorKind::invalid_argument,
-                  "HammingMatcher::match: descriptor widths differ (" +
-                      std::to_string(a.descriptors.cols) + " and " +
-                      std::to_string(b.descriptors.cols) + " bytes)");
+    detail::check_match_input({"HammingMatcher", CV_8UC1, "binary (CV_8UC1)", "bytes", CV_32F,
+                               " (match float descriptors with L2Matcher)"},
+                              a, b);
   }
 
   // Rows of `descriptors` (in `order` when given) as zero-padded 64-bit words.

@@ -28,6 +28,7 @@
 #include "subslam/core/error.hpp"
 #include "subslam/features/descriptor.hpp"
 #include "subslam/features/descriptor_matcher.hpp"
+#include "subslam/features/detail/match_input.hpp"
 #include "subslam/features/detail/match_rule.hpp"
 #include "subslam/features/features.hpp"
 #include "subslam/features/match.hpp"
@@ -132,25 +133,9 @@ class L2Matcher {
   using Candidate = detail::NearestCandidate<float>;
 
   static void check(const Features& a, const Features& b) {
-    auto check_one = [](const Features& f, const char* name) {
-      if (f.descriptors.empty() && f.empty()) return;
-      if (f.descriptors.type() != CV_32FC1)
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("L2Matcher::match: descriptors of ") + name +
-                        " must be real (CV_32FC1), got " + describe_descriptors(f.descriptors) +
-                        (f.descriptors.depth() == CV_8U ? " (match binary descriptors with HammingMatcher)" : ""));
-      if (static_cast<std::size_t>(f.descriptors.rows) != f.size())
-        throw Error(ErrorKind::invalid_argument,
-                    std::string("L2Matcher::match: ") + name + " has " +
-                        std::to_string(f.descriptors.rows) + " descriptor rows for " +
-                        std::to_string(f.size()) + " keypoints");
-    };
-    check_one(a, "a");
-    check_one(b, "b");
-    if (!a.descriptors.empty() && !b.descriptors.empty() && a.descriptors.cols != b.descriptors.cols)
-      throw Error(ErrorKind::invalid_argument,
-                  "L2Matcher::match: descriptor widths differ (" + std::to_string(a.descriptors.cols) +
-                      " and " + std::to_string(b.descriptors.cols) + " floats)");
+    detail::check_match_input({"L2Matcher", CV_32FC1, "real (CV_32FC1)", "floats", CV_8U,
+                               " (match binary descriptors with HammingMatcher)"},
+                              a, b);
   }
 
   Options options_;
