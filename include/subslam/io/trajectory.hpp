@@ -93,24 +93,41 @@ inline std::vector<StampedPose> read_tum_trajectory(const std::filesystem::path&
   return poses;
 }
 
-/// Writes `timestamp tx ty tz qx qy qz qw` per pose, atomically, with a header comment.
-inline void write_tum_trajectory(const std::filesystem::path& file,
-                                 std::span<const StampedPose> poses) {
-  detail::write_file_atomically(file, [&](std::ostream& out) {
-    out << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+namespace detail {
+
+/// Writes `header`, then one line of space-separated numbers per pose, atomically:
+/// `numbers(pose, add)` calls add(value) for each number of the line.
+template <class Numbers>
+void write_pose_lines(const std::filesystem::path& file, std::string_view header,
+                      std::span<const StampedPose> poses, Numbers numbers) {
+  write_file_atomically(file, [&](std::ostream& out) {
+    out << header;
     std::string line;
     for (const StampedPose& p : poses) {
-      const Eigen::Quaterniond& q = p.pose.so3().quaternion();
-      const Vector3& t = p.pose.translation();
       line.clear();
-      for (const double value : {p.timestamp, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()}) {
+      numbers(p, [&line](double value) {
         if (!line.empty()) line.push_back(' ');
-        detail::append_double(line, value);
-      }
+        append_double(line, value);
+      });
       line.push_back('\n');
       out << line;
     }
   });
+}
+
+}  // namespace detail
+
+/// Writes `timestamp tx ty tz qx qy qz qw` per pose, atomically, with a header comment.
+inline void write_tum_trajectory(const std::filesystem::path& file,
+                                 std::span<const StampedPose> poses) {
+  detail::write_pose_lines(file, "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n", poses,
+                           [](const StampedPose& p, auto add) {
+                             const Eigen::Quaterniond& q = p.pose.so3().quaternion();
+                             const Vector3& t = p.pose.translation();
+                             for (const double value :
+                                  {p.timestamp, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()})
+                               add(value);
+                           });
 }
 
 /// Reads a KITTI odometry pose file: one row-major 3×4 [R|t] per line (T_world_cam).
@@ -133,21 +150,11 @@ inline std::vector<SE3> read_kitti_poses(const std::filesystem::path& file) {
 
 /// Writes one row-major 3×4 [R|t] per pose (timestamps are not part of the format).
 inline void write_kitti_poses(const std::filesystem::path& file, std::span<const StampedPose> poses) {
-  detail::write_file_atomically(file, [&](std::ostream& out) {
-    std::string line;
-    for (const StampedPose& p : poses) {
-      const Matrix3 r = p.pose.rotation_matrix();
-      const Vector3& t = p.pose.translation();
-      line.clear();
-      for (int row = 0; row < 3; ++row) {
-        for (int col = 0; col < 4; ++col) {
-          if (!line.empty()) line.push_back(' ');
-          detail::append_double(line, col < 3 ? r(row, col) : t(row));
-        }
-      }
-      line.push_back('\n');
-      out << line;
-    }
+  detail::write_pose_lines(file, "", poses, [](const StampedPose& p, auto add) {
+    const Matrix3 r = p.pose.rotation_matrix();
+    const Vector3& t = p.pose.translation();
+    for (int row = 0; row < 3; ++row)
+      for (int col = 0; col < 4; ++col) add(col < 3 ? r(row, col) : t(row));
   });
 }
 
