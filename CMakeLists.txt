@@ -34,6 +34,16 @@ target_include_directories(subslam INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(subslam INTERFACE ${SUBSLAM_DEPENDENCY_TARGETS})
 
+# The pose graph, its solvers and g2o files (graph/, solver/, io/g2o.hpp) include no OpenCV: tools
+# built on them alone link this target instead, and a stray OpenCV include there fails to compile.
+add_library(subslam_core_solver INTERFACE)
+add_library(subslam::core_solver ALIAS subslam_core_solver)
+target_compile_features(subslam_core_solver INTERFACE cxx_std_20)
+target_include_directories(subslam_core_solver INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(subslam_core_solver INTERFACE ${SUBSLAM_CORE_SOLVER_DEPENDENCY_TARGETS})
+
 if(PROJECT_IS_TOP_LEVEL)
   # Executables under their subslam_ names in build/bin, so the README and docs can name them.
   set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
@@ -68,7 +78,7 @@ endif()
 # Installation: headers, the exported interface target, and a relocatable package config.
 set(SUBSLAM_CONFIG_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/cmake/subslam")
 install(DIRECTORY include/ DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
-install(TARGETS subslam EXPORT subslamTargets)
+install(TARGETS subslam subslam_core_solver EXPORT subslamTargets)
 install(EXPORT subslamTargets NAMESPACE subslam:: DESTINATION "${SUBSLAM_CONFIG_INSTALL_DIR}")
 configure_package_config_file(cmake/subslamConfig.cmake.in
   "${PROJECT_BINARY_DIR}/subslamConfig.cmake"

@@ -10,3 +10,5 @@ set(SUBSLAM_DEPENDENCY_TARGETS
   opencv_core opencv_imgproc opencv_imgcodecs opencv_features2d opencv_calib3d
   CHOLMOD::CHOLMOD
   Threads::Threads)
+# What graph/, solver/ and io/g2o.hpp need (the subslam::core_solver target): no OpenCV.
+set(SUBSLAM_CORE_SOLVER_DEPENDENCY_TARGETS Eigen3::Eigen CHOLMOD::CHOLMOD Threads::Threads)

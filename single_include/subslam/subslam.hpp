@@ -1443,13 +1443,25 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 
 
 // ---- begin subslam/solver/cholmod_supernodal.hpp ----
-// CHOLMOD's supernodal Cholesky factorization as a `LinearSolver` (the default policy): AMD
-// ordering and symbolic analysis once per pattern, numeric refactorization per call, solves with
-// reused workspace. Owns its cholmod_common; movable, not copyable.
+// CHOLMOD's Cholesky factorization as a `LinearSolver` (the default policy): ordering and symbolic
+// analysis once per pattern, numeric refactorization per call, solves with reused workspace.
+// Owns its cholmod_common; movable, not copyable.
+//
+// Supernodal or simplicial is CHOLMOD's own choice (CHOLMOD_AUTO: simplicial when the flops per
+// nonzero of L are below `Options::simplicial_below_flops_per_nonzero`), with the threshold moved
+// from CHOLMOD's 40 to where the two met on this project's graphs: the supernodal path calls BLAS
+// per supernode, and with ATLAS each call costs a block copy, so on small graphs (smallGrid3D,
+// 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
+// (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
+// Ordering: AMD; when AMD's factor needs at least `Options::nested_dissection_above_flops`
+// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept
+// (on surface-like graphs it needs 40% fewer at 10k–30k vertices; on small ones its analysis
+// costs more than it saves).
 
 #include <cholmod.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <memory>
 
@@ -1509,12 +1521,54 @@ class CholmodSupernodal {
  public:
   static constexpr const char* name = "cholmod_supernodal";
 
-  CholmodSupernodal() : state_(std::make_unique<State>()) {}
+  struct Options {
+    /// Simplicial factorization below this many flops per nonzero of L, supernodal above;
+    /// 0: always supernodal.
+    double simplicial_below_flops_per_nonzero = 150.0;
+    /// Try nested dissection besides AMD when AMD's factorization needs at least this many
+    /// flops; infinity: AMD only, 0: always try both.
+    double nested_dissection_above_flops = 1e8;
+
+    void validate() const {
+      if (!(simplicial_below_flops_per_nonzero >= 0.0) || !std::isfinite(simplicial_below_flops_per_nonzero))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: simplicial_below_flops_per_nonzero must be finite and >= 0");
+      if (!(nested_dissection_above_flops >= 0.0))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: nested_dissection_above_flops must be >= 0");
+    }
+  };
+
+  CholmodSupernodal() : CholmodSupernodal(Options{}) {}
+  explicit CholmodSupernodal(const Options& options) : state_(std::make_unique<State>()) {
+    options.validate();
+    cholmod_common& c = state_->common;
+    if (options.simplicial_below_flops_per_nonzero > 0.0) {
+      c.supernodal = CHOLMOD_AUTO;
+      c.supernodal_switch = options.simplicial_below_flops_per_nonzero;
+    }
+    state_->nested_dissection_above_flops = options.nested_dissection_above_flops;
+  }
 
   void analyze(const SparseSymmetric& a) {
-    state_->free_factor();
-    cholmod_sparse view = state_->view(a);
-    state_->factor = cholmod_analyze(&view, &state_->common);
+    State& s = *state_;
+    s.free_factor();
+    cholmod_sparse view = s.view(a);
+    s.common.method[0].ordering = CHOLMOD_AMD;
+    s.factor = cholmod_analyze(&view, &s.common);
+    s.flops = s.common.fl;
+    if (s.factor == nullptr || !(s.flops >= s.nested_dissection_above_flops)) return;
+    s.common.method[0].ordering = CHOLMOD_NESDIS;
+    cholmod_factor* nd = cholmod_analyze(&view, &s.common);
+    // A CHOLMOD built without its partition module returns null here: AMD's analysis stands.
+    if (nd != nullptr && s.common.fl < s.flops) {
+      s.flops = s.common.fl;
+      cholmod_free_factor(&s.factor, &s.common);
+      s.factor = nd;
+    } else if (nd != nullptr) {
+      cholmod_free_factor(&nd, &s.common);
+    }
+    s.common.status = CHOLMOD_OK;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -1546,6 +1600,15 @@ class CholmodSupernodal {
     if (f->is_super) return f->xsize;
     return f->nzmax;
   }
+  /// Flops of one factorization (CHOLMOD's count for a simplicial LL') after the last analyze.
+  double factor_flops() const { return state_->factor == nullptr ? 0.0 : state_->flops; }
+  /// Whether the last analyze chose the supernodal factorization (false: simplicial).
+  bool supernodal() const { return state_->factor != nullptr && state_->factor->is_super != 0; }
+  /// "amd" or "nesdis" after the last analyze ("" before).
+  const char* ordering() const {
+    if (state_->factor == nullptr) return "";
+    return state_->factor->ordering == CHOLMOD_NESDIS ? "nesdis" : "amd";
+  }
 
  private:
   struct State {
@@ -1554,15 +1617,19 @@ class CholmodSupernodal {
     cholmod_dense* x = nullptr;
     cholmod_dense* y = nullptr;
     cholmod_dense* e = nullptr;
+    double flops = 0.0;
+    double nested_dissection_above_flops = 0.0;
 
     State() {
       cholmod_start(&common);
       common.supernodal = CHOLMOD_SUPERNODAL;
-      // AMD alone: METIS and trying several orderings changed nnz(L) by a few percent on pose
-      // graphs but cost several analyses.
+      // One ordering per cholmod_analyze call; analyze() picks which and compares them itself.
       common.nmethods = 1;
       common.method[0].ordering = CHOLMOD_AMD;
       common.postorder = 1;
+      // A simplicial factorization is LL', so that a matrix that is not positive definite fails
+      // (minor < n) as the supernodal one does, instead of an indefinite LDL'.
+      common.final_ll = 1;
       common.quick_return_if_not_posdef = 1;
       common.print = 0;  // failures are reported through factorize()'s result
     }
