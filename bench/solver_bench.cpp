@@ -5,6 +5,7 @@
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
 //                        [--switch-prior file|chi2|both] [--monotone-too] [--polish]
+//                        [--ordering auto|amd|nesdis]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
 // are wall-clock, best of N repeats, and include parsing for subslam (as the whole
@@ -14,10 +15,12 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -396,10 +399,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
   }
 }
 
-// Time per iteration against size on generated sphere graphs; the exponent is the slope of
-// log(time per iteration) over log(vertices) between the smallest and the largest size.
-void bench_scaling(std::size_t max_vertices) {
-  std::vector<std::pair<double, double>> points;
+// Time per iteration against size on generated sphere graphs; the exponents are the slopes of
+// log(time per iteration) and log(flops per factorization) over log(vertices) between the
+// smallest and the largest size. `ordering`: amd, nesdis (CholmodSupernodal::Options) or auto
+// (the default rule: nested dissection tried when AMD needs >= 1e8 flops).
+void bench_scaling(std::size_t max_vertices, const std::string& ordering) {
+  std::vector<std::array<double, 3>> points;  // log n, log s/iteration, log flops
   for (std::size_t n : {1000, 3000, 10000, 30000, 100000}) {
     if (n > max_vertices) break;
     SyntheticOptions so;
@@ -410,31 +415,43 @@ void bench_scaling(std::size_t max_vertices) {
     const Clock clock;
     SolveOptions o;
     o.max_iterations = 5;  // enough to time an iteration; the rows say whether it converged
-    GaussNewtonSolver<> solver;
+    CholmodSupernodal::Options lo;
+    if (ordering == "amd") lo.nested_dissection_above_flops = std::numeric_limits<double>::infinity();
+    if (ordering == "nesdis") lo.nested_dissection_above_flops = 0.0;
+    GaussNewtonSolver<> solver{CholmodSupernodal(lo)};
     const SolveReport rep = solver.solve(g, o);
-    double it = 0, factorize = 0;
+    double it = 0, factorize = 0, it_cpu = 0;
     for (const auto& row : rep.rows) {
       it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
       factorize += row.factorize_seconds;
     }
     const double per = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
+    // CPU per iteration: the whole solve's CPU time less its setup, over the iterations (the
+    // machine is shared, so wall time per iteration carries the load).
+    it_cpu = rep.rows.empty() ? 0.0 : (clock.cpu_seconds() - rep.setup_seconds) / static_cast<double>(rep.rows.size());
     double worst = 0.0;
     for (const Vertex& v : g.vertices())
       worst = std::max(worst, (v.pose.translation() - s.truth[v.id].translation()).norm());
+    const CholmodSupernodal& linear = solver.linear_solver();
     std::printf("{\"bench\": \"scaling\", \"shape\": \"sphere\", \"vertices\": %zu, \"edges\": %zu, "
-                "\"unknowns\": %zu, \"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, "
+                "\"unknowns\": %zu, \"ordering\": \"%s\", \"factorization\": \"%s\", \"factor_flops\": %.4g, "
+                "\"factor_nonzeros\": %zu, \"chi2_final\": %.8g, \"iterations\": %d, \"converged\": %s, "
                 "\"seconds\": %.4f, \"cpu_seconds\": %.4f, \"setup_seconds\": %.4f, "
-                "\"seconds_per_iteration\": %.5f, \"factorize_share\": %.3f, \"max_error_to_truth\": %.4g}\n",
-                g.vertex_count(), g.edge_count(), rep.unknowns, rep.final_chi2, rep.iterations,
-                rep.converged ? "true" : "false", clock.wall_seconds(), clock.cpu_seconds(),
-                rep.setup_seconds, per, it > 0 ? factorize / it : 0.0, worst);
+                "\"seconds_per_iteration\": %.5f, \"cpu_seconds_per_iteration\": %.5f, \"factorize_share\": %.3f, "
+                "\"max_error_to_truth\": %.4g}\n",
+                g.vertex_count(), g.edge_count(), rep.unknowns, linear.ordering(),
+                linear.supernodal() ? "supernodal" : "simplicial", linear.factor_flops(), linear.factor_nonzeros(),
+                rep.final_chi2, rep.iterations, rep.converged ? "true" : "false", clock.wall_seconds(),
+                clock.cpu_seconds(), rep.setup_seconds, per, it_cpu, it > 0 ? factorize / it : 0.0, worst);
     std::fflush(stdout);
-    points.emplace_back(std::log(static_cast<double>(g.vertex_count())), std::log(per));
+    points.push_back({std::log(static_cast<double>(g.vertex_count())), std::log(it_cpu), std::log(linear.factor_flops())});
   }
   if (points.size() >= 2) {
-    const double exponent = (points.back().second - points.front().second) /
-                            (points.back().first - points.front().first);
-    std::printf("{\"bench\": \"scaling_exponent\", \"shape\": \"sphere\", \"exponent\": %.3f}\n", exponent);
+    const double span = points.back()[0] - points.front()[0];
+    std::printf("{\"bench\": \"scaling_exponent\", \"shape\": \"sphere\", \"ordering\": \"%s\", "
+                "\"cpu_per_iteration_exponent\": %.3f, \"flops_exponent\": %.3f}\n",
+                ordering.c_str(), (points.back()[1] - points.front()[1]) / span,
+                (points.back()[2] - points.front()[2]) / span);
   }
 }
 
@@ -449,6 +466,7 @@ int main(int argc, char** argv) {
   std::string priors = "both";
   bool monotone_too = false, polish = false;
   std::size_t max_vertices = 100000;
+  std::string ordering = "auto";
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if (a == "--data" && k + 1 < argc) root = argv[++k];
@@ -457,6 +475,7 @@ int main(int argc, char** argv) {
     else if (a == "--max-iterations" && k + 1 < argc) max_iterations = std::max(1, std::atoi(argv[++k]));
     else if (a == "--max-vertices" && k + 1 < argc) max_vertices = std::strtoul(argv[++k], nullptr, 10);
     else if (a == "--switch-prior" && k + 1 < argc) priors = argv[++k];
+    else if (a == "--ordering" && k + 1 < argc) ordering = argv[++k];
     else if (a == "--datasets") datasets = true;
     else if (a == "--monotone-too") monotone_too = true;
     else if (a == "--polish") polish = true;
@@ -474,6 +493,10 @@ int main(int argc, char** argv) {
   }
   if (datasets) bench_datasets(root, repeat, only);
   if (outliers) bench_outliers(root, repeat, only, max_iterations, priors, monotone_too, polish);
-  if (scaling) bench_scaling(max_vertices);
+  if (ordering != "auto" && ordering != "amd" && ordering != "nesdis") {
+    std::fprintf(stderr, "subslam_solver_bench: --ordering auto|amd|nesdis\n");
+    return 2;
+  }
+  if (scaling) bench_scaling(max_vertices, ordering);
   return 0;
 }

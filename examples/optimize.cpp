@@ -38,6 +38,9 @@
 #include <subslam/solver/eigen_ldlt.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
+#if defined(__GLIBC__)  // defined by the headers above
+#include <malloc.h>
+#endif
 
 namespace {
 
@@ -155,6 +158,14 @@ subslam::SolveReport run(Solver& solver, subslam::PoseGraph& graph, const subsla
 
 int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
+#if defined(__GLIBC__)
+  // A one-shot tool: keep freed memory in the heap rather than returning it to the kernel.
+  // CHOLMOD allocates and frees its work arrays per factorization; with glibc's defaults the
+  // ones above 128 KB are fresh mmaps, and every page of them faults again (10% of the process
+  // on smallGrid3D, where page faults are a large share of a 30 ms run).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+#endif
   const auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   };

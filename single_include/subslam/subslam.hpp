@@ -1454,9 +1454,9 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 // 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
 // (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
 // Ordering: AMD; when AMD's factor needs at least `Options::nested_dissection_above_flops`
-// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept
-// (on surface-like graphs it needs 40% fewer at 10k–30k vertices; on small ones its analysis
-// costs more than it saves).
+// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept,
+// and used alone for later patterns of the same size (on surface-like graphs it needs 40% fewer
+// flops at 10k–30k vertices; on small ones its analysis costs more than it saves).
 
 #include <cholmod.h>
 
@@ -1554,6 +1554,15 @@ class CholmodSupernodal {
     State& s = *state_;
     s.free_factor();
     cholmod_sparse view = s.view(a);
+    // A new pattern of the same size (a solve that decouples loops, a polish) is close to the
+    // last one: it keeps the ordering that won there instead of paying for both again.
+    if (a.n == s.compared_n && s.winner != 0) {
+      s.common.method[0].ordering = s.winner;
+      s.factor = cholmod_analyze(&view, &s.common);
+      s.flops = s.common.fl;
+      if (s.factor != nullptr || s.winner == CHOLMOD_AMD) return;
+      s.common.status = CHOLMOD_OK;
+    }
     s.common.method[0].ordering = CHOLMOD_AMD;
     s.factor = cholmod_analyze(&view, &s.common);
     s.flops = s.common.fl;
@@ -1569,6 +1578,8 @@ class CholmodSupernodal {
       cholmod_free_factor(&nd, &s.common);
     }
     s.common.status = CHOLMOD_OK;
+    s.compared_n = a.n;
+    s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -1619,6 +1630,8 @@ class CholmodSupernodal {
     cholmod_dense* e = nullptr;
     double flops = 0.0;
     double nested_dissection_above_flops = 0.0;
+    int compared_n = -1;  // size of the last pattern on which both orderings were compared
+    int winner = 0;       // the ordering that won there (0: none compared yet)
 
     State() {
       cholmod_start(&common);
@@ -7639,7 +7652,6 @@ inline SequenceData read_euroc_sequence(const std::filesystem::path& folder) {
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -7863,6 +7875,8 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
     Matrix6 information;
   };
   std::vector<PendingEdge> pending;
+  // At most one element per line: reserving avoids regrowing the large PendingEdge records.
+  pending.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1);
   std::unordered_map<std::int64_t, VertexId> vertex_index;
   std::unordered_map<std::int64_t, double> switch_value;
   std::unordered_map<std::int64_t, double> switch_prior;
@@ -7990,10 +8004,16 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
 inline G2oGraph read_g2o(const std::filesystem::path& path, const G2oReadOptions& options = {}) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::io, path.string(), "cannot open g2o file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
+  // One read into a string of the file's size (not through a stringstream, which copies the
+  // text twice); the loop still reads to the end if the file grows meanwhile.
+  std::string text;
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(path, size_error);
+  if (!size_error) text.reserve(static_cast<std::size_t>(size));
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0)
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw Error(ErrorKind::io, path.string(), "read error");
-  const std::string text = buffer.str();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     throw Error(ErrorKind::parse, path.string(), "empty g2o file");
   return parse_g2o(text, path.string(), options);

@@ -26,7 +26,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -254,6 +253,8 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
     Matrix6 information;
   };
   std::vector<PendingEdge> pending;
+  // At most one element per line: reserving avoids regrowing the large PendingEdge records.
+  pending.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1);
   std::unordered_map<std::int64_t, VertexId> vertex_index;
   std::unordered_map<std::int64_t, double> switch_value;
   std::unordered_map<std::int64_t, double> switch_prior;
@@ -381,10 +382,16 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
 inline G2oGraph read_g2o(const std::filesystem::path& path, const G2oReadOptions& options = {}) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::io, path.string(), "cannot open g2o file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
+  // One read into a string of the file's size (not through a stringstream, which copies the
+  // text twice); the loop still reads to the end if the file grows meanwhile.
+  std::string text;
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(path, size_error);
+  if (!size_error) text.reserve(static_cast<std::size_t>(size));
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0)
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw Error(ErrorKind::io, path.string(), "read error");
-  const std::string text = buffer.str();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     throw Error(ErrorKind::parse, path.string(), "empty g2o file");
   return parse_g2o(text, path.string(), options);

@@ -10,9 +10,9 @@
 // 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
 // (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
 // Ordering: AMD; when AMD's factor needs at least `Options::nested_dissection_above_flops`
-// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept
-// (on surface-like graphs it needs 40% fewer at 10k–30k vertices; on small ones its analysis
-// costs more than it saves).
+// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept,
+// and used alone for later patterns of the same size (on surface-like graphs it needs 40% fewer
+// flops at 10k–30k vertices; on small ones its analysis costs more than it saves).
 
 #include <cholmod.h>
 
@@ -63,6 +63,15 @@ class CholmodSupernodal {
     State& s = *state_;
     s.free_factor();
     cholmod_sparse view = s.view(a);
+    // A new pattern of the same size (a solve that decouples loops, a polish) is close to the
+    // last one: it keeps the ordering that won there instead of paying for both again.
+    if (a.n == s.compared_n && s.winner != 0) {
+      s.common.method[0].ordering = s.winner;
+      s.factor = cholmod_analyze(&view, &s.common);
+      s.flops = s.common.fl;
+      if (s.factor != nullptr || s.winner == CHOLMOD_AMD) return;
+      s.common.status = CHOLMOD_OK;
+    }
     s.common.method[0].ordering = CHOLMOD_AMD;
     s.factor = cholmod_analyze(&view, &s.common);
     s.flops = s.common.fl;
@@ -78,6 +87,8 @@ class CholmodSupernodal {
       cholmod_free_factor(&nd, &s.common);
     }
     s.common.status = CHOLMOD_OK;
+    s.compared_n = a.n;
+    s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -128,6 +139,8 @@ class CholmodSupernodal {
     cholmod_dense* e = nullptr;
     double flops = 0.0;
     double nested_dissection_above_flops = 0.0;
+    int compared_n = -1;  // size of the last pattern on which both orderings were compared
+    int winner = 0;       // the ordering that won there (0: none compared yet)
 
     State() {
       cholmod_start(&common);
