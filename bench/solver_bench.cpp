@@ -20,7 +20,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -402,7 +401,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
 // Time per iteration against size on generated sphere graphs; the exponents are the slopes of
 // log(time per iteration) and log(flops per factorization) over log(vertices) between the
 // smallest and the largest size. `ordering`: amd, nesdis (CholmodSupernodal::Options) or auto
-// (the default rule: nested dissection tried when AMD needs >= 1e8 flops).
+// (CholmodSupernodal's default rule).
 void bench_scaling(std::size_t max_vertices, const std::string& ordering) {
   std::vector<std::array<double, 3>> points;  // log n, log s/iteration, log flops
   for (std::size_t n : {1000, 3000, 10000, 30000, 100000}) {
@@ -415,20 +414,27 @@ void bench_scaling(std::size_t max_vertices, const std::string& ordering) {
     const Clock clock;
     SolveOptions o;
     o.max_iterations = 5;  // enough to time an iteration; the rows say whether it converged
+    // CPU per iteration from the callback's clock readings, from the end of the first iteration
+    // to the end of the last: the machine is shared, so wall time per iteration carries the load.
+    std::vector<double> cpu_marks;
+    o.callback = [&cpu_marks](const IterationRow&) {
+      cpu_marks.push_back(Clock::cpu_now());
+      return true;
+    };
     CholmodSupernodal::Options lo;
-    if (ordering == "amd") lo.nested_dissection_above_flops = std::numeric_limits<double>::infinity();
-    if (ordering == "nesdis") lo.nested_dissection_above_flops = 0.0;
+    if (ordering == "amd") lo.ordering = CholmodSupernodal::Ordering::amd;
+    if (ordering == "nesdis") lo.ordering = CholmodSupernodal::Ordering::nested_dissection;
     GaussNewtonSolver<> solver{CholmodSupernodal(lo)};
     const SolveReport rep = solver.solve(g, o);
-    double it = 0, factorize = 0, it_cpu = 0;
+    double it = 0, factorize = 0;
     for (const auto& row : rep.rows) {
       it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
       factorize += row.factorize_seconds;
     }
     const double per = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
-    // CPU per iteration: the whole solve's CPU time less its setup, over the iterations (the
-    // machine is shared, so wall time per iteration carries the load).
-    it_cpu = rep.rows.empty() ? 0.0 : (clock.cpu_seconds() - rep.setup_seconds) / static_cast<double>(rep.rows.size());
+    const double it_cpu = cpu_marks.size() < 2 ? 0.0
+                                                : (cpu_marks.back() - cpu_marks.front()) /
+                                                      static_cast<double>(cpu_marks.size() - 1);
     double worst = 0.0;
     for (const Vertex& v : g.vertices())
       worst = std::max(worst, (v.pose.translation() - s.truth[v.id].translation()).norm());

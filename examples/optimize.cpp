@@ -4,7 +4,8 @@
 //                    [--init odometry|chordal] [--linear cholmod|ldlt]
 //                    [--robust none|switchable] [--error g2o|log]
 //                    [--switch-prior file|chi2|X] [--steps auto|monotone|all]
-//                    [--decouple X] [--polish] [--repair-information] [--json]
+//                    [--decouple X] [--polish] [--repair-information]
+//                    [--ordering auto|amd|nesdis] [--json]
 //
 // One progress line per iteration (JSON with --json), then one JSON line with dataset,
 // vertices, edges, chi2_initial, chi2_final, iterations, solve_seconds, total_seconds.
@@ -23,6 +24,8 @@
 // with switches, 0 (off) otherwise. `--polish`: after the solve, every switch is set to 1 (s ≥ 0.5)
 // or 0 and the map is solved again with the switches held, i.e. from the loops judged true at
 // full weight and without the others (OUT.g2o then carries 0/1 switch values).
+// `--ordering`: CHOLMOD's fill-reducing ordering; `auto` (default) is AMD, with nested dissection
+// tried as well on large factorizations (CholmodSupernodal::Options).
 // `--repair-information` accepts information matrices that are not positive definite by clamping
 // their eigenvalues (see G2oReadOptions); without it such a file is rejected.
 
@@ -55,6 +58,7 @@ struct Arguments {
   int steps = 0;              // 0 auto, 1 monotone, 2 all
   double decouple = -1.0;     // < 0: auto
   bool polish = false;
+  subslam::CholmodSupernodal::Options cholmod;
   subslam::G2oReadOptions read;
 };
 
@@ -63,7 +67,7 @@ struct Arguments {
                "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
                "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
                "[--robust none|switchable] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
-               "[--polish] [--repair-information] [--json]\n",
+               "[--polish] [--repair-information] [--ordering auto|amd|nesdis] [--json]\n",
                message);
   std::exit(2);
 }
@@ -128,6 +132,13 @@ Arguments parse(int argc, char** argv) {
       a.decouple = std::strtod(v.c_str(), &end);
       if (end == v.c_str() || *end != '\0' || !(a.decouple >= 0.0 && a.decouple < 1.0))
         usage(("bad value '" + v + "' for --decouple (need 0 <= X < 1)").c_str());
+    } else if (arg == "--ordering") {
+      const std::string v = value();
+      using Ordering = subslam::CholmodSupernodal::Ordering;
+      if (v == "auto") a.cholmod.ordering = Ordering::automatic;
+      else if (v == "amd") a.cholmod.ordering = Ordering::amd;
+      else if (v == "nesdis") a.cholmod.ordering = Ordering::nested_dissection;
+      else usage(("bad value '" + v + "' for --ordering").c_str());
     } else if (arg == "--polish") {
       a.polish = true;
     } else if (arg == "--repair-information") {
@@ -216,7 +227,7 @@ int main(int argc, char** argv) {
       subslam::GaussNewtonSolver<subslam::EigenLDLT> solver;
       report = run(solver, graph, args.solve);
     } else {
-      subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver;
+      subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver{subslam::CholmodSupernodal(args.cholmod)};
       report = run(solver, graph, args.solve);
     }
     std::size_t off = 0, switches = 0;
@@ -237,7 +248,7 @@ int main(int argc, char** argv) {
         subslam::GaussNewtonSolver<subslam::EigenLDLT> solver;
         pr = run(solver, graph, po);
       } else {
-        subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver;
+        subslam::GaussNewtonSolver<subslam::CholmodSupernodal> solver{subslam::CholmodSupernodal(args.cholmod)};
         pr = run(solver, graph, po);
       }
       polish_iterations = pr.iterations;

@@ -1453,10 +1453,11 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 // per supernode, and with ATLAS each call costs a block copy, so on small graphs (smallGrid3D,
 // 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
 // (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
-// Ordering: AMD; when AMD's factor needs at least `Options::nested_dissection_above_flops`
-// flops, CHOLMOD's nested dissection (NESDIS) is tried as well and the one with fewer flops kept,
-// and used alone for later patterns of the same size (on surface-like graphs it needs 40% fewer
-// flops at 10k–30k vertices; on small ones its analysis costs more than it saves).
+// Ordering (`Options::ordering`, automatic by default): AMD; on large factorizations CHOLMOD's
+// nested dissection (NESDIS) is tried as well and kept when it needs clearly fewer flops, then
+// used alone for later patterns of the same size. On surface-like graphs it needs 45% fewer
+// flops at 10k vertices (synthetic sphere); on sphere2500 14% fewer but no less time, and on
+// small graphs its analysis costs more than it saves.
 
 #include <cholmod.h>
 
@@ -1521,13 +1522,19 @@ class CholmodSupernodal {
  public:
   static constexpr const char* name = "cholmod_supernodal";
 
+  enum class Ordering { automatic, amd, nested_dissection };
+
   struct Options {
     /// Simplicial factorization below this many flops per nonzero of L, supernodal above;
     /// 0: always supernodal.
     double simplicial_below_flops_per_nonzero = 150.0;
-    /// Try nested dissection besides AMD when AMD's factorization needs at least this many
-    /// flops; infinity: AMD only, 0: always try both.
-    double nested_dissection_above_flops = 1e8;
+    /// `automatic`: AMD, and nested dissection (NESDIS) tried as well when AMD's factorization
+    /// needs at least `nested_dissection_above_flops`; it is kept when it needs at most
+    /// `nested_dissection_gain` times AMD's flops (its supernodes are smaller, so a few percent
+    /// fewer flops did not make it faster). `amd`, `nested_dissection`: that ordering alone.
+    Ordering ordering = Ordering::automatic;
+    double nested_dissection_above_flops = 5e8;
+    double nested_dissection_gain = 0.8;
 
     void validate() const {
       if (!(simplicial_below_flops_per_nonzero >= 0.0) || !std::isfinite(simplicial_below_flops_per_nonzero))
@@ -1536,6 +1543,9 @@ class CholmodSupernodal {
       if (!(nested_dissection_above_flops >= 0.0))
         throw Error(ErrorKind::invalid_argument,
                     "CholmodSupernodal::Options: nested_dissection_above_flops must be >= 0");
+      if (!(nested_dissection_gain > 0.0 && nested_dissection_gain <= 1.0))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: nested_dissection_gain must be in (0, 1]");
     }
   };
 
@@ -1547,37 +1557,35 @@ class CholmodSupernodal {
       c.supernodal = CHOLMOD_AUTO;
       c.supernodal_switch = options.simplicial_below_flops_per_nonzero;
     }
-    state_->nested_dissection_above_flops = options.nested_dissection_above_flops;
+    state_->options = options;
   }
 
   void analyze(const SparseSymmetric& a) {
     State& s = *state_;
     s.free_factor();
     cholmod_sparse view = s.view(a);
-    // A new pattern of the same size (a solve that decouples loops, a polish) is close to the
-    // last one: it keeps the ordering that won there instead of paying for both again.
-    if (a.n == s.compared_n && s.winner != 0) {
-      s.common.method[0].ordering = s.winner;
-      s.factor = cholmod_analyze(&view, &s.common);
-      s.flops = s.common.fl;
-      if (s.factor != nullptr || s.winner == CHOLMOD_AMD) return;
-      s.common.status = CHOLMOD_OK;
+    const Options& o = s.options;
+    if (o.ordering == Ordering::nested_dissection && s.analyze(view, CHOLMOD_NESDIS)) return;
+    // A new pattern of the same size (a solve that decouples loops) is close to the last one:
+    // it keeps the ordering that won there instead of paying for both again.
+    if (o.ordering == Ordering::automatic && a.n == s.compared_n && s.winner == CHOLMOD_NESDIS &&
+        s.analyze(view, CHOLMOD_NESDIS))
+      return;
+    if (!s.analyze(view, CHOLMOD_AMD)) return;
+    if (o.ordering != Ordering::automatic || (a.n == s.compared_n && s.winner == CHOLMOD_AMD) ||
+        !(s.flops >= o.nested_dissection_above_flops))
+      return;
+    cholmod_factor* amd = s.factor;
+    const double amd_flops = s.flops;
+    s.factor = nullptr;
+    // A CHOLMOD built without its partition module fails here: AMD's analysis stands.
+    if (s.analyze(view, CHOLMOD_NESDIS) && s.flops <= o.nested_dissection_gain * amd_flops) {
+      cholmod_free_factor(&amd, &s.common);
+    } else {
+      s.free_factor();
+      s.factor = amd;
+      s.flops = amd_flops;
     }
-    s.common.method[0].ordering = CHOLMOD_AMD;
-    s.factor = cholmod_analyze(&view, &s.common);
-    s.flops = s.common.fl;
-    if (s.factor == nullptr || !(s.flops >= s.nested_dissection_above_flops)) return;
-    s.common.method[0].ordering = CHOLMOD_NESDIS;
-    cholmod_factor* nd = cholmod_analyze(&view, &s.common);
-    // A CHOLMOD built without its partition module returns null here: AMD's analysis stands.
-    if (nd != nullptr && s.common.fl < s.flops) {
-      s.flops = s.common.fl;
-      cholmod_free_factor(&s.factor, &s.common);
-      s.factor = nd;
-    } else if (nd != nullptr) {
-      cholmod_free_factor(&nd, &s.common);
-    }
-    s.common.status = CHOLMOD_OK;
     s.compared_n = a.n;
     s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
   }
@@ -1629,7 +1637,7 @@ class CholmodSupernodal {
     cholmod_dense* y = nullptr;
     cholmod_dense* e = nullptr;
     double flops = 0.0;
-    double nested_dissection_above_flops = 0.0;
+    Options options;
     int compared_n = -1;  // size of the last pattern on which both orderings were compared
     int winner = 0;       // the ordering that won there (0: none compared yet)
 
@@ -1658,6 +1666,16 @@ class CholmodSupernodal {
 
     void free_factor() {
       if (factor != nullptr) cholmod_free_factor(&factor, &common);
+    }
+
+    // One symbolic analysis with `ordering` into `factor`; false (and `factor` null) on failure.
+    bool analyze(cholmod_sparse& view, int ordering) {
+      common.method[0].ordering = ordering;
+      factor = cholmod_analyze(&view, &common);
+      flops = common.fl;
+      if (factor != nullptr) return true;
+      common.status = CHOLMOD_OK;
+      return false;
     }
 
     static cholmod_sparse view(const SparseSymmetric& a) {

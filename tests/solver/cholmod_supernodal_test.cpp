@@ -1,6 +1,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -48,10 +49,12 @@ Eigen::MatrixXd lattice(int side, unsigned seed) {
   return m;
 }
 
-CholmodSupernodal::Options forced(bool supernodal, double nested_dissection_above_flops) {
+using Ordering = CholmodSupernodal::Ordering;
+
+CholmodSupernodal::Options forced(bool supernodal, Ordering ordering) {
   CholmodSupernodal::Options o;
   o.simplicial_below_flops_per_nonzero = supernodal ? 0.0 : 1e12;
-  o.nested_dissection_above_flops = nested_dissection_above_flops;
+  o.ordering = ordering;
   return o;
 }
 
@@ -65,15 +68,14 @@ TEST_CASE("CholmodSupernodal: simplicial and supernodal, AMD and nested dissecti
   Eigen::VectorXd b(m.rows());
   for (Eigen::Index k = 0; k < b.size(); ++k) b[k] = g(rng);
   const Eigen::VectorXd expected = m.llt().solve(b);
-  const double infinity = std::numeric_limits<double>::infinity();
   for (const bool supernodal : {false, true})
-    for (const double nd : {infinity, 0.0}) {
+    for (const Ordering ordering : {Ordering::amd, Ordering::nested_dissection}) {
       CAPTURE(supernodal);
-      CAPTURE(nd);
-      CholmodSupernodal solver(forced(supernodal, nd));
+      CAPTURE(static_cast<int>(ordering));
+      CholmodSupernodal solver(forced(supernodal, ordering));
       solver.analyze(a);
       CHECK(solver.supernodal() == supernodal);
-      if (nd == infinity) CHECK(std::string(solver.ordering()) == "amd");
+      CHECK(std::string(solver.ordering()) == (ordering == Ordering::amd ? "amd" : "nesdis"));
       CHECK(solver.factor_flops() > 0.0);
       REQUIRE(solver.factorize(a));
       Eigen::VectorXd x;
@@ -88,14 +90,27 @@ TEST_CASE("CholmodSupernodal: simplicial and supernodal, AMD and nested dissecti
     }
 }
 
-TEST_CASE("CholmodSupernodal: nested dissection is kept only when it needs fewer flops") {
+TEST_CASE("CholmodSupernodal: automatic keeps nested dissection only when it saves enough flops") {
   const SparseSymmetric a = upper(lattice(30, 1));
-  CholmodSupernodal amd(forced(true, std::numeric_limits<double>::infinity()));
-  CholmodSupernodal both(forced(true, 0.0));
+  CholmodSupernodal amd(forced(true, Ordering::amd));
+  CholmodSupernodal nd(forced(true, Ordering::nested_dissection));
   amd.analyze(a);
-  both.analyze(a);
-  CHECK(both.factor_flops() <= amd.factor_flops());
-  if (std::string(both.ordering()) == "amd") CHECK(both.factor_flops() == amd.factor_flops());
+  nd.analyze(a);
+  for (const double gain : {1.0, 0.5 * nd.factor_flops() / amd.factor_flops()}) {
+    CAPTURE(gain);
+    CholmodSupernodal::Options o = forced(true, Ordering::automatic);
+    o.nested_dissection_above_flops = 0.0;
+    o.nested_dissection_gain = std::min(gain, 1.0);
+    CholmodSupernodal solver(o);
+    solver.analyze(a);
+    const bool keep = nd.factor_flops() <= o.nested_dissection_gain * amd.factor_flops();
+    CHECK(std::string(solver.ordering()) == (keep ? "nesdis" : "amd"));
+    CHECK(solver.factor_flops() == (keep ? nd.factor_flops() : amd.factor_flops()));
+    // The next pattern of the same size uses the winner alone, with the same result.
+    solver.analyze(a);
+    CHECK(std::string(solver.ordering()) == (keep ? "nesdis" : "amd"));
+    REQUIRE(solver.factorize(a));
+  }
 }
 
 TEST_CASE("CholmodSupernodal: a matrix that is not positive definite fails in both factorizations") {
@@ -104,7 +119,7 @@ TEST_CASE("CholmodSupernodal: a matrix that is not positive definite fails in bo
   const SparseSymmetric a = upper(m);
   for (const bool supernodal : {false, true}) {
     CAPTURE(supernodal);
-    CholmodSupernodal solver(forced(supernodal, 1e8));
+    CholmodSupernodal solver(forced(supernodal, Ordering::automatic));
     solver.analyze(a);
     CHECK_FALSE(solver.factorize(a));
   }
@@ -130,4 +145,7 @@ TEST_CASE("CholmodSupernodal::Options::validate names what is wrong") {
   o.nested_dissection_above_flops = std::nan("");
   CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("nested_dissection_above_flops"), Error);
   CHECK_THROWS_AS(CholmodSupernodal{o}, Error);
+  o = {};
+  o.nested_dissection_gain = 0.0;
+  CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("nested_dissection_gain"), Error);
 }
