@@ -1443,13 +1443,26 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 
 
 // ---- begin subslam/solver/cholmod_supernodal.hpp ----
-// CHOLMOD's supernodal Cholesky factorization as a `LinearSolver` (the default policy): AMD
-// ordering and symbolic analysis once per pattern, numeric refactorization per call, solves with
-// reused workspace. Owns its cholmod_common; movable, not copyable.
+// CHOLMOD's Cholesky factorization as a `LinearSolver` (the default policy): ordering and symbolic
+// analysis once per pattern, numeric refactorization per call, solves with reused workspace.
+// Owns its cholmod_common; movable, not copyable.
+//
+// Supernodal or simplicial is CHOLMOD's own choice (CHOLMOD_AUTO: simplicial when the flops per
+// nonzero of L are below `Options::simplicial_below_flops_per_nonzero`), with the threshold moved
+// from CHOLMOD's 40 to where the two met on this project's graphs: the supernodal path calls BLAS
+// per supernode, and with ATLAS each call costs a block copy, so on small graphs (smallGrid3D,
+// 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
+// (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
+// Ordering (`Options::ordering`, automatic by default): AMD; on large factorizations CHOLMOD's
+// nested dissection (NESDIS) is tried as well and kept when it needs clearly fewer flops, then
+// used alone for later patterns of the same size. On surface-like graphs it needs 45% fewer
+// flops at 10k vertices (synthetic sphere); on sphere2500 14% fewer but no less time, and on
+// small graphs its analysis costs more than it saves.
 
 #include <cholmod.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <memory>
 
@@ -1509,12 +1522,72 @@ class CholmodSupernodal {
  public:
   static constexpr const char* name = "cholmod_supernodal";
 
-  CholmodSupernodal() : state_(std::make_unique<State>()) {}
+  enum class Ordering { automatic, amd, nested_dissection };
+
+  struct Options {
+    /// Simplicial factorization below this many flops per nonzero of L, supernodal above;
+    /// 0: always supernodal.
+    double simplicial_below_flops_per_nonzero = 150.0;
+    /// `automatic`: AMD, and nested dissection (NESDIS) tried as well when AMD's factorization
+    /// needs at least `nested_dissection_above_flops`; it is kept when it needs at most
+    /// `nested_dissection_gain` times AMD's flops (its supernodes are smaller, so a few percent
+    /// fewer flops did not make it faster). `amd`, `nested_dissection`: that ordering alone.
+    Ordering ordering = Ordering::automatic;
+    double nested_dissection_above_flops = 5e8;
+    double nested_dissection_gain = 0.8;
+
+    void validate() const {
+      if (!(simplicial_below_flops_per_nonzero >= 0.0) || !std::isfinite(simplicial_below_flops_per_nonzero))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: simplicial_below_flops_per_nonzero must be finite and >= 0");
+      if (!(nested_dissection_above_flops >= 0.0))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: nested_dissection_above_flops must be >= 0");
+      if (!(nested_dissection_gain > 0.0 && nested_dissection_gain <= 1.0))
+        throw Error(ErrorKind::invalid_argument,
+                    "CholmodSupernodal::Options: nested_dissection_gain must be in (0, 1]");
+    }
+  };
+
+  CholmodSupernodal() : CholmodSupernodal(Options{}) {}
+  explicit CholmodSupernodal(const Options& options) : state_(std::make_unique<State>()) {
+    options.validate();
+    cholmod_common& c = state_->common;
+    if (options.simplicial_below_flops_per_nonzero > 0.0) {
+      c.supernodal = CHOLMOD_AUTO;
+      c.supernodal_switch = options.simplicial_below_flops_per_nonzero;
+    }
+    state_->options = options;
+  }
 
   void analyze(const SparseSymmetric& a) {
-    state_->free_factor();
-    cholmod_sparse view = state_->view(a);
-    state_->factor = cholmod_analyze(&view, &state_->common);
+    State& s = *state_;
+    s.free_factor();
+    cholmod_sparse view = s.view(a);
+    const Options& o = s.options;
+    if (o.ordering == Ordering::nested_dissection && s.analyze(view, CHOLMOD_NESDIS)) return;
+    // A new pattern of the same size (a solve that decouples loops) is close to the last one:
+    // it keeps the ordering that won there instead of paying for both again.
+    if (o.ordering == Ordering::automatic && a.n == s.compared_n && s.winner == CHOLMOD_NESDIS &&
+        s.analyze(view, CHOLMOD_NESDIS))
+      return;
+    if (!s.analyze(view, CHOLMOD_AMD)) return;
+    if (o.ordering != Ordering::automatic || (a.n == s.compared_n && s.winner == CHOLMOD_AMD) ||
+        !(s.flops >= o.nested_dissection_above_flops))
+      return;
+    cholmod_factor* amd = s.factor;
+    const double amd_flops = s.flops;
+    s.factor = nullptr;
+    // A CHOLMOD built without its partition module fails here: AMD's analysis stands.
+    if (s.analyze(view, CHOLMOD_NESDIS) && s.flops <= o.nested_dissection_gain * amd_flops) {
+      cholmod_free_factor(&amd, &s.common);
+    } else {
+      s.free_factor();
+      s.factor = amd;
+      s.flops = amd_flops;
+    }
+    s.compared_n = a.n;
+    s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -1546,6 +1619,15 @@ class CholmodSupernodal {
     if (f->is_super) return f->xsize;
     return f->nzmax;
   }
+  /// Flops of one factorization (CHOLMOD's count for a simplicial LL') after the last analyze.
+  double factor_flops() const { return state_->factor == nullptr ? 0.0 : state_->flops; }
+  /// Whether the last analyze chose the supernodal factorization (false: simplicial).
+  bool supernodal() const { return state_->factor != nullptr && state_->factor->is_super != 0; }
+  /// "amd" or "nesdis" after the last analyze ("" before).
+  const char* ordering() const {
+    if (state_->factor == nullptr) return "";
+    return state_->factor->ordering == CHOLMOD_NESDIS ? "nesdis" : "amd";
+  }
 
  private:
   struct State {
@@ -1554,15 +1636,21 @@ class CholmodSupernodal {
     cholmod_dense* x = nullptr;
     cholmod_dense* y = nullptr;
     cholmod_dense* e = nullptr;
+    double flops = 0.0;
+    Options options;
+    int compared_n = -1;  // size of the last pattern on which both orderings were compared
+    int winner = 0;       // the ordering that won there (0: none compared yet)
 
     State() {
       cholmod_start(&common);
       common.supernodal = CHOLMOD_SUPERNODAL;
-      // AMD alone: METIS and trying several orderings changed nnz(L) by a few percent on pose
-      // graphs but cost several analyses.
+      // One ordering per cholmod_analyze call; analyze() picks which and compares them itself.
       common.nmethods = 1;
       common.method[0].ordering = CHOLMOD_AMD;
       common.postorder = 1;
+      // A simplicial factorization is LL', so that a matrix that is not positive definite fails
+      // (minor < n) as the supernodal one does, instead of an indefinite LDL'.
+      common.final_ll = 1;
       common.quick_return_if_not_posdef = 1;
       common.print = 0;  // failures are reported through factorize()'s result
     }
@@ -1578,6 +1666,16 @@ class CholmodSupernodal {
 
     void free_factor() {
       if (factor != nullptr) cholmod_free_factor(&factor, &common);
+    }
+
+    // One symbolic analysis with `ordering` into `factor`; false (and `factor` null) on failure.
+    bool analyze(cholmod_sparse& view, int ordering) {
+      common.method[0].ordering = ordering;
+      factor = cholmod_analyze(&view, &common);
+      flops = common.fl;
+      if (factor != nullptr) return true;
+      common.status = CHOLMOD_OK;
+      return false;
     }
 
     static cholmod_sparse view(const SparseSymmetric& a) {
@@ -7602,7 +7700,6 @@ inline SequenceData read_euroc_sequence(const std::filesystem::path& folder) {
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -7826,6 +7923,8 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
     Matrix6 information;
   };
   std::vector<PendingEdge> pending;
+  // At most one element per line: reserving avoids regrowing the large PendingEdge records.
+  pending.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1);
   std::unordered_map<std::int64_t, VertexId> vertex_index;
   std::unordered_map<std::int64_t, double> switch_value;
   std::unordered_map<std::int64_t, double> switch_prior;
@@ -7953,10 +8052,16 @@ inline G2oGraph parse_g2o(std::string_view text, const std::string& name,
 inline G2oGraph read_g2o(const std::filesystem::path& path, const G2oReadOptions& options = {}) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::io, path.string(), "cannot open g2o file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
+  // One read into a string of the file's size (not through a stringstream, which copies the
+  // text twice); the loop still reads to the end if the file grows meanwhile.
+  std::string text;
+  std::error_code size_error;
+  const auto size = std::filesystem::file_size(path, size_error);
+  if (!size_error) text.reserve(static_cast<std::size_t>(size));
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0)
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw Error(ErrorKind::io, path.string(), "read error");
-  const std::string text = buffer.str();
   if (text.find_first_not_of(" \t\r\n") == std::string::npos)
     throw Error(ErrorKind::parse, path.string(), "empty g2o file");
   return parse_g2o(text, path.string(), options);
