@@ -3107,6 +3107,7 @@ class GridOrbDetector {
     level_keypoints_.resize(static_cast<std::size_t>(levels));
     level_descriptors_.resize(static_cast<std::size_t>(levels));
     int assigned = 0, total = 0;
+    short_share_ = 0.0;  // the coarsest level: two passes
     for (int l = levels - 1; l >= 0; --l) {
       const int share = l == 0 ? options_.max_features - assigned
                                : static_cast<int>(std::lround(options_.max_features *
@@ -3117,8 +3118,8 @@ class GridOrbDetector {
       // Described on the level itself by a one-level cv::ORB: the same bits as a cv::ORB
       // pyramid (our levels are built as its are), without building that pyramid again.
       if (options_.describe_per_level && !level.empty())
-        orb_->compute(pyramid_[static_cast<std::size_t>(l)], level,
-                      level_descriptors_[static_cast<std::size_t>(l)]);
+        describe_level(pyramid_[static_cast<std::size_t>(l)], level,
+                       level_descriptors_[static_cast<std::size_t>(l)]);
       SUBSLAM_ASSERT(!options_.describe_per_level || level.empty() ||
                          level_descriptors_[static_cast<std::size_t>(l)].rows ==
                              static_cast<int>(level.size()),
@@ -3182,6 +3183,30 @@ class GridOrbDetector {
     pyramid_.resize(static_cast<std::size_t>(used));
   }
 
+  // cv::ORB::compute pads and blurs all of the image it is given, which costs more than the
+  // descriptors themselves: it gets the window around the level's keypoints. cv::ORB pads a
+  // view with the image around it, and the margin keeps every keypoint beyond its edge
+  // threshold from the window's edge (the rotated test pattern then stays inside the window),
+  // so the descriptors are the whole level's bit for bit. (Windows around clusters of
+  // keypoints instead of one were no faster: a cv::ORB call costs about 10 µs.)
+  void describe_level(const cv::Mat& image, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) {
+    const int margin = std::min(options_.border, 31) + 2;  // cv::ORB's edge threshold (make_orb) + 2
+    float x_min = static_cast<float>(image.cols), y_min = static_cast<float>(image.rows), x_max = 0.0f, y_max = 0.0f;
+    for (const cv::KeyPoint& kp : keypoints) {
+      x_min = std::min(x_min, kp.pt.x);
+      y_min = std::min(y_min, kp.pt.y);
+      x_max = std::max(x_max, kp.pt.x);
+      y_max = std::max(y_max, kp.pt.y);
+    }
+    const cv::Rect roi = cv::Rect(cv::Point(static_cast<int>(x_min) - margin, static_cast<int>(y_min) - margin),
+                                  cv::Point(static_cast<int>(x_max) + margin + 1, static_cast<int>(y_max) + margin + 1)) &
+                         cv::Rect(0, 0, image.cols, image.rows);
+    const cv::Point2f shift(static_cast<float>(roi.x), static_cast<float>(roi.y));
+    for (cv::KeyPoint& kp : keypoints) kp.pt -= shift;
+    orb_->compute(image(roi), keypoints, descriptors);
+    for (cv::KeyPoint& kp : keypoints) kp.pt += shift;
+  }
+
   // Appends up to `share` keypoints of level `level` (in the level's pixels) to `out`.
   void detect_level(int level, int share, std::vector<cv::KeyPoint>& out) {
     const cv::Mat& image = pyramid_[static_cast<std::size_t>(level)];
@@ -3204,10 +3229,20 @@ class GridOrbDetector {
       return cy * nx + cx;
     };
 
-    // Strong corners over the whole level in one call.
+    // FAST scores do not depend on the threshold, and a corner at the low threshold that scores
+    // at least `fast_threshold` is one at the high threshold too (a neighbour that suppresses it
+    // scores higher still), so two ways find nearly the same corners: one pass at the high
+    // threshold and a second at the low one over the runs of cells short of their share, or one
+    // pass at the low threshold that keeps only the strong corners of the cells with enough of
+    // them. (Not quite the same: a run's FAST call does not see the non-maximum suppression
+    // across its edges, and the fill's order among equal scores follows the order found.)
+    // The second is cheaper when most cells are short (FAST at 7 costs about twice FAST at 20
+    // per pixel); the share of short cells on the coarser level, done before this one,
+    // predicts which. Levels with few short cells keep the two passes and their corners.
+    const bool one_pass = options_.min_fast_threshold < options_.fast_threshold && short_share_ > 0.7;
     const cv::Rect inner(x0 - kFastRing, y0 - kFastRing, x1 - x0 + 2 * kFastRing,
                          y1 - y0 + 2 * kFastRing);
-    cv::FAST(image(inner), fast_, options_.fast_threshold, true);
+    cv::FAST(image(inner), fast_, one_pass ? options_.min_fast_threshold : options_.fast_threshold, true);
     candidates_.clear();
     cell_count_.assign(static_cast<std::size_t>(cells), 0);
     for (cv::KeyPoint kp : fast_) {
@@ -3215,43 +3250,43 @@ class GridOrbDetector {
       kp.pt.y += static_cast<float>(inner.y);
       if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
       kp.class_id = cell_of(kp.pt);
-      ++cell_count_[static_cast<std::size_t>(kp.class_id)];
+      cell_count_[static_cast<std::size_t>(kp.class_id)] += kp.response >= static_cast<float>(options_.fast_threshold);
       candidates_.push_back(kp);
     }
-    // Cells short of their share search again with the lower threshold, one FAST call per
-    // run of short cells in a row of the grid; their strong corners are found again
-    // (FAST scores do not depend on the threshold) and replace the first ones.
-    if (options_.min_fast_threshold < options_.fast_threshold) {
-      short_.assign(static_cast<std::size_t>(cells), 0);
-      bool any = false;
-      for (int c = 0; c < cells; ++c) {
-        short_[static_cast<std::size_t>(c)] = cell_count_[static_cast<std::size_t>(c)] < per_cell;
-        any |= short_[static_cast<std::size_t>(c)] != 0;
-      }
-      if (any) {
-        std::size_t kept = 0;
-        for (std::size_t i = 0; i < candidates_.size(); ++i)
-          if (!short_[static_cast<std::size_t>(candidates_[i].class_id)]) candidates_[kept++] = candidates_[i];
-        candidates_.resize(kept);
-        for (int c = 0; c < cells; ++c) {
-          if (!short_[static_cast<std::size_t>(c)]) continue;
-          // A run of short cells in one row of the grid: one FAST call.
-          const int cy = c / nx, first = c % nx;
-          int last = first;
-          while (last + 1 < nx && short_[static_cast<std::size_t>(cy * nx + last + 1)]) ++last;
-          c = cy * nx + last;
-          const cv::Rect band(cell_x(first) - kFastRing, cell_y(cy) - kFastRing,
-                              cell_x(last + 1) - cell_x(first) + 2 * kFastRing,
-                              cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
-          cv::FAST(image(band), fast_, options_.min_fast_threshold, true);
-          for (cv::KeyPoint kp : fast_) {
-            kp.pt.x += static_cast<float>(band.x);
-            kp.pt.y += static_cast<float>(band.y);
-            if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
-            kp.class_id = cell_of(kp.pt);
-            if (kp.class_id / nx != cy || !short_[static_cast<std::size_t>(kp.class_id)]) continue;
-            candidates_.push_back(kp);
-          }
+    short_.assign(static_cast<std::size_t>(cells), 0);
+    int short_cells = 0;
+    for (int c = 0; c < cells; ++c) {
+      short_[static_cast<std::size_t>(c)] = cell_count_[static_cast<std::size_t>(c)] < per_cell;
+      short_cells += short_[static_cast<std::size_t>(c)];
+    }
+    short_share_ = static_cast<double>(short_cells) / cells;
+    if (short_cells > 0 && options_.min_fast_threshold < options_.fast_threshold) {
+      // One pass: the weak corners stay in short cells only. Two passes: the short cells' strong
+      // corners go and are found again by their second pass.
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < candidates_.size(); ++i)
+        if (one_pass == static_cast<bool>(short_[static_cast<std::size_t>(candidates_[i].class_id)]) ||
+            (one_pass && candidates_[i].response >= static_cast<float>(options_.fast_threshold)))
+          candidates_[kept++] = candidates_[i];
+      candidates_.resize(kept);
+      for (int c = 0; c < cells && !one_pass; ++c) {
+        if (!short_[static_cast<std::size_t>(c)]) continue;
+        // A run of short cells in one row of the grid: one FAST call.
+        const int cy = c / nx, first = c % nx;
+        int last = first;
+        while (last + 1 < nx && short_[static_cast<std::size_t>(cy * nx + last + 1)]) ++last;
+        c = cy * nx + last;
+        const cv::Rect band(cell_x(first) - kFastRing, cell_y(cy) - kFastRing,
+                            cell_x(last + 1) - cell_x(first) + 2 * kFastRing,
+                            cell_y(cy + 1) - cell_y(cy) + 2 * kFastRing);
+        cv::FAST(image(band), fast_, options_.min_fast_threshold, true);
+        for (cv::KeyPoint kp : fast_) {
+          kp.pt.x += static_cast<float>(band.x);
+          kp.pt.y += static_cast<float>(band.y);
+          if (kp.pt.x < x0 || kp.pt.y < y0 || kp.pt.x >= x1 || kp.pt.y >= y1) continue;
+          kp.class_id = cell_of(kp.pt);
+          if (kp.class_id / nx != cy || !short_[static_cast<std::size_t>(kp.class_id)]) continue;
+          candidates_.push_back(kp);
         }
       }
     }
@@ -3340,6 +3375,7 @@ class GridOrbDetector {
   std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
   std::vector<int> cell_count_, cell_begin_;
   std::vector<char> short_;
+  double short_share_ = 0.0;  // of the level detected last
 };
 
 static_assert(FeatureDetector<GridOrbDetector>);

@@ -49,9 +49,15 @@ TEST_CASE("GridOrbDetector finds N features spread over the grid") {
 }
 
 TEST_CASE("GridOrbDetector descriptors equal cv::ORB::compute on the same keypoints") {
-  const cv::Mat image = test::textured_image(640, 480, 11);
+  // Texture everywhere, and texture in one window only: per level, cv::ORB then describes a
+  // window around the keypoints instead of the whole level.
+  const cv::Mat textured = test::textured_image(640, 480, 11);
+  cv::Mat clustered(480, 640, CV_8UC1, cv::Scalar(128));
+  textured(cv::Rect(250, 150, 180, 140)).copyTo(clustered(cv::Rect(250, 150, 180, 140)));
+  for (const auto& [image, min_rows] : {std::pair{textured, 300}, std::pair{clustered, 100}})
   for (const bool per_level : {false, true}) {
     CAPTURE(per_level);
+    CAPTURE(min_rows);
     GridOrbDetector::Options options;
     options.describe_per_level = per_level;
     GridOrbDetector detector(options);
@@ -61,7 +67,7 @@ TEST_CASE("GridOrbDetector descriptors equal cv::ORB::compute on the same keypoi
     std::vector<cv::KeyPoint> keypoints = features.keypoints;
     cv::Mat reference;
     cv::ORB::create()->compute(image, keypoints, reference);
-    REQUIRE(reference.rows > 300);
+    REQUIRE(reference.rows > min_rows);
     std::size_t ours = 0;
     for (int row = 0; row < reference.rows; ++row) {
       const cv::KeyPoint& kp = keypoints[static_cast<std::size_t>(row)];
