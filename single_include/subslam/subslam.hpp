@@ -3047,8 +3047,8 @@ struct GridOrbDetectorOptions {
   /// it) instead of letting cv::ORB rebuild the pyramid from the image: the same descriptors
   /// as cv::ORB either way, 0.7–1 ms less per 640×480 image, but the levels' pixels (so the
   /// keypoints) differ slightly from the default's, which flips fragile pairs (a rendered
-  /// room pair becomes `ambiguous` between H's decompositions): off until the system's
-  /// tests are re-checked with it.
+  /// room pair becomes `ambiguous` between H's decompositions) and, measured through
+  /// subslam_run, raised the ATE on KITTI 07 and the rendered room (docs/frontend.md): off.
   bool describe_per_level = false;
 
   void validate() const {
