@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds everything warning-free (warnings are errors) and runs the
-# whole test suite; with SUBSLAM_SANITIZERS=1 also the sanitizer steps of tools/sanitize.sh
-# (docs/reliability.md, "Sanitizers"): every test binary and example under ASan + UBSan with all
-# of CTest, and the threaded System under TSan. This is the README's test command and what CI
-# runs (without the sanitizer steps until their CI time is measured: docs/reliability.md).
+# whole test suite, then the sanitizer steps of tools/sanitize.sh (docs/reliability.md,
+# "Sanitizers"): every test binary and example under ASan + UBSan with all of CTest, and the
+# threaded System under TSan. This is the README's test command and what CI runs;
+# SUBSLAM_SANITIZERS=0 leaves the sanitizer steps out (a quick local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2
-if [ "${SUBSLAM_SANITIZERS:-0}" = 1 ]; then
+if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then
   bash tools/sanitize.sh asan
   bash tools/sanitize.sh tsan-run
 fi
