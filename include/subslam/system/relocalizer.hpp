@@ -32,6 +32,7 @@
 #include "subslam/features/two_view.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/policies.hpp"
+#include "subslam/system/detail/pnp.hpp"
 #include "subslam/system/map.hpp"
 #include "subslam/system/scale.hpp"
 
@@ -307,37 +308,16 @@ class Relocalizer {
 
   std::optional<SE3> solve_pnp(int& inlier_count) {
     const SystemOptions& o = map_->options;
-    inlier_count = 0;
-    if (static_cast<int>(object_.size()) < o.pnp_min_inliers) return std::nullopt;
-    const Camera& camera = map_->camera;
-    const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
-    cv::Mat rvec, tvec;
-    std::vector<int> inliers;
-    try {
-      cv::theRNG().state = options_.seed;
-      if (!cv::solvePnPRansac(object_, pixels_, k, cv::noArray(), rvec, tvec, false, 200,
-                              static_cast<float>(o.pnp_reprojection_px), 0.999, inliers, cv::SOLVEPNP_EPNP) ||
-          static_cast<int>(inliers.size()) < o.pnp_min_inliers)
-        return std::nullopt;
-      inlier_object_.clear();
-      inlier_pixels_.clear();
-      for (int i : inliers) {
-        inlier_object_.push_back(object_[static_cast<std::size_t>(i)]);
-        inlier_pixels_.push_back(pixels_[static_cast<std::size_t>(i)]);
-      }
-      cv::solvePnPRefineLM(inlier_object_, inlier_pixels_, k, cv::noArray(), rvec, tvec);
-    } catch (const cv::Exception&) {
-      return std::nullopt;  // a degenerate configuration
-    }
-    cv::Matx33d r;
-    cv::Rodrigues(rvec, r);
-    Matrix3 rotation;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
-    const SE3 cam_from_world(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-    if (!cam_from_world.is_finite()) return std::nullopt;
-    inlier_count = static_cast<int>(inliers.size());
-    return cam_from_world.inverse();
+    detail::PnpSettings settings;
+    settings.reprojection_px = o.pnp_reprojection_px;
+    settings.min_inliers = o.pnp_min_inliers;
+    settings.iterations = 200;
+    settings.confidence = 0.999;
+    cv::theRNG().state = options_.seed;
+    const std::optional<SE3> cam_from_world =
+        detail::solve_pnp(object_, pixels_, map_->camera, settings, pnp_scratch_, inlier_count);
+    if (!cam_from_world) return std::nullopt;
+    return cam_from_world->inverse();
   }
 
   std::shared_ptr<const Map> map_;
@@ -356,8 +336,9 @@ class Relocalizer {
   std::vector<Match> matches_;
   std::vector<double> ratios_;
   std::vector<Verified> verified_;
-  std::vector<cv::Point3d> object_, inlier_object_;
-  std::vector<cv::Point2d> pixels_, inlier_pixels_;
+  std::vector<cv::Point3d> object_;
+  std::vector<cv::Point2d> pixels_;
+  detail::PnpScratch<cv::Point3d, cv::Point2d> pnp_scratch_;
   std::vector<char> taken_;
 };
 

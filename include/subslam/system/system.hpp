@@ -45,6 +45,7 @@
 #include "subslam/system/map.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/scale.hpp"
+#include "subslam/system/detail/pnp.hpp"
 #include "subslam/system/scale_drift.hpp"
 
 namespace subslam {
@@ -443,47 +444,25 @@ class System {
       pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
     }
     if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
-    cv::Mat rvec, tvec;
-    const cv::Matx33d k(camera_.fx(), 0, camera_.cx(), 0, camera_.fy(), camera_.cy(), 0, 0, 1);
-    std::vector<int> inliers;
-    bool solved = false;
-    try {
-      solved = cv::solvePnPRansac(pnp_object_, pnp_image_, k, cv::noArray(), rvec, tvec, false, 100,
-                                  static_cast<float>(options_.pnp_reprojection_px), 0.99, inliers,
-                                  cv::SOLVEPNP_EPNP);
-      if (solved && static_cast<int>(inliers.size()) >= options_.pnp_min_inliers) {
-        std::vector<cv::Point3f> object;
-        std::vector<cv::Point2f> image;
-        for (int i : inliers) {
-          object.push_back(pnp_object_[static_cast<std::size_t>(i)]);
-          image.push_back(pnp_image_[static_cast<std::size_t>(i)]);
-        }
-        cv::solvePnPRefineLM(object, image, k, cv::noArray(), rvec, tvec);
-      }
-    } catch (const cv::Exception&) {
-      return false;  // a degenerate configuration: no PnP pose
-    }
-    if (!solved || static_cast<int>(inliers.size()) < options_.pnp_min_inliers) {
-      log_message(LogLevel::debug, "pnp from ", a.id, ": ", inliers.size(), " inliers of ",
-                  pnp_object_.size());
+    detail::PnpSettings settings;
+    settings.reprojection_px = options_.pnp_reprojection_px;
+    settings.min_inliers = options_.pnp_min_inliers;
+    int inliers = 0;
+    const std::optional<SE3> b_from_a =
+        detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers);
+    if (!b_from_a) {
+      log_message(LogLevel::debug, "pnp from ", a.id, ": no pose from ", pnp_object_.size(), " points");
       return false;
     }
-    cv::Matx33d r;
-    cv::Rodrigues(rvec, r);
-    Matrix3 rotation;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
-    const SE3 b_from_a(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-    if (!b_from_a.is_finite()) return false;
-    estimate.relative = b_from_a.inverse();
+    estimate.relative = b_from_a->inverse();
     estimate.from_pnp = true;
     estimate.scale_known = true;
     estimate.ok = true;
-    estimate.inliers = std::max(estimate.inliers, static_cast<int>(inliers.size()));
+    estimate.inliers = std::max(estimate.inliers, inliers);
     estimate.features = static_cast<int>(std::min(a.features.size(), b.size()));
     points_from_pose(a, b, estimate);
     // A keyframe needs the strict s and enough points to hand the scale on.
-    estimate.low_parallax = static_cast<int>(inliers.size()) < options_.tracking_min_inliers ||
+    estimate.low_parallax = inliers < options_.tracking_min_inliers ||
                             estimate.points_b.size() < options_.min_scale_points;
     return true;
   }
@@ -686,7 +665,11 @@ class System {
     record.status = FrameStatus::tracked;
     record.reference = reference_;
     record.reference_to_frame = tracking.relative;
-    record.interpolated = tracking.low_parallax && !tracking.from_pnp;
+    // Without points and without an edge before it, the reference keyframe gives the frame's
+    // translation no length: the next keyframe's will (by time).
+    const bool length_unknown =
+        !tracking.scale_known && tracking_parent_[reference_] == invalid_id<KeyframeId>;
+    record.interpolated = (tracking.low_parallax && !tracking.from_pnp) || length_unknown;
 
     // Keep this frame so that it can become a keyframe if the next one cannot be tracked.
     // Only a frame with a real pose estimate can later become a keyframe.
@@ -1337,6 +1320,7 @@ class System {
   std::vector<Vector3> old_positions_;  ///< rescale_vertices_locked's scratch
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
+  detail::PnpScratch<cv::Point3f, cv::Point2f> pnp_scratch_;
   std::size_t loops_tried_last_ = 0;
   std::vector<KeyframeId> window_;
   std::unordered_map<LandmarkId, std::size_t> landmark_index_;
