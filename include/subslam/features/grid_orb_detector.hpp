@@ -11,6 +11,9 @@
 //
 // Descriptors come from cv::ORB::compute on our keypoints, so they are bit for bit what cv::ORB
 // computes for the same keypoints (a vocabulary trained on cv::ORB descriptors applies as is).
+// Each level is described on its own, in the window around its keypoints, from a pyramid built
+// as cv::ORB builds its own: cv::ORB::compute on the whole image would build that pyramid and
+// then pad and blur all of every level.
 
 #include <algorithm>
 #include <array>
@@ -46,12 +49,14 @@ struct GridOrbDetectorOptions {
   /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
   /// that the orientation patch (radius 15) fits.
   int border = 19;
-  /// Describe each pyramid level with a one-level cv::ORB (pyramid built as cv::ORB builds
-  /// it) instead of letting cv::ORB rebuild the pyramid from the image: the same descriptors
-  /// as cv::ORB either way, 0.7–1 ms less per 640×480 image, but the levels' pixels (so the
-  /// keypoints) differ slightly from the default's, which flips fragile pairs (a rendered
-  /// room pair becomes `ambiguous` between H's decompositions) and, measured through
-  /// subslam_run, raised the ATE on KITTI 07 and the rendered room (docs/frontend.md): off.
+  /// Detect on the pyramid the descriptors are computed on (built with INTER_LINEAR_EXACT,
+  /// as cv::ORB builds its own) instead of building a second one with INTER_LINEAR for
+  /// detection: the same descriptors as cv::ORB either way and 0.4–0.5 ms less per 640×480
+  /// image, but the levels' pixels (so the keypoints) differ slightly from the default's,
+  /// which flips fragile pairs (a rendered room pair becomes `ambiguous` between H's
+  /// decompositions) and, measured through subslam_run, raised the ATE on KITTI 07 and the
+  /// rendered room (docs/frontend.md): off. (The name is older than its meaning: every level
+  /// is described on its own either way.)
   bool describe_per_level = false;
 
   void validate() const {
@@ -118,17 +123,19 @@ class GridOrbDetector {
       std::vector<cv::KeyPoint>& level = level_keypoints_[static_cast<std::size_t>(l)];
       level.clear();
       if (share > 0) detect_level(l, share, level);
-      // Described on the level itself by a one-level cv::ORB: the same bits as a cv::ORB
-      // pyramid (our levels are built as its are), without building that pyramid again.
-      if (options_.describe_per_level && !level.empty())
-        describe_level(pyramid_[static_cast<std::size_t>(l)], level,
-                       level_descriptors_[static_cast<std::size_t>(l)]);
-      SUBSLAM_ASSERT(!options_.describe_per_level || level.empty() ||
-                         level_descriptors_[static_cast<std::size_t>(l)].rows ==
-                             static_cast<int>(level.size()),
-                     "cv::ORB::compute returned one descriptor row per keypoint");
       assigned += static_cast<int>(level.size());
       total += static_cast<int>(level.size());
+    }
+    // Described level by level by a one-level cv::ORB on levels built as cv::ORB builds its
+    // pyramid: the same bits as cv::ORB::compute on the image.
+    const std::vector<cv::Mat>& described = describe_pyramid(gray);
+    for (int l = 0; l < levels; ++l) {
+      std::vector<cv::KeyPoint>& level = level_keypoints_[static_cast<std::size_t>(l)];
+      if (level.empty()) continue;
+      cv::Mat& descriptors = level_descriptors_[static_cast<std::size_t>(l)];
+      describe_level(described[static_cast<std::size_t>(l)], level, descriptors);
+      SUBSLAM_ASSERT(descriptors.rows == static_cast<int>(level.size()),
+                     "cv::ORB::compute returned one descriptor row per keypoint");
     }
     // Level 0 first, as cv::ORB orders them; keypoints in level-0 pixels.
     std::vector<cv::KeyPoint>& keypoints = out.keypoints;
@@ -142,15 +149,9 @@ class GridOrbDetector {
         kp.pt *= scale;
         kp.octave = l;
         kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
-        if (options_.describe_per_level)
-          descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
+        descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
         keypoints.push_back(kp);
       }
-    }
-    if (!options_.describe_per_level && !keypoints.empty()) {
-      orb_->compute(gray, keypoints, out.descriptors);
-      SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
-                     "cv::ORB::compute returned one descriptor row per keypoint");
     }
 
     set_feature_geometry(camera, gray.cols, gray.rows, out);
@@ -161,11 +162,9 @@ class GridOrbDetector {
   static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
 
   cv::Ptr<cv::ORB> make_orb() const {
-    // Per level: one level, compute() describes keypoints (octave 0) on the pyramid level it
-    // is given. Otherwise: the whole pyramid, rebuilt by cv::ORB from the image. The border
-    // lets every keypoint through.
-    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
-                           options_.describe_per_level ? 1 : options_.levels,
+    // One level: compute() describes keypoints (octave 0) on the pyramid level it is given.
+    // The border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor), 1,
                            std::min(options_.border, 31), 0, 2, cv::ORB::HARRIS_SCORE,
                            2 * kPatchRadius + 1, options_.fast_threshold);
   }
@@ -178,12 +177,27 @@ class GridOrbDetector {
       const double scale = std::pow(options_.scale_factor, l);
       const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
       if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
-      // Per level: as cv::ORB builds its pyramid, so that descriptors are bit for bit its own.
+      // Per level: as cv::ORB builds its pyramid, the one described.
       cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
                  size, 0, 0, options_.describe_per_level ? cv::INTER_LINEAR_EXACT : cv::INTER_LINEAR);
       ++used;
     }
     pyramid_.resize(static_cast<std::size_t>(used));
+  }
+
+  // The levels the descriptors are computed on, built as cv::ORB builds its pyramid (each level
+  // from the one before, INTER_LINEAR_EXACT, the same sizes) up to the coarsest level holding
+  // keypoints: the detection pyramid itself with `describe_per_level`.
+  const std::vector<cv::Mat>& describe_pyramid(const cv::Mat& gray) {
+    if (options_.describe_per_level) return pyramid_;
+    std::size_t used = 0;
+    for (std::size_t l = 0; l < level_keypoints_.size(); ++l)
+      if (!level_keypoints_[l].empty()) used = l + 1;
+    exact_pyramid_.resize(used);
+    if (used > 0) exact_pyramid_[0] = gray;
+    for (std::size_t l = 1; l < used; ++l)
+      cv::resize(exact_pyramid_[l - 1], exact_pyramid_[l], pyramid_[l].size(), 0, 0, cv::INTER_LINEAR_EXACT);
+    return exact_pyramid_;
   }
 
   // cv::ORB::compute pads and blurs all of the image it is given, which costs more than the
@@ -372,7 +386,7 @@ class GridOrbDetector {
   cv::Ptr<cv::ORB> orb_;
   std::array<int, kPatchRadius + 1> umax_{};
   // Scratch, reused across calls.
-  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::Mat> pyramid_, exact_pyramid_;  // detected on, described on (default options)
   std::vector<std::vector<cv::KeyPoint>> level_keypoints_;
   std::vector<cv::Mat> level_descriptors_;
   std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
