@@ -11,7 +11,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "features/test_images.hpp"
+#include "features/warped_pair.hpp"
 #include "subslam/features/feature_detector.hpp"
 #include "subslam/features/hamming_matcher.hpp"
 #include "subslam/features/l2_matcher.hpp"
@@ -20,39 +20,14 @@ using namespace subslam;
 
 namespace {
 
-struct Pair {
-  Features a, b;
-  cv::Matx33d H;  // pixels of a to pixels of b
-};
-
-/// A textured image and a warp of it, described by `feature2d`.
-Pair warped_pair(const cv::Ptr<cv::Feature2D>& feature2d, unsigned seed) {
-  const cv::Mat image = test::textured_image(640, 480, seed);
-  const cv::Matx33d H(0.98, 0.06, 12.0, -0.05, 1.01, -8.0, 0.00002, 0.00001, 1.0);
-  cv::Mat warped;
-  cv::warpPerspective(image, warped, H, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  const Camera camera(500.0, 500.0, 320.0, 240.0, 640, 480);
-  Pair pair;
-  pair.H = H;
-  const std::pair<const cv::Mat*, Features*> views[] = {{&image, &pair.a}, {&warped, &pair.b}};
-  for (auto [gray, f] : views) {
-    feature2d->detectAndCompute(*gray, cv::noArray(), f->keypoints, f->descriptors);
-    cv::KeyPointsFilter::retainBest(f->keypoints, 500);
-    feature2d->compute(*gray, f->keypoints, f->descriptors);
-    set_feature_geometry(camera, gray->cols, gray->rows, *f);
-  }
-  return pair;
-}
-
-double correct_share(const Pair& pair, const std::vector<Match>& matches) {
-  int correct = 0;
-  for (const Match& m : matches) {
-    const cv::Point2f pa = pair.a.keypoints[static_cast<std::size_t>(m.query)].pt;
-    const cv::Point2f pb = pair.b.keypoints[static_cast<std::size_t>(m.train)].pt;
-    const cv::Vec3d h = pair.H * cv::Vec3d(pa.x, pa.y, 1.0);
-    correct += std::hypot(h[0] / h[2] - pb.x, h[1] / h[2] - pb.y) < 3.0;
-  }
-  return matches.empty() ? 0.0 : double(correct) / double(matches.size());
+/// The warped pair of `test::warped_pair`, described by `feature2d` (its best 500 keypoints).
+test::WarpedPair warped_pair(const cv::Ptr<cv::Feature2D>& feature2d, unsigned seed) {
+  return test::warped_pair(seed, [&](const cv::Mat& gray, const Camera& camera, Features& f) {
+    feature2d->detectAndCompute(gray, cv::noArray(), f.keypoints, f.descriptors);
+    cv::KeyPointsFilter::retainBest(f.keypoints, 500);
+    feature2d->compute(gray, f.keypoints, f.descriptors);
+    set_feature_geometry(camera, gray.cols, gray.rows, f);
+  });
 }
 
 /// `rows` random descriptors and a shuffled copy with a little noise: the truth is `order`.
@@ -75,7 +50,7 @@ std::pair<Features, Features> shuffled(int rows, int cols, int type, std::vector
 }  // namespace
 
 TEST_CASE("HammingMatcher matches BRISK (64-byte) descriptors of a warped image") {
-  const Pair pair = warped_pair(cv::BRISK::create(), 21);
+  const test::WarpedPair pair = warped_pair(cv::BRISK::create(), 21);
   REQUIRE(pair.a.descriptors.cols == 64);
   HammingMatcher::Options options;  // thresholds scaled from 256 to 512 bits
   options.min_threshold *= 2;
@@ -83,9 +58,9 @@ TEST_CASE("HammingMatcher matches BRISK (64-byte) descriptors of a warped image"
   HammingMatcher matcher(options);
   std::vector<Match> matches;
   matcher.match(pair.a, pair.b, matches);
-  MESSAGE(matches.size() << " BRISK matches, " << correct_share(pair, matches) * 100 << "% correct");
+  MESSAGE(matches.size() << " BRISK matches, " << test::correct_share(pair, matches) * 100 << "% correct");
   CHECK(matches.size() > 100);
-  CHECK(correct_share(pair, matches) > 0.95);
+  CHECK(test::correct_share(pair, matches) > 0.95);
 }
 
 TEST_CASE("HammingMatcher recovers a shuffle of 61-byte (AKAZE-sized) descriptors") {
@@ -104,15 +79,15 @@ TEST_CASE("HammingMatcher recovers a shuffle of 61-byte (AKAZE-sized) descriptor
 }
 
 TEST_CASE("L2Matcher matches SIFT descriptors of a warped image") {
-  const Pair pair = warped_pair(cv::SIFT::create(), 21);
+  const test::WarpedPair pair = warped_pair(cv::SIFT::create(), 21);
   REQUIRE(pair.a.descriptors.type() == CV_32FC1);
   REQUIRE(pair.a.descriptors.cols == 128);
   L2Matcher matcher;
   std::vector<Match> matches;
   matcher.match(pair.a, pair.b, matches);
-  MESSAGE(matches.size() << " SIFT matches, " << correct_share(pair, matches) * 100 << "% correct");
+  MESSAGE(matches.size() << " SIFT matches, " << test::correct_share(pair, matches) * 100 << "% correct");
   CHECK(matches.size() > 100);
-  CHECK(correct_share(pair, matches) > 0.95);
+  CHECK(test::correct_share(pair, matches) > 0.95);
   for (const Match& m : matches) CHECK(m.distance <= matcher.options().max_distance + 0.5);
 }
 

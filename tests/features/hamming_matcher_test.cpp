@@ -7,7 +7,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "features/test_images.hpp"
+#include "features/warped_pair.hpp"
 #include "subslam/features/grid_orb_detector.hpp"
 #include "subslam/core/so3.hpp"
 #include "subslam/features/hamming_matcher.hpp"
@@ -16,44 +16,22 @@ using namespace subslam;
 
 namespace {
 
-struct WarpedPair {
-  Features a, b;
-  cv::Matx33d H;  // maps pixels of a to pixels of b
-};
-
-WarpedPair warped_pair(unsigned seed) {
-  const cv::Mat image = test::textured_image(640, 480, seed);
-  const cv::Matx33d H(0.98, 0.06, 12.0, -0.05, 1.01, -8.0, 0.00002, 0.00001, 1.0);
-  cv::Mat warped;
-  cv::warpPerspective(image, warped, H, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  const Camera camera(500.0, 500.0, 320.0, 240.0, 640, 480);
+/// The warped pair of `test::warped_pair`, described by the default GridOrbDetector.
+test::WarpedPair warped_pair(unsigned seed) {
   GridOrbDetector detector;
-  WarpedPair pair;
-  pair.H = H;
-  detector.detect(image, camera, pair.a);
-  detector.detect(warped, camera, pair.b);
-  return pair;
-}
-
-double correct_share(const WarpedPair& pair, const std::vector<Match>& matches) {
-  int correct = 0;
-  for (const Match& m : matches) {
-    const cv::Point2f pa = pair.a.keypoints[static_cast<std::size_t>(m.query)].pt;
-    const cv::Point2f pb = pair.b.keypoints[static_cast<std::size_t>(m.train)].pt;
-    const cv::Vec3d h = pair.H * cv::Vec3d(pa.x, pa.y, 1.0);
-    correct += std::hypot(h[0] / h[2] - pb.x, h[1] / h[2] - pb.y) < 3.0;
-  }
-  return matches.empty() ? 0.0 : double(correct) / double(matches.size());
+  return test::warped_pair(seed, [&](const cv::Mat& gray, const Camera& camera, Features& f) {
+    detector.detect(gray, camera, f);
+  });
 }
 
 }  // namespace
 
 TEST_CASE("HammingMatcher matches a warped image correctly") {
-  const WarpedPair pair = warped_pair(21);
+  const test::WarpedPair pair = warped_pair(21);
   HammingMatcher matcher;
   std::vector<Match> matches;
   matcher.match(pair.a, pair.b, matches);
-  const double share = correct_share(pair, matches);
+  const double share = test::correct_share(pair, matches);
   MESSAGE(matches.size() << " matches, " << share * 100 << "% correct");
   CHECK(matches.size() > 150);
   CHECK(share > 0.95);
@@ -64,7 +42,7 @@ TEST_CASE("HammingMatcher matches a warped image correctly") {
 }
 
 TEST_CASE("HammingMatcher with no filters equals cv::BFMatcher with cross-check") {
-  const WarpedPair pair = warped_pair(22);
+  const test::WarpedPair pair = warped_pair(22);
   HammingMatcher::Options options;
   options.ratio = 1.0;
   options.max_distance = 256;
@@ -91,7 +69,7 @@ TEST_CASE("HammingMatcher with no filters equals cv::BFMatcher with cross-check"
 }
 
 TEST_CASE("HammingMatcher keeps the paper's p·m_d band") {
-  const WarpedPair pair = warped_pair(23);
+  const test::WarpedPair pair = warped_pair(23);
   HammingMatcher::Options options;
   options.p = 1.5;
   options.min_threshold = 0;
@@ -108,7 +86,7 @@ TEST_CASE("HammingMatcher keeps the paper's p·m_d band") {
 }
 
 TEST_CASE("HammingMatcher guided mode compares only features of the same node") {
-  const WarpedPair pair = warped_pair(24);
+  const test::WarpedPair pair = warped_pair(24);
   HammingMatcher matcher;
   std::vector<Match> dense, guided;
   matcher.match(pair.a, pair.b, dense);
@@ -125,7 +103,7 @@ TEST_CASE("HammingMatcher guided mode compares only features of the same node") 
   CHECK(!guided.empty());
   for (const Match& m : guided)
     CHECK(nodes_a[static_cast<std::size_t>(m.query)] == nodes_b[static_cast<std::size_t>(m.train)]);
-  CHECK(correct_share(pair, guided) > 0.9);  // a third of b is out of reach: more false ones
+  CHECK(test::correct_share(pair, guided) > 0.9);  // a third of b is out of reach: more false ones
 
   CHECK_THROWS_WITH_AS(matcher.match(pair.a, pair.b, std::span(nodes_a).first(3), nodes_b, guided),
                        doctest::Contains("node ids"), Error);
@@ -172,7 +150,7 @@ TEST_CASE("HammingMatcher epipolar mode compares only features near the epipolar
 }
 
 TEST_CASE("HammingMatcher handles empty features and rejects mismatched descriptors") {
-  const WarpedPair pair = warped_pair(25);
+  const test::WarpedPair pair = warped_pair(25);
   HammingMatcher matcher;
   std::vector<Match> matches{{1, 2, 3}};
   Features empty;
