@@ -109,7 +109,8 @@ struct HammingScanArgs {
   int* best_arg;
 };
 
-inline void hamming_scan_portable(const HammingScanArgs& a) {
+// 32-byte rows (ORB) unrolled, any other width looped; inlined into each build below.
+[[gnu::always_inline]] inline void hamming_scan_rows(const HammingScanArgs& a) {
   if (a.words == 4)
     hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
                     a.column_arg, *a.best, *a.second, *a.best_arg);
@@ -118,15 +119,10 @@ inline void hamming_scan_portable(const HammingScanArgs& a) {
                     a.column_arg, *a.best, *a.second, *a.best_arg);
 }
 
+inline void hamming_scan_portable(const HammingScanArgs& a) { hamming_scan_rows(a); }
+
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) {
-  if (a.words == 4)
-    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
-                    a.column_arg, *a.best, *a.second, *a.best_arg);
-  else
-    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
-                    a.column_arg, *a.best, *a.second, *a.best_arg);
-}
+[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) { hamming_scan_rows(a); }
 inline void hamming_scan_dispatch(const HammingScanArgs& a) {
   static const bool has_popcnt = __builtin_cpu_supports("popcnt");
   if (has_popcnt) hamming_scan_popcnt(a); else hamming_scan_portable(a);
@@ -154,11 +150,10 @@ class HammingMatcher {
   /// All features of a against all features of b.
   void match(const Features& a, const Features& b, std::vector<Match>& out) {
     check(a, b);
-    load(a.descriptors, words_a_);
-    load(b.descriptors, words_b_);
-    b_index_.resize(b.size());
-    std::iota(b_index_.begin(), b_index_.end(), 0);
-    run(a.descriptors.rows, [&](int) { return std::pair<int, int>(0, b.descriptors.rows); }, out);
+    load_in_order(a, b);
+    run(a.descriptors.rows,
+        [&](int i, int& best, int& second, int& arg) { scan(i, 0, b.descriptors.rows, best, second, arg); },
+        out);
   }
 
   /// Epipolar: a's feature i is compared only with b's features j whose undistorted pixel lies
@@ -175,40 +170,28 @@ class HammingMatcher {
     if (a.undistorted.size() != a.size() || b.undistorted.size() != b.size())
       throw Error(ErrorKind::invalid_argument,
                   "HammingMatcher::match: the epipolar mode needs undistorted coordinates");
-    load(a.descriptors, words_a_);
-    load(b.descriptors, words_b_);
-    b_index_.resize(b.size());
-    std::iota(b_index_.begin(), b_index_.end(), 0);
-    out.clear();
-    const int count_a = a.descriptors.rows, count_b = b.descriptors.rows;
-    if (count_a == 0 || count_b == 0) return;
-    constexpr int kFar = std::numeric_limits<int>::max();
-    column_best_.assign(static_cast<std::size_t>(count_b), kFar);
-    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
-    best_.resize(static_cast<std::size_t>(count_a));
-    for (int i = 0; i < count_a; ++i) {
-      const Vector2& xa = a.undistorted[static_cast<std::size_t>(i)];
-      const Vector3 line = fundamental.transpose() * Vector3(xa.x(), xa.y(), 1.0);
-      const double norm = line.head<2>().norm();
-      const int octave = a.keypoints[static_cast<std::size_t>(i)].octave;
-      const std::uint64_t* query = words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_;
-      int best = kFar, second = kFar, arg = -1;
-      if (norm > 0.0) {
-        const double limit = band_px * norm;
-        for (int j = 0; j < count_b; ++j) {
-          const Vector2& x = b.undistorted[static_cast<std::size_t>(j)];
-          if (std::abs(line.x() * x.x() + line.y() * x.y() + line.z()) > limit) continue;
-          if (std::abs(b.keypoints[static_cast<std::size_t>(j)].octave - octave) > max_octave_difference) continue;
-          const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
-          int d = 0;
-          for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
-          detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
-        }
-      }
-      best_[static_cast<std::size_t>(i)] = {i, arg, best};
-      if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
-    }
-    select(out);
+    load_in_order(a, b);
+    const int count_b = b.descriptors.rows;
+    run(a.descriptors.rows,
+        [&](int i, int& best, int& second, int& arg) {
+          const Vector2& xa = a.undistorted[static_cast<std::size_t>(i)];
+          const Vector3 line = fundamental.transpose() * Vector3(xa.x(), xa.y(), 1.0);
+          const double norm = line.head<2>().norm();
+          if (!(norm > 0.0)) return;
+          const double limit = band_px * norm;
+          const int octave = a.keypoints[static_cast<std::size_t>(i)].octave;
+          const std::uint64_t* query = words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_;
+          for (int j = 0; j < count_b; ++j) {
+            const Vector2& x = b.undistorted[static_cast<std::size_t>(j)];
+            if (std::abs(line.x() * x.x() + line.y() * x.y() + line.z()) > limit) continue;
+            if (std::abs(b.keypoints[static_cast<std::size_t>(j)].octave - octave) > max_octave_difference) continue;
+            const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
+            int d = 0;
+            for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
+            detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
+          }
+        },
+        out);
   }
 
   /// Guided: a's feature i is compared only with b's features j where nodes_b[j] == nodes_a[i].
@@ -231,11 +214,11 @@ class HammingMatcher {
     for (std::size_t j = 0; j < b.size(); ++j)
       sorted_nodes_[j] = nodes_b[static_cast<std::size_t>(b_index_[j])];
     run(a.descriptors.rows,
-        [&](int i) {
+        [&](int i, int& best, int& second, int& arg) {
           const auto range = std::equal_range(sorted_nodes_.begin(), sorted_nodes_.end(),
                                               nodes_a[static_cast<std::size_t>(i)]);
-          return std::pair<int, int>(static_cast<int>(range.first - sorted_nodes_.begin()),
-                                     static_cast<int>(range.second - sorted_nodes_.begin()));
+          scan(i, static_cast<int>(range.first - sorted_nodes_.begin()),
+               static_cast<int>(range.second - sorted_nodes_.begin()), best, second, arg);
         },
         out);
   }
@@ -259,8 +242,26 @@ class HammingMatcher {
     }
   }
 
-  template <class Range>
-  void run(int count_a, Range range_of, std::vector<Match>& out) {
+  // Both sides' rows as they are (b_index_ the identity).
+  void load_in_order(const Features& a, const Features& b) {
+    load(a.descriptors, words_a_);
+    load(b.descriptors, words_b_);
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+  }
+
+  // Query i against the b rows [begin, end), by the POPCNT build when the CPU has the
+  // instruction.
+  void scan(int i, int begin, int end, int& best, int& second, int& arg) {
+    detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
+                                   words_b_.data(), words_, begin, end, i, column_best_.data(),
+                                   column_arg_.data(), &best, &second, &arg});
+  }
+
+  // Every query i of a: `scan_query(i, best, second, arg)` records its candidates in b with
+  // detail::record_distance; then the rule's per-query filters and its selection.
+  template <class ScanQuery>
+  void run(int count_a, ScanQuery scan_query, std::vector<Match>& out) {
     out.clear();
     const int count_b = static_cast<int>(b_index_.size());
     if (count_a == 0 || count_b == 0) return;
@@ -269,11 +270,8 @@ class HammingMatcher {
     column_arg_.assign(static_cast<std::size_t>(count_b), -1);
     best_.resize(static_cast<std::size_t>(count_a));
     for (int i = 0; i < count_a; ++i) {
-      const auto [begin, end] = range_of(i);
       int best = kFar, second = kFar, arg = -1;
-      detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
-                                     words_b_.data(), words_, begin, end, i, column_best_.data(),
-                                     column_arg_.data(), &best, &second, &arg});
+      scan_query(i, best, second, arg);
       best_[static_cast<std::size_t>(i)] = {i, arg, best};
       if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
     }
