@@ -51,7 +51,7 @@ struct GridOrbDetectorOptions {
   int border = 19;
   /// Detect on the pyramid the descriptors are computed on (built with INTER_LINEAR_EXACT,
   /// as cv::ORB builds its own) instead of building a second one with INTER_LINEAR for
-  /// detection: the same descriptors as cv::ORB either way and 0.4–0.5 ms less per 640×480
+  /// detection: the same descriptors as cv::ORB either way and about 0.5 ms less per 640×480
   /// image, but the levels' pixels (so the keypoints) differ slightly from the default's,
   /// which flips fragile pairs (a rendered room pair becomes `ambiguous` between H's
   /// decompositions) and, measured through subslam_run, raised the ATE on KITTI 07 and the
