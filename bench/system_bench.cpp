@@ -8,7 +8,12 @@
 // One JSON line per (sequence, configuration): fps, per-frame latency quantiles, keyframes,
 // submaps, merged share, tracking percentage, ATE (Sim3) when there is ground truth.
 //
-// usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME]
+// --sensitivity runs instead the synchronous default once per small change of one threshold
+// (a few percent either way), then one "system_sensitivity" line per sequence with the
+// median, minimum and maximum ATE over them: a single run's ATE can sit at a lucky or an
+// unlucky point, and a robust system keeps the spread small.
+//
+// usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -72,8 +77,10 @@ double quantile(std::vector<double> values, double q) {
   return values[std::min(index, values.size() - 1)];
 }
 
-void run(const LoadedSequence& sequence, const Configuration& configuration,
-         const std::shared_ptr<const Vocabulary>& vocabulary, int repeat) {
+/// Prints the configuration's JSON line; returns its ATE when there is one.
+std::optional<double> run(const LoadedSequence& sequence, const Configuration& configuration,
+                          const std::shared_ptr<const Vocabulary>& vocabulary, int repeat) {
+  std::optional<double> ate_rmse;
   std::vector<double> fps_runs;
   std::vector<double> frame_ms;
   std::string tail;
@@ -110,6 +117,7 @@ void run(const LoadedSequence& sequence, const Configuration& configuration,
       try {
         const AteResult ate = compute_ate(estimate, sequence.ground_truth, AlignmentKind::sim3);
         out << ",\"ate_rmse\":" << ate.rmse << ",\"ate_relative\":" << ate.relative_rmse();
+        ate_rmse = ate.rmse;
       } catch (const Error& e) {
         std::fprintf(stderr, "no ATE for %s: %s\n", sequence.name.c_str(), e.what());
       }
@@ -122,6 +130,31 @@ void run(const LoadedSequence& sequence, const Configuration& configuration,
             << ",\"fps\":" << quantile(fps_runs, 0.5) << ",\"median_ms\":" << quantile(frame_ms, 0.5)
             << ",\"p95_ms\":" << quantile(frame_ms, 0.95) << ",\"max_ms\":" << quantile(frame_ms, 1.0)
             << tail << "}" << std::endl;
+  return ate_rmse;
+}
+
+/// The synchronous default and one change of one threshold per configuration.
+std::vector<Configuration> sensitivity_configurations() {
+  std::vector<Configuration> out;
+  auto add = [&](std::string name, auto change) {
+    Configuration c{std::move(name), {}};
+    c.options.synchronous = true;
+    change(c.options);
+    out.push_back(std::move(c));
+  };
+  add("synchronous", [](SystemOptions&) {});
+  for (double px : {2.8, 2.9, 3.1, 3.2})
+    add("pnp_reprojection_px=" + std::to_string(px).substr(0, 3),
+        [px](SystemOptions& o) { o.pnp_reprojection_px = px; });
+  for (int s : {28, 32})
+    add("tracking_min_inliers=" + std::to_string(s), [s](SystemOptions& o) { o.tracking_min_inliers = s; });
+  for (double d : {0.45, 0.55})
+    add("triangulation_min_parallax_deg=" + std::to_string(d).substr(0, 4),
+        [d](SystemOptions& o) { o.triangulation_min_parallax_deg = d; });
+  for (double share : {0.45, 0.55})
+    add("keyframe_min_inlier_share=" + std::to_string(share).substr(0, 4),
+        [share](SystemOptions& o) { o.keyframe_min_inlier_share = share; });
+  return out;
 }
 
 }  // namespace
@@ -130,6 +163,7 @@ int main(int argc, char** argv) {
   fs::path shared = SUBSLAM_SHARED_DATA_DIR;
   int repeat = 3;
   std::string only;
+  bool sensitivity = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {
@@ -142,8 +176,9 @@ int main(int argc, char** argv) {
     if (arg == "--shared") shared = value();
     else if (arg == "--repeat") repeat = std::max(1, std::atoi(value().c_str()));
     else if (arg == "--only") only = value();
+    else if (arg == "--sensitivity") sensitivity = true;
     else {
-      std::cerr << "usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME]\n";
+      std::cerr << "usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]\n";
       return 2;
     }
   }
@@ -164,11 +199,20 @@ int main(int argc, char** argv) {
     configurations[2].options.local_refinement_window = 0;
     configurations[3].name = "unit";
     configurations[3].options.edge_scale = EdgeScale::unit;
+    if (sensitivity) configurations = sensitivity_configurations();
     for (const BenchSequence& entry : entries) {
       if (!only.empty() && entry.name != only) continue;
       const std::optional<LoadedSequence> sequence = load(entry);
       if (!sequence) continue;
-      for (const Configuration& configuration : configurations) run(*sequence, configuration, vocabulary, repeat);
+      std::vector<double> ates;
+      for (const Configuration& configuration : configurations)
+        if (const auto ate = run(*sequence, configuration, vocabulary, sensitivity ? 1 : repeat))
+          ates.push_back(*ate);
+      if (sensitivity && !ates.empty())
+        std::cout << "{\"name\":\"system_sensitivity\",\"sequence\":\"" << sequence->name
+                  << "\",\"runs\":" << ates.size() << ",\"ate_median\":" << quantile(ates, 0.5)
+                  << ",\"ate_min\":" << quantile(ates, 0.0) << ",\"ate_max\":" << quantile(ates, 1.0)
+                  << "}" << std::endl;
     }
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << '\n';
