@@ -60,6 +60,7 @@ struct Run {
   double seconds = 0, cpu_seconds = 0, solve_seconds = 0, seconds_per_iteration = 0;
   int pattern_rebuilds = 0;
   int polish_iterations = 0;
+  int factorizations = 0;  // numeric factorizations of the solve and its polish
   std::vector<double> switch_values;  // before the polish (empty without one)
   std::vector<SE3> raw_poses;         // before the polish
   G2oGraph result;
@@ -114,6 +115,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     po.decouple_switch_below = std::max(c.decouple, 0.01);
     const SolveReport pr = solver.solve(g, po);
     r.polish_iterations = pr.iterations;
+    r.factorizations += pr.factorizations();
   }
   r.solve_seconds = solve_clock.wall_seconds();
   r.seconds = clock.wall_seconds();
@@ -123,6 +125,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
   r.iterations = rep.iterations;
   r.converged = rep.converged;
   r.pattern_rebuilds = rep.pattern_rebuilds;
+  r.factorizations += rep.factorizations();
   double it = 0;
   for (const auto& row : rep.rows) it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
   r.seconds_per_iteration = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
@@ -386,11 +389,11 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
         "\"rmse_raw\": %.5g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
-        "\"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
+        "\"factorizations\": %d, \"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, clean), raw_rmse, r.chi2_final, r.iterations, r.polish_iterations, r.pattern_rebuilds,
+        rmse(g, clean), raw_rmse, r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
         r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);

@@ -237,6 +237,7 @@ int main(int argc, char** argv) {
         off += e.switch_->value < 0.5 ? 1 : 0;
       }
     int polish_iterations = 0;
+    int factorizations = report.factorizations();
     if (args.polish && switches > 0) {
       subslam::binarize_switches(graph);
       subslam::SolveOptions po = args.solve;
@@ -252,6 +253,7 @@ int main(int argc, char** argv) {
         pr = run(solver, graph, po);
       }
       polish_iterations = pr.iterations;
+      factorizations += pr.factorizations();
       report.converged = report.converged && pr.converged;
       report.final_chi2 = pr.final_chi2;
     }
@@ -264,7 +266,7 @@ int main(int argc, char** argv) {
         "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
         "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
-        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"read_seconds\": %.4f, "
+        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
         g.repaired_information,
@@ -272,7 +274,7 @@ int main(int argc, char** argv) {
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
         report.initial_chi2, report.final_chi2, report.iterations,
-        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations,
+        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations, factorizations,
         read_seconds, init_seconds, solve_seconds, since(t0));
     return report.converged ? 0 : 3;
   } catch (const subslam::Error& e) {

@@ -110,6 +110,34 @@ TEST_CASE("noisy measurements: GN converges and the quaternion error model gives
   for (std::size_t k = 1; k < rl.rows.size(); ++k) CHECK(rl.rows[k].chi2 <= rl.rows[k - 1].chi2);
 }
 
+TEST_CASE("predict_stop: the last factor predicts convergence, one factorization fewer, same optimum") {
+  Ring r = make_ring(50, 4);
+  std::mt19937 rng(12);
+  PoseGraph noisy;
+  const SubmapId s = noisy.new_submap();
+  for (const Vertex& v : r.graph.vertices()) noisy.add_vertex(v.pose, s, v.fixed);
+  for (const Edge& e : r.graph.edges())
+    noisy.add_edge(e.kind, e.from, e.to, e.measurement * noise(rng, 0.01), e.information);
+  PoseGraph confirmed = noisy;
+  GaussNewtonSolver<> solver;
+  SolveOptions o;
+  const SolveReport predicted = solver.solve(noisy, o);
+  o.predict_stop = false;
+  const SolveReport full = solver.solve(confirmed, o);
+  INFO(predicted.full_report());
+  INFO(full.full_report());
+  CHECK(predicted.converged);
+  CHECK(full.converged);
+  CHECK(predicted.stop_reason == StopReason::function_tolerance);
+  // The last row took its step from the previous factor.
+  CHECK(predicted.rows.back().trials == 0);
+  CHECK(predicted.factorizations() == full.factorizations() - 1);
+  CHECK(std::abs(predicted.final_chi2 - full.final_chi2) <= 1e-6 * full.final_chi2);
+  std::vector<SE3> confirmed_poses;
+  for (const Vertex& v : confirmed.vertices()) confirmed_poses.push_back(v.pose);
+  CHECK(max_pose_error(noisy, confirmed_poses) < 1e-5);
+}
+
 TEST_CASE("an isolated submap without a fixed vertex does not make the system singular") {
   Ring r = make_ring(30, 4);
   // A second submap, a chain of 5 vertices, not connected to the ring and not fixed.

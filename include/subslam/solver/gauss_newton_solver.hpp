@@ -92,6 +92,9 @@ class GaussNewtonSolver {
     const bool lm = options.method == SolveMethod::levenberg_marquardt;
     double lambda = lm ? options.initial_lambda : 0.0;
     report.stop_reason = StopReason::max_iterations;
+    // linear_ holds the factor of the undamped H of the last accepted step, on the current
+    // pattern: the next iteration can predict its decrease from it (SolveOptions::predict_stop).
+    bool factor_current = false;
     for (int it = 1; it <= options.max_iterations; ++it) {
       IterationRow row;
       row.iteration = it;
@@ -101,6 +104,7 @@ class GaussNewtonSolver {
         build_pattern();
         linear_.analyze(h_);
         ++report.pattern_rebuilds;
+        factor_current = false;
       }
       linearize();
       row.linearize_seconds = seconds_since(t);
@@ -117,7 +121,22 @@ class GaussNewtonSolver {
       bool stop = false;
       double trial_chi2 = chi2;
       row.trials = 0;
-      for (;;) {
+      // The Gauss–Newton model with the last factor predicts that this iteration's step lowers
+      // χ² by gᵀH⁻¹g; below the function tolerance the solve has converged, and the step is
+      // taken from that factor (if it does not raise χ²) instead of a new factorization.
+      bool predicted_converged = false;
+      if (options.predict_stop && factor_current && chi2 > 0.0) {
+        t = Clock::now();
+        linear_.solve(rhs_, step_);
+        if (rhs_.dot(step_) < options.function_tolerance * chi2) {
+          predicted_converged = true;
+          apply_step(step_);
+          trial_chi2 = evaluate(trial_poses_, trial_switches_);
+          accepted = std::isfinite(trial_chi2) && trial_chi2 <= chi2;
+        }
+        row.solve_seconds += seconds_since(t);
+      }
+      while (!predicted_converged) {
         ++row.trials;
         set_damping(lambda);
         t = Clock::now();
@@ -149,14 +168,15 @@ class GaussNewtonSolver {
           break;
         }
       }
-      if (stop && !accepted) {
+      if ((stop || predicted_converged) && !accepted) {
         if (report.stop_reason != StopReason::no_progress) {
           report.converged = true;
           report.stop_reason = StopReason::function_tolerance;
         }
         break;
       }
-      row.lambda = lambda;
+      row.lambda = predicted_converged ? 0.0 : lambda;
+      factor_current = !predicted_converged && lambda == 0.0;
       row.step_max = step_.size() > 0 ? step_.cwiseAbs().maxCoeff() : 0.0;
       row.relative_decrease = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
       std::swap(poses_, trial_poses_);
@@ -181,7 +201,7 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::callback;
         break;
       }
-      if (std::abs(row.relative_decrease) < options.function_tolerance) {
+      if (predicted_converged || std::abs(row.relative_decrease) < options.function_tolerance) {
         report.converged = true;
         report.stop_reason = StopReason::function_tolerance;
         break;

@@ -67,7 +67,8 @@ struct IterationRow {
   double gradient_max = 0.0;   // max |g| at the linearization point
   double step_max = 0.0;       // max |Δx| of the accepted step
   double lambda = 0.0;         // damping used by the accepted step (0: pure Gauss–Newton)
-  int trials = 1;              // factorizations in this iteration
+  int trials = 1;              // factorizations in this iteration (0: the step reused the last
+                               // factor, see SolveOptions::predict_stop)
   double linearize_seconds = 0.0;
   double assemble_seconds = 0.0;
   double factorize_seconds = 0.0;
@@ -89,6 +90,11 @@ struct SolveOptions {
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
   double function_tolerance = 1e-6;
+  /// Gauss–Newton: before factorizing, predict the iteration's decrease gᵀH⁻¹g from the last
+  /// factor (the undamped H one step back, when the pattern is unchanged; one triangular solve),
+  /// and stop as converged when it is below function_tolerance·χ², after taking that step if it
+  /// does not raise χ². This saves the factorization that would only confirm convergence.
+  bool predict_stop = true;
   /// Converged when max |gradient| < this.
   double gradient_tolerance = 1e-10;
   /// Converged when max |Δx| < this.
@@ -160,6 +166,13 @@ struct SolveReport {
   double analyze_seconds = 0.0;  // the symbolic analysis alone
   double total_seconds = 0.0;
   std::vector<IterationRow> rows;
+
+  /// Numeric factorizations over all iterations (the sum of IterationRow::trials).
+  int factorizations() const {
+    int n = 0;
+    for (const IterationRow& r : rows) n += r.trials;
+    return n;
+  }
 
   /// One line: "GN/cholmod: 2500 v, 4949 e, 0 s: chi2 2.55e+06 -> 727.15, 6 it, converged
   /// (function_tolerance), 0.31 s".
