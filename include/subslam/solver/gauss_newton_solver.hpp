@@ -6,8 +6,12 @@
 // scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
 // clamped range [0, 1] (values are projected back into it after every step), and a switch prior
 // r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
-// (6×6 / 6×1 / 1×1 blocks) that is built, with the symbolic factorization, once per topology
+// of 6×6 vertex blocks that is built, with the symbolic factorization, once per topology
 // (PoseGraph::topology_version); every iteration only refills the values and refactorizes.
+// Switches never enter the sparse system: a switch couples only its loop's two vertices, so it
+// is eliminated exactly by a Schur complement on that loop's blocks (a rank-one update of the
+// i–i, j–j and i–j blocks, all in the pattern already), and its step recovered afterwards from
+// the vertex steps. That keeps one unknown per loop and its fill out of every factorization.
 // With SolveOptions::decouple_switch_below, the pattern (and analysis) is also rebuilt when the
 // set of switched-off loops left out of it changes.
 //
@@ -59,7 +63,7 @@ class GaussNewtonSolver {
     if (!report.symbolic_reused) {
       build_structure(graph, options);
       const auto t_analyze = Clock::now();
-      if (unknowns_ > 0) linear_.analyze(h_);
+      if (h_.n > 0) linear_.analyze(h_);
       report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
@@ -102,7 +106,7 @@ class GaussNewtonSolver {
       auto t = Clock::now();
       if (update_coupling(options.decouple_switch_below)) {
         build_pattern();
-        linear_.analyze(h_);
+        if (h_.n > 0) linear_.analyze(h_);
         ++report.pattern_rebuilds;
         factor_current = false;
       }
@@ -127,8 +131,7 @@ class GaussNewtonSolver {
       bool predicted_converged = false;
       if (options.predict_stop && factor_current && chi2 > 0.0) {
         t = Clock::now();
-        linear_.solve(rhs_, step_);
-        if (rhs_.dot(step_) < options.function_tolerance * chi2) {
+        if (solve_step(0.0) && rhs_.dot(step_) < options.function_tolerance * chi2) {
           predicted_converged = true;
           apply_step(step_);
           trial_chi2 = evaluate(trial_poses_, trial_switches_);
@@ -138,13 +141,13 @@ class GaussNewtonSolver {
       }
       while (!predicted_converged) {
         ++row.trials;
-        set_damping(lambda);
+        const bool pivots_positive = set_damping(lambda);
         t = Clock::now();
-        const bool factored = linear_.factorize(h_);
+        const bool factored = pivots_positive && (h_.n == 0 || linear_.factorize(h_));
         row.factorize_seconds += seconds_since(t);
         if (factored) {
           t = Clock::now();
-          linear_.solve(rhs_, step_);
+          solve_step(lambda);
           apply_step(step_);
           trial_chi2 = evaluate(trial_poses_, trial_switches_);
           row.solve_seconds += seconds_since(t);
@@ -257,9 +260,18 @@ class GaussNewtonSolver {
     double prior_information = 0.0;
     SE3 z_inv;
     Matrix6 w;
-    Slot ii, jj, ij, ss, is, js;
+    Slot ii, jj, ij;
     // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
     bool coupled = true;
+  };
+
+  // A switch's row of the full H: its diagonal, its couplings to the loop's two vertex blocks
+  // (zero where the vertex is fixed or the loop decoupled; only the first dof_ entries are
+  // used), and the inverse pivot whose Schur update is in h_ now.
+  struct SwitchRow {
+    double diagonal = 0.0;
+    Vector6 to_i = Vector6::Zero(), to_j = Vector6::Zero();
+    double applied_inverse_pivot = 0.0;
   };
 
   struct Linearization {
@@ -367,8 +379,7 @@ class GaussNewtonSolver {
   // slots in it.
   void build_pattern() {
     const int nv = vertex_count_;
-    const int nblocks = nv + static_cast<int>(switch_terms_.size());
-    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+    const int nblocks = nv;
 
     // Block pattern of the upper triangle: for each block column, its row blocks above it.
     std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
@@ -376,13 +387,8 @@ class GaussNewtonSolver {
       if (a < 0 || b < 0) return;
       rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
     };
-    for (const Term& t : terms_) {
-      if (!t.coupled) continue;
-      const int s = switch_block(t);
-      if (t.bi != t.bj) couple(t.bi, t.bj);
-      couple(t.bi, s);
-      couple(t.bj, s);
-    }
+    for (const Term& t : terms_)
+      if (t.coupled && t.bi != t.bj) couple(t.bi, t.bj);
     column_start_.assign(static_cast<std::size_t>(nblocks) + 1, 0);
     column_length_.assign(static_cast<std::size_t>(nblocks), 0);
     row_offsets_.assign(static_cast<std::size_t>(nblocks), {});
@@ -407,8 +413,8 @@ class GaussNewtonSolver {
     row_blocks_ = std::move(rows);
 
     unknowns_ = dof_ * nv + static_cast<int>(switch_terms_.size());
-    h_.n = unknowns_;
-    h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
+    h_.n = dof_ * nv;
+    h_.col_ptr.assign(static_cast<std::size_t>(h_.n) + 1, 0);
     h_.row_index.resize(static_cast<std::size_t>(total));
     h_.values.assign(static_cast<std::size_t>(total), 0.0);
     const auto offset = [&](int b) { return b < nv ? dof_ * b : dof_ * nv + (b - nv); };
@@ -425,7 +431,7 @@ class GaussNewtonSolver {
         diagonal_index_.push_back(start + k * len + (len - size) + k);
       }
     }
-    h_.col_ptr[static_cast<std::size_t>(unknowns_)] = total;
+    h_.col_ptr[static_cast<std::size_t>(h_.n)] = total;
 
     const auto slot = [&](int a, int b) {
       Slot s;
@@ -439,16 +445,15 @@ class GaussNewtonSolver {
       return s;
     };
     for (Term& t : terms_) {
-      const int s = switch_block(t);
       t.ii = slot(t.bi, t.bi);
       t.jj = slot(t.bj, t.bj);
-      t.ss = slot(s, s);
       t.ij = t.coupled && t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
-      t.is = t.coupled ? slot(t.bi, s) : Slot{};
-      t.js = t.coupled ? slot(t.bj, s) : Slot{};
     }
     for (Prior& p : priors_) p.slot = slot(p.block, p.block);
     saved_diagonal_.resize(diagonal_index_.size());
+    switch_rows_.resize(switch_terms_.size());
+    reduced_rhs_.resize(h_.n);
+    vertex_step_.resize(h_.n);
   }
 
   void load_state(const PoseGraph& graph, const SolveOptions& options) {
@@ -540,7 +545,6 @@ class GaussNewtonSolver {
   template <int D>
   void assemble_blocks() {
     using MatrixD = Eigen::Matrix<double, D, D>;
-    using VectorD = Eigen::Matrix<double, D, 1>;
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
@@ -566,11 +570,14 @@ class GaussNewtonSolver {
       if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
-        const int s = D * nv + t.sw;
-        add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
-        g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.is.base >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
-        if (t.js.base >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
+        SwitchRow& r = switch_rows_[static_cast<std::size_t>(t.sw)];
+        r.diagonal = q + t.prior_information;
+        r.applied_inverse_pivot = 0.0;
+        g[D * nv + t.sw] += psi * q - t.prior_information * (1.0 - psi);
+        r.to_i.setZero();
+        r.to_j.setZero();
+        if (t.coupled && t.bi >= 0) r.to_i.template head<D>() = psi * (ji.transpose() * we);
+        if (t.coupled && t.bj >= 0) r.to_j.template head<D>() = psi * (jj.transpose() * we);
       }
     }
     for (const Prior& p : priors_) {
@@ -583,14 +590,79 @@ class GaussNewtonSolver {
     g = -g;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
       saved_diagonal_[k] = h_.values[static_cast<std::size_t>(diagonal_index_[k])];
+    applied_lambda_ = 0.0;
   }
 
-  void set_damping(double lambda) {
+  // Marquardt damping of a diagonal entry d of the full H.
+  static double damped(double d, double lambda) {
+    return lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+  }
+
+  // h_ becomes the Schur complement (switches eliminated) of the full H damped by lambda. Both
+  // the damping and the switch updates are applied as differences to what h_ holds, so a new
+  // trial's λ costs one pass over the diagonal and the switched loops, not a reassembly. False
+  // when a switch's pivot is not positive (H is not positive definite).
+  bool set_damping(double lambda) {
+    return dof_ == 6 ? set_damping_blocks<6>(lambda) : set_damping_blocks<3>(lambda);
+  }
+
+  template <int D>
+  bool set_damping_blocks(double lambda) {
+    using MatrixD = Eigen::Matrix<double, D, D>;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
       const double d = saved_diagonal_[k];
-      h_.values[static_cast<std::size_t>(diagonal_index_[k])] =
-          lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+      h_.values[static_cast<std::size_t>(diagonal_index_[k])] += damped(d, lambda) - damped(d, applied_lambda_);
     }
+    applied_lambda_ = lambda;
+    bool positive = true;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      positive = positive && pivot > 0.0;
+      const double inverse = pivot > 0.0 ? 1.0 / pivot : 0.0;
+      const double c = inverse - r.applied_inverse_pivot;
+      r.applied_inverse_pivot = inverse;
+      if (c == 0.0) continue;
+      const Term& t = terms_[switch_terms_[k]];
+      const auto hi = r.to_i.template head<D>();
+      const auto hj = r.to_j.template head<D>();
+      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD(-c * hi * hi.transpose()));
+      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD(-c * hj * hj.transpose()));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(-c * hi * hj.transpose()));
+    }
+    return positive;
+  }
+
+  // step_ from the factor in linear_ (of H damped by lambda, switches eliminated): the vertex
+  // steps from the reduced right-hand side, then each switch's from its own row. False when a
+  // switch's pivot is not positive (H not positive definite).
+  bool solve_step(double lambda) {
+    const int nv_dof = h_.n;
+    reduced_rhs_ = rhs_.head(nv_dof);
+    const auto block = [&](int b) { return static_cast<Eigen::Index>(dof_) * b; };
+    bool positive = true;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      const SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      positive = positive && pivot > 0.0;
+      if (!(pivot > 0.0)) continue;
+      const Term& t = terms_[switch_terms_[k]];
+      const double ratio = rhs_[nv_dof + static_cast<Eigen::Index>(k)] / pivot;
+      if (t.bi >= 0) reduced_rhs_.segment(block(t.bi), dof_) -= ratio * r.to_i.head(dof_);
+      if (t.bj >= 0) reduced_rhs_.segment(block(t.bj), dof_) -= ratio * r.to_j.head(dof_);
+    }
+    if (nv_dof > 0) linear_.solve(reduced_rhs_, vertex_step_);
+    step_.head(nv_dof) = vertex_step_;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      const SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      const Term& t = terms_[switch_terms_[k]];
+      double b = rhs_[nv_dof + static_cast<Eigen::Index>(k)];
+      if (t.bi >= 0) b -= r.to_i.head(dof_).dot(vertex_step_.segment(block(t.bi), dof_));
+      if (t.bj >= 0) b -= r.to_j.head(dof_).dot(vertex_step_.segment(block(t.bj), dof_));
+      step_[nv_dof + static_cast<Eigen::Index>(k)] = pivot > 0.0 ? b / pivot : 0.0;
+    }
+    return positive;
   }
 
   // X ⊞ δ. Both retractions have the derivative of X·Exp(δ) at δ = 0, so the Jacobians hold for
@@ -635,6 +707,9 @@ class GaussNewtonSolver {
   std::vector<int> column_length_;
   std::vector<int> diagonal_index_;
   std::vector<double> saved_diagonal_;
+  double applied_lambda_ = 0.0;  // the damping h_ holds now
+  std::vector<SwitchRow> switch_rows_;
+  Eigen::VectorXd reduced_rhs_, vertex_step_;
   SparseSymmetric h_;
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
