@@ -42,6 +42,7 @@
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
 #if defined(__GLIBC__)  // defined by the headers above
+#include <dlfcn.h>
 #include <malloc.h>
 #endif
 
@@ -176,6 +177,14 @@ int main(int argc, char** argv) {
   // on smallGrid3D, where page faults are a large share of a 30 ms run).
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 128 << 20);
+  // CHOLMOD built with OpenMP (Debian's) runs loops of its supernodal factorization on a
+  // compile-time 4 threads, whatever OMP_NUM_THREADS says; on a machine with fewer idle cores
+  // the extra threads mostly spin (a fifth of the CPU time of sphere2500 random100 here).
+  // Dynamic adjustment lets the OpenMP runtime use only the cores the load leaves free. Looked
+  // up at run time: the tool does not link OpenMP itself, CHOLMOD may or may not bring it.
+  using SetDynamic = void (*)(int);
+  if (const auto set_dynamic = reinterpret_cast<SetDynamic>(dlsym(RTLD_DEFAULT, "omp_set_dynamic")))
+    set_dynamic(1);
 #endif
   const auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
