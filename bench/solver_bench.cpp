@@ -4,7 +4,7 @@
 //
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
-//                        [--switch-prior file|chi2|both] [--monotone-too] [--polish]
+//                        [--switch-prior file|chi2|both|X] [--monotone-too] [--polish]
 //                        [--ordering auto|amd|nesdis]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
@@ -71,6 +71,7 @@ struct Config {
   SolveMethod method;
   bool chordal;
   bool chi2_switch_prior = false;
+  double switch_prior = 0.0;  // > 0: this λ on every switch (--switch-prior X)
   // Switchable runs: every GN step taken (SolveOptions::monotone = false) and switched-off
   // loops decoupled from H below this ψ, as subslam_optimize does by default on such graphs.
   bool robust = false;
@@ -102,7 +103,8 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     o.decouple_switch_below = c.decouple;
   }
   GaussNewtonSolver<> solver;
-  if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
+  if (c.switch_prior > 0.0) set_switch_priors(g, c.switch_prior);
+  else if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
   const SolveReport rep = solver.solve(g, o);
   if (c.polish) {
     // Detection and the raw map are what the switchable solve gave; the polish only re-solves.
@@ -340,7 +342,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     }
     const bool switchable = stem.find("_switchable") != std::string::npos;
     std::vector<Config> configs;
-    if (switchable) {
+    const double fixed_prior = std::strtod(priors.c_str(), nullptr);
+    if (switchable && fixed_prior > 0.0) {
+      Config c{"subslam_gn_switchable_fixedprior", SolveMethod::gauss_newton, false, false, true};
+      c.switch_prior = fixed_prior;
+      configs.push_back(c);
+    } else if (switchable) {
       if (priors != "chi2")
         configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false, true});
       if (priors != "file")
@@ -388,12 +395,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     std::printf(
         "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
-        "\"rmse_raw\": %.5g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
+        "\"rmse_raw\": %.5g, \"switch_prior\": %g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
         "\"factorizations\": %d, \"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, clean), raw_rmse, r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
+        rmse(g, clean), raw_rmse, config.switch_prior, r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
         r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);

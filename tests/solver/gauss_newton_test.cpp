@@ -187,6 +187,43 @@ TEST_CASE("switchable loop: an outlier is switched off, the switch obeys its clo
   CHECK(e.switch_->value == doctest::Approx(1.0 / (1.0 + q)).epsilon(1e-6));
 }
 
+TEST_CASE("switches by Schur complement: LM's damped trials and GN reach the same optimum") {
+  // LM changes the damping between trials and iterations, which re-weights the eliminated
+  // switches' updates of H; both must end at the optimum of the full system, where the gradient
+  // (switches included) vanishes.
+  const auto make = [] {
+    Ring r = make_ring(40, 9);
+    Matrix6 info = Matrix6::Identity();
+    info.bottomRightCorner<3, 3>() *= 100.0;
+    for (int k = 2; k + 20 < 40; k += 6)
+      r.graph.add_edge(EdgeKind::loop, k, k + 20, r.truth[k].between(r.truth[k + 20]), info,
+                       Switch{1.0, 22.46});
+    r.graph.add_edge(EdgeKind::loop, 7, 31, SE3(SO3::exp(Vector3(0.3, -1, 1.5)), Vector3(2, -3, 1)),
+                     info, Switch{1.0, 22.46});
+    return r;
+  };
+  Ring gn = make(), lm = make();
+  GaussNewtonSolver<> solver;
+  SolveOptions o;
+  o.function_tolerance = 1e-12;
+  o.max_iterations = 200;
+  const SolveReport rg = solver.solve(gn.graph, o);
+  o.method = SolveMethod::levenberg_marquardt;
+  o.initial_lambda = 1e-2;  // large enough that the damping matters in the first iterations
+  const SolveReport rl = solver.solve(lm.graph, o);
+  INFO(rg.full_report());
+  INFO(rl.full_report());
+  CHECK(rg.converged);
+  CHECK(rl.converged);
+  CHECK(rl.final_chi2 == doctest::Approx(rg.final_chi2).epsilon(1e-8));
+  std::vector<SE3> gn_poses;
+  for (const Vertex& v : gn.graph.vertices()) gn_poses.push_back(v.pose);
+  CHECK(max_pose_error(lm.graph, gn_poses) < 1e-6);
+  for (const Edge& e : gn.graph.edges())
+    if (e.switch_) CHECK(lm.graph.edge(e.id).switch_->value == doctest::Approx(e.switch_->value).epsilon(1e-6));
+  CHECK(gn.graph.edges().back().switch_->value < 0.05);
+}
+
 TEST_CASE("same input, same output; the symbolic analysis is reused until the topology changes") {
   Ring a = make_ring(40, 8);
   Ring b = make_ring(40, 8);
