@@ -352,15 +352,6 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false, true});
       if (priors != "file")
         configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true, true});
-      if (polish) {
-        const std::size_t n = configs.size();
-        for (std::size_t k = 0; k < n; ++k) {
-          Config m = configs[k];
-          m.polish = true;
-          m.name = m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish" : "subslam_gn_switchable_polish";
-          configs.push_back(m);
-        }
-      }
       if (monotone_too) {
         const std::size_t n = configs.size();
         for (std::size_t k = 0; k < n; ++k) {
@@ -372,6 +363,18 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       }
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
+    }
+    if (switchable && polish) {
+      const std::size_t n = configs.size();
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!configs[k].robust) continue;
+        Config m = configs[k];
+        m.polish = true;
+        m.name = m.switch_prior > 0.0        ? "subslam_gn_switchable_fixedprior_polish"
+                 : m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish"
+                                       : "subslam_gn_switchable_polish";
+        configs.push_back(m);
+      }
     }
     for (const Config& config : configs) {
     const Run r = best_of(repeat, [&] { return run_subslam(file, config, max_iterations); });
