@@ -71,7 +71,6 @@ struct Config {
   SolveMethod method;
   bool chordal;
   bool chi2_switch_prior = false;
-  double switch_prior = 0.0;  // > 0: this λ on every switch (--switch-prior X)
   // Switchable runs: every GN step taken (SolveOptions::monotone = false) and switched-off
   // loops decoupled from H below this ψ, as subslam_optimize does by default on such graphs.
   bool robust = false;
@@ -79,6 +78,7 @@ struct Config {
   // Then re-solve with the switches held at 0/1 (binarize_switches), the subslam_optimize
   // --polish step.
   bool polish = false;
+  double switch_prior = 0.0;  // > 0: this λ on every switch (--switch-prior X)
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
