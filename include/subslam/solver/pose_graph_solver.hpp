@@ -153,7 +153,8 @@ struct SolveReport {
   std::size_t edges = 0;        // edges in the objective
   std::size_t switches = 0;     // switch variables in the system
   std::size_t unknowns = 0;
-  std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks)
+  std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks of the
+                                     // vertex unknowns: switches are eliminated, see the solver)
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
   int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
