@@ -4,7 +4,7 @@
 //
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
-//                        [--switch-prior file|chi2|both] [--monotone-too] [--polish]
+//                        [--switch-prior file|chi2|both|X] [--monotone-too] [--polish]
 //                        [--ordering auto|amd|nesdis]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
@@ -60,6 +60,7 @@ struct Run {
   double seconds = 0, cpu_seconds = 0, solve_seconds = 0, seconds_per_iteration = 0;
   int pattern_rebuilds = 0;
   int polish_iterations = 0;
+  int factorizations = 0;  // numeric factorizations of the solve and its polish
   std::vector<double> switch_values;  // before the polish (empty without one)
   std::vector<SE3> raw_poses;         // before the polish
   G2oGraph result;
@@ -77,6 +78,7 @@ struct Config {
   // Then re-solve with the switches held at 0/1 (binarize_switches), the subslam_optimize
   // --polish step.
   bool polish = false;
+  double switch_prior = 0.0;  // > 0: this λ on every switch (--switch-prior X)
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
@@ -101,7 +103,8 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     o.decouple_switch_below = c.decouple;
   }
   GaussNewtonSolver<> solver;
-  if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
+  if (c.switch_prior > 0.0) set_switch_priors(g, c.switch_prior);
+  else if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
   const SolveReport rep = solver.solve(g, o);
   if (c.polish) {
     // Detection and the raw map are what the switchable solve gave; the polish only re-solves.
@@ -114,6 +117,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     po.decouple_switch_below = std::max(c.decouple, 0.01);
     const SolveReport pr = solver.solve(g, po);
     r.polish_iterations = pr.iterations;
+    r.factorizations += pr.factorizations();
   }
   r.solve_seconds = solve_clock.wall_seconds();
   r.seconds = clock.wall_seconds();
@@ -123,6 +127,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
   r.iterations = rep.iterations;
   r.converged = rep.converged;
   r.pattern_rebuilds = rep.pattern_rebuilds;
+  r.factorizations += rep.factorizations();
   double it = 0;
   for (const auto& row : rep.rows) it += row.linearize_seconds + row.assemble_seconds + row.factorize_seconds + row.solve_seconds;
   r.seconds_per_iteration = rep.rows.empty() ? 0.0 : it / static_cast<double>(rep.rows.size());
@@ -337,20 +342,16 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     }
     const bool switchable = stem.find("_switchable") != std::string::npos;
     std::vector<Config> configs;
-    if (switchable) {
+    const double fixed_prior = std::strtod(priors.c_str(), nullptr);
+    if (switchable && fixed_prior > 0.0) {
+      Config c{"subslam_gn_switchable_fixedprior", SolveMethod::gauss_newton, false, false, true};
+      c.switch_prior = fixed_prior;
+      configs.push_back(c);
+    } else if (switchable) {
       if (priors != "chi2")
         configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false, true});
       if (priors != "file")
         configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true, true});
-      if (polish) {
-        const std::size_t n = configs.size();
-        for (std::size_t k = 0; k < n; ++k) {
-          Config m = configs[k];
-          m.polish = true;
-          m.name = m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish" : "subslam_gn_switchable_polish";
-          configs.push_back(m);
-        }
-      }
       if (monotone_too) {
         const std::size_t n = configs.size();
         for (std::size_t k = 0; k < n; ++k) {
@@ -362,6 +363,18 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       }
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
+    }
+    if (switchable && polish) {
+      const std::size_t n = configs.size();
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!configs[k].robust) continue;
+        Config m = configs[k];
+        m.polish = true;
+        m.name = m.switch_prior > 0.0        ? "subslam_gn_switchable_fixedprior_polish"
+                 : m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish"
+                                       : "subslam_gn_switchable_polish";
+        configs.push_back(m);
+      }
     }
     for (const Config& config : configs) {
     const Run r = best_of(repeat, [&] { return run_subslam(file, config, max_iterations); });
@@ -385,12 +398,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     std::printf(
         "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
-        "\"rmse_raw\": %.5g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
-        "\"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
+        "\"rmse_raw\": %.5g, \"switch_prior\": %g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
+        "\"factorizations\": %d, \"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, clean), raw_rmse, r.chi2_final, r.iterations, r.polish_iterations, r.pattern_rebuilds,
+        rmse(g, clean), raw_rmse, config.switch_prior, r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
         r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);

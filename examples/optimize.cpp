@@ -42,6 +42,7 @@
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
 #if defined(__GLIBC__)  // defined by the headers above
+#include <dlfcn.h>
 #include <malloc.h>
 #endif
 
@@ -176,6 +177,14 @@ int main(int argc, char** argv) {
   // on smallGrid3D, where page faults are a large share of a 30 ms run).
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 128 << 20);
+  // CHOLMOD built with OpenMP (Debian's) runs loops of its supernodal factorization on a
+  // compile-time 4 threads, whatever OMP_NUM_THREADS says; on a machine with fewer idle cores
+  // the extra threads mostly spin (a fifth of the CPU time of sphere2500 random100 here).
+  // Dynamic adjustment lets the OpenMP runtime use only the cores the load leaves free. Looked
+  // up at run time: the tool does not link OpenMP itself, CHOLMOD may or may not bring it.
+  using SetDynamic = void (*)(int);
+  if (const auto set_dynamic = reinterpret_cast<SetDynamic>(dlsym(RTLD_DEFAULT, "omp_set_dynamic")))
+    set_dynamic(1);
 #endif
   const auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -237,6 +246,7 @@ int main(int argc, char** argv) {
         off += e.switch_->value < 0.5 ? 1 : 0;
       }
     int polish_iterations = 0;
+    int factorizations = report.factorizations();
     if (args.polish && switches > 0) {
       subslam::binarize_switches(graph);
       subslam::SolveOptions po = args.solve;
@@ -252,6 +262,7 @@ int main(int argc, char** argv) {
         pr = run(solver, graph, po);
       }
       polish_iterations = pr.iterations;
+      factorizations += pr.factorizations();
       report.converged = report.converged && pr.converged;
       report.final_chi2 = pr.final_chi2;
     }
@@ -264,7 +275,7 @@ int main(int argc, char** argv) {
         "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
         "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
-        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"read_seconds\": %.4f, "
+        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
         g.repaired_information,
@@ -272,7 +283,7 @@ int main(int argc, char** argv) {
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
         report.initial_chi2, report.final_chi2, report.iterations,
-        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations,
+        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations, factorizations,
         read_seconds, init_seconds, solve_seconds, since(t0));
     return report.converged ? 0 : 3;
   } catch (const subslam::Error& e) {

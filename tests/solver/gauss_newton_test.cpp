@@ -110,6 +110,34 @@ TEST_CASE("noisy measurements: GN converges and the quaternion error model gives
   for (std::size_t k = 1; k < rl.rows.size(); ++k) CHECK(rl.rows[k].chi2 <= rl.rows[k - 1].chi2);
 }
 
+TEST_CASE("predict_stop: the last factor predicts convergence, one factorization fewer, same optimum") {
+  Ring r = make_ring(50, 4);
+  std::mt19937 rng(12);
+  PoseGraph noisy;
+  const SubmapId s = noisy.new_submap();
+  for (const Vertex& v : r.graph.vertices()) noisy.add_vertex(v.pose, s, v.fixed);
+  for (const Edge& e : r.graph.edges())
+    noisy.add_edge(e.kind, e.from, e.to, e.measurement * noise(rng, 0.01), e.information);
+  PoseGraph confirmed = noisy;
+  GaussNewtonSolver<> solver;
+  SolveOptions o;
+  const SolveReport predicted = solver.solve(noisy, o);
+  o.predict_stop = false;
+  const SolveReport full = solver.solve(confirmed, o);
+  INFO(predicted.full_report());
+  INFO(full.full_report());
+  CHECK(predicted.converged);
+  CHECK(full.converged);
+  CHECK(predicted.stop_reason == StopReason::function_tolerance);
+  // The last row took its step from the previous factor.
+  CHECK(predicted.rows.back().trials == 0);
+  CHECK(predicted.factorizations() == full.factorizations() - 1);
+  CHECK(std::abs(predicted.final_chi2 - full.final_chi2) <= 1e-6 * full.final_chi2);
+  std::vector<SE3> confirmed_poses;
+  for (const Vertex& v : confirmed.vertices()) confirmed_poses.push_back(v.pose);
+  CHECK(max_pose_error(noisy, confirmed_poses) < 1e-5);
+}
+
 TEST_CASE("an isolated submap without a fixed vertex does not make the system singular") {
   Ring r = make_ring(30, 4);
   // A second submap, a chain of 5 vertices, not connected to the ring and not fixed.
@@ -157,6 +185,43 @@ TEST_CASE("switchable loop: an outlier is switched off, the switch obeys its clo
                                  r.graph.vertex(e.to).pose, ErrorModel::log);
   const double q = err.dot(e.information * err);
   CHECK(e.switch_->value == doctest::Approx(1.0 / (1.0 + q)).epsilon(1e-6));
+}
+
+TEST_CASE("switches by Schur complement: LM's damped trials and GN reach the same optimum") {
+  // LM changes the damping between trials and iterations, which re-weights the eliminated
+  // switches' updates of H; both must end at the optimum of the full system, where the gradient
+  // (switches included) vanishes.
+  const auto make = [] {
+    Ring r = make_ring(40, 9);
+    Matrix6 info = Matrix6::Identity();
+    info.bottomRightCorner<3, 3>() *= 100.0;
+    for (int k = 2; k + 20 < 40; k += 6)
+      r.graph.add_edge(EdgeKind::loop, k, k + 20, r.truth[k].between(r.truth[k + 20]), info,
+                       Switch{1.0, 22.46});
+    r.graph.add_edge(EdgeKind::loop, 7, 31, SE3(SO3::exp(Vector3(0.3, -1, 1.5)), Vector3(2, -3, 1)),
+                     info, Switch{1.0, 22.46});
+    return r;
+  };
+  Ring gn = make(), lm = make();
+  GaussNewtonSolver<> solver;
+  SolveOptions o;
+  o.function_tolerance = 1e-12;
+  o.max_iterations = 200;
+  const SolveReport rg = solver.solve(gn.graph, o);
+  o.method = SolveMethod::levenberg_marquardt;
+  o.initial_lambda = 1e-2;  // large enough that the damping matters in the first iterations
+  const SolveReport rl = solver.solve(lm.graph, o);
+  INFO(rg.full_report());
+  INFO(rl.full_report());
+  CHECK(rg.converged);
+  CHECK(rl.converged);
+  CHECK(rl.final_chi2 == doctest::Approx(rg.final_chi2).epsilon(1e-8));
+  std::vector<SE3> gn_poses;
+  for (const Vertex& v : gn.graph.vertices()) gn_poses.push_back(v.pose);
+  CHECK(max_pose_error(lm.graph, gn_poses) < 1e-6);
+  for (const Edge& e : gn.graph.edges())
+    if (e.switch_) CHECK(lm.graph.edge(e.id).switch_->value == doctest::Approx(e.switch_->value).epsilon(1e-6));
+  CHECK(gn.graph.edges().back().switch_->value < 0.05);
 }
 
 TEST_CASE("same input, same output; the symbolic analysis is reused until the topology changes") {
