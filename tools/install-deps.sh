@@ -3,8 +3,11 @@
 set -euo pipefail
 # clang and its runtime libraries build the fuzz targets of tests/fuzz (short CTest runs);
 # ninja builds the sanitizer targets of tools/sanitize.sh in parallel (make serializes them).
+# libatlas3-base is not a dependency of the library: it is an optimized BLAS that Debian's
+# alternatives hand to CHOLMOD at run time in place of the reference libblas3, which makes
+# supernodal factorizations of large graphs ~3x slower (docs/benchmarks.md).
 packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev
-          clang libclang-rt-14-dev ninja-build)
+          clang libclang-rt-14-dev ninja-build libatlas3-base)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
