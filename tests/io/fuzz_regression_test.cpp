@@ -1,5 +1,6 @@
 // Inputs the fuzzers of tests/fuzz found (tests/fuzz/findings/<target>/): each one crashed a
-// reader before its fix; now each gives a subslam::Error.
+// reader before its fix; now each gives a subslam::Error. Also: the map_file seeds are maps of
+// the current file version (rewritten when it changes).
 #include <doctest/doctest.h>
 
 #include <cstring>
@@ -19,8 +20,10 @@ using subslam::test::error_of;
 
 namespace {
 
+std::filesystem::path fuzz_dir() { return std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz"; }
+
 std::filesystem::path finding(const std::string& target, const std::string& name) {
-  return std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "findings" / target / name;
+  return fuzz_dir() / "findings" / target / name;
 }
 
 void check_all_yaml_readers_refuse(const std::filesystem::path& file) {
@@ -100,5 +103,22 @@ TEST_CASE("map_file: a keyframe PNG whose header claims a huge image is refused 
     const subslam::Error e = error_of([&] { (void)subslam::load_map_from_bytes(file, name); });
     CHECK(e.kind() == subslam::ErrorKind::corrupt_data);
     CHECK_MESSAGE(std::string(e.what()).find("before decoding") != std::string::npos, e.what());
+  }
+}
+
+TEST_CASE("map_file: the seeds are maps of the current version, so that mutations start from the current layout") {
+  for (const char* name : {"cabinet8_small_fix0.bin", "cabinet8_small_fix1.bin"}) {
+    INFO(name);
+    std::ifstream in(fuzz_dir() / "corpus" / "map_file" / name, std::ios::binary);
+    const std::vector<char> input((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(input.size() > 33);
+    std::vector<std::byte> file(input.size() - 1);  // without the harness's control byte
+    std::memcpy(file.data(), input.data() + 1, file.size());
+    std::uint32_t version = 0;
+    std::memcpy(&version, file.data() + 8, 4);
+    CHECK(version == subslam::map_file_version);
+    const subslam::Map map = subslam::load_map_from_bytes(file, name);
+    CHECK(map.keyframes.size() >= 2);
+    CHECK(map.problem().empty());
   }
 }

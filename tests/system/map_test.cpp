@@ -1,4 +1,5 @@
-// Map save/load: round trip, refused files, interrupted saves, continuing a loaded map.
+// Map save/load: round trip (every option included), version-1 files, refused files and maps,
+// interrupted saves, continuing a loaded map.
 #include <doctest/doctest.h>
 
 #include <csignal>
@@ -62,6 +63,27 @@ void rehash(std::vector<std::byte>& bytes) {
   const auto* payload = reinterpret_cast<const std::uint8_t*>(bytes.data()) + 32;
   const std::uint64_t hash = detail::content_hash(payload, bytes.size() - 32);
   std::memcpy(bytes.data() + 24, &hash, 8);
+}
+
+/// Every option as a double, in visit_map_options' order (bools and enums as 0, 1, ...).
+std::vector<double> option_values(const SystemOptions& options) {
+  std::vector<double> values;
+  detail::visit_map_options(options, map_file_version, [&](const auto& field) {
+    values.push_back(static_cast<double>(field));
+  });
+  return values;
+}
+
+/// Converts to any field type, so that `T{Any{}, ...}` counts the fields of an aggregate.
+struct AnyField {
+  template <typename T>
+  operator T() const;
+};
+
+template <typename T, typename... Fields>
+constexpr std::size_t aggregate_field_count() {
+  if constexpr (requires { T{Fields{}..., AnyField{}}; }) return aggregate_field_count<T, Fields..., AnyField>();
+  else return sizeof...(Fields);
 }
 
 ErrorKind load_error(std::span<const std::byte> bytes, std::string* message = nullptr) {
@@ -154,6 +176,88 @@ TEST_CASE("Map: save then load gives the same keyframes, graph, poses and query 
           reloaded.query(loaded.keyframes[kf.id].features, 5, map.keyframes.size()));
 }
 
+TEST_CASE("Map files store every SystemOptions field: each one set off its default survives save and load") {
+  // A field added to SystemOptions but not to visit_map_options would load as its default.
+  CHECK(option_values(SystemOptions{}).size() == aggregate_field_count<SystemOptions>());
+
+  Map map = cabinet_map(20);
+  SystemOptions& o = map.options;
+  o.keyframe_min_rotation_deg = 7.5;
+  o.keyframe_min_parallax_deg = 1.5;
+  o.keyframe_min_descriptor_distance = 0.9;
+  o.keyframe_min_inlier_share = 0.4;
+  o.tracking_min_inliers = 35;
+  o.loop_min_inliers = 25;
+  o.loop_candidates = 4;
+  o.loop_min_index_gap = 9;
+  o.promote_last_tracked_frame = false;
+  o.recovery_keyframes = 2;
+  o.pnp_min_inliers = 16;
+  o.pnp_reprojection_px = 2.5;
+  o.triangulation_min_parallax_deg = 0.75;
+  o.edge_scale = EdgeScale::unit;
+  o.information_scale = 50.0;
+  o.switch_prior_information = 2.0;
+  o.min_scale_points = 9;
+  o.local_refinement_window = 5;
+  o.local_refinement_iterations = 7;
+  o.correct_scale_drift = false;
+  o.scale_drift_tolerance = 0.2;
+  o.scale_drift_loop_weight = 50.0;
+  o.regular_optimization_edges = 21;
+  o.regular_iterations = 6;
+  o.free_time_iterations = 11;
+  o.final_iterations = 31;
+  o.switch_off_threshold = 0.4;
+  o.end_condition_count = 11;
+  o.synchronous = true;
+  o.keep_keyframe_images = true;
+  const std::vector<double> defaults = option_values(SystemOptions{}), set = option_values(o);
+  REQUIRE(set.size() == defaults.size());
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    INFO("option " << i << " in file order");
+    CHECK(set[i] != defaults[i]);
+  }
+  REQUIRE_NOTHROW(o.validate());
+  const fs::path path = test::scratch_dir("map_options") / "options.map";
+  save_map(path, map);
+  const std::vector<double> loaded = option_values(load_map(path).options);
+  REQUIRE(loaded.size() == set.size());
+  for (std::size_t i = 0; i < set.size(); ++i) {
+    INFO("option " << i << " in file order");
+    CHECK(loaded[i] == set[i]);
+  }
+}
+
+TEST_CASE("Map files of version 1 still load; the options version 2 added take their defaults") {
+  // Written by the version-1 writer (tests/fuzz/make_seeds.cpp's map: 8 cabinet frames,
+  // keyframes cut to 6 features, synchronous and keep_keyframe_images set).
+  const fs::path v1 = fs::path(__FILE__).parent_path() / "files" / "cabinet8_small_version1.map";
+  const std::vector<std::byte> bytes = read_bytes(v1);
+  REQUIRE(bytes.size() > 32);
+  std::uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  REQUIRE(version == 1);
+  const Map map = load_map(v1, *vocabulary());
+  CHECK(map.keyframes.size() >= 2);
+  CHECK(map.options.synchronous);
+  CHECK(map.options.keep_keyframe_images);
+  CHECK(option_values(map.options) == option_values([] {
+          SystemOptions o;
+          o.synchronous = true;
+          o.keep_keyframe_images = true;
+          return o;
+        }()));
+
+  // Saved again, it is a version-2 file with the same content.
+  const std::vector<std::uint8_t> again = serialize_map(map);
+  std::memcpy(&version, again.data() + 8, 4);
+  CHECK(version == map_file_version);
+  const Map reloaded = load_map_from_bytes(std::as_bytes(std::span(again)), "again");
+  check_same(map, reloaded);
+  CHECK(option_values(reloaded.options) == option_values(map.options));
+}
+
 TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary files are refused") {
   const fs::path dir = test::scratch_dir("map_refused");
   const fs::path path = dir / "good.map";
@@ -177,10 +281,13 @@ TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary 
   CHECK(message.find("not a subslam map") != std::string::npos);
   CHECK(load_error({}, &message) == ErrorKind::corrupt_data);
 
-  std::vector<std::byte> version = good;
-  version[8] = static_cast<std::byte>(map_file_version + 1);
-  CHECK(load_error(version, &message) == ErrorKind::version_mismatch);
-  CHECK(message.find("version " + std::to_string(map_file_version + 1)) != std::string::npos);
+  for (const std::uint32_t unknown : {0U, map_file_version + 1}) {
+    std::vector<std::byte> version = good;
+    version[8] = static_cast<std::byte>(unknown);
+    CHECK(load_error(version, &message) == ErrorKind::version_mismatch);
+    CHECK(message.find("version " + std::to_string(unknown) + ", this build reads 1 to " +
+                       std::to_string(map_file_version)) != std::string::npos);
+  }
 
   Map other = cabinet_map(cabinet().size());
   other.vocabulary_checksum ^= 1;

@@ -2,9 +2,11 @@
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 1:
+// Layout (little endian), version 2:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
+// Version 1 is version 2 without the options added since (see visit_map_options); it is still
+// read, and those options take their defaults. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -15,7 +17,7 @@
 // reader of that time refuses a real map as an implausible descriptor size.
 //
 // Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
-// Error(corrupt_data); another format version or (with a vocabulary given) another vocabulary
+// Error(corrupt_data); a format version this build does not read or (with a vocabulary given) another vocabulary
 // → Error(version_mismatch); a file that cannot be read or written → Error(io).
 
 #include <algorithm>
@@ -44,7 +46,8 @@
 
 namespace subslam {
 
-inline constexpr std::uint32_t map_file_version = 1;
+/// The version save_map writes; load_map reads every version from 1 up to it.
+inline constexpr std::uint32_t map_file_version = 2;
 
 namespace detail {
 
@@ -53,10 +56,11 @@ inline constexpr std::size_t map_header_bytes = 32;
 /// Bit 31 of a keyframe's descriptor format: the rows are f32 (see the top of this file).
 inline constexpr std::uint32_t map_real_descriptor_flag = 0x80000000U;
 
-/// Every SystemOptions field in file order; `f` is called with a reference to each. One list
-/// for the writer and the reader. A field added later goes at the end with a new file version.
+/// The SystemOptions fields a file of `version` holds, in file order; `f` is called with a
+/// reference to each. One list for the writer and the reader. A field added later goes at the
+/// end, after a test on the new file version (the reader of an older file leaves it default).
 template <typename Options, typename F>
-void visit_map_options(Options& o, F&& f) {
+void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.keyframe_min_rotation_deg);
   f(o.keyframe_min_parallax_deg);
   f(o.keyframe_min_descriptor_distance);
@@ -84,6 +88,10 @@ void visit_map_options(Options& o, F&& f) {
   f(o.recovery_keyframes);
   f(o.local_refinement_window);
   f(o.local_refinement_iterations);
+  if (version < 2) return;
+  f(o.correct_scale_drift);
+  f(o.scale_drift_tolerance);
+  f(o.scale_drift_loop_weight);
 }
 
 class MapWriter {
@@ -184,7 +192,7 @@ inline Camera read_map_camera(MapReader& r) {
 }
 
 inline void write_map_options(MapWriter& w, const SystemOptions& options) {
-  visit_map_options(options, [&](const auto& field) {
+  visit_map_options(options, map_file_version, [&](const auto& field) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, bool>) w.put<std::uint8_t>(field ? 1 : 0);
     else if constexpr (std::is_enum_v<T>) w.put<std::uint8_t>(static_cast<std::uint8_t>(field));
@@ -193,9 +201,9 @@ inline void write_map_options(MapWriter& w, const SystemOptions& options) {
   });
 }
 
-inline SystemOptions read_map_options(MapReader& r) {
+inline SystemOptions read_map_options(MapReader& r, std::uint32_t version) {
   SystemOptions options;
-  visit_map_options(options, [&](auto& field) {
+  visit_map_options(options, version, [&](auto& field) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, bool>) {
       const auto v = r.get<std::uint8_t>("option");
@@ -528,9 +536,9 @@ inline Map load_map_from_bytes(std::span<const std::byte> file, const std::strin
   std::memcpy(&version, bytes.data() + 8, 4);
   std::memcpy(&payload_bytes, bytes.data() + 16, 8);
   std::memcpy(&hash, bytes.data() + 24, 8);
-  if (version != map_file_version)
+  if (version < 1 || version > map_file_version)
     throw Error(ErrorKind::version_mismatch, name,
-                "map format version " + std::to_string(version) + ", this build reads " +
+                "map format version " + std::to_string(version) + ", this build reads 1 to " +
                     std::to_string(map_file_version));
   const std::size_t have = bytes.size() - detail::map_header_bytes;
   if (payload_bytes != have)
@@ -543,7 +551,7 @@ inline Map load_map_from_bytes(std::span<const std::byte> file, const std::strin
 
   detail::MapReader r(payload, name);
   Map map(detail::read_map_camera(r));
-  map.options = detail::read_map_options(r);
+  map.options = detail::read_map_options(r, version);
   map.vocabulary_checksum = r.get<std::uint64_t>("vocabulary checksum");
   map.graph = detail::read_map_graph(r);
   const std::size_t keyframes = r.get_count(8 * 8, "keyframe count");
