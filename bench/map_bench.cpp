@@ -67,6 +67,7 @@ Map build_map(std::size_t keyframes, int per_lap, bool images, const Camera& cam
     kf.submap = submap;
     detector.detect(image, camera, kf.features);
     kf.points.assign(kf.features.size(), Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+    kf.landmarks.assign(kf.features.size(), invalid_id<LandmarkId>);
     for (std::size_t i = 0; i < kf.features.size(); ++i) {
       const cv::Point2f& pt = kf.features.keypoints[i].pt;
       const double z = depth.at<double>(static_cast<int>(std::lround(pt.y)), static_cast<int>(std::lround(pt.x)));

@@ -42,7 +42,7 @@ subslam::Map small_map() {
     f.undistorted.resize(n);
     f.normalized.resize(n);
     kf.points.resize(n);
-    if (!kf.landmarks.empty()) kf.landmarks.resize(n);
+    kf.landmarks.resize(n);
     kf.image.release();
   }
   if (!map.keyframes.empty())

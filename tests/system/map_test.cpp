@@ -258,6 +258,19 @@ TEST_CASE("Map files of version 1 still load; the options version 2 added take t
   CHECK(option_values(reloaded.options) == option_values(map.options));
 }
 
+TEST_CASE("Map: a keyframe with features but no landmark ids is refused, not mapped on without points") {
+  Map map = cabinet_map(20);
+  REQUIRE(map.keyframes.size() >= 2);
+  REQUIRE(map.keyframes.back().features.size() > 0);
+  map.keyframes.back().landmarks.clear();
+  const std::string why = map.problem();
+  CHECK_MESSAGE(why.find("landmarks has 0 ids for") != std::string::npos, why);
+  CHECK_THROWS_AS((void)serialize_map(map), Error);
+  CHECK_THROWS_AS((void)System<DefaultPolicies>(map, map.options, BowPlaceRecognizer(vocabulary())), Error);
+  map.keyframes.back().landmarks.assign(map.keyframes.back().features.size(), invalid_id<LandmarkId>);
+  CHECK(map.problem().empty());
+}
+
 TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary files are refused") {
   const fs::path dir = test::scratch_dir("map_refused");
   const fs::path path = dir / "good.map";

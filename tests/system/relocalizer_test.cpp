@@ -112,6 +112,7 @@ std::shared_ptr<const Map> exact_map(const Camera& camera, const sim::Renderer& 
     kf.timestamp = static_cast<double>(k);
     detector.detect(image, camera, kf.features);
     kf.points.assign(kf.features.size(), Vector3::Constant(std::nan("")));
+    kf.landmarks.assign(kf.features.size(), invalid_id<LandmarkId>);
     for (std::size_t i = 0; i < kf.features.size(); ++i) {
       const cv::Point2f pt = kf.features.keypoints[i].pt;
       const double z = depth.at<double>(static_cast<int>(std::lround(pt.y)), static_cast<int>(std::lround(pt.x)));

@@ -92,7 +92,7 @@ struct Map {
   }
 
   /// What is inconsistent, or an empty string for a usable map: ids, vertices, submaps, feature
-  /// arrays of equal length, finite values, frame references.
+  /// arrays (points and landmark ids included) of equal length, finite values, frame references.
   std::string problem() const {
     auto at = [](const char* what, std::size_t i) { return std::string(what) + " " + std::to_string(i) + ": "; };
     if (edge_scales.size() != keyframes.size())
@@ -114,8 +114,12 @@ struct Map {
       const std::size_t n = f.size();
       if (f.undistorted.size() != n || f.normalized.size() != n || kf.points.size() != n)
         return at("keyframe", i) + "feature arrays differ in length";
-      if (!kf.landmarks.empty() && kf.landmarks.size() != n)
-        return at("keyframe", i) + "landmark ids must be none or one per feature";
+      // One per feature, as the points: continuing mapping hands a landmark id to each point
+      // a pair triangulates, and a keyframe without the array would silently give its pairs
+      // no points (hence no scale). A feature that observes none holds invalid_id<LandmarkId>.
+      if (kf.landmarks.size() != n)
+        return at("keyframe", i) + "landmarks has " + std::to_string(kf.landmarks.size()) + " ids for " +
+               std::to_string(n) + " features (one per feature, invalid_id<LandmarkId> where none)";
       if (n > 0) {
         const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
         if (f.descriptors.rows != static_cast<int>(n) || !type)
