@@ -17,8 +17,8 @@
 // reader of that time refuses a real map as an implausible descriptor size.
 //
 // Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
-// Error(corrupt_data); a format version this build does not read or (with a vocabulary given) another vocabulary
-// → Error(version_mismatch); a file that cannot be read or written → Error(io).
+// Error(corrupt_data); a format version this build does not read or (with a vocabulary given)
+// another vocabulary → Error(version_mismatch); a file that cannot be read or written → Error(io).
 
 #include <algorithm>
 #include <bit>
