@@ -1998,8 +1998,12 @@ static_assert(LinearSolver<EigenLDLT>);
 // scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
 // clamped range [0, 1] (values are projected back into it after every step), and a switch prior
 // r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
-// (6×6 / 6×1 / 1×1 blocks) that is built, with the symbolic factorization, once per topology
+// of 6×6 vertex blocks that is built, with the symbolic factorization, once per topology
 // (PoseGraph::topology_version); every iteration only refills the values and refactorizes.
+// Switches never enter the sparse system: a switch couples only its loop's two vertices, so it
+// is eliminated exactly by a Schur complement on that loop's blocks (a rank-one update of the
+// i–i, j–j and i–j blocks, all in the pattern already), and its step recovered afterwards from
+// the vertex steps. That keeps one unknown per loop and its fill out of every factorization.
 // With SolveOptions::decouple_switch_below, the pattern (and analysis) is also rebuilt when the
 // set of switched-off loops left out of it changes.
 //
@@ -2087,7 +2091,8 @@ struct IterationRow {
   double gradient_max = 0.0;   // max |g| at the linearization point
   double step_max = 0.0;       // max |Δx| of the accepted step
   double lambda = 0.0;         // damping used by the accepted step (0: pure Gauss–Newton)
-  int trials = 1;              // factorizations in this iteration
+  int trials = 1;              // factorizations in this iteration (0: the step reused the last
+                               // factor, see SolveOptions::predict_stop)
   double linearize_seconds = 0.0;
   double assemble_seconds = 0.0;
   double factorize_seconds = 0.0;
@@ -2109,6 +2114,11 @@ struct SolveOptions {
   int max_iterations = 50;
   /// Converged when (χ²_prev − χ²)/χ²_prev < this.
   double function_tolerance = 1e-6;
+  /// Gauss–Newton: before factorizing, predict the iteration's decrease gᵀH⁻¹g from the last
+  /// factor (the undamped H one step back, when the pattern is unchanged; one triangular solve),
+  /// and stop as converged when it is below function_tolerance·χ², after taking that step if it
+  /// does not raise χ². This saves the factorization that would only confirm convergence.
+  bool predict_stop = true;
   /// Converged when max |gradient| < this.
   double gradient_tolerance = 1e-10;
   /// Converged when max |Δx| < this.
@@ -2167,7 +2177,8 @@ struct SolveReport {
   std::size_t edges = 0;        // edges in the objective
   std::size_t switches = 0;     // switch variables in the system
   std::size_t unknowns = 0;
-  std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks)
+  std::size_t hessian_nonzeros = 0;  // stored entries of H (upper part and diagonal blocks of the
+                                     // vertex unknowns: switches are eliminated, see the solver)
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
   int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
@@ -2180,6 +2191,13 @@ struct SolveReport {
   double analyze_seconds = 0.0;  // the symbolic analysis alone
   double total_seconds = 0.0;
   std::vector<IterationRow> rows;
+
+  /// Numeric factorizations over all iterations (the sum of IterationRow::trials).
+  int factorizations() const {
+    int n = 0;
+    for (const IterationRow& r : rows) n += r.trials;
+    return n;
+  }
 
   /// One line: "GN/cholmod: 2500 v, 4949 e, 0 s: chi2 2.55e+06 -> 727.15, 6 it, converged
   /// (function_tolerance), 0.31 s".
@@ -2250,7 +2268,7 @@ class GaussNewtonSolver {
     if (!report.symbolic_reused) {
       build_structure(graph, options);
       const auto t_analyze = Clock::now();
-      if (unknowns_ > 0) linear_.analyze(h_);
+      if (h_.n > 0) linear_.analyze(h_);
       report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
@@ -2283,6 +2301,9 @@ class GaussNewtonSolver {
     const bool lm = options.method == SolveMethod::levenberg_marquardt;
     double lambda = lm ? options.initial_lambda : 0.0;
     report.stop_reason = StopReason::max_iterations;
+    // linear_ holds the factor of the undamped H of the last accepted step, on the current
+    // pattern: the next iteration can predict its decrease from it (SolveOptions::predict_stop).
+    bool factor_current = false;
     for (int it = 1; it <= options.max_iterations; ++it) {
       IterationRow row;
       row.iteration = it;
@@ -2290,8 +2311,9 @@ class GaussNewtonSolver {
       auto t = Clock::now();
       if (update_coupling(options.decouple_switch_below)) {
         build_pattern();
-        linear_.analyze(h_);
+        if (h_.n > 0) linear_.analyze(h_);
         ++report.pattern_rebuilds;
+        factor_current = false;
       }
       linearize();
       row.linearize_seconds = seconds_since(t);
@@ -2308,15 +2330,29 @@ class GaussNewtonSolver {
       bool stop = false;
       double trial_chi2 = chi2;
       row.trials = 0;
-      for (;;) {
-        ++row.trials;
-        set_damping(lambda);
+      // The Gauss–Newton model with the last factor predicts that this iteration's step lowers
+      // χ² by gᵀH⁻¹g; below the function tolerance the solve has converged, and the step is
+      // taken from that factor (if it does not raise χ²) instead of a new factorization.
+      bool predicted_converged = false;
+      if (options.predict_stop && factor_current && chi2 > 0.0) {
         t = Clock::now();
-        const bool factored = linear_.factorize(h_);
+        if (solve_step(0.0) && rhs_.dot(step_) < options.function_tolerance * chi2) {
+          predicted_converged = true;
+          apply_step(step_);
+          trial_chi2 = evaluate(trial_poses_, trial_switches_);
+          accepted = std::isfinite(trial_chi2) && trial_chi2 <= chi2;
+        }
+        row.solve_seconds += seconds_since(t);
+      }
+      while (!predicted_converged) {
+        ++row.trials;
+        const bool pivots_positive = set_damping(lambda);
+        t = Clock::now();
+        const bool factored = pivots_positive && (h_.n == 0 || linear_.factorize(h_));
         row.factorize_seconds += seconds_since(t);
         if (factored) {
           t = Clock::now();
-          linear_.solve(rhs_, step_);
+          solve_step(lambda);
           apply_step(step_);
           trial_chi2 = evaluate(trial_poses_, trial_switches_);
           row.solve_seconds += seconds_since(t);
@@ -2340,14 +2376,15 @@ class GaussNewtonSolver {
           break;
         }
       }
-      if (stop && !accepted) {
+      if ((stop || predicted_converged) && !accepted) {
         if (report.stop_reason != StopReason::no_progress) {
           report.converged = true;
           report.stop_reason = StopReason::function_tolerance;
         }
         break;
       }
-      row.lambda = lambda;
+      row.lambda = predicted_converged ? 0.0 : lambda;
+      factor_current = !predicted_converged && lambda == 0.0;
       row.step_max = step_.size() > 0 ? step_.cwiseAbs().maxCoeff() : 0.0;
       row.relative_decrease = chi2 > 0.0 ? (chi2 - trial_chi2) / chi2 : 0.0;
       std::swap(poses_, trial_poses_);
@@ -2372,7 +2409,7 @@ class GaussNewtonSolver {
         report.stop_reason = StopReason::callback;
         break;
       }
-      if (std::abs(row.relative_decrease) < options.function_tolerance) {
+      if (predicted_converged || std::abs(row.relative_decrease) < options.function_tolerance) {
         report.converged = true;
         report.stop_reason = StopReason::function_tolerance;
         break;
@@ -2428,9 +2465,18 @@ class GaussNewtonSolver {
     double prior_information = 0.0;
     SE3 z_inv;
     Matrix6 w;
-    Slot ii, jj, ij, ss, is, js;
+    Slot ii, jj, ij;
     // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
     bool coupled = true;
+  };
+
+  // A switch's row of the full H: its diagonal, its couplings to the loop's two vertex blocks
+  // (zero where the vertex is fixed or the loop decoupled; only the first dof_ entries are
+  // used), and the inverse pivot whose Schur update is in h_ now.
+  struct SwitchRow {
+    double diagonal = 0.0;
+    Vector6 to_i = Vector6::Zero(), to_j = Vector6::Zero();
+    double applied_inverse_pivot = 0.0;
   };
 
   struct Linearization {
@@ -2538,8 +2584,7 @@ class GaussNewtonSolver {
   // slots in it.
   void build_pattern() {
     const int nv = vertex_count_;
-    const int nblocks = nv + static_cast<int>(switch_terms_.size());
-    const auto switch_block = [&](const Term& t) { return t.sw < 0 ? -1 : nv + t.sw; };
+    const int nblocks = nv;
 
     // Block pattern of the upper triangle: for each block column, its row blocks above it.
     std::vector<std::vector<int>> rows(static_cast<std::size_t>(nblocks));
@@ -2547,13 +2592,8 @@ class GaussNewtonSolver {
       if (a < 0 || b < 0) return;
       rows[static_cast<std::size_t>(std::max(a, b))].push_back(std::min(a, b));
     };
-    for (const Term& t : terms_) {
-      if (!t.coupled) continue;
-      const int s = switch_block(t);
-      if (t.bi != t.bj) couple(t.bi, t.bj);
-      couple(t.bi, s);
-      couple(t.bj, s);
-    }
+    for (const Term& t : terms_)
+      if (t.coupled && t.bi != t.bj) couple(t.bi, t.bj);
     column_start_.assign(static_cast<std::size_t>(nblocks) + 1, 0);
     column_length_.assign(static_cast<std::size_t>(nblocks), 0);
     row_offsets_.assign(static_cast<std::size_t>(nblocks), {});
@@ -2578,8 +2618,8 @@ class GaussNewtonSolver {
     row_blocks_ = std::move(rows);
 
     unknowns_ = dof_ * nv + static_cast<int>(switch_terms_.size());
-    h_.n = unknowns_;
-    h_.col_ptr.assign(static_cast<std::size_t>(unknowns_) + 1, 0);
+    h_.n = dof_ * nv;
+    h_.col_ptr.assign(static_cast<std::size_t>(h_.n) + 1, 0);
     h_.row_index.resize(static_cast<std::size_t>(total));
     h_.values.assign(static_cast<std::size_t>(total), 0.0);
     const auto offset = [&](int b) { return b < nv ? dof_ * b : dof_ * nv + (b - nv); };
@@ -2596,7 +2636,7 @@ class GaussNewtonSolver {
         diagonal_index_.push_back(start + k * len + (len - size) + k);
       }
     }
-    h_.col_ptr[static_cast<std::size_t>(unknowns_)] = total;
+    h_.col_ptr[static_cast<std::size_t>(h_.n)] = total;
 
     const auto slot = [&](int a, int b) {
       Slot s;
@@ -2610,16 +2650,15 @@ class GaussNewtonSolver {
       return s;
     };
     for (Term& t : terms_) {
-      const int s = switch_block(t);
       t.ii = slot(t.bi, t.bi);
       t.jj = slot(t.bj, t.bj);
-      t.ss = slot(s, s);
       t.ij = t.coupled && t.bi != t.bj ? slot(t.bi, t.bj) : Slot{};
-      t.is = t.coupled ? slot(t.bi, s) : Slot{};
-      t.js = t.coupled ? slot(t.bj, s) : Slot{};
     }
     for (Prior& p : priors_) p.slot = slot(p.block, p.block);
     saved_diagonal_.resize(diagonal_index_.size());
+    switch_rows_.resize(switch_terms_.size());
+    reduced_rhs_.resize(h_.n);
+    vertex_step_.resize(h_.n);
   }
 
   void load_state(const PoseGraph& graph, const SolveOptions& options) {
@@ -2711,7 +2750,6 @@ class GaussNewtonSolver {
   template <int D>
   void assemble_blocks() {
     using MatrixD = Eigen::Matrix<double, D, D>;
-    using VectorD = Eigen::Matrix<double, D, 1>;
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
@@ -2737,11 +2775,14 @@ class GaussNewtonSolver {
       if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
-        const int s = D * nv + t.sw;
-        add<1, 1>(t.ss, Eigen::Matrix<double, 1, 1>(q + t.prior_information));
-        g[s] += psi * q - t.prior_information * (1.0 - psi);
-        if (t.is.base >= 0) add<D, 1>(t.is, VectorD(psi * (ji.transpose() * we)));
-        if (t.js.base >= 0) add<D, 1>(t.js, VectorD(psi * (jj.transpose() * we)));
+        SwitchRow& r = switch_rows_[static_cast<std::size_t>(t.sw)];
+        r.diagonal = q + t.prior_information;
+        r.applied_inverse_pivot = 0.0;
+        g[D * nv + t.sw] += psi * q - t.prior_information * (1.0 - psi);
+        r.to_i.setZero();
+        r.to_j.setZero();
+        if (t.coupled && t.bi >= 0) r.to_i.template head<D>() = psi * (ji.transpose() * we);
+        if (t.coupled && t.bj >= 0) r.to_j.template head<D>() = psi * (jj.transpose() * we);
       }
     }
     for (const Prior& p : priors_) {
@@ -2754,14 +2795,79 @@ class GaussNewtonSolver {
     g = -g;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k)
       saved_diagonal_[k] = h_.values[static_cast<std::size_t>(diagonal_index_[k])];
+    applied_lambda_ = 0.0;
   }
 
-  void set_damping(double lambda) {
+  // Marquardt damping of a diagonal entry d of the full H.
+  static double damped(double d, double lambda) {
+    return lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+  }
+
+  // h_ becomes the Schur complement (switches eliminated) of the full H damped by lambda. Both
+  // the damping and the switch updates are applied as differences to what h_ holds, so a new
+  // trial's λ costs one pass over the diagonal and the switched loops, not a reassembly. False
+  // when a switch's pivot is not positive (H is not positive definite).
+  bool set_damping(double lambda) {
+    return dof_ == 6 ? set_damping_blocks<6>(lambda) : set_damping_blocks<3>(lambda);
+  }
+
+  template <int D>
+  bool set_damping_blocks(double lambda) {
+    using MatrixD = Eigen::Matrix<double, D, D>;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
       const double d = saved_diagonal_[k];
-      h_.values[static_cast<std::size_t>(diagonal_index_[k])] =
-          lambda > 0.0 ? d + lambda * std::clamp(d, 1e-6, 1e32) : d;
+      h_.values[static_cast<std::size_t>(diagonal_index_[k])] += damped(d, lambda) - damped(d, applied_lambda_);
     }
+    applied_lambda_ = lambda;
+    bool positive = true;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      positive = positive && pivot > 0.0;
+      const double inverse = pivot > 0.0 ? 1.0 / pivot : 0.0;
+      const double c = inverse - r.applied_inverse_pivot;
+      r.applied_inverse_pivot = inverse;
+      if (c == 0.0) continue;
+      const Term& t = terms_[switch_terms_[k]];
+      const auto hi = r.to_i.template head<D>();
+      const auto hj = r.to_j.template head<D>();
+      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD(-c * hi * hi.transpose()));
+      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD(-c * hj * hj.transpose()));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(-c * hi * hj.transpose()));
+    }
+    return positive;
+  }
+
+  // step_ from the factor in linear_ (of H damped by lambda, switches eliminated): the vertex
+  // steps from the reduced right-hand side, then each switch's from its own row. False when a
+  // switch's pivot is not positive (H not positive definite).
+  bool solve_step(double lambda) {
+    const int nv_dof = h_.n;
+    reduced_rhs_ = rhs_.head(nv_dof);
+    const auto block = [&](int b) { return static_cast<Eigen::Index>(dof_) * b; };
+    bool positive = true;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      const SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      positive = positive && pivot > 0.0;
+      if (!(pivot > 0.0)) continue;
+      const Term& t = terms_[switch_terms_[k]];
+      const double ratio = rhs_[nv_dof + static_cast<Eigen::Index>(k)] / pivot;
+      if (t.bi >= 0) reduced_rhs_.segment(block(t.bi), dof_) -= ratio * r.to_i.head(dof_);
+      if (t.bj >= 0) reduced_rhs_.segment(block(t.bj), dof_) -= ratio * r.to_j.head(dof_);
+    }
+    if (nv_dof > 0) linear_.solve(reduced_rhs_, vertex_step_);
+    step_.head(nv_dof) = vertex_step_;
+    for (std::size_t k = 0; k < switch_rows_.size(); ++k) {
+      const SwitchRow& r = switch_rows_[k];
+      const double pivot = damped(r.diagonal, lambda);
+      const Term& t = terms_[switch_terms_[k]];
+      double b = rhs_[nv_dof + static_cast<Eigen::Index>(k)];
+      if (t.bi >= 0) b -= r.to_i.head(dof_).dot(vertex_step_.segment(block(t.bi), dof_));
+      if (t.bj >= 0) b -= r.to_j.head(dof_).dot(vertex_step_.segment(block(t.bj), dof_));
+      step_[nv_dof + static_cast<Eigen::Index>(k)] = pivot > 0.0 ? b / pivot : 0.0;
+    }
+    return positive;
   }
 
   // X ⊞ δ. Both retractions have the derivative of X·Exp(δ) at δ = 0, so the Jacobians hold for
@@ -2806,6 +2912,9 @@ class GaussNewtonSolver {
   std::vector<int> column_length_;
   std::vector<int> diagonal_index_;
   std::vector<double> saved_diagonal_;
+  double applied_lambda_ = 0.0;  // the damping h_ holds now
+  std::vector<SwitchRow> switch_rows_;
+  Eigen::VectorXd reduced_rhs_, vertex_step_;
   SparseSymmetric h_;
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
@@ -3111,6 +3220,9 @@ inline void set_feature_geometry(const Camera& camera, int image_width, int imag
 //
 // Descriptors come from cv::ORB::compute on our keypoints, so they are bit for bit what cv::ORB
 // computes for the same keypoints (a vocabulary trained on cv::ORB descriptors applies as is).
+// Each level is described on its own, in the window around its keypoints, from a pyramid built
+// as cv::ORB builds its own: cv::ORB::compute on the whole image would build that pyramid and
+// then pad and blur all of every level.
 
 #include <algorithm>
 #include <array>
@@ -3141,12 +3253,14 @@ struct GridOrbDetectorOptions {
   /// Keypoints stay this far (in pixels of their level) from the level's edge; at least 16 so
   /// that the orientation patch (radius 15) fits.
   int border = 19;
-  /// Describe each pyramid level with a one-level cv::ORB (pyramid built as cv::ORB builds
-  /// it) instead of letting cv::ORB rebuild the pyramid from the image: the same descriptors
-  /// as cv::ORB either way, 0.7–1 ms less per 640×480 image, but the levels' pixels (so the
-  /// keypoints) differ slightly from the default's, which flips fragile pairs (a rendered
-  /// room pair becomes `ambiguous` between H's decompositions) and, measured through
-  /// subslam_run, raised the ATE on KITTI 07 and the rendered room (docs/frontend.md): off.
+  /// Detect on the pyramid the descriptors are computed on (built with INTER_LINEAR_EXACT,
+  /// as cv::ORB builds its own) instead of building a second one with INTER_LINEAR for
+  /// detection: the same descriptors as cv::ORB either way and about 0.5 ms less per 640×480
+  /// image, but the levels' pixels (so the keypoints) differ slightly from the default's,
+  /// which flips fragile pairs (a rendered room pair becomes `ambiguous` between H's
+  /// decompositions) and, measured through subslam_run, raised the ATE on KITTI 07 and the
+  /// rendered room (docs/frontend.md): off. (The name is older than its meaning: every level
+  /// is described on its own either way.)
   bool describe_per_level = false;
 
   void validate() const {
@@ -3213,17 +3327,19 @@ class GridOrbDetector {
       std::vector<cv::KeyPoint>& level = level_keypoints_[static_cast<std::size_t>(l)];
       level.clear();
       if (share > 0) detect_level(l, share, level);
-      // Described on the level itself by a one-level cv::ORB: the same bits as a cv::ORB
-      // pyramid (our levels are built as its are), without building that pyramid again.
-      if (options_.describe_per_level && !level.empty())
-        describe_level(pyramid_[static_cast<std::size_t>(l)], level,
-                       level_descriptors_[static_cast<std::size_t>(l)]);
-      SUBSLAM_ASSERT(!options_.describe_per_level || level.empty() ||
-                         level_descriptors_[static_cast<std::size_t>(l)].rows ==
-                             static_cast<int>(level.size()),
-                     "cv::ORB::compute returned one descriptor row per keypoint");
       assigned += static_cast<int>(level.size());
       total += static_cast<int>(level.size());
+    }
+    // Described level by level by a one-level cv::ORB on levels built as cv::ORB builds its
+    // pyramid: the same bits as cv::ORB::compute on the image.
+    const std::vector<cv::Mat>& described = describe_pyramid(gray);
+    for (int l = 0; l < levels; ++l) {
+      std::vector<cv::KeyPoint>& level = level_keypoints_[static_cast<std::size_t>(l)];
+      if (level.empty()) continue;
+      cv::Mat& descriptors = level_descriptors_[static_cast<std::size_t>(l)];
+      describe_level(described[static_cast<std::size_t>(l)], level, descriptors);
+      SUBSLAM_ASSERT(descriptors.rows == static_cast<int>(level.size()),
+                     "cv::ORB::compute returned one descriptor row per keypoint");
     }
     // Level 0 first, as cv::ORB orders them; keypoints in level-0 pixels.
     std::vector<cv::KeyPoint>& keypoints = out.keypoints;
@@ -3237,15 +3353,9 @@ class GridOrbDetector {
         kp.pt *= scale;
         kp.octave = l;
         kp.size = static_cast<float>(2 * kPatchRadius + 1) * scale;
-        if (options_.describe_per_level)
-          descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
+        descriptors.row(static_cast<int>(i)).copyTo(out.descriptors.row(static_cast<int>(keypoints.size())));
         keypoints.push_back(kp);
       }
-    }
-    if (!options_.describe_per_level && !keypoints.empty()) {
-      orb_->compute(gray, keypoints, out.descriptors);
-      SUBSLAM_ASSERT(out.descriptors.rows == static_cast<int>(keypoints.size()),
-                     "cv::ORB::compute returned one descriptor row per keypoint");
     }
 
     set_feature_geometry(camera, gray.cols, gray.rows, out);
@@ -3256,11 +3366,9 @@ class GridOrbDetector {
   static constexpr int kFastRing = 3;      // FAST reads a circle of radius 3
 
   cv::Ptr<cv::ORB> make_orb() const {
-    // Per level: one level, compute() describes keypoints (octave 0) on the pyramid level it
-    // is given. Otherwise: the whole pyramid, rebuilt by cv::ORB from the image. The border
-    // lets every keypoint through.
-    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor),
-                           options_.describe_per_level ? 1 : options_.levels,
+    // One level: compute() describes keypoints (octave 0) on the pyramid level it is given.
+    // The border lets every keypoint through.
+    return cv::ORB::create(options_.max_features, static_cast<float>(options_.scale_factor), 1,
                            std::min(options_.border, 31), 0, 2, cv::ORB::HARRIS_SCORE,
                            2 * kPatchRadius + 1, options_.fast_threshold);
   }
@@ -3273,12 +3381,27 @@ class GridOrbDetector {
       const double scale = std::pow(options_.scale_factor, l);
       const cv::Size size(cvRound(gray.cols / scale), cvRound(gray.rows / scale));
       if (size.width <= 2 * options_.border || size.height <= 2 * options_.border) break;
-      // Per level: as cv::ORB builds its pyramid, so that descriptors are bit for bit its own.
+      // Per level: as cv::ORB builds its pyramid, the one described.
       cv::resize(pyramid_[static_cast<std::size_t>(l - 1)], pyramid_[static_cast<std::size_t>(l)],
                  size, 0, 0, options_.describe_per_level ? cv::INTER_LINEAR_EXACT : cv::INTER_LINEAR);
       ++used;
     }
     pyramid_.resize(static_cast<std::size_t>(used));
+  }
+
+  // The levels the descriptors are computed on, built as cv::ORB builds its pyramid (each level
+  // from the one before, INTER_LINEAR_EXACT, the same sizes) up to the coarsest level holding
+  // keypoints: the detection pyramid itself with `describe_per_level`.
+  const std::vector<cv::Mat>& describe_pyramid(const cv::Mat& gray) {
+    if (options_.describe_per_level) return pyramid_;
+    std::size_t used = 0;
+    for (std::size_t l = 0; l < level_keypoints_.size(); ++l)
+      if (!level_keypoints_[l].empty()) used = l + 1;
+    exact_pyramid_.resize(used);
+    if (used > 0) exact_pyramid_[0] = gray;
+    for (std::size_t l = 1; l < used; ++l)
+      cv::resize(exact_pyramid_[l - 1], exact_pyramid_[l], pyramid_[l].size(), 0, 0, cv::INTER_LINEAR_EXACT);
+    return exact_pyramid_;
   }
 
   // cv::ORB::compute pads and blurs all of the image it is given, which costs more than the
@@ -3467,7 +3590,7 @@ class GridOrbDetector {
   cv::Ptr<cv::ORB> orb_;
   std::array<int, kPatchRadius + 1> umax_{};
   // Scratch, reused across calls.
-  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::Mat> pyramid_, exact_pyramid_;  // detected on, described on (default options)
   std::vector<std::vector<cv::KeyPoint>> level_keypoints_;
   std::vector<cv::Mat> level_descriptors_;
   std::vector<cv::KeyPoint> fast_, candidates_, bucketed_, selected_, extra_;
@@ -3725,7 +3848,8 @@ struct HammingScanArgs {
   int* best_arg;
 };
 
-inline void hamming_scan_portable(const HammingScanArgs& a) {
+// 32-byte rows (ORB) unrolled, any other width looped; inlined into each build below.
+[[gnu::always_inline]] inline void hamming_scan_rows(const HammingScanArgs& a) {
   if (a.words == 4)
     hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
                     a.column_arg, *a.best, *a.second, *a.best_arg);
@@ -3734,15 +3858,10 @@ inline void hamming_scan_portable(const HammingScanArgs& a) {
                     a.column_arg, *a.best, *a.second, *a.best_arg);
 }
 
+inline void hamming_scan_portable(const HammingScanArgs& a) { hamming_scan_rows(a); }
+
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) {
-  if (a.words == 4)
-    hamming_scan<4>(a.query, a.rows, 4, a.begin, a.end, a.query_index, a.column_best,
-                    a.column_arg, *a.best, *a.second, *a.best_arg);
-  else
-    hamming_scan<0>(a.query, a.rows, a.words, a.begin, a.end, a.query_index, a.column_best,
-                    a.column_arg, *a.best, *a.second, *a.best_arg);
-}
+[[gnu::target("popcnt")]] inline void hamming_scan_popcnt(const HammingScanArgs& a) { hamming_scan_rows(a); }
 inline void hamming_scan_dispatch(const HammingScanArgs& a) {
   static const bool has_popcnt = __builtin_cpu_supports("popcnt");
   if (has_popcnt) hamming_scan_popcnt(a); else hamming_scan_portable(a);
@@ -3770,11 +3889,10 @@ class HammingMatcher {
   /// All features of a against all features of b.
   void match(const Features& a, const Features& b, std::vector<Match>& out) {
     check(a, b);
-    load(a.descriptors, words_a_);
-    load(b.descriptors, words_b_);
-    b_index_.resize(b.size());
-    std::iota(b_index_.begin(), b_index_.end(), 0);
-    run(a.descriptors.rows, [&](int) { return std::pair<int, int>(0, b.descriptors.rows); }, out);
+    load_in_order(a, b);
+    run(a.descriptors.rows,
+        [&](int i, int& best, int& second, int& arg) { scan(i, 0, b.descriptors.rows, best, second, arg); },
+        out);
   }
 
   /// Epipolar: a's feature i is compared only with b's features j whose undistorted pixel lies
@@ -3791,40 +3909,28 @@ class HammingMatcher {
     if (a.undistorted.size() != a.size() || b.undistorted.size() != b.size())
       throw Error(ErrorKind::invalid_argument,
                   "HammingMatcher::match: the epipolar mode needs undistorted coordinates");
-    load(a.descriptors, words_a_);
-    load(b.descriptors, words_b_);
-    b_index_.resize(b.size());
-    std::iota(b_index_.begin(), b_index_.end(), 0);
-    out.clear();
-    const int count_a = a.descriptors.rows, count_b = b.descriptors.rows;
-    if (count_a == 0 || count_b == 0) return;
-    constexpr int kFar = std::numeric_limits<int>::max();
-    column_best_.assign(static_cast<std::size_t>(count_b), kFar);
-    column_arg_.assign(static_cast<std::size_t>(count_b), -1);
-    best_.resize(static_cast<std::size_t>(count_a));
-    for (int i = 0; i < count_a; ++i) {
-      const Vector2& xa = a.undistorted[static_cast<std::size_t>(i)];
-      const Vector3 line = fundamental.transpose() * Vector3(xa.x(), xa.y(), 1.0);
-      const double norm = line.head<2>().norm();
-      const int octave = a.keypoints[static_cast<std::size_t>(i)].octave;
-      const std::uint64_t* query = words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_;
-      int best = kFar, second = kFar, arg = -1;
-      if (norm > 0.0) {
-        const double limit = band_px * norm;
-        for (int j = 0; j < count_b; ++j) {
-          const Vector2& x = b.undistorted[static_cast<std::size_t>(j)];
-          if (std::abs(line.x() * x.x() + line.y() * x.y() + line.z()) > limit) continue;
-          if (std::abs(b.keypoints[static_cast<std::size_t>(j)].octave - octave) > max_octave_difference) continue;
-          const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
-          int d = 0;
-          for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
-          detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
-        }
-      }
-      best_[static_cast<std::size_t>(i)] = {i, arg, best};
-      if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
-    }
-    select(out);
+    load_in_order(a, b);
+    const int count_b = b.descriptors.rows;
+    run(a.descriptors.rows,
+        [&](int i, int& best, int& second, int& arg) {
+          const Vector2& xa = a.undistorted[static_cast<std::size_t>(i)];
+          const Vector3 line = fundamental.transpose() * Vector3(xa.x(), xa.y(), 1.0);
+          const double norm = line.head<2>().norm();
+          if (!(norm > 0.0)) return;
+          const double limit = band_px * norm;
+          const int octave = a.keypoints[static_cast<std::size_t>(i)].octave;
+          const std::uint64_t* query = words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_;
+          for (int j = 0; j < count_b; ++j) {
+            const Vector2& x = b.undistorted[static_cast<std::size_t>(j)];
+            if (std::abs(line.x() * x.x() + line.y() * x.y() + line.z()) > limit) continue;
+            if (std::abs(b.keypoints[static_cast<std::size_t>(j)].octave - octave) > max_octave_difference) continue;
+            const std::uint64_t* row = words_b_.data() + static_cast<std::ptrdiff_t>(j) * words_;
+            int d = 0;
+            for (int k = 0; k < words_; ++k) d += std::popcount(query[k] ^ row[k]);
+            detail::record_distance(d, j, i, column_best_.data(), column_arg_.data(), best, second, arg);
+          }
+        },
+        out);
   }
 
   /// Guided: a's feature i is compared only with b's features j where nodes_b[j] == nodes_a[i].
@@ -3847,11 +3953,11 @@ class HammingMatcher {
     for (std::size_t j = 0; j < b.size(); ++j)
       sorted_nodes_[j] = nodes_b[static_cast<std::size_t>(b_index_[j])];
     run(a.descriptors.rows,
-        [&](int i) {
+        [&](int i, int& best, int& second, int& arg) {
           const auto range = std::equal_range(sorted_nodes_.begin(), sorted_nodes_.end(),
                                               nodes_a[static_cast<std::size_t>(i)]);
-          return std::pair<int, int>(static_cast<int>(range.first - sorted_nodes_.begin()),
-                                     static_cast<int>(range.second - sorted_nodes_.begin()));
+          scan(i, static_cast<int>(range.first - sorted_nodes_.begin()),
+               static_cast<int>(range.second - sorted_nodes_.begin()), best, second, arg);
         },
         out);
   }
@@ -3875,8 +3981,26 @@ class HammingMatcher {
     }
   }
 
-  template <class Range>
-  void run(int count_a, Range range_of, std::vector<Match>& out) {
+  // Both sides' rows as they are (b_index_ the identity).
+  void load_in_order(const Features& a, const Features& b) {
+    load(a.descriptors, words_a_);
+    load(b.descriptors, words_b_);
+    b_index_.resize(b.size());
+    std::iota(b_index_.begin(), b_index_.end(), 0);
+  }
+
+  // Query i against the b rows [begin, end), by the POPCNT build when the CPU has the
+  // instruction.
+  void scan(int i, int begin, int end, int& best, int& second, int& arg) {
+    detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
+                                   words_b_.data(), words_, begin, end, i, column_best_.data(),
+                                   column_arg_.data(), &best, &second, &arg});
+  }
+
+  // Every query i of a: `scan_query(i, best, second, arg)` records its candidates in b with
+  // detail::record_distance; then the rule's per-query filters and its selection.
+  template <class ScanQuery>
+  void run(int count_a, ScanQuery scan_query, std::vector<Match>& out) {
     out.clear();
     const int count_b = static_cast<int>(b_index_.size());
     if (count_a == 0 || count_b == 0) return;
@@ -3885,11 +4009,8 @@ class HammingMatcher {
     column_arg_.assign(static_cast<std::size_t>(count_b), -1);
     best_.resize(static_cast<std::size_t>(count_a));
     for (int i = 0; i < count_a; ++i) {
-      const auto [begin, end] = range_of(i);
       int best = kFar, second = kFar, arg = -1;
-      detail::hamming_scan_dispatch({words_a_.data() + static_cast<std::ptrdiff_t>(i) * words_,
-                                     words_b_.data(), words_, begin, end, i, column_best_.data(),
-                                     column_arg_.data(), &best, &second, &arg});
+      scan_query(i, best, second, arg);
       best_[static_cast<std::size_t>(i)] = {i, arg, best};
       if (!passes(arg, best, second)) best_[static_cast<std::size_t>(i)].train = -1;
     }
@@ -10348,7 +10469,7 @@ struct Map {
   }
 
   /// What is inconsistent, or an empty string for a usable map: ids, vertices, submaps, feature
-  /// arrays of equal length, finite values, frame references.
+  /// arrays (points and landmark ids included) of equal length, finite values, frame references.
   std::string problem() const {
     auto at = [](const char* what, std::size_t i) { return std::string(what) + " " + std::to_string(i) + ": "; };
     if (edge_scales.size() != keyframes.size())
@@ -10370,8 +10491,12 @@ struct Map {
       const std::size_t n = f.size();
       if (f.undistorted.size() != n || f.normalized.size() != n || kf.points.size() != n)
         return at("keyframe", i) + "feature arrays differ in length";
-      if (!kf.landmarks.empty() && kf.landmarks.size() != n)
-        return at("keyframe", i) + "landmark ids must be none or one per feature";
+      // One per feature, as the points: continuing mapping hands a landmark id to each point
+      // a pair triangulates, and a keyframe without the array would silently give its pairs
+      // no points (hence no scale). A feature that observes none holds invalid_id<LandmarkId>.
+      if (kf.landmarks.size() != n)
+        return at("keyframe", i) + "landmarks has " + std::to_string(kf.landmarks.size()) + " ids for " +
+               std::to_string(n) + " features (one per feature, invalid_id<LandmarkId> where none)";
       if (n > 0) {
         const std::optional<DescriptorType> type = descriptor_type_of(f.descriptors);
         if (f.descriptors.rows != static_cast<int>(n) || !type)
@@ -10421,9 +10546,11 @@ void check_map_descriptors(const Map& map, const char* who) {
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 1:
+// Layout (little endian), version 2:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
+// Version 1 is version 2 without the options added since (see visit_map_options); it is still
+// read, and those options take their defaults. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -10434,8 +10561,8 @@ void check_map_descriptors(const Map& map, const char* who) {
 // reader of that time refuses a real map as an implausible descriptor size.
 //
 // Errors: a file that is not a map, truncated, failing its checksum or inconsistent →
-// Error(corrupt_data); another format version or (with a vocabulary given) another vocabulary
-// → Error(version_mismatch); a file that cannot be read or written → Error(io).
+// Error(corrupt_data); a format version this build does not read or (with a vocabulary given)
+// another vocabulary → Error(version_mismatch); a file that cannot be read or written → Error(io).
 
 #include <algorithm>
 #include <bit>
@@ -10457,7 +10584,8 @@ void check_map_descriptors(const Map& map, const char* who) {
 
 namespace subslam {
 
-inline constexpr std::uint32_t map_file_version = 1;
+/// The version save_map writes; load_map reads every version from 1 up to it.
+inline constexpr std::uint32_t map_file_version = 2;
 
 namespace detail {
 
@@ -10466,10 +10594,11 @@ inline constexpr std::size_t map_header_bytes = 32;
 /// Bit 31 of a keyframe's descriptor format: the rows are f32 (see the top of this file).
 inline constexpr std::uint32_t map_real_descriptor_flag = 0x80000000U;
 
-/// Every SystemOptions field in file order; `f` is called with a reference to each. One list
-/// for the writer and the reader. A field added later goes at the end with a new file version.
+/// The SystemOptions fields a file of `version` holds, in file order; `f` is called with a
+/// reference to each. One list for the writer and the reader. A field added later goes at the
+/// end, after a test on the new file version (the reader of an older file leaves it default).
 template <typename Options, typename F>
-void visit_map_options(Options& o, F&& f) {
+void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.keyframe_min_rotation_deg);
   f(o.keyframe_min_parallax_deg);
   f(o.keyframe_min_descriptor_distance);
@@ -10497,6 +10626,10 @@ void visit_map_options(Options& o, F&& f) {
   f(o.recovery_keyframes);
   f(o.local_refinement_window);
   f(o.local_refinement_iterations);
+  if (version < 2) return;
+  f(o.correct_scale_drift);
+  f(o.scale_drift_tolerance);
+  f(o.scale_drift_loop_weight);
 }
 
 class MapWriter {
@@ -10597,7 +10730,7 @@ inline Camera read_map_camera(MapReader& r) {
 }
 
 inline void write_map_options(MapWriter& w, const SystemOptions& options) {
-  visit_map_options(options, [&](const auto& field) {
+  visit_map_options(options, map_file_version, [&](const auto& field) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, bool>) w.put<std::uint8_t>(field ? 1 : 0);
     else if constexpr (std::is_enum_v<T>) w.put<std::uint8_t>(static_cast<std::uint8_t>(field));
@@ -10606,9 +10739,9 @@ inline void write_map_options(MapWriter& w, const SystemOptions& options) {
   });
 }
 
-inline SystemOptions read_map_options(MapReader& r) {
+inline SystemOptions read_map_options(MapReader& r, std::uint32_t version) {
   SystemOptions options;
-  visit_map_options(options, [&](auto& field) {
+  visit_map_options(options, version, [&](auto& field) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, bool>) {
       const auto v = r.get<std::uint8_t>("option");
@@ -10941,9 +11074,9 @@ inline Map load_map_from_bytes(std::span<const std::byte> file, const std::strin
   std::memcpy(&version, bytes.data() + 8, 4);
   std::memcpy(&payload_bytes, bytes.data() + 16, 8);
   std::memcpy(&hash, bytes.data() + 24, 8);
-  if (version != map_file_version)
+  if (version < 1 || version > map_file_version)
     throw Error(ErrorKind::version_mismatch, name,
-                "map format version " + std::to_string(version) + ", this build reads " +
+                "map format version " + std::to_string(version) + ", this build reads 1 to " +
                     std::to_string(map_file_version));
   const std::size_t have = bytes.size() - detail::map_header_bytes;
   if (payload_bytes != have)
@@ -10956,7 +11089,7 @@ inline Map load_map_from_bytes(std::span<const std::byte> file, const std::strin
 
   detail::MapReader r(payload, name);
   Map map(detail::read_map_camera(r));
-  map.options = detail::read_map_options(r);
+  map.options = detail::read_map_options(r, version);
   map.vocabulary_checksum = r.get<std::uint64_t>("vocabulary checksum");
   map.graph = detail::read_map_graph(r);
   const std::size_t keyframes = r.get_count(8 * 8, "keyframe count");
@@ -11152,6 +11285,105 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+
+// ---- begin subslam/system/detail/pnp.hpp ----
+// PnP for the system's tracking and the relocalizer: an EPnP consensus by RANSAC, then
+// Levenberg–Marquardt on its inliers, kept only where it still explains as many of the
+// correspondences (on a near-degenerate inlier set, a few points nearly on a line or at one
+// depth, the refinement can leave the consensus for a pose metres off).
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+
+namespace subslam::detail {
+
+struct PnpSettings {
+  double reprojection_px = 3.0;  ///< inlier threshold (pixels)
+  int min_inliers = 15;
+  int iterations = 100;          ///< RANSAC iterations
+  double confidence = 0.99;
+};
+
+/// Reused buffers of `solve_pnp` (cv::Point3f/2f or cv::Point3d/2d, as the caller's points).
+template <typename Point3, typename Point2>
+struct PnpScratch {
+  std::vector<Point3> object;
+  std::vector<Point2> image, projected;
+  std::vector<int> inliers;
+};
+
+/// Indices of the correspondences in front of the camera that (rvec, tvec) reprojects within
+/// `reprojection_px`.
+template <typename Point3, typename Point2>
+void pnp_consistent(const std::vector<Point3>& object, const std::vector<Point2>& image,
+                    const cv::Matx33d& k, const cv::Mat& rvec, const cv::Mat& tvec,
+                    double reprojection_px, std::vector<Point2>& projected, std::vector<int>& out) {
+  out.clear();
+  cv::projectPoints(object, rvec, tvec, k, cv::noArray(), projected);
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  const double tz = tvec.at<double>(2);
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    const Point3& p = object[i];
+    const double depth = r(2, 0) * p.x + r(2, 1) * p.y + r(2, 2) * p.z + tz;
+    if (depth > 0.0 && cv::norm(projected[i] - image[i]) <= reprojection_px)
+      out.push_back(static_cast<int>(i));
+  }
+}
+
+/// The camera-from-object pose of undistorted pixels `image` of points `object`, or nullopt
+/// (too few correspondences or inliers, a degenerate configuration, a non-finite pose).
+/// `inlier_count` receives the inliers of the returned pose.
+template <typename Point3, typename Point2>
+std::optional<SE3> solve_pnp(const std::vector<Point3>& object, const std::vector<Point2>& image,
+                             const Camera& camera, const PnpSettings& settings,
+                             PnpScratch<Point3, Point2>& scratch, int& inlier_count) {
+  inlier_count = 0;
+  if (static_cast<int>(object.size()) < settings.min_inliers) return std::nullopt;
+  const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
+  cv::Mat rvec, tvec;
+  std::vector<int>& inliers = scratch.inliers;
+  try {
+    if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, settings.iterations,
+                            static_cast<float>(settings.reprojection_px), settings.confidence, inliers,
+                            cv::SOLVEPNP_EPNP) ||
+        static_cast<int>(inliers.size()) < settings.min_inliers)
+      return std::nullopt;
+    const cv::Mat ransac_rvec = rvec.clone(), ransac_tvec = tvec.clone();
+    const std::size_t ransac_inliers = inliers.size();
+    scratch.object.clear();
+    scratch.image.clear();
+    for (int i : inliers) {
+      scratch.object.push_back(object[static_cast<std::size_t>(i)]);
+      scratch.image.push_back(image[static_cast<std::size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(scratch.object, scratch.image, k, cv::noArray(), rvec, tvec);
+    pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
+    if (inliers.size() < ransac_inliers) {
+      rvec = ransac_rvec;
+      tvec = ransac_tvec;
+      pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
+    }
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // a degenerate configuration
+  }
+  if (static_cast<int>(inliers.size()) < settings.min_inliers) return std::nullopt;
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  Matrix3 rotation;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
+  const SE3 pose(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+  if (!pose.is_finite()) return std::nullopt;
+  inlier_count = static_cast<int>(inliers.size());
+  return pose;
+}
+
+}  // namespace subslam::detail
+// ---- end subslam/system/detail/pnp.hpp ----
 
 // ---- begin subslam/system/scale.hpp ----
 // Robust relative scale from matched distances: the same points seen at two scales.
@@ -11451,37 +11683,16 @@ class Relocalizer {
 
   std::optional<SE3> solve_pnp(int& inlier_count) {
     const SystemOptions& o = map_->options;
-    inlier_count = 0;
-    if (static_cast<int>(object_.size()) < o.pnp_min_inliers) return std::nullopt;
-    const Camera& camera = map_->camera;
-    const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
-    cv::Mat rvec, tvec;
-    std::vector<int> inliers;
-    try {
-      cv::theRNG().state = options_.seed;
-      if (!cv::solvePnPRansac(object_, pixels_, k, cv::noArray(), rvec, tvec, false, 200,
-                              static_cast<float>(o.pnp_reprojection_px), 0.999, inliers, cv::SOLVEPNP_EPNP) ||
-          static_cast<int>(inliers.size()) < o.pnp_min_inliers)
-        return std::nullopt;
-      inlier_object_.clear();
-      inlier_pixels_.clear();
-      for (int i : inliers) {
-        inlier_object_.push_back(object_[static_cast<std::size_t>(i)]);
-        inlier_pixels_.push_back(pixels_[static_cast<std::size_t>(i)]);
-      }
-      cv::solvePnPRefineLM(inlier_object_, inlier_pixels_, k, cv::noArray(), rvec, tvec);
-    } catch (const cv::Exception&) {
-      return std::nullopt;  // a degenerate configuration
-    }
-    cv::Matx33d r;
-    cv::Rodrigues(rvec, r);
-    Matrix3 rotation;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
-    const SE3 cam_from_world(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-    if (!cam_from_world.is_finite()) return std::nullopt;
-    inlier_count = static_cast<int>(inliers.size());
-    return cam_from_world.inverse();
+    detail::PnpSettings settings;
+    settings.reprojection_px = o.pnp_reprojection_px;
+    settings.min_inliers = o.pnp_min_inliers;
+    settings.iterations = 200;
+    settings.confidence = 0.999;
+    cv::theRNG().state = options_.seed;
+    const std::optional<SE3> cam_from_world =
+        detail::solve_pnp(object_, pixels_, map_->camera, settings, pnp_scratch_, inlier_count);
+    if (!cam_from_world) return std::nullopt;
+    return cam_from_world->inverse();
   }
 
   std::shared_ptr<const Map> map_;
@@ -11500,8 +11711,9 @@ class Relocalizer {
   std::vector<Match> matches_;
   std::vector<double> ratios_;
   std::vector<Verified> verified_;
-  std::vector<cv::Point3d> object_, inlier_object_;
-  std::vector<cv::Point2d> pixels_, inlier_pixels_;
+  std::vector<cv::Point3d> object_;
+  std::vector<cv::Point2d> pixels_;
+  detail::PnpScratch<cv::Point3d, cv::Point2d> pnp_scratch_;
   std::vector<char> taken_;
 };
 
@@ -12039,47 +12251,25 @@ class System {
       pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
     }
     if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
-    cv::Mat rvec, tvec;
-    const cv::Matx33d k(camera_.fx(), 0, camera_.cx(), 0, camera_.fy(), camera_.cy(), 0, 0, 1);
-    std::vector<int> inliers;
-    bool solved = false;
-    try {
-      solved = cv::solvePnPRansac(pnp_object_, pnp_image_, k, cv::noArray(), rvec, tvec, false, 100,
-                                  static_cast<float>(options_.pnp_reprojection_px), 0.99, inliers,
-                                  cv::SOLVEPNP_EPNP);
-      if (solved && static_cast<int>(inliers.size()) >= options_.pnp_min_inliers) {
-        std::vector<cv::Point3f> object;
-        std::vector<cv::Point2f> image;
-        for (int i : inliers) {
-          object.push_back(pnp_object_[static_cast<std::size_t>(i)]);
-          image.push_back(pnp_image_[static_cast<std::size_t>(i)]);
-        }
-        cv::solvePnPRefineLM(object, image, k, cv::noArray(), rvec, tvec);
-      }
-    } catch (const cv::Exception&) {
-      return false;  // a degenerate configuration: no PnP pose
-    }
-    if (!solved || static_cast<int>(inliers.size()) < options_.pnp_min_inliers) {
-      log_message(LogLevel::debug, "pnp from ", a.id, ": ", inliers.size(), " inliers of ",
-                  pnp_object_.size());
+    detail::PnpSettings settings;
+    settings.reprojection_px = options_.pnp_reprojection_px;
+    settings.min_inliers = options_.pnp_min_inliers;
+    int inliers = 0;
+    const std::optional<SE3> b_from_a =
+        detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers);
+    if (!b_from_a) {
+      log_message(LogLevel::debug, "pnp from ", a.id, ": no pose from ", pnp_object_.size(), " points");
       return false;
     }
-    cv::Matx33d r;
-    cv::Rodrigues(rvec, r);
-    Matrix3 rotation;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
-    const SE3 b_from_a(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-    if (!b_from_a.is_finite()) return false;
-    estimate.relative = b_from_a.inverse();
+    estimate.relative = b_from_a->inverse();
     estimate.from_pnp = true;
     estimate.scale_known = true;
     estimate.ok = true;
-    estimate.inliers = std::max(estimate.inliers, static_cast<int>(inliers.size()));
+    estimate.inliers = std::max(estimate.inliers, inliers);
     estimate.features = static_cast<int>(std::min(a.features.size(), b.size()));
     points_from_pose(a, b, estimate);
     // A keyframe needs the strict s and enough points to hand the scale on.
-    estimate.low_parallax = static_cast<int>(inliers.size()) < options_.tracking_min_inliers ||
+    estimate.low_parallax = inliers < options_.tracking_min_inliers ||
                             estimate.points_b.size() < options_.min_scale_points;
     return true;
   }
@@ -12282,7 +12472,11 @@ class System {
     record.status = FrameStatus::tracked;
     record.reference = reference_;
     record.reference_to_frame = tracking.relative;
-    record.interpolated = tracking.low_parallax && !tracking.from_pnp;
+    // Without points and without an edge before it, the reference keyframe gives the frame's
+    // translation no length: the next keyframe's will (by time).
+    const bool length_unknown =
+        !tracking.scale_known && tracking_parent_[reference_] == invalid_id<KeyframeId>;
+    record.interpolated = (tracking.low_parallax && !tracking.from_pnp) || length_unknown;
 
     // Keep this frame so that it can become a keyframe if the next one cannot be tracked.
     // Only a frame with a real pose estimate can later become a keyframe.
@@ -12933,6 +13127,7 @@ class System {
   std::vector<Vector3> old_positions_;  ///< rescale_vertices_locked's scratch
   std::vector<cv::Point3f> pnp_object_;
   std::vector<cv::Point2f> pnp_image_;
+  detail::PnpScratch<cv::Point3f, cv::Point2f> pnp_scratch_;
   std::size_t loops_tried_last_ = 0;
   std::vector<KeyframeId> window_;
   std::unordered_map<LandmarkId, std::size_t> landmark_index_;
