@@ -47,6 +47,17 @@ Ring make_ring(int count, unsigned seed, bool fix_first = true, double perturbat
   return r;
 }
 
+/// The graph of `r` with every measurement perturbed by noise of `sigma` (seeded).
+PoseGraph with_noisy_measurements(const Ring& r, unsigned seed, double sigma = 0.01) {
+  std::mt19937 rng(seed);
+  PoseGraph noisy;
+  const SubmapId s = noisy.new_submap();
+  for (const Vertex& v : r.graph.vertices()) noisy.add_vertex(v.pose, s, v.fixed);
+  for (const Edge& e : r.graph.edges())
+    noisy.add_edge(e.kind, e.from, e.to, e.measurement * noise(rng, sigma), e.information);
+  return noisy;
+}
+
 double max_pose_error(const PoseGraph& g, const std::vector<SE3>& truth) {
   double worst = 0.0;
   for (const Vertex& v : g.vertices())
@@ -90,12 +101,7 @@ TEST_CASE("LM and the Eigen LDLT policy reach the same optimum") {
 
 TEST_CASE("noisy measurements: GN converges and the quaternion error model gives g2o's chi2") {
   Ring r = make_ring(50, 3);
-  std::mt19937 rng(11);
-  PoseGraph noisy;
-  const SubmapId s = noisy.new_submap();
-  for (const Vertex& v : r.graph.vertices()) noisy.add_vertex(v.pose, s, v.fixed);
-  for (const Edge& e : r.graph.edges())
-    noisy.add_edge(e.kind, e.from, e.to, e.measurement * noise(rng, 0.01), e.information);
+  PoseGraph noisy = with_noisy_measurements(r, 11);
   PoseGraph copy = noisy;
   GaussNewtonSolver<> solver;
   const SolveReport rl = solver.solve(noisy);
@@ -112,12 +118,7 @@ TEST_CASE("noisy measurements: GN converges and the quaternion error model gives
 
 TEST_CASE("predict_stop: the last factor predicts convergence, one factorization fewer, same optimum") {
   Ring r = make_ring(50, 4);
-  std::mt19937 rng(12);
-  PoseGraph noisy;
-  const SubmapId s = noisy.new_submap();
-  for (const Vertex& v : r.graph.vertices()) noisy.add_vertex(v.pose, s, v.fixed);
-  for (const Edge& e : r.graph.edges())
-    noisy.add_edge(e.kind, e.from, e.to, e.measurement * noise(rng, 0.01), e.information);
+  PoseGraph noisy = with_noisy_measurements(r, 12);
   PoseGraph confirmed = noisy;
   GaussNewtonSolver<> solver;
   SolveOptions o;
