@@ -32,8 +32,6 @@
 #include <string_view>
 #include <vector>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -42,7 +40,9 @@
 #include "subslam/core/camera.hpp"
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
+#include "subslam/core/small_cholesky.hpp"
 #include "subslam/core/so3.hpp"
+#include "subslam/core/symmetric_eigen.hpp"
 #include "subslam/core/types.hpp"
 #include "subslam/features/features.hpp"
 #include "subslam/features/match.hpp"
@@ -383,8 +383,7 @@ class TwoView {
   using Vector9 = Eigen::Matrix<double, 9, 1>;
 
   static Vector9 null_vector(const Matrix9& ata) {
-    Eigen::SelfAdjointEigenSolver<Matrix9> eig(ata);
-    return eig.eigenvectors().col(0);
+    return symmetric_eigen<9>(ata).vectors.col(0);
   }
 
   // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
@@ -596,7 +595,7 @@ class TwoView {
     rhs(2) = -(xb.x() * t_ba.z() - t_ba.x());
     rhs(3) = -(xb.y() * t_ba.z() - t_ba.y());
     const Matrix3 normal = m.transpose() * m;
-    return normal.ldlt().solve(m.transpose() * rhs);
+    return SmallCholesky<3>(normal).solve(m.transpose() * rhs);
   }
 
   // Good points of (R, t) among `inliers` (as ORB-SLAM's CheckRT): finite, in front of both
@@ -720,7 +719,7 @@ class TwoView {
       for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
         Matrix5 damped = jtj;
         damped.diagonal() *= 1.0 + lambda;
-        const Vector5 step = -damped.ldlt().solve(jtr);
+        const Vector5 step = -SmallCholesky<5>(damped).solve(jtr);
         if (!step.allFinite()) return;
         Matrix3 rr;
         Vector3 tt;
@@ -755,15 +754,15 @@ class TwoView {
     normal_equations(r, t, inliers, b1, b2, jtj, jtr);
     const double sigma = options_.sigma_px / (0.5 * (focal_x_ + focal_y_));
     rotation_deg = direction_deg = std::numeric_limits<double>::infinity();
-    Eigen::LDLT<Matrix5> ldlt(jtj);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return;
-    const Matrix5 covariance = ldlt.solve(Matrix5::Identity()) * sigma * sigma;
+    const SmallCholesky<5> cholesky(jtj);
+    if (!cholesky.positive_definite()) return;
+    const Matrix5 covariance = cholesky.inverse() * sigma * sigma;
     if (!covariance.allFinite()) return;
     constexpr double deg = 180.0 / 3.14159265358979323846;
-    Eigen::SelfAdjointEigenSolver<Matrix3> rotation(covariance.topLeftCorner<3, 3>());
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> direction(covariance.bottomRightCorner<2, 2>());
-    rotation_deg = std::sqrt(std::max(0.0, rotation.eigenvalues().maxCoeff())) * deg;
-    direction_deg = std::sqrt(std::max(0.0, direction.eigenvalues().maxCoeff())) * deg;
+    const Matrix3 rotation_block = covariance.topLeftCorner<3, 3>();
+    const Eigen::Matrix2d direction_block = covariance.bottomRightCorner<2, 2>();
+    rotation_deg = std::sqrt(std::max(0.0, symmetric_eigen<3>(rotation_block).values(2))) * deg;
+    direction_deg = std::sqrt(std::max(0.0, symmetric_eigen<2>(direction_block).values(1))) * deg;
   }
 
   // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.

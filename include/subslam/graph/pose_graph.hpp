@@ -24,11 +24,11 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 
 #include "subslam/core/error.hpp"
 #include "subslam/core/ids.hpp"
 #include "subslam/core/se3.hpp"
+#include "subslam/core/small_cholesky.hpp"
 #include "subslam/core/types.hpp"
 
 namespace subslam {
@@ -164,8 +164,7 @@ class PoseGraph {
     const double scale = std::max(information.cwiseAbs().maxCoeff(), 1e-300);
     if ((information - information.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
       return "information is not symmetric";
-    Eigen::LLT<Matrix6> llt(information);
-    if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
+    if (!SmallCholesky<6>(information).positive_definite())
       return "information is not positive definite";
     return nullptr;
   }

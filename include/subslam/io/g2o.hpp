@@ -32,10 +32,11 @@
 #include <unordered_map>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
+#include "subslam/core/small_cholesky.hpp"
+#include "subslam/core/symmetric_eigen.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/io/text.hpp"
 
@@ -181,9 +182,7 @@ class G2oLineReader {
     Eigen::Matrix3d m;
     for (int r = 0; r < 3; ++r)
       for (int c = r; c < 3; ++c) m(r, c) = m(c, r) = number("information");
-    Eigen::LLT<Eigen::Matrix3d> llt(m);
-    if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
-      m = repair(m);
+    if (!SmallCholesky<3>(m).positive_definite()) m = repair(m);
     Matrix6 out = Matrix6::Zero();
     const int map[3] = {0, 1, 5};
     for (int r = 0; r < 3; ++r)
@@ -204,12 +203,12 @@ class G2oLineReader {
   template <class M>
   M repair(const M& m) {
     if (repaired_ == nullptr) fail("information is not positive definite");
-    Eigen::SelfAdjointEigenSolver<M> eig(m);
-    const double top = eig.eigenvalues().maxCoeff();
+    const auto eig = symmetric_eigen<M::RowsAtCompileTime>(m);
+    const double top = eig.values.maxCoeff();
     if (!(top > 0.0)) fail("information has no positive eigenvalue");
     ++*repaired_;
-    const auto clamped = eig.eigenvalues().cwiseMax(1e-6 * top);
-    return eig.eigenvectors() * clamped.asDiagonal() * eig.eigenvectors().transpose();
+    const M clamped = eig.values.cwiseMax(1e-6 * top).asDiagonal();
+    return eig.vectors * clamped * eig.vectors.transpose();
   }
 
  private:

@@ -35,6 +35,7 @@
 #include "subslam/core/error.hpp"
 #include "subslam/core/log.hpp"
 #include "subslam/core/se3.hpp"
+#include "subslam/core/small_cholesky.hpp"
 #include "subslam/features/two_view.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/policies.hpp"
@@ -498,7 +499,7 @@ class System {
         Eigen::Matrix<double, 3, 2> m2;
         m2.col(0) = fa;
         m2.col(1) = -fb_in_a;
-        const Eigen::Vector2d lm = (m2.transpose() * m2).ldlt().solve(m2.transpose() * t_ab);
+        const Eigen::Vector2d lm = SmallCholesky<2>(m2.transpose() * m2).solve(m2.transpose() * t_ab);
         if (!(lm.x() > 0.0 && lm.y() > 0.0)) continue;
         point_a = 0.5 * (lm.x() * fa + t_ab + lm.y() * fb_in_a);
       }
