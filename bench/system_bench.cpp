@@ -109,8 +109,8 @@ std::optional<double> run(const LoadedSequence& sequence, const Configuration& c
     const SystemStatistics& stats = slam.statistics();
     out << ",\"frames\":" << sequence.images.size() << ",\"keyframes\":" << stats.keyframes
         << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
-        << ",\"tracking_percentage\":"
-        << 100.0 * static_cast<double>(poses.size()) / static_cast<double>(sequence.images.size())
+        << ",\"tracking_percentage\":" << tracking_percentage(estimate.size(), sequence.images.size())
+        << ",\"posed_percentage\":" << tracking_percentage(poses.size(), sequence.images.size())
         << ",\"loops_accepted\":" << stats.loops_accepted
         << ",\"optimization_seconds\":" << stats.optimization_seconds;
     if (!sequence.ground_truth.empty() && estimate.size() >= 3) {

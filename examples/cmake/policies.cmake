@@ -1,15 +1,15 @@
 # subslam_custom_policies on the bundled TUM cabinet subset with user-side policies swapped in:
-# every frame tracked, and the JSON line shows the swapped policy was the one used.
+# every frame gets a pose, and the JSON line shows the swapped policy was the one used.
 add_test(NAME examples/custom_policies_global
   COMMAND $<TARGET_FILE:subslam_custom_policies> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
     --variant global --synchronous --quiet --json)
 set_tests_properties(examples/custom_policies_global PROPERTIES
-  PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100,.*\"variant\":\"global\",\"descriptors\":\"32-byte binary\",\"place\":\"global\",\"place_queries\":[1-9]")
+  PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,.*\"variant\":\"global\",\"descriptors\":\"32-byte binary\",\"place\":\"global\",\"place_queries\":[1-9]")
 add_test(NAME examples/custom_policies_lm
   COMMAND $<TARGET_FILE:subslam_custom_policies> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
     --variant lm --synchronous --quiet --json)
 set_tests_properties(examples/custom_policies_lm PROPERTIES
-  PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100,.*\"solver\":\"lm_eigen_ldlt\",\"lm_solves\":[1-9]")
+  PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,.*\"solver\":\"lm_eigen_ldlt\",\"lm_solves\":[1-9]")
 # SIFT needs a vocabulary for its descriptors: without one it is a clear error, not the default.
 add_test(NAME examples/custom_policies_sift_needs_vocabulary
   COMMAND $<TARGET_FILE:subslam_custom_policies> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
@@ -29,5 +29,5 @@ if(EXISTS "${SUBSLAM_SHARED_DATA_DIR}/vocabulary_training")
       --variant brisk --training-images "${SUBSLAM_SHARED_DATA_DIR}/vocabulary_training" --training-every 4
       --synchronous --quiet --json)
   set_tests_properties(examples/custom_policies_brisk_trained PROPERTIES
-    PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100,.*\"variant\":\"brisk\",\"descriptors\":\"64-byte binary\",\"place\":\"bow\",\"vocabulary\":\"trained on 56 images")
+    PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,.*\"variant\":\"brisk\",\"descriptors\":\"64-byte binary\",\"place\":\"bow\",\"vocabulary\":\"trained on 56 images")
 endif()

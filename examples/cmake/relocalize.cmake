@@ -14,7 +14,7 @@ add_test(NAME examples/run_save_map
   COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
     --synchronous --quiet --save-map "${reloc_dir}/run.map" --json)
 set_tests_properties(examples/run_save_map PROPERTIES
-  PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100," FIXTURES_SETUP reloc_run_map)
+  PASS_REGULAR_EXPRESSION "\"posed_percentage\":100," FIXTURES_SETUP reloc_run_map)
 add_test(NAME examples/relocalize_saved_map
   COMMAND $<TARGET_FILE:subslam_relocalize> --map "${reloc_dir}/run.map"
     --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58" --quiet --json)

@@ -5,7 +5,7 @@ add_test(NAME examples/run_bundled_sequence
     --output-keyframes "${CMAKE_CURRENT_BINARY_DIR}/run_test_keyframes.txt"
     --plot "${CMAKE_CURRENT_BINARY_DIR}/run_test_plot.png" --json)
 set_tests_properties(examples/run_bundled_sequence PROPERTIES
-  PASS_REGULAR_EXPRESSION "\"tracking_percentage\":100,")
+  PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,")
 # A missing dataset or an unknown option is a clear error, not a crash.
 add_test(NAME examples/run_missing_dataset
   COMMAND $<TARGET_FILE:subslam_run> --dataset kitti "${PROJECT_SOURCE_DIR}/no/such/sequence")

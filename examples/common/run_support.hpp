@@ -2,6 +2,7 @@
 // What the sequence-running examples share: opening the dataset, camera, options and vocabulary
 // from the command line; progress lines; trajectory files, ATE, plot and the final JSON line.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -148,9 +149,13 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
     write_tum_trajectory(*out, to_stamped(keyframe_poses, false));
 
   const SystemStatistics& stats = slam.statistics();
-  const double tracking_percentage =
-      frames_fed == 0 ? 0.0
-                      : 100.0 * static_cast<double>(frame_poses.size()) / static_cast<double>(frames_fed);
+  // Tracked: the frame's pose hangs on a keyframe that is still in the map. A frame whose
+  // keyframe was discarded (every edge of it switched off, e.g. a one-keyframe submap that never
+  // merged) still has a pose in the output files, but nothing places it: it counts as posed only.
+  const std::size_t in_map = static_cast<std::size_t>(
+      std::count_if(frame_poses.begin(), frame_poses.end(), [](const StampedFramePose& p) { return p.active; }));
+  const double tracking_percentage = subslam::tracking_percentage(in_map, frames_fed);
+  const double posed_percentage = subslam::tracking_percentage(frame_poses.size(), frames_fed);
   std::optional<AteResult> ate;
   const std::vector<StampedPose>& truth = sequence.ground_truth();
   const std::vector<StampedPose> estimate = to_stamped(frame_poses, true);
@@ -187,7 +192,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
   json << "{\"dataset\":\"" << sequence.name() << "\",\"frames\":" << frames_fed
        << ",\"unreadable_frames\":" << unreadable << ",\"keyframes\":" << stats.keyframes
        << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
-       << ",\"tracking_percentage\":" << tracking_percentage
+       << ",\"tracking_percentage\":" << tracking_percentage << ",\"posed_percentage\":" << posed_percentage
        << ",\"loops_accepted\":" << stats.loops_accepted << ",\"loops_tried\":" << stats.loops_tried
        << ",\"fps\":" << (seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0)
        << ",\"seconds\":" << seconds;

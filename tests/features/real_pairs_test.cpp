@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "features/pose_error.hpp"
 #include "features/test_images.hpp"
 #include "subslam/features/grid_orb_detector.hpp"
 #include "subslam/features/hamming_matcher.hpp"
@@ -14,8 +15,6 @@
 using namespace subslam;
 
 namespace {
-
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
 struct PairOutcome {
   bool ok = false;
@@ -37,9 +36,8 @@ PairOutcome run_pair(const test::PosedImage& a, const test::PosedImage& b, const
   out.ok = out.result.ok;
   const SE3 truth = a.T_world_cam.inverse() * b.T_world_cam;
   const SE3& estimate = out.result.relative.pose;
-  out.rotation_error_deg = (estimate.so3().inverse() * truth.so3()).log().norm() * kDeg;
-  const double c = estimate.translation().normalized().dot(truth.translation().normalized());
-  out.direction_error_deg = std::acos(std::clamp(c, -1.0, 1.0)) * kDeg;
+  out.rotation_error_deg = test::rotation_error_deg(estimate, truth);
+  out.direction_error_deg = test::direction_error_deg(estimate, truth);
   MESSAGE("matches " << matches.size() << ", ok " << out.ok << " (" << to_string(out.result.reason)
                      << "), model " << to_string(out.result.relative.model) << ", s "
                      << out.result.relative.inlier_count << ", parallax "

@@ -4,22 +4,15 @@
 #include <random>
 #include <vector>
 
+#include "features/pose_error.hpp"
 #include "subslam/features/two_view.hpp"
 
 using namespace subslam;
 
 namespace {
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
-
-double rotation_error_deg(const SE3& estimate, const SE3& truth) {
-  return (estimate.so3().inverse() * truth.so3()).log().norm() * kDeg;
-}
-
-double direction_error_deg(const SE3& estimate, const SE3& truth) {
-  const double c = estimate.translation().normalized().dot(truth.translation().normalized());
-  return std::acos(std::clamp(c, -1.0, 1.0)) * kDeg;
-}
+using test::direction_error_deg;
+using test::rotation_error_deg;
 
 struct SyntheticPair {
   Features a, b;
@@ -71,7 +64,7 @@ SyntheticPair synthetic_pair(const Camera& camera, const SE3& T_ab, int count, d
 }
 
 SE3 motion(double rx, double ry, double rz, double tx, double ty, double tz) {
-  return SE3(SO3::exp(Vector3(rx, ry, rz) / kDeg), Vector3(tx, ty, tz));
+  return SE3(SO3::exp(Vector3(rx, ry, rz) / test::degrees_per_radian), Vector3(tx, ty, tz));
 }
 
 }  // namespace

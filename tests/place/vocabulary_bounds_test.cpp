@@ -16,11 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<char> read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 void put_u32(std::vector<char>& bytes, std::size_t at, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) bytes[at + static_cast<std::size_t>(i)] = static_cast<char>(v >> (8 * i));
 }
@@ -29,7 +24,7 @@ void put_u32(std::vector<char>& bytes, std::size_t at, std::uint32_t v) {
 
 TEST_CASE("a vocabulary header claiming 4 billion nodes is refused from the file length") {
   const fs::path shipped = test::repo_data("vocabulary/orb_k10_l5.ssvoc");
-  std::vector<char> bytes = read_all(shipped);
+  std::vector<char> bytes = test::read_bytes(shipped);
   REQUIRE(bytes.size() > 40);
   bytes.resize(4096);  // a short file with a valid header
   put_u32(bytes, 24, 0xFFFFFFFFU);  // nodes: 2^32 - 1 (the u32 field's largest; 34 GB of links)

@@ -17,10 +17,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<char> read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 void write_all(const fs::path& p, const std::vector<char>& bytes) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -85,7 +81,7 @@ TEST_CASE("save then load gives bit-identical transforms and checksum") {
   detail::force_generic_popcount() = false;
   // Saving the loaded copy reproduces the file byte for byte.
   w.save(dir / "w.ssvoc");
-  CHECK(read_all(file) == read_all(dir / "w.ssvoc"));
+  CHECK(test::read_bytes(file) == test::read_bytes(dir / "w.ssvoc"));
   // Overwriting an existing file works (rename over it).
   v.save(file);
   CHECK(Vocabulary::load(file).checksum() == v.checksum());
@@ -97,7 +93,7 @@ TEST_CASE("bad vocabulary files are refused with a clear error naming the file")
   const fs::path dir = test::scratch_dir("vocabulary_bad");
   const fs::path good = dir / "good.ssvoc";
   v.save(good);
-  const std::vector<char> bytes = read_all(good);
+  const std::vector<char> bytes = test::read_bytes(good);
   std::string message;
 
   CHECK(load_error(dir / "missing.ssvoc", &message) == ErrorKind::io);

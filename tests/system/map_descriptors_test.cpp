@@ -12,6 +12,7 @@
 #include "subslam/io/sequence.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 
@@ -19,8 +20,7 @@ namespace {
 
 const Map& orb_map() {
   static const Map map = [] {
-    const auto vocabulary = std::make_shared<const Vocabulary>(
-        Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
+    const auto vocabulary = test::default_vocabulary();
     const Sequence s = Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
     SystemOptions options;
     options.synchronous = true;

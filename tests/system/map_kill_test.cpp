@@ -12,6 +12,7 @@
 #include "subslam/place/default_vocabulary.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 namespace fs = std::filesystem;
@@ -31,16 +32,10 @@ Map cabinet_map(const Sequence& cabinet, const std::shared_ptr<const Vocabulary>
   return slam.export_map();
 }
 
-std::vector<std::uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 }  // namespace
 
 TEST_CASE("Map: SIGKILL at random moments of save_map always leaves a complete map (100 trials)") {
-  const auto vocabulary = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
+  const auto vocabulary = test::default_vocabulary();
   const Sequence cabinet = Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
   const Map a = cabinet_map(cabinet, vocabulary, 30);
   const Map b = cabinet_map(cabinet, vocabulary, cabinet.size());
@@ -54,7 +49,7 @@ TEST_CASE("Map: SIGKILL at random moments of save_map always leaves a complete m
       [&]() -> int {
         try {
           (void)load_map(file, *vocabulary);  // the reader's checks, then the exact bytes
-          const std::vector<std::uint8_t> found = read_bytes(file);
+          const std::vector<std::uint8_t> found = test::read_bytes<std::uint8_t>(file);
           return found == bytes[0] ? 0 : found == bytes[1] ? 1 : -1;
         } catch (const Error&) {
           return -1;

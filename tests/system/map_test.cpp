@@ -15,17 +15,12 @@
 #include "subslam/place/default_vocabulary.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::shared_ptr<const Vocabulary> vocabulary() {
-  static const auto v = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
-  return v;
-}
 
 const Sequence& cabinet() {
   static const Sequence s = Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
@@ -43,19 +38,11 @@ SystemOptions map_options() {
 const Map& cabinet_map(std::size_t frames) {
   static std::map<std::size_t, Map> cache;
   if (auto it = cache.find(frames); it != cache.end()) return it->second;
-  System<DefaultPolicies> slam(*cabinet().camera(), map_options(), BowPlaceRecognizer(vocabulary()));
+  System<DefaultPolicies> slam(*cabinet().camera(), map_options(), BowPlaceRecognizer(test::default_vocabulary()));
   for (std::size_t i = 0; i < frames; ++i)
     slam.process(cabinet().load_gray(i), cabinet().frames()[i].timestamp);
   slam.finish();
   return cache.emplace(frames, slam.export_map()).first->second;
-}
-
-std::vector<std::byte> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::vector<char> chars((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::vector<std::byte> out(chars.size());
-  std::memcpy(out.data(), chars.data(), chars.size());
-  return out;
 }
 
 /// Recomputes the payload hash, so that a modified payload reaches the parser (as a fuzzer would).
@@ -162,13 +149,13 @@ TEST_CASE("Map: save then load gives the same keyframes, graph, poses and query 
   REQUIRE(map.graph.edge_count() >= 1);
   const fs::path path = test::scratch_dir("map_round_trip") / "cabinet.map";
   save_map(path, map);
-  const Map loaded = load_map(path, *vocabulary());
+  const Map loaded = load_map(path, *test::default_vocabulary());
   check_same(map, loaded);
   MESSAGE("cabinet map: " << map.keyframes.size() << " keyframes, " << map.graph.edge_count()
                           << " edges, " << fs::file_size(path) << " bytes with PNG images");
 
   // The same place-recognition answers.
-  BowPlaceRecognizer original(vocabulary()), reloaded(vocabulary());
+  BowPlaceRecognizer original(test::default_vocabulary()), reloaded(test::default_vocabulary());
   for (const Keyframe& kf : map.keyframes) original.add(kf.id, kf.features);
   for (const Keyframe& kf : loaded.keyframes) reloaded.add(kf.id, kf.features);
   for (const Keyframe& kf : map.keyframes)
@@ -233,12 +220,12 @@ TEST_CASE("Map files of version 1 still load; the options version 2 added take t
   // Written by the version-1 writer (tests/fuzz/make_seeds.cpp's map: 8 cabinet frames,
   // keyframes cut to 6 features, synchronous and keep_keyframe_images set).
   const fs::path v1 = fs::path(__FILE__).parent_path() / "files" / "cabinet8_small_version1.map";
-  const std::vector<std::byte> bytes = read_bytes(v1);
+  const std::vector<std::byte> bytes = test::read_bytes<std::byte>(v1);
   REQUIRE(bytes.size() > 32);
   std::uint32_t version = 0;
   std::memcpy(&version, bytes.data() + 8, 4);
   REQUIRE(version == 1);
-  const Map map = load_map(v1, *vocabulary());
+  const Map map = load_map(v1, *test::default_vocabulary());
   CHECK(map.keyframes.size() >= 2);
   CHECK(map.options.synchronous);
   CHECK(map.options.keep_keyframe_images);
@@ -266,7 +253,7 @@ TEST_CASE("Map: a keyframe with features but no landmark ids is refused, not map
   const std::string why = map.problem();
   CHECK_MESSAGE(why.find("landmarks has 0 ids for") != std::string::npos, why);
   CHECK_THROWS_AS((void)serialize_map(map), Error);
-  CHECK_THROWS_AS((void)System<DefaultPolicies>(map, map.options, BowPlaceRecognizer(vocabulary())), Error);
+  CHECK_THROWS_AS((void)System<DefaultPolicies>(map, map.options, BowPlaceRecognizer(test::default_vocabulary())), Error);
   map.keyframes.back().landmarks.assign(map.keyframes.back().features.size(), invalid_id<LandmarkId>);
   CHECK(map.problem().empty());
 }
@@ -275,7 +262,7 @@ TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary 
   const fs::path dir = test::scratch_dir("map_refused");
   const fs::path path = dir / "good.map";
   save_map(path, cabinet_map(cabinet().size()));
-  const std::vector<std::byte> good = read_bytes(path);
+  const std::vector<std::byte> good = test::read_bytes<std::byte>(path);
   std::string message;
 
   std::vector<std::byte> corrupt = good;
@@ -306,13 +293,13 @@ TEST_CASE("Map: corrupt, truncated, foreign, wrong-version and wrong-vocabulary 
   other.vocabulary_checksum ^= 1;
   save_map(dir / "other_vocabulary.map", other);
   try {
-    (void)load_map(dir / "other_vocabulary.map", *vocabulary());
+    (void)load_map(dir / "other_vocabulary.map", *test::default_vocabulary());
     FAIL("a map of another vocabulary was accepted");
   } catch (const Error& e) {
     CHECK(e.kind() == ErrorKind::version_mismatch);
     CHECK(std::string(e.what()).find("vocabulary") != std::string::npos);
   }
-  CHECK_THROWS_AS((void)System<DefaultPolicies>(other, map_options(), BowPlaceRecognizer(vocabulary())), Error);
+  CHECK_THROWS_AS((void)System<DefaultPolicies>(other, map_options(), BowPlaceRecognizer(test::default_vocabulary())), Error);
 
   CHECK_THROWS_AS((void)load_map(dir / "missing.map"), Error);
 }
@@ -367,7 +354,7 @@ TEST_CASE("Map: a save killed between write and rename leaves the old map loadab
   int status = 0;
   REQUIRE(waitpid(child, &status, 0) == child);
   CHECK(WIFSIGNALED(status));
-  check_same(old_map, load_map(path, *vocabulary()));
+  check_same(old_map, load_map(path, *test::default_vocabulary()));
 
   // The half-written temporary is not a map; the next save replaces both cleanly.
   fs::path temporary = path;
@@ -381,8 +368,8 @@ TEST_CASE("Map: a loaded map continues mapping") {
   const std::size_t first = 40;
   const fs::path path = test::scratch_dir("map_continue") / "first40.map";
   save_map(path, cabinet_map(first));
-  const Map loaded = load_map(path, *vocabulary());
-  System<DefaultPolicies> slam(loaded, loaded.options, BowPlaceRecognizer(vocabulary()));
+  const Map loaded = load_map(path, *test::default_vocabulary());
+  System<DefaultPolicies> slam(loaded, loaded.options, BowPlaceRecognizer(test::default_vocabulary()));
   CHECK(slam.keyframes().size() == loaded.keyframes.size());
   CHECK(slam.place_recognizer().size() == loaded.keyframes.size());
   CHECK(slam.frame_poses().size() == loaded.frames.size());

@@ -12,16 +12,11 @@
 #include "subslam/sim.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 
 namespace {
-
-std::shared_ptr<const Vocabulary> vocabulary() {
-  static const auto v = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
-  return v;
-}
 
 struct HoldoutResult {
   std::size_t held_out = 0, localized = 0;
@@ -44,7 +39,7 @@ HoldoutResult holdout(const Camera& camera, std::size_t frames, std::size_t ever
                       double timestamp_step, double position_tolerance, double rotation_tolerance_deg) {
   SystemOptions options;
   options.synchronous = true;
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   std::vector<std::size_t> held;
   std::vector<FrameId> map_frame_of(frames, invalid_id<FrameId>);  // sequence index -> map frame
   for (std::size_t i = 0; i < frames; ++i) {
@@ -63,7 +58,7 @@ HoldoutResult holdout(const Camera& camera, std::size_t frames, std::size_t ever
     if (map->keyframe_active(f.reference)) mapped.push_back({f.timestamp, map->frame_pose(f)});
   const AteResult map_ate = compute_ate(mapped, truth, AlignmentKind::sim3, timestamp_step / 4);
 
-  Relocalizer<DefaultPolicies> relocalizer(map, BowPlaceRecognizer(vocabulary()));
+  Relocalizer<DefaultPolicies> relocalizer(map, BowPlaceRecognizer(test::default_vocabulary()));
   HoldoutResult out;
   out.map_rmse = map_ate.rmse;
   out.held_out = held.size();
@@ -99,7 +94,7 @@ namespace {
 std::shared_ptr<const Map> exact_map(const Camera& camera, const sim::Renderer& renderer,
                                      const std::vector<SE3>& poses) {
   auto map = std::make_shared<Map>(camera);
-  map->vocabulary_checksum = vocabulary()->checksum();
+  map->vocabulary_checksum = test::default_vocabulary()->checksum();
   const SubmapId submap = map->graph.new_submap();
   GridOrbDetector detector;
   cv::Mat image, depth;
@@ -137,7 +132,7 @@ TEST_CASE("Relocalizer: >= 95% of held-out rendered views within 2 cm and 1 degr
   const std::vector<SE3> all = sim::loop_trajectory(loop);
   std::vector<SE3> mapped, held;
   for (std::size_t i = 0; i < all.size(); ++i) (i % 5 == 4 ? held : mapped).push_back(all[i]);
-  Relocalizer<DefaultPolicies> relocalizer(exact_map(camera, renderer, mapped), BowPlaceRecognizer(vocabulary()));
+  Relocalizer<DefaultPolicies> relocalizer(exact_map(camera, renderer, mapped), BowPlaceRecognizer(test::default_vocabulary()));
   std::size_t within = 0, from_pnp = 0;
   double worst_position = 0.0, worst_rotation = 0.0;
   for (const SE3& truth : held) {
@@ -186,11 +181,11 @@ TEST_CASE("Relocalizer: an image of nothing is not localized; results are determ
   const std::vector<SE3> poses = sim::loop_trajectory(loop);
   SystemOptions options;
   options.synchronous = true;
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   for (std::size_t i = 0; i < poses.size(); ++i) slam.process(renderer.render(poses[i], camera), 0.1 * static_cast<double>(i));
   slam.finish();
   auto map = std::make_shared<const Map>(slam.export_map());
-  Relocalizer<DefaultPolicies> relocalizer(map, BowPlaceRecognizer(vocabulary()));
+  Relocalizer<DefaultPolicies> relocalizer(map, BowPlaceRecognizer(test::default_vocabulary()));
 
   sim::RenderOptions flat;
   flat.textureless = true;
@@ -213,13 +208,13 @@ TEST_CASE("Relocalizer: an image of nothing is not localized; results are determ
   const std::vector<std::uint8_t> bytes = serialize_map(*map);
   const auto loaded = std::make_shared<const Map>(
       load_map_from_bytes(std::span(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size())));
-  Relocalizer<DefaultPolicies> again(loaded, BowPlaceRecognizer(vocabulary()));
+  Relocalizer<DefaultPolicies> again(loaded, BowPlaceRecognizer(test::default_vocabulary()));
   const Relocalization third = again.localize(view);
   REQUIRE(third.localized());
   CHECK((third.pose.matrix() - first.pose.matrix()).cwiseAbs().maxCoeff() < 1e-9);
 
   CHECK_THROWS_AS(relocalizer.localize(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), Error);
-  CHECK_THROWS_AS(Relocalizer<DefaultPolicies>(std::make_shared<const Map>(camera), BowPlaceRecognizer(vocabulary())), Error);
+  CHECK_THROWS_AS(Relocalizer<DefaultPolicies>(std::make_shared<const Map>(camera), BowPlaceRecognizer(test::default_vocabulary())), Error);
 }
 
 TEST_CASE("Relocalizer on the shared rendered loop and KITTI 07, holdout every 5th (skipped when absent)") {

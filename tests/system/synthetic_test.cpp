@@ -10,6 +10,7 @@
 #include "subslam/sim.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 
@@ -24,12 +25,6 @@ struct SyntheticRun {
   PoseGraph graph;
 };
 
-std::shared_ptr<const Vocabulary> vocabulary() {
-  static const auto loaded = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
-  return loaded;
-}
-
 using AfterFrame = std::function<void(System<DefaultPolicies>&, int frame)>;
 
 SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& after_frame = {}) {
@@ -37,7 +32,7 @@ SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& afte
   const sim::Renderer renderer(sim::make_room());
   SystemOptions options;
   options.synchronous = true;
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   SyntheticRun run;
   std::vector<StampedPose> truth;
   for (int i = 0; i < static_cast<int>(sequence.poses.size()); ++i) {
@@ -132,7 +127,7 @@ TEST_CASE("System::add_loop_constraint refuses what cannot be an edge") {
   const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
   SystemOptions options;
   options.synchronous = true;
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(vocabulary()));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   const sim::Renderer renderer(sim::make_room());
   const sim::Sequence sequence = two_laps();
   for (int i = 0; i < 12; ++i) slam.process(renderer.render(sequence.poses[i], camera), sequence.timestamp(i));

@@ -9,16 +9,11 @@
 #include "subslam/place/default_vocabulary.hpp"
 #include "subslam/system.hpp"
 #include "support/data.hpp"
+#include "support/vocabulary.hpp"
 
 using namespace subslam;
 
 namespace {
-
-std::shared_ptr<const Vocabulary> default_vocabulary() {
-  static const auto vocabulary = std::make_shared<const Vocabulary>(
-      Vocabulary::load(test::repo_data("vocabulary/orb_k10_l5.ssvoc")));
-  return vocabulary;
-}
 
 struct RunResult {
   std::vector<StampedFramePose> poses;
@@ -31,7 +26,7 @@ struct RunResult {
 /// k-th), ATE over the frames it was given.
 RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_frames = 100000,
               std::size_t drop_every = 0) {
-  System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(default_vocabulary()));
+  System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(test::default_vocabulary()));
   const std::size_t n = std::min(max_frames, sequence.size());
   for (std::size_t i = 0; i < n; ++i) {
     if (drop_every > 0 && i % drop_every == drop_every - 1) continue;
@@ -91,7 +86,7 @@ TEST_CASE("System: the worker thread (free-time optimization) gives every frame 
 TEST_CASE("System: bad input is refused with a status and changes nothing") {
   const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
   SystemOptions options = synchronous();
-  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(default_vocabulary()));
+  System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   const Sequence sequence =
       Sequence::open(DatasetKind::tum, test::repo_data("tum_fr3_cabinet_sub58"));
   const cv::Mat good = sequence.load_gray(0);
@@ -122,7 +117,7 @@ TEST_CASE("System: options are validated at construction") {
   SystemOptions options;
   options.loop_candidates = 3;
   options.tracking_min_inliers = 4;
-  CHECK_THROWS_WITH_AS(System<DefaultPolicies>(camera, options, BowPlaceRecognizer(default_vocabulary())),
+  CHECK_THROWS_WITH_AS(System<DefaultPolicies>(camera, options, BowPlaceRecognizer(test::default_vocabulary())),
                        doctest::Contains("tracking_min_inliers"), Error);
 }
 
