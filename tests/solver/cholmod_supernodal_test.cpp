@@ -113,6 +113,36 @@ TEST_CASE("CholmodSupernodal: automatic keeps nested dissection only when it sav
   }
 }
 
+TEST_CASE("CholmodSupernodal: automatic compares again once a pattern of a compared size turns simplicial") {
+  // What a solve that decouples switched-off loops does: the same unknowns, far fewer couplings.
+  const SparseSymmetric full = upper(lattice(30, 1));
+  const SparseSymmetric sparse = upper(Eigen::MatrixXd::Identity(900, 900) * 2.0);
+  CholmodSupernodal amd(forced(true, Ordering::amd));
+  CholmodSupernodal nd(forced(true, Ordering::nested_dissection));
+  amd.analyze(full);
+  nd.analyze(full);
+  REQUIRE(amd.factor_flops() < nd.factor_flops());  // on a lattice this small AMD needs fewer
+  CholmodSupernodal::Options o;
+  o.simplicial_below_flops_per_nonzero = 2.0;  // the lattice supernodal, the diagonal simplicial
+  o.nested_dissection_above_flops = 0.5 * amd.factor_flops();  // the diagonal far below
+  o.nested_dissection_gain = 1.0;  // NESDIS kept at equal flops, as on the diagonal
+  CholmodSupernodal solver(o);
+  solver.analyze(full);
+  REQUIRE(solver.supernodal());
+  REQUIRE(std::string(solver.ordering()) == "amd");
+  // The first smaller pattern inherits the winner (the last factor was supernodal, as the one
+  // compared); after its simplicial factor the next is compared again although its flops are
+  // far below nested_dissection_above_flops, and then inherits that comparison's winner.
+  solver.analyze(sparse);
+  CHECK(std::string(solver.ordering()) == "amd");
+  CHECK_FALSE(solver.supernodal());
+  solver.analyze(sparse);
+  CHECK(std::string(solver.ordering()) == "nesdis");
+  REQUIRE(solver.factorize(sparse));
+  solver.analyze(sparse);
+  CHECK(std::string(solver.ordering()) == "nesdis");
+}
+
 TEST_CASE("CholmodSupernodal: a matrix that is not positive definite fails in both factorizations") {
   Eigen::MatrixXd m = lattice(8, 2);
   m(10, 10) = -1.0;

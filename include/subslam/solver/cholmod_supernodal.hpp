@@ -71,18 +71,24 @@ class CholmodSupernodal {
 
   void analyze(const SparseSymmetric& a) {
     State& s = *state_;
+    const bool last_supernodal = s.factor != nullptr && s.factor->is_super != 0;
     s.free_factor();
     cholmod_sparse view = s.view(a);
     const Options& o = s.options;
     if (o.ordering == Ordering::nested_dissection && s.analyze(view, CHOLMOD_NESDIS)) return;
-    // A new pattern of the same size (a solve that decouples loops) is close to the last one:
-    // it keeps the ordering that won there instead of paying for both again.
-    if (o.ordering == Ordering::automatic && a.n == s.compared_n && s.winner == CHOLMOD_NESDIS &&
-        s.analyze(view, CHOLMOD_NESDIS))
-      return;
+    // A new pattern of the size compared last (a solve that decouples loops) is close to the
+    // last one: it keeps the ordering that won there instead of paying for both again, as long
+    // as the last factor was of the kind (supernodal or simplicial) the comparison was made on.
+    // Once decoupling has shrunk the pattern to a simplicial factor, the two are compared again
+    // on it, whatever its flops: there AMD won on manhattan random1000 (5.8e6 against 6.6e6
+    // flops, at half NESDIS's analysis time per rebuild) and NESDIS on city10000 random1000
+    // (6.5e7 against 8.5e7).
+    const bool same_size = o.ordering == Ordering::automatic && a.n == s.compared_n;
+    const bool inherit = same_size && last_supernodal == s.compared_supernodal;
+    if (inherit && s.winner == CHOLMOD_NESDIS && s.analyze(view, CHOLMOD_NESDIS)) return;
     if (!s.analyze(view, CHOLMOD_AMD)) return;
-    if (o.ordering != Ordering::automatic || (a.n == s.compared_n && s.winner == CHOLMOD_AMD) ||
-        !(s.flops >= o.nested_dissection_above_flops))
+    if (o.ordering != Ordering::automatic || (inherit && s.winner == CHOLMOD_AMD) ||
+        (!same_size && !(s.flops >= o.nested_dissection_above_flops)))
       return;
     cholmod_factor* amd = s.factor;
     const double amd_flops = s.flops;
@@ -97,6 +103,7 @@ class CholmodSupernodal {
     }
     s.compared_n = a.n;
     s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
+    s.compared_supernodal = s.factor->is_super != 0;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -149,6 +156,7 @@ class CholmodSupernodal {
     Options options;
     int compared_n = -1;  // size of the last pattern on which both orderings were compared
     int winner = 0;       // the ordering that won there (0: none compared yet)
+    bool compared_supernodal = false;  // the kind of factor the winner was chosen on
 
     State() {
       cholmod_start(&common);
