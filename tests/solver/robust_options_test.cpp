@@ -106,7 +106,8 @@ TEST_CASE("held switches at 0 leave the pattern: the solve equals the outlier-fr
   o.function_tolerance = 0.0;
   o.max_iterations = 30;
   GaussNewtonSolver<> clean_solver;
-  REQUIRE(clean_solver.solve(sp.clean, o).converged);
+  const SolveReport clean = clean_solver.solve(sp.clean, o);
+  REQUIRE(clean.converged);
   o.optimize_switches = false;
   o.decouple_switch_below = 0.01;
   GaussNewtonSolver<> solver;
@@ -114,7 +115,9 @@ TEST_CASE("held switches at 0 leave the pattern: the solve equals the outlier-fr
   INFO(r.full_report());
   CHECK(r.converged);
   CHECK(r.switches == 0);
-  CHECK(r.pattern_rebuilds == 1);
+  // The loops held at 0 are out of the first pattern already: no rebuild, the clean pattern.
+  CHECK(r.pattern_rebuilds == 0);
+  CHECK(r.hessian_nonzeros == clean.hessian_nonzeros);
   CHECK(max_translation_gap(sp.graph, sp.clean) < 1e-8);
 }
 

@@ -60,15 +60,20 @@ class GaussNewtonSolver {
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
                   options.error_model, options.planar};
     report.symbolic_reused = have_structure_ && key == key_;
+    if (!report.symbolic_reused) build_structure(graph, options);
+    load_state(graph, options);
     if (!report.symbolic_reused) {
-      build_structure(graph, options);
+      // The first pattern already leaves out the loops decoupled at the start (a polish solve
+      // holds its wrong loops at 0): analyzing them in only to rebuild at iteration 1 cost a
+      // full analysis of the filled pattern (AMD and NESDIS on manhattan random1000).
+      update_coupling(options.decouple_switch_below);
+      build_pattern();
       const auto t_analyze = Clock::now();
       if (h_.n > 0) linear_.analyze(h_);
       report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
     }
-    load_state(graph, options);
     report.setup_seconds = seconds_since(t_start);
     report.vertices = free_vertices_.size();
     report.edges = terms_.size();
@@ -360,7 +365,6 @@ class GaussNewtonSolver {
     rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
     step_.resize(rhs_.size());
     linearization_.resize(terms_.size());
-    build_pattern();
   }
 
   // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
