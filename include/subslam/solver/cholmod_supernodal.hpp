@@ -11,7 +11,9 @@
 // (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
 // Ordering (`Options::ordering`, automatic by default): AMD; on large factorizations CHOLMOD's
 // nested dissection (NESDIS) is tried as well and kept when it needs clearly fewer flops, then
-// used alone for later patterns of the same size. On surface-like graphs it needs 45% fewer
+// used alone for later patterns of the same size while their factors stay of the same kind
+// (supernodal or simplicial; at a change of kind both are compared again). On surface-like
+// graphs it needs 45% fewer
 // flops at 10k vertices (synthetic sphere); on sphere2500 14% fewer but no less time, and on
 // small graphs its analysis costs more than it saves.
 
