@@ -862,8 +862,85 @@ inline constexpr const char* version_string = "0.1.0";
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 
+
+// ---- begin subslam/core/small_cholesky.hpp ----
+// Cholesky factorization L·Lᵀ of a small symmetric positive definite matrix, with solve and
+// inverse, for the fixed sizes (2 to 6) of the normal equations in two-view geometry and the
+// information checks of the pose graph.
+//
+// Why not Eigen::LLT / LDLT: every fixed size of them instantiates its own blocked kernels and
+// triangular solvers, about a second of compile time per size in every translation unit that
+// reaches the call; these loops cost nothing to compile and are as fast at these sizes.
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace subslam {
+
+template <int N>
+class SmallCholesky {
+ public:
+  using Matrix = Eigen::Matrix<double, N, N>;
+  using Vector = Eigen::Matrix<double, N, 1>;
+
+  // Reads the lower triangle of `m`. A matrix that is not positive definite (a pivot ≤ 0 or not
+  // finite) is reported by positive_definite(); solve() and inverse() then return NaN.
+  explicit SmallCholesky(const Matrix& m) {
+    static_assert(N >= 1 && N <= 16, "SmallCholesky is meant for small matrices");
+    for (int j = 0; j < N && positive_definite_; ++j) {
+      double pivot = m(j, j);
+      for (int k = 0; k < j; ++k) pivot -= l_[j][k] * l_[j][k];
+      if (!(pivot > 0.0) || !std::isfinite(pivot)) {
+        positive_definite_ = false;
+        break;
+      }
+      l_[j][j] = std::sqrt(pivot);
+      for (int i = j + 1; i < N; ++i) {
+        double v = m(i, j);
+        for (int k = 0; k < j; ++k) v -= l_[i][k] * l_[j][k];
+        l_[i][j] = v / l_[j][j];
+      }
+    }
+  }
+
+  bool positive_definite() const { return positive_definite_; }
+
+  Vector solve(const Vector& b) const {
+    Vector x;
+    if (!positive_definite_) {
+      x.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return x;
+    }
+    for (int i = 0; i < N; ++i) {  // L·y = b
+      double v = b(i);
+      for (int k = 0; k < i; ++k) v -= l_[i][k] * x(k);
+      x(i) = v / l_[i][i];
+    }
+    for (int i = N - 1; i >= 0; --i) {  // Lᵀ·x = y
+      double v = x(i);
+      for (int k = i + 1; k < N; ++k) v -= l_[k][i] * x(k);
+      x(i) = v / l_[i][i];
+    }
+    return x;
+  }
+
+  Matrix inverse() const {
+    Matrix inv;
+    for (int c = 0; c < N; ++c) inv.col(c) = solve(Vector::Unit(c));
+    return inv;
+  }
+
+ private:
+  std::array<std::array<double, N>, N> l_{};
+  bool positive_definite_ = true;
+};
+
+}  // namespace subslam
+// ---- end subslam/core/small_cholesky.hpp ----
 
 namespace subslam {
 
@@ -998,8 +1075,7 @@ class PoseGraph {
     const double scale = std::max(information.cwiseAbs().maxCoeff(), 1e-300);
     if ((information - information.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
       return "information is not symmetric";
-    Eigen::LLT<Matrix6> llt(information);
-    if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
+    if (!SmallCholesky<6>(information).positive_definite())
       return "information is not positive definite";
     return nullptr;
   }
@@ -1455,7 +1531,9 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 // (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
 // Ordering (`Options::ordering`, automatic by default): AMD; on large factorizations CHOLMOD's
 // nested dissection (NESDIS) is tried as well and kept when it needs clearly fewer flops, then
-// used alone for later patterns of the same size. On surface-like graphs it needs 45% fewer
+// used alone for later patterns of the same size while their factors stay of the same kind
+// (supernodal or simplicial; at a change of kind both are compared again). On surface-like
+// graphs it needs 45% fewer
 // flops at 10k vertices (synthetic sphere); on sphere2500 14% fewer but no less time, and on
 // small graphs its analysis costs more than it saves.
 
@@ -1562,18 +1640,24 @@ class CholmodSupernodal {
 
   void analyze(const SparseSymmetric& a) {
     State& s = *state_;
+    const bool last_supernodal = s.factor != nullptr && s.factor->is_super != 0;
     s.free_factor();
     cholmod_sparse view = s.view(a);
     const Options& o = s.options;
     if (o.ordering == Ordering::nested_dissection && s.analyze(view, CHOLMOD_NESDIS)) return;
-    // A new pattern of the same size (a solve that decouples loops) is close to the last one:
-    // it keeps the ordering that won there instead of paying for both again.
-    if (o.ordering == Ordering::automatic && a.n == s.compared_n && s.winner == CHOLMOD_NESDIS &&
-        s.analyze(view, CHOLMOD_NESDIS))
-      return;
+    // A new pattern of the size compared last (a solve that decouples loops) is close to the
+    // last one: it keeps the ordering that won there instead of paying for both again, as long
+    // as the last factor was of the kind (supernodal or simplicial) the comparison was made on.
+    // Once decoupling has shrunk the pattern to a simplicial factor, the two are compared again
+    // on it, whatever its flops: there AMD won on manhattan random1000 (5.8e6 against 6.6e6
+    // flops, at half NESDIS's analysis time per rebuild) and NESDIS on city10000 random1000
+    // (6.5e7 against 8.5e7).
+    const bool same_size = o.ordering == Ordering::automatic && a.n == s.compared_n;
+    const bool inherit = same_size && last_supernodal == s.compared_supernodal;
+    if (inherit && s.winner == CHOLMOD_NESDIS && s.analyze(view, CHOLMOD_NESDIS)) return;
     if (!s.analyze(view, CHOLMOD_AMD)) return;
-    if (o.ordering != Ordering::automatic || (a.n == s.compared_n && s.winner == CHOLMOD_AMD) ||
-        !(s.flops >= o.nested_dissection_above_flops))
+    if (o.ordering != Ordering::automatic || (inherit && s.winner == CHOLMOD_AMD) ||
+        (!same_size && !(s.flops >= o.nested_dissection_above_flops)))
       return;
     cholmod_factor* amd = s.factor;
     const double amd_flops = s.flops;
@@ -1588,6 +1672,7 @@ class CholmodSupernodal {
     }
     s.compared_n = a.n;
     s.winner = s.factor->ordering == CHOLMOD_NESDIS ? CHOLMOD_NESDIS : CHOLMOD_AMD;
+    s.compared_supernodal = s.factor->is_super != 0;
   }
 
   bool factorize(const SparseSymmetric& a) {
@@ -1640,6 +1725,7 @@ class CholmodSupernodal {
     Options options;
     int compared_n = -1;  // size of the last pattern on which both orderings were compared
     int winner = 0;       // the ordering that won there (0: none compared yet)
+    bool compared_supernodal = false;  // the kind of factor the winner was chosen on
 
     State() {
       cholmod_start(&common);
@@ -2265,15 +2351,20 @@ class GaussNewtonSolver {
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
                   options.error_model, options.planar};
     report.symbolic_reused = have_structure_ && key == key_;
+    if (!report.symbolic_reused) build_structure(graph, options);
+    load_state(graph, options);
     if (!report.symbolic_reused) {
-      build_structure(graph, options);
+      // The first pattern already leaves out the loops decoupled at the start (a polish solve
+      // holds its wrong loops at 0): analyzing them in only to rebuild at iteration 1 cost a
+      // full analysis of the filled pattern (AMD and NESDIS on manhattan random1000).
+      update_coupling(options.decouple_switch_below);
+      build_pattern();
       const auto t_analyze = Clock::now();
       if (h_.n > 0) linear_.analyze(h_);
       report.analyze_seconds = seconds_since(t_analyze);
       key_ = key;
       have_structure_ = true;
     }
-    load_state(graph, options);
     report.setup_seconds = seconds_since(t_start);
     report.vertices = free_vertices_.size();
     report.edges = terms_.size();
@@ -2565,7 +2656,6 @@ class GaussNewtonSolver {
     rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
     step_.resize(rhs_.size());
     linearization_.resize(terms_.size());
-    build_pattern();
   }
 
   // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
@@ -4218,13 +4308,116 @@ static_assert(DescriptorMatcher<L2Matcher>);
 #include <string_view>
 #include <vector>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+
+// ---- begin subslam/core/symmetric_eigen.hpp ----
+// Eigenvalues and eigenvectors of a small symmetric matrix by cyclic Jacobi rotations.
+//
+// Why not Eigen::SelfAdjointEigenSolver: every fixed size of it instantiates Householder
+// tridiagonalization with blocked products, several seconds of compile time per size in every
+// translation unit that reaches the call (two-view geometry, the g2o reader: nearly all of them).
+// For the sizes used here (2 to 9) Jacobi is as accurate (it is the reference method for small
+// symmetric matrices) and a few sweeps converge to machine precision.
+
+#include <utility>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <Eigen/Core>
+
+namespace subslam {
+
+template <int N>
+struct SymmetricEigen {
+  Eigen::Matrix<double, N, 1> values;   // ascending
+  Eigen::Matrix<double, N, N> vectors;  // unit columns, column i belongs to values(i)
+};
+
+// Only the lower triangle of `m` is read. A non-finite input gives NaN values and vectors (the
+// caller checks them); the sweep count is bounded either way.
+template <int N>
+SymmetricEigen<N> symmetric_eigen(const Eigen::Matrix<double, N, N>& m) {
+  static_assert(N >= 1 && N <= 16, "symmetric_eigen is meant for small matrices");
+  bool finite = true;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j <= i; ++j) finite = finite && std::isfinite(m(i, j));
+  if (!finite) {
+    SymmetricEigen<N> nan;
+    nan.values.setConstant(std::numeric_limits<double>::quiet_NaN());
+    nan.vectors.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return nan;
+  }
+  std::array<std::array<double, N>, N> a{};
+  std::array<std::array<double, N>, N> v{};
+  for (int i = 0; i < N; ++i) {
+    for (int j = 0; j < N; ++j) a[i][j] = i >= j ? m(i, j) : m(j, i);
+    v[i][i] = 1.0;
+  }
+  constexpr int max_sweeps = 60;
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    double off = 0.0;
+    double diagonal = 0.0;
+    for (int i = 0; i < N; ++i) {
+      diagonal += a[i][i] * a[i][i];
+      for (int j = i + 1; j < N; ++j) off += a[i][j] * a[i][j];
+    }
+    // Converged when the off-diagonal mass is negligible against the diagonal.
+    if (!(off > 1e-32 * diagonal)) break;
+    for (int p = 0; p < N - 1; ++p) {
+      for (int q = p + 1; q < N; ++q) {
+        const double apq = a[p][q];
+        if (apq == 0.0) continue;
+        // The rotation angle that zeroes a[p][q]: tan(θ) is the smaller root of
+        // t² + 2·t·τ − 1 = 0 with τ = (a_qq − a_pp) / (2·a_pq), so |θ| ≤ π/4.
+        const double tau = (a[q][q] - a[p][p]) / (2.0 * apq);
+        const double t = (tau >= 0.0 ? 1.0 : -1.0) / (std::abs(tau) + std::sqrt(1.0 + tau * tau));
+        const double c = 1.0 / std::sqrt(1.0 + t * t);
+        const double s = t * c;
+        for (int k = 0; k < N; ++k) {  // A ← A·J
+          const double akp = a[k][p];
+          const double akq = a[k][q];
+          a[k][p] = c * akp - s * akq;
+          a[k][q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < N; ++k) {  // A ← Jᵀ·A
+          const double apk = a[p][k];
+          const double aqk = a[q][k];
+          a[p][k] = c * apk - s * aqk;
+          a[q][k] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < N; ++k) {  // V ← V·J
+          const double vkp = v[k][p];
+          const double vkq = v[k][q];
+          v[k][p] = c * vkp - s * vkq;
+          v[k][q] = s * vkp + c * vkq;
+        }
+      }
+    }
+  }
+  // Insertion sort: safe with NaN on the diagonal (std::sort needs a strict weak order).
+  std::array<int, N> order;
+  std::iota(order.begin(), order.end(), 0);
+  for (int i = 1; i < N; ++i) {
+    for (int j = i; j > 0 && a[order[j]][order[j]] < a[order[j - 1]][order[j - 1]]; --j) {
+      std::swap(order[j], order[j - 1]);
+    }
+  }
+  SymmetricEigen<N> result;
+  for (int c = 0; c < N; ++c) {
+    result.values(c) = a[order[c]][order[c]];
+    for (int r = 0; r < N; ++r) result.vectors(r, c) = v[r][order[c]];
+  }
+  return result;
+}
+
+}  // namespace subslam
+// ---- end subslam/core/symmetric_eigen.hpp ----
 
 namespace subslam {
 
@@ -4562,8 +4755,7 @@ class TwoView {
   using Vector9 = Eigen::Matrix<double, 9, 1>;
 
   static Vector9 null_vector(const Matrix9& ata) {
-    Eigen::SelfAdjointEigenSolver<Matrix9> eig(ata);
-    return eig.eigenvectors().col(0);
+    return symmetric_eigen<9>(ata).vectors.col(0);
   }
 
   // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
@@ -4775,7 +4967,7 @@ class TwoView {
     rhs(2) = -(xb.x() * t_ba.z() - t_ba.x());
     rhs(3) = -(xb.y() * t_ba.z() - t_ba.y());
     const Matrix3 normal = m.transpose() * m;
-    return normal.ldlt().solve(m.transpose() * rhs);
+    return SmallCholesky<3>(normal).solve(m.transpose() * rhs);
   }
 
   // Good points of (R, t) among `inliers` (as ORB-SLAM's CheckRT): finite, in front of both
@@ -4899,7 +5091,7 @@ class TwoView {
       for (int attempt = 0; attempt < 5 && !improved; ++attempt) {
         Matrix5 damped = jtj;
         damped.diagonal() *= 1.0 + lambda;
-        const Vector5 step = -damped.ldlt().solve(jtr);
+        const Vector5 step = -SmallCholesky<5>(damped).solve(jtr);
         if (!step.allFinite()) return;
         Matrix3 rr;
         Vector3 tt;
@@ -4934,15 +5126,15 @@ class TwoView {
     normal_equations(r, t, inliers, b1, b2, jtj, jtr);
     const double sigma = options_.sigma_px / (0.5 * (focal_x_ + focal_y_));
     rotation_deg = direction_deg = std::numeric_limits<double>::infinity();
-    Eigen::LDLT<Matrix5> ldlt(jtj);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return;
-    const Matrix5 covariance = ldlt.solve(Matrix5::Identity()) * sigma * sigma;
+    const SmallCholesky<5> cholesky(jtj);
+    if (!cholesky.positive_definite()) return;
+    const Matrix5 covariance = cholesky.inverse() * sigma * sigma;
     if (!covariance.allFinite()) return;
     constexpr double deg = 180.0 / 3.14159265358979323846;
-    Eigen::SelfAdjointEigenSolver<Matrix3> rotation(covariance.topLeftCorner<3, 3>());
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> direction(covariance.bottomRightCorner<2, 2>());
-    rotation_deg = std::sqrt(std::max(0.0, rotation.eigenvalues().maxCoeff())) * deg;
-    direction_deg = std::sqrt(std::max(0.0, direction.eigenvalues().maxCoeff())) * deg;
+    const Matrix3 rotation_block = covariance.topLeftCorner<3, 3>();
+    const Eigen::Matrix2d direction_block = covariance.bottomRightCorner<2, 2>();
+    rotation_deg = std::sqrt(std::max(0.0, symmetric_eigen<3>(rotation_block).values(2))) * deg;
+    direction_deg = std::sqrt(std::max(0.0, symmetric_eigen<2>(direction_block).values(1))) * deg;
   }
 
   // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
@@ -7863,7 +8055,6 @@ inline SequenceData read_euroc_sequence(const std::filesystem::path& folder) {
 #include <unordered_map>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 
 
 namespace subslam {
@@ -8008,9 +8199,7 @@ class G2oLineReader {
     Eigen::Matrix3d m;
     for (int r = 0; r < 3; ++r)
       for (int c = r; c < 3; ++c) m(r, c) = m(c, r) = number("information");
-    Eigen::LLT<Eigen::Matrix3d> llt(m);
-    if (llt.info() != Eigen::Success || !(llt.matrixLLT().diagonal().minCoeff() > 0.0))
-      m = repair(m);
+    if (!SmallCholesky<3>(m).positive_definite()) m = repair(m);
     Matrix6 out = Matrix6::Zero();
     const int map[3] = {0, 1, 5};
     for (int r = 0; r < 3; ++r)
@@ -8031,12 +8220,12 @@ class G2oLineReader {
   template <class M>
   M repair(const M& m) {
     if (repaired_ == nullptr) fail("information is not positive definite");
-    Eigen::SelfAdjointEigenSolver<M> eig(m);
-    const double top = eig.eigenvalues().maxCoeff();
+    const auto eig = symmetric_eigen<M::RowsAtCompileTime>(m);
+    const double top = eig.values.maxCoeff();
     if (!(top > 0.0)) fail("information has no positive eigenvalue");
     ++*repaired_;
-    const auto clamped = eig.eigenvalues().cwiseMax(1e-6 * top);
-    return eig.eigenvectors() * clamped.asDiagonal() * eig.eigenvectors().transpose();
+    const M clamped = eig.values.cwiseMax(1e-6 * top).asDiagonal();
+    return eig.vectors * clamped * eig.vectors.transpose();
   }
 
  private:
@@ -12305,7 +12494,7 @@ class System {
         Eigen::Matrix<double, 3, 2> m2;
         m2.col(0) = fa;
         m2.col(1) = -fb_in_a;
-        const Eigen::Vector2d lm = (m2.transpose() * m2).ldlt().solve(m2.transpose() * t_ab);
+        const Eigen::Vector2d lm = SmallCholesky<2>(m2.transpose() * m2).solve(m2.transpose() * t_ab);
         if (!(lm.x() > 0.0 && lm.y() > 0.0)) continue;
         point_a = 0.5 * (lm.x() * fa + t_ab + lm.y() * fb_in_a);
       }
