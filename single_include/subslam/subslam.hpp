@@ -4379,18 +4379,17 @@ SymmetricEigen<N> symmetric_eigen(const Eigen::Matrix<double, N, N>& m) {
         const double t = (tau >= 0.0 ? 1.0 : -1.0) / (std::abs(tau) + std::sqrt(1.0 + tau * tau));
         const double c = 1.0 / std::sqrt(1.0 + t * t);
         const double s = t * c;
-        for (int k = 0; k < N; ++k) {  // A ← A·J
+        // A ← Jᵀ·A·J touches rows and columns p and q only; a_pq becomes 0.
+        for (int k = 0; k < N; ++k) {
+          if (k == p || k == q) continue;
           const double akp = a[k][p];
           const double akq = a[k][q];
-          a[k][p] = c * akp - s * akq;
-          a[k][q] = s * akp + c * akq;
+          a[k][p] = a[p][k] = c * akp - s * akq;
+          a[k][q] = a[q][k] = s * akp + c * akq;
         }
-        for (int k = 0; k < N; ++k) {  // A ← Jᵀ·A
-          const double apk = a[p][k];
-          const double aqk = a[q][k];
-          a[p][k] = c * apk - s * aqk;
-          a[q][k] = s * apk + c * aqk;
-        }
+        a[p][p] -= t * apq;
+        a[q][q] += t * apq;
+        a[p][q] = a[q][p] = 0.0;
         for (int k = 0; k < N; ++k) {  // V ← V·J
           const double vkp = v[k][p];
           const double vkq = v[k][q];
@@ -4758,19 +4757,75 @@ class TwoView {
     return symmetric_eigen<9>(ata).vectors.col(0);
   }
 
+  using MinimalSystem = std::array<Vector9, 8>;
+
+  // Null vector of a minimal sample's 8×9 system (the eight F rows, or two H rows for each of
+  // four matches) by Gaussian elimination with full pivoting: about 1 µs, where the eigen
+  // decomposition of AᵀA that more rows need takes over 10 µs, and RANSAC fits a minimal sample
+  // up to max_iterations times per model. False when the sample is degenerate (rank < 8).
+  static bool minimal_null_vector(MinimalSystem a, Vector9& v) {
+    std::array<int, 9> col{0, 1, 2, 3, 4, 5, 6, 7, 8};
+    double scale = 0.0;
+    for (const Vector9& row : a) scale = std::max(scale, row.cwiseAbs().maxCoeff());
+    if (!(scale > 0.0) || !std::isfinite(scale)) return false;
+    for (int k = 0; k < 8; ++k) {
+      int pivot_row = k, pivot_col = k;
+      double best = 0.0;
+      for (int r = k; r < 8; ++r)
+        for (int c = k; c < 9; ++c)
+          if (const double m = std::abs(a[r](col[c])); m > best) {
+            best = m;
+            pivot_row = r;
+            pivot_col = c;
+          }
+      if (!(best > 1e-12 * scale)) return false;
+      std::swap(a[k], a[pivot_row]);
+      std::swap(col[k], col[pivot_col]);
+      const double pivot = a[k](col[k]);
+      for (int r = k + 1; r < 8; ++r) {
+        const double factor = a[r](col[k]) / pivot;
+        if (factor == 0.0) continue;
+        for (int c = k; c < 9; ++c) a[r](col[c]) -= factor * a[k](col[c]);
+      }
+    }
+    // Upper triangular in the permuted columns; the last one is free (set to 1).
+    v.setZero();
+    v(col[8]) = 1.0;
+    for (int k = 7; k >= 0; --k) {
+      double sum = 0.0;
+      for (int c = k + 1; c < 9; ++c) sum += a[k](col[c]) * v(col[c]);
+      v(col[k]) = -sum / a[k](col[k]);
+    }
+    const double norm = v.norm();
+    if (!(norm > 0.0) || !std::isfinite(norm)) return false;
+    v /= norm;
+    return true;
+  }
+
   // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
   template <class Indices>
   bool fit_f(const Indices& idx, Matrix3& f) const {
+    const bool minimal = idx.size() == 8;
+    MinimalSystem rows;
     Matrix9 ata = Matrix9::Zero();
+    std::size_t n = 0;
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 row;
       row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
-      ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+      if (minimal)
+        rows[n++] = row;
+      else
+        ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
     }
-    ata = ata.selfadjointView<Eigen::Lower>();
-    const Vector9 v = null_vector(ata);
+    Vector9 v;
+    if (minimal) {
+      if (!minimal_null_vector(rows, v)) return false;
+    } else {
+      ata = ata.selfadjointView<Eigen::Lower>();
+      v = null_vector(ata);
+    }
     Matrix3 fn;
     fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -4793,18 +4848,31 @@ class TwoView {
   // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
   template <class Indices>
   bool fit_h(const Indices& idx, Matrix3& h) const {
+    const bool minimal = idx.size() == 4;
+    MinimalSystem rows;
     Matrix9 ata = Matrix9::Zero();
+    std::size_t n = 0;
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 r1, r2;
       r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
       r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
-      ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
-      ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+      if (minimal) {
+        rows[n++] = r1;
+        rows[n++] = r2;
+      } else {
+        ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+        ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+      }
     }
-    ata = ata.selfadjointView<Eigen::Lower>();
-    const Vector9 v = null_vector(ata);
+    Vector9 v;
+    if (minimal) {
+      if (!minimal_null_vector(rows, v)) return false;
+    } else {
+      ata = ata.selfadjointView<Eigen::Lower>();
+      v = null_vector(ata);
+    }
     Matrix3 hn;
     hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     h = ta_.inverse() * hn * tb_;

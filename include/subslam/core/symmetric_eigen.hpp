@@ -63,18 +63,17 @@ SymmetricEigen<N> symmetric_eigen(const Eigen::Matrix<double, N, N>& m) {
         const double t = (tau >= 0.0 ? 1.0 : -1.0) / (std::abs(tau) + std::sqrt(1.0 + tau * tau));
         const double c = 1.0 / std::sqrt(1.0 + t * t);
         const double s = t * c;
-        for (int k = 0; k < N; ++k) {  // A ← A·J
+        // A ← Jᵀ·A·J touches rows and columns p and q only; a_pq becomes 0.
+        for (int k = 0; k < N; ++k) {
+          if (k == p || k == q) continue;
           const double akp = a[k][p];
           const double akq = a[k][q];
-          a[k][p] = c * akp - s * akq;
-          a[k][q] = s * akp + c * akq;
+          a[k][p] = a[p][k] = c * akp - s * akq;
+          a[k][q] = a[q][k] = s * akp + c * akq;
         }
-        for (int k = 0; k < N; ++k) {  // A ← Jᵀ·A
-          const double apk = a[p][k];
-          const double aqk = a[q][k];
-          a[p][k] = c * apk - s * aqk;
-          a[q][k] = s * apk + c * aqk;
-        }
+        a[p][p] -= t * apq;
+        a[q][q] += t * apq;
+        a[p][q] = a[q][p] = 0.0;
         for (int k = 0; k < N; ++k) {  // V ← V·J
           const double vkp = v[k][p];
           const double vkq = v[k][q];
