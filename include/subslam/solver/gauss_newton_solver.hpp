@@ -37,6 +37,7 @@
 #include "subslam/solver/cholmod_supernodal.hpp"
 #include "subslam/solver/edge_error.hpp"
 #include "subslam/solver/linear_solver.hpp"
+#include "subslam/solver/planar_edge_error.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
 
 namespace subslam {
@@ -265,6 +266,8 @@ class GaussNewtonSolver {
     double prior_information = 0.0;
     SE3 z_inv;
     Matrix6 w;
+    PlanarPose z_inv_planar;  // planar solves: z_inv and the [υx, υy, ωz] block of w
+    Matrix3 w_planar;
     Slot ii, jj, ij;
     // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
     bool coupled = true;
@@ -279,9 +282,16 @@ class GaussNewtonSolver {
     double applied_inverse_pivot = 0.0;
   };
 
+  template <int D>
+  using VectorD = Eigen::Matrix<double, D, 1>;
+  template <int D>
+  using MatrixD = Eigen::Matrix<double, D, D>;
+
+  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3).
+  template <int D>
   struct Linearization {
-    Vector6 e;
-    Matrix6 ji, jj;
+    VectorD<D> e;
+    MatrixD<D> ji, jj;
   };
 
   struct Prior {
@@ -326,6 +336,10 @@ class GaussNewtonSolver {
       term.bj = vertex_block_[e.to];
       term.z_inv = e.measurement.inverse();
       term.w = model_information(e.information, options.error_model);
+      if (options.planar) {
+        term.z_inv_planar = PlanarPose(term.z_inv);
+        term.w_planar = planar_block(term.w);
+      }
       if (e.switch_) {
         term.prior_information = e.switch_->prior_information;
         if (options.optimize_switches) {
@@ -364,7 +378,8 @@ class GaussNewtonSolver {
     }
     rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
     step_.resize(rhs_.size());
-    linearization_.resize(terms_.size());
+    if (dof_ == 6) linearization_.resize(terms_.size());
+    else planar_linearization_.resize(terms_.size());
   }
 
   // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
@@ -491,26 +506,57 @@ class GaussNewtonSolver {
     return t.sw >= 0 ? switches[static_cast<std::size_t>(t.sw)] : t.fixed_weight;
   }
 
+  // The edge error in the D unknowns of a vertex, its Jacobians when non-null.
+  template <int D>
+  VectorD<D> error(const Term& t, const std::vector<SE3>& poses, MatrixD<D>* ji = nullptr,
+                   MatrixD<D>* jj = nullptr) const {
+    if constexpr (D == 6)
+      return edge_error(t.z_inv, poses[t.from], poses[t.to], model_, ji, jj);
+    else
+      return planar_edge_error(t.z_inv_planar, PlanarPose(poses[t.from]), PlanarPose(poses[t.to]), model_, ji,
+                               jj);
+  }
+
+  template <int D>
+  const MatrixD<D>& information(const Term& t) const {
+    if constexpr (D == 6) return t.w;
+    else return t.w_planar;
+  }
+
+  // A gauge prior's error Log(anchor⁻¹·X), with J_r⁻¹ of it when `j` is non-null.
+  template <int D>
+  VectorD<D> prior_error(const Prior& p, const std::vector<SE3>& poses, MatrixD<D>* j = nullptr) const {
+    if constexpr (D == 6) return (p.anchor_inverse * poses[p.vertex]).log(j);
+    else return PlanarPose(p.anchor_inverse).compose(PlanarPose(poses[p.vertex])).log(j);
+  }
+
   double evaluate(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
+    return dof_ == 6 ? evaluate_blocks<6>(poses, switches) : evaluate_blocks<3>(poses, switches);
+  }
+
+  template <int D>
+  double evaluate_blocks(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
     double chi2 = 0.0;
     for (const Term& t : terms_) {
-      const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+      const VectorD<D> e = error<D>(t, poses);
       const double psi = weight(t, switches);
-      chi2 += psi * psi * e.dot(t.w * e);
+      chi2 += psi * psi * e.dot(information<D>(t) * e);
       if (t.sw >= 0) chi2 += t.prior_information * (1.0 - psi) * (1.0 - psi);
     }
-    for (const Prior& p : priors_) {
-      const Vector6 e = (p.anchor_inverse * poses[p.vertex]).log();
-      chi2 += prior_information_ * e.squaredNorm();
-    }
+    for (const Prior& p : priors_) chi2 += prior_information_ * prior_error<D>(p, poses).squaredNorm();
     return chi2;
   }
 
   void linearize() {
+    if (dof_ == 6) linearize_blocks<6>(linearization_);
+    else linearize_blocks<3>(planar_linearization_);
+  }
+
+  template <int D>
+  void linearize_blocks(std::vector<Linearization<D>>& out) const {
     for (std::size_t k = 0; k < terms_.size(); ++k) {
-      const Term& t = terms_[k];
-      Linearization& l = linearization_[k];
-      l.e = edge_error(t.z_inv, poses_[t.from], poses_[t.to], model_, &l.ji, &l.jj);
+      Linearization<D>& l = out[k];
+      l.e = error<D>(terms_[k], poses_, &l.ji, &l.jj);
     }
   }
 
@@ -526,52 +572,39 @@ class GaussNewtonSolver {
     }
   }
 
-  // The columns of a 6-column Jacobian that a vertex's D unknowns perturb: all of them, or
-  // [υx, υy, ωz] for planar solves.
-  template <int D>
-  static Eigen::Matrix<double, 6, D> reduce(const Matrix6& j) {
-    if constexpr (D == 6) {
-      return j;
-    } else {
-      Eigen::Matrix<double, 6, 3> r;
-      r.col(0) = j.col(0);
-      r.col(1) = j.col(1);
-      r.col(2) = j.col(5);
-      return r;
-    }
-  }
-
   void assemble() {
-    if (dof_ == 6) assemble_blocks<6>();
-    else assemble_blocks<3>();
+    if (dof_ == 6) assemble_blocks<6>(linearization_);
+    else assemble_blocks<3>(planar_linearization_);
   }
 
   template <int D>
-  void assemble_blocks() {
-    using MatrixD = Eigen::Matrix<double, D, D>;
+  void assemble_blocks(const std::vector<Linearization<D>>& linearization) {
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
     const int nv = vertex_count_;
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const Term& t = terms_[k];
-      const Linearization& l = linearization_[k];
+      const Linearization<D>& l = linearization[k];
+      const MatrixD<D>& w = information<D>(t);
+      const MatrixD<D>& ji = l.ji;
+      const MatrixD<D>& jj = l.jj;
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
-      const Vector6 we = t.w * l.e;
-      const Eigen::Matrix<double, 6, D> ji = reduce<D>(l.ji), jj = reduce<D>(l.jj);
-      Eigen::Matrix<double, D, 6> ai, aj;
+      const VectorD<D> we = w * l.e;
       if (t.bi >= 0) {
-        ai.noalias() = ji.transpose() * t.w;
-        add<D, D>(t.ii, MatrixD(psi2 * ai * ji));
+        MatrixD<D> ai;
+        ai.noalias() = ji.transpose() * w;
+        add<D, D>(t.ii, MatrixD<D>(psi2 * ai * ji));
         g.template segment<D>(D * t.bi) += psi2 * (ji.transpose() * we);
+        if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD<D>(psi2 * ai * jj));  // only with bj ≥ 0 too
       }
       if (t.bj >= 0) {
-        aj.noalias() = jj.transpose() * t.w;
-        add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
+        MatrixD<D> aj;
+        aj.noalias() = jj.transpose() * w;
+        add<D, D>(t.jj, MatrixD<D>(psi2 * aj * jj));
         g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
         SwitchRow& r = switch_rows_[static_cast<std::size_t>(t.sw)];
@@ -585,10 +618,9 @@ class GaussNewtonSolver {
       }
     }
     for (const Prior& p : priors_) {
-      Matrix6 j6;
-      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j6);
-      const Eigen::Matrix<double, 6, D> j = reduce<D>(j6);
-      add<D, D>(p.slot, MatrixD(prior_information_ * j.transpose() * j));
+      MatrixD<D> j;
+      const VectorD<D> e = prior_error<D>(p, poses_, &j);
+      add<D, D>(p.slot, MatrixD<D>(prior_information_ * j.transpose() * j));
       g.template segment<D>(D * p.block) += prior_information_ * (j.transpose() * e);
     }
     g = -g;
@@ -612,7 +644,6 @@ class GaussNewtonSolver {
 
   template <int D>
   bool set_damping_blocks(double lambda) {
-    using MatrixD = Eigen::Matrix<double, D, D>;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
       const double d = saved_diagonal_[k];
       h_.values[static_cast<std::size_t>(diagonal_index_[k])] += damped(d, lambda) - damped(d, applied_lambda_);
@@ -630,9 +661,9 @@ class GaussNewtonSolver {
       const Term& t = terms_[switch_terms_[k]];
       const auto hi = r.to_i.template head<D>();
       const auto hj = r.to_j.template head<D>();
-      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD(-c * hi * hi.transpose()));
-      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD(-c * hj * hj.transpose()));
-      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(-c * hi * hj.transpose()));
+      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD<D>(-c * hi * hi.transpose()));
+      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD<D>(-c * hj * hj.transpose()));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD<D>(-c * hi * hj.transpose()));
     }
     return positive;
   }
@@ -717,7 +748,8 @@ class GaussNewtonSolver {
   SparseSymmetric h_;
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
-  std::vector<Linearization> linearization_;
+  std::vector<Linearization<6>> linearization_;
+  std::vector<Linearization<3>> planar_linearization_;
   std::vector<SE3> poses_, trial_poses_, best_poses_;
   std::vector<double> switches_, trial_switches_, best_switches_;
 };
