@@ -2,7 +2,8 @@
 // The default PoseGraphSolver: sparse Gauss–Newton / Levenberg–Marquardt on SE(3) with
 // switchable constraints (Sünderhauf & Protzel, IROS 2012), over a LinearSolver policy.
 //
-// Unknowns: a right perturbation δ (6) per free vertex (active, not fixed, in some edge), and one
+// Unknowns: a right perturbation δ (6, or 3 in planar solves, whose errors and Jacobians come
+// from solver/planar_edge_error.hpp) per free vertex (active, not fixed, in some edge), and one
 // scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
 // clamped range [0, 1] (values are projected back into it after every step), and a switch prior
 // r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern

@@ -112,7 +112,10 @@ struct SolveOptions {
   Retraction retraction = Retraction::exp;
   /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
-  /// 8× fewer factorization flops than the full problem, the same optimum.
+  /// 8× fewer factorization flops than the full problem, the same optimum. Errors and Jacobians
+  /// are then computed in SE(2) (solver/planar_edge_error.hpp) from each pose's yaw and x, y and
+  /// the information's [υx, υy, ωz] block: out-of-plane parts of poses, measurements and
+  /// information are not read, so χ² is the planar one.
   bool planar = false;
   /// Switched loops whose ψ(s) is below this at the start of an iteration (switches optimized or
   /// held) leave the pattern of H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the
