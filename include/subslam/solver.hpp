@@ -9,5 +9,6 @@
 #include "subslam/solver/eigen_ldlt.hpp"
 #include "subslam/solver/gauss_newton_solver.hpp"
 #include "subslam/solver/linear_solver.hpp"
+#include "subslam/solver/planar_edge_error.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
 #include "subslam/solver/switch_prior.hpp"
