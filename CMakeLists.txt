@@ -21,6 +21,10 @@ option(SUBSLAM_BUILD_TESTS "Build subslam's tests" ${PROJECT_IS_TOP_LEVEL})
 option(SUBSLAM_BUILD_EXAMPLES "Build subslam's examples and tools" ${PROJECT_IS_TOP_LEVEL})
 option(SUBSLAM_BUILD_BENCHMARKS "Build subslam's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(SUBSLAM_WARNINGS_AS_ERRORS "Treat warnings in subslam's own targets as errors" OFF)
+# Four test sources per translation unit halve a normal build's CPU time; under ASan the
+# instrumented unity units compile superlinearly slower (docs/reliability.md), so
+# tools/sanitize.sh turns this off.
+option(SUBSLAM_UNITY_TESTS "Compile the module test binaries as unity builds" ON)
 option(SUBSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

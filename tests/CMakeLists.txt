@@ -18,7 +18,9 @@ foreach(module IN LISTS SUBSLAM_TEST_MODULES)
   # (System<DefaultPolicies>, the solver): compiled four to a translation unit, a module costs
   # about half the CPU time (docs/reliability.md, "CI time"). Helpers shared by two test files
   # live in a header (tests/support/, tests/<module>/*.hpp), never twice in anonymous namespaces.
-  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  if(SUBSLAM_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  endif()
   target_link_libraries(${target} PRIVATE subslam::subslam subslam_warnings)
   target_include_directories(${target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_include_directories(${target} SYSTEM PRIVATE "${DOCTEST_INCLUDE_DIR}")

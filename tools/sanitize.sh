@@ -20,7 +20,7 @@ shared=${SUBSLAM_SHARED_DATA_DIR:-$(pwd)/../shared/data}
 # line numbers in reports.
 common=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
         -DSUBSLAM_WARNINGS_AS_ERRORS=ON
-        -DSUBSLAM_BUILD_BENCHMARKS=OFF -DSUBSLAM_FUZZ_TESTS=OFF
+        -DSUBSLAM_BUILD_BENCHMARKS=OFF -DSUBSLAM_FUZZ_TESTS=OFF -DSUBSLAM_UNITY_TESTS=OFF
         "-DSUBSLAM_SHARED_DATA_DIR=$shared")
 # OpenCV's own worker threads are not instrumented; one thread keeps its internals out of the
 # reports (subslam's threads are what is under test).

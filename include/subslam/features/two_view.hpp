@@ -431,30 +431,46 @@ class TwoView {
     return true;
   }
 
+  // The rows of A·v = 0 for F or H: a minimal sample (exactly 8 rows) keeps them for
+  // elimination; a refit on more matches accumulates AᵀA for its smallest eigenvector.
+  class NullSpaceRows {
+   public:
+    explicit NullSpaceRows(bool minimal) : minimal_(minimal) {}
+
+    void add(const Vector9& row) {
+      if (minimal_)
+        rows_[count_++] = row;
+      else
+        ata_.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+
+    bool solve(Vector9& v) {
+      if (minimal_) return count_ == rows_.size() && minimal_null_vector(rows_, v);
+      ata_ = ata_.selfadjointView<Eigen::Lower>();
+      v = null_vector(ata_);
+      return true;
+    }
+
+   private:
+    bool minimal_;
+    MinimalSystem rows_;
+    std::size_t count_ = 0;
+    Matrix9 ata_ = Matrix9::Zero();
+  };
+
   // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
   template <class Indices>
   bool fit_f(const Indices& idx, Matrix3& f) const {
-    const bool minimal = idx.size() == 8;
-    MinimalSystem rows;
-    Matrix9 ata = Matrix9::Zero();
-    std::size_t n = 0;
+    NullSpaceRows rows(idx.size() == 8);
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 row;
       row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
-      if (minimal)
-        rows[n++] = row;
-      else
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+      rows.add(row);
     }
     Vector9 v;
-    if (minimal) {
-      if (!minimal_null_vector(rows, v)) return false;
-    } else {
-      ata = ata.selfadjointView<Eigen::Lower>();
-      v = null_vector(ata);
-    }
+    if (!rows.solve(v)) return false;
     Matrix3 fn;
     fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -477,31 +493,18 @@ class TwoView {
   // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
   template <class Indices>
   bool fit_h(const Indices& idx, Matrix3& h) const {
-    const bool minimal = idx.size() == 4;
-    MinimalSystem rows;
-    Matrix9 ata = Matrix9::Zero();
-    std::size_t n = 0;
+    NullSpaceRows rows(idx.size() == 4);
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 r1, r2;
       r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
       r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
-      if (minimal) {
-        rows[n++] = r1;
-        rows[n++] = r2;
-      } else {
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
-      }
+      rows.add(r1);
+      rows.add(r2);
     }
     Vector9 v;
-    if (minimal) {
-      if (!minimal_null_vector(rows, v)) return false;
-    } else {
-      ata = ata.selfadjointView<Eigen::Lower>();
-      v = null_vector(ata);
-    }
+    if (!rows.solve(v)) return false;
     Matrix3 hn;
     hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     h = ta_.inverse() * hn * tb_;
