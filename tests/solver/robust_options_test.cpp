@@ -1,9 +1,10 @@
 // SolveOptions for switchable problems: non-monotone Gauss–Newton, decoupling switched-off
-// loops from the pattern of H, and the retraction.
+// loops from the pattern of H, Dynamic Covariance Scaling, and the retraction.
 #include <doctest/doctest.h>
 
 #include <random>
 #include <subslam/graph/synthetic.hpp>
+#include <subslam/solver/dynamic_covariance_scaling.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
 
@@ -121,6 +122,79 @@ TEST_CASE("held switches at 0 leave the pattern: the solve equals the outlier-fr
   CHECK(max_translation_gap(sp.graph, sp.clean) < 1e-8);
 }
 
+TEST_CASE("DCS kernel: its derivative is the squared scale, off exactly beyond 3 phi") {
+  for (double phi : {0.5, 1.0, 7.5}) {
+    for (double q : {0.0, 0.3, 1.0, 2.9, 7.4, 7.6, 22.0, 300.0}) {
+      const double h = 1e-6 * (1.0 + q);
+      const double derivative = (dcs_cost(q + h, phi) - dcs_cost(std::max(q - h, 0.0), phi)) / (q + h - std::max(q - h, 0.0));
+      const double s = dcs_scale(q, phi);
+      CHECK(derivative == doctest::Approx(s * s).epsilon(1e-5));
+      CHECK(dcs_cost(q, phi) <= 3.0 * phi);
+      CHECK(s <= 1.0);
+    }
+    CHECK(dcs_scale(3.0 * phi * 0.999, phi) > 0.5);
+    CHECK(dcs_scale(3.0 * phi * 1.001, phi) < 0.5);
+  }
+}
+
+TEST_CASE("DCS down-weights injected wrong loops without switch unknowns") {
+  // Φ = 7.5: off beyond χ² = 22.5, the 99.9% quantile of a 6-dof loop's χ².
+  Spoiled sp = make_spoiled(12, 1.0, 3);
+  SolveOptions co;
+  co.max_iterations = 100;
+  GaussNewtonSolver<> clean_solver;
+  REQUIRE(clean_solver.solve(sp.clean, co).converged);
+  for (const bool tool_steps : {false, true}) {
+    CAPTURE(tool_steps);
+    SolveOptions o;
+    o.loop_robustness = LoopRobustness::dcs;
+    o.dcs_phi = 7.5;
+    o.max_iterations = 100;
+    if (tool_steps) {  // what subslam_optimize does on a graph with switches
+      o.monotone = false;
+      o.decouple_switch_below = 0.01;
+    }
+    PoseGraph g = sp.graph;
+    GaussNewtonSolver<> solver;
+    const SolveReport r = solver.solve(g, o);
+    INFO(r.full_report());
+    CHECK(r.converged);
+    CHECK(r.switches == 0);
+    std::size_t wrong_off = 0, true_off = 0;
+    for (const Edge& e : g.edges()) {
+      if (!e.switch_) continue;
+      const bool wrong = std::find(sp.wrong.begin(), sp.wrong.end(), e.id) != sp.wrong.end();
+      if (e.switch_->value < 0.5) (wrong ? wrong_off : true_off) += 1;
+      // The written switch value is DCS's scale at the final poses.
+      const Vector6 err = edge_error(e.measurement.inverse(), g.vertex(e.from).pose, g.vertex(e.to).pose, ErrorModel::log);
+      CHECK(e.switch_->value == doctest::Approx(dcs_scale(err.dot(e.information * err), o.dcs_phi)));
+    }
+    CHECK(wrong_off == sp.wrong.size());
+    // Of the 132 true loops one ends beyond χ² = 22.5 on this seed; it still weighs s² > 0.
+    CHECK(true_off <= 1);
+    CHECK(max_translation_gap(g, sp.clean) < 0.05);
+  }
+}
+
+TEST_CASE("DCS leaves a clean graph's optimum unchanged") {
+  // Every loop switched, none wrong: with Φ above every loop's χ² the kernel is χ² itself.
+  Spoiled sp = make_spoiled(0, 1.0, 6);
+  SolveOptions o;
+  o.function_tolerance = 0.0;
+  o.max_iterations = 30;
+  GaussNewtonSolver<> plain;
+  REQUIRE(plain.solve(sp.clean, o).converged);
+  o.loop_robustness = LoopRobustness::dcs;
+  o.dcs_phi = 100.0;
+  GaussNewtonSolver<> dcs;
+  const SolveReport r = dcs.solve(sp.graph, o);
+  INFO(r.full_report());
+  CHECK(r.converged);
+  CHECK(max_translation_gap(sp.graph, sp.clean) < 1e-8);
+  for (const Edge& e : sp.graph.edges())
+    if (e.switch_) CHECK(e.switch_->value == 1.0);
+}
+
 TEST_CASE("robustness options are validated") {
   SolveOptions o;
   o.monotone = false;
@@ -131,6 +205,9 @@ TEST_CASE("robustness options are validated") {
   o.decouple_switch_below = 1.0;
   CHECK_THROWS_AS(o.validate(), Error);
   o.decouple_switch_below = -0.1;
+  CHECK_THROWS_AS(o.validate(), Error);
+  o = SolveOptions{};
+  o.dcs_phi = 0.0;
   CHECK_THROWS_AS(o.validate(), Error);
 }
 

@@ -13,7 +13,9 @@
 // i–i, j–j and i–j blocks, all in the pattern already), and its step recovered afterwards from
 // the vertex steps. That keeps one unknown per loop and its fill out of every factorization.
 // With SolveOptions::decouple_switch_below, the pattern (and analysis) is also rebuilt when the
-// set of switched-off loops left out of it changes.
+// set of switched-off loops left out of it changes. With LoopRobustness::dcs the switched loops
+// have no switch unknown: their ψ is DCS's scale at the linearization point, held through the
+// iteration's trials, and χ² counts them by DCS's kernel.
 //
 // Gauge: fixed vertices are not unknowns. Each component of the graph (over the edges without
 // a switch) with no fixed vertex gets a weak prior on its lowest-id vertex, pulling it to its
@@ -35,6 +37,7 @@
 #include "subslam/core/se3.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"
+#include "subslam/solver/dynamic_covariance_scaling.hpp"
 #include "subslam/solver/edge_error.hpp"
 #include "subslam/solver/linear_solver.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
@@ -58,7 +61,7 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model, options.planar};
+                  options.error_model, options.planar, options.loop_robustness};
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) build_structure(graph, options);
     load_state(graph, options);
@@ -109,14 +112,15 @@ class GaussNewtonSolver {
       row.iteration = it;
       const auto t_iter = Clock::now();
       auto t = Clock::now();
+      // Linearized first: it sets DCS's scales, which decide the coupling as switches do.
+      linearize();
+      row.linearize_seconds = seconds_since(t);
       if (update_coupling(options.decouple_switch_below)) {
         build_pattern();
         if (h_.n > 0) linear_.analyze(h_);
         ++report.pattern_rebuilds;
         factor_current = false;
       }
-      linearize();
-      row.linearize_seconds = seconds_since(t);
       t = Clock::now();
       assemble();
       row.assemble_seconds = seconds_since(t);
@@ -245,6 +249,7 @@ class GaussNewtonSolver {
     bool switches = true;
     ErrorModel model = ErrorModel::log;
     bool planar = false;
+    LoopRobustness robustness = LoopRobustness::switchable;
     bool operator==(const Key&) const = default;
   };
 
@@ -261,7 +266,8 @@ class GaussNewtonSolver {
     VertexId from = 0, to = 0;
     int bi = -1, bj = -1;  // vertex blocks (-1: fixed)
     int sw = -1;           // index into switches_ (-1: no switch variable)
-    double fixed_weight = 1.0;  // ψ of a switch that is held constant
+    bool dcs = false;      // a switched loop under LoopRobustness::dcs
+    double fixed_weight = 1.0;  // ψ of a switch that is held constant, or DCS's scale
     double prior_information = 0.0;
     SE3 z_inv;
     Matrix6 w;
@@ -328,7 +334,9 @@ class GaussNewtonSolver {
       term.w = model_information(e.information, options.error_model);
       if (e.switch_) {
         term.prior_information = e.switch_->prior_information;
-        if (options.optimize_switches) {
+        if (options.loop_robustness == LoopRobustness::dcs) {
+          term.dcs = true;
+        } else if (options.optimize_switches) {
           term.sw = static_cast<int>(switch_terms_.size());
           switch_terms_.push_back(terms_.size());
         }
@@ -471,11 +479,12 @@ class GaussNewtonSolver {
       switches_[k] = std::clamp(e.switch_->value, 0.0, 1.0);
     }
     trial_switches_ = switches_;
+    model_ = options.error_model;
+    dcs_phi_ = options.dcs_phi;
     for (Term& t : terms_) {
       const Edge& e = graph.edge(t.edge);
-      t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
+      t.fixed_weight = t.dcs ? dcs_scale(chi2_of(t, poses_), dcs_phi_) : (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
     }
-    model_ = options.error_model;
     retraction_ = options.retraction;
     prior_information_ = options.gauge_prior_information;
     for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
@@ -485,6 +494,13 @@ class GaussNewtonSolver {
     for (VertexId v : free_vertices_) graph.set_pose(v, poses_[v]);
     for (std::size_t k = 0; k < switch_terms_.size(); ++k)
       graph.set_switch_value(terms_[switch_terms_[k]].edge, switches_[k]);
+    for (const Term& t : terms_)
+      if (t.dcs) graph.set_switch_value(t.edge, dcs_scale(chi2_of(t, poses_), dcs_phi_));
+  }
+
+  double chi2_of(const Term& t, const std::vector<SE3>& poses) const {
+    const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+    return e.dot(t.w * e);
   }
 
   double weight(const Term& t, const std::vector<double>& switches) const {
@@ -495,6 +511,10 @@ class GaussNewtonSolver {
     double chi2 = 0.0;
     for (const Term& t : terms_) {
       const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+      if (t.dcs) {
+        chi2 += dcs_cost(e.dot(t.w * e), dcs_phi_);
+        continue;
+      }
       const double psi = weight(t, switches);
       chi2 += psi * psi * e.dot(t.w * e);
       if (t.sw >= 0) chi2 += t.prior_information * (1.0 - psi) * (1.0 - psi);
@@ -508,9 +528,10 @@ class GaussNewtonSolver {
 
   void linearize() {
     for (std::size_t k = 0; k < terms_.size(); ++k) {
-      const Term& t = terms_[k];
+      Term& t = terms_[k];
       Linearization& l = linearization_[k];
       l.e = edge_error(t.z_inv, poses_[t.from], poses_[t.to], model_, &l.ji, &l.jj);
+      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(t.w * l.e), dcs_phi_);
     }
   }
 
@@ -697,6 +718,7 @@ class GaussNewtonSolver {
   ErrorModel model_ = ErrorModel::log;
   Retraction retraction_ = Retraction::exp;
   double prior_information_ = 1e-6;
+  double dcs_phi_ = 1.0;
   int vertex_count_ = 0;
   int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
   int unknowns_ = 0;

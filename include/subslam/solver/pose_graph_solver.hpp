@@ -1,6 +1,7 @@
 #pragma once
 // The pose-graph solver policy: moves the poses (and switch values) of a PoseGraph to a minimum
-// of χ² = Σ ψ(s)²·eᵀΩe + Σ λ_s·(1 − s)² (+ the weak gauge priors, see SolveOptions).
+// of χ² = Σ ψ(s)²·eᵀΩe + Σ λ_s·(1 − s)² (+ the weak gauge priors, see SolveOptions), or with
+// LoopRobustness::dcs of Σ eᵀΩe + Σ_switched ρ_Φ(eᵀΩe).
 //
 // ```cpp
 // template <class S> concept PoseGraphSolver = requires(S s, PoseGraph& g, const SolveOptions& o) {
@@ -35,6 +36,13 @@ enum class SolveMethod { gauss_newton, levenberg_marquardt };
 /// swings the translation along an arc). Neither changed an outcome measured in
 /// docs/benchmarks.md; `product` reproduces g2o's iterations more closely.
 enum class Retraction { product, exp };
+
+/// How the solve treats edges with a switch (loops that may be wrong). `switchable`: each switch
+/// is an unknown with its prior λ (Sünderhauf & Protzel, IROS 2012). `dcs`: Dynamic Covariance
+/// Scaling (solver/dynamic_covariance_scaling.hpp): no switch unknowns; each such loop weighs s²
+/// with s = min(1, 2Φ/(Φ + eᵀΩe)) from the current poses, Φ = SolveOptions::dcs_phi, and the
+/// switch priors are not used. The solve writes s at the final poses into the switch values.
+enum class LoopRobustness { switchable, dcs };
 
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
@@ -102,8 +110,11 @@ struct SolveOptions {
   /// Initial Marquardt damping λ (relative to diag(H)) of LM, and of GN's fallback.
   double initial_lambda = 1e-5;
   double max_lambda = 1e10;
-  /// Optimize the switch variables (false: hold them at their current values).
+  /// Optimize the switch variables (false: hold them at their current values). Switchable only.
   bool optimize_switches = true;
+  LoopRobustness loop_robustness = LoopRobustness::switchable;
+  /// DCS's Φ (loop_robustness == dcs): a switched loop counts as off (s < 0.5) beyond χ² = 3Φ.
+  double dcs_phi = 1.0;
   /// Information (times I₆) of the weak prior that pins a component without a fixed vertex to
   /// its first vertex's pose at the start of the solve. Components are taken over the edges
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
@@ -140,6 +151,7 @@ struct SolveOptions {
       fail("monotone = false needs method gauss_newton");
     if (!(decouple_switch_below >= 0.0 && decouple_switch_below < 1.0))
       fail("decouple_switch_below must be in [0, 1)");
+    if (!(dcs_phi > 0.0) || dcs_phi > 1e300) fail("dcs_phi must be positive and finite");
     if (!(gauge_prior_information > 0.0) || gauge_prior_information > 1e300)
       fail("gauge_prior_information must be positive and finite");
   }
