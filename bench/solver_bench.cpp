@@ -5,6 +5,7 @@
 //   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
 //                        [--switch-prior file|chi2|both|X] [--monotone-too] [--polish]
+//                        [--robust switchable|dcs] [--dcs-phi X] [--dcs-phi-per-dof]
 //                        [--ordering auto|amd|nesdis]
 //
 // DIR is the shared `posegraph/` folder (default: SUBSLAM_SHARED_DATA_DIR/posegraph). Timings
@@ -79,6 +80,10 @@ struct Config {
   // --polish step.
   bool polish = false;
   double switch_prior = 0.0;  // > 0: this λ on every switch (--switch-prior X)
+  // > 0: DCS on the switched loops (LoopRobustness::dcs) with this Φ, times the edges' degrees
+  // of freedom (3 planar, 6) when dcs_per_dof.
+  double dcs_phi = 0.0;
+  bool dcs_per_dof = false;
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
@@ -102,6 +107,10 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     o.monotone = false;
     o.decouple_switch_below = c.decouple;
   }
+  if (c.dcs_phi > 0.0) {
+    o.loop_robustness = LoopRobustness::dcs;
+    o.dcs_phi = c.dcs_phi * (c.dcs_per_dof ? (o.planar ? 3.0 : 6.0) : 1.0);
+  }
   GaussNewtonSolver<> solver;
   if (c.switch_prior > 0.0) set_switch_priors(g, c.switch_prior);
   else if (c.chi2_switch_prior) set_switch_priors(g, chi2_switch_prior(o.planar ? 3 : 6));
@@ -114,6 +123,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     SolveOptions po = o;
     po.monotone = true;
     po.optimize_switches = false;
+    po.loop_robustness = LoopRobustness::switchable;
     po.decouple_switch_below = std::max(c.decouple, 0.01);
     const SolveReport pr = solver.solve(g, po);
     r.polish_iterations = pr.iterations;
@@ -295,7 +305,8 @@ struct Reference {
 };
 
 void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
-                    const std::string& priors, bool monotone_too, bool polish) {
+                    const std::string& priors, bool monotone_too, bool polish, double dcs_phi,
+                    bool dcs_per_dof) {
   const std::map<std::string, fs::path> originals = {
       {"manhattan", root / "2d/manhattanOlson3500.g2o"},
       {"sphere2500", root / "3d/sphere2500.g2o"},
@@ -343,7 +354,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     const bool switchable = stem.find("_switchable") != std::string::npos;
     std::vector<Config> configs;
     const double fixed_prior = std::strtod(priors.c_str(), nullptr);
-    if (switchable && fixed_prior > 0.0) {
+    if (switchable && dcs_phi > 0.0) {
+      Config c{"subslam_gn_dcs", SolveMethod::gauss_newton, false, false, true};
+      c.dcs_phi = dcs_phi;
+      c.dcs_per_dof = dcs_per_dof;
+      configs.push_back(c);
+    } else if (switchable && fixed_prior > 0.0) {
       Config c{"subslam_gn_switchable_fixedprior", SolveMethod::gauss_newton, false, false, true};
       c.switch_prior = fixed_prior;
       configs.push_back(c);
@@ -357,7 +373,9 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         for (std::size_t k = 0; k < n; ++k) {
           Config m = configs[k];
           m.robust = false;
-          m.name = m.chi2_switch_prior ? "subslam_gn_monotone_chi2prior" : "subslam_gn_monotone";
+          m.name = m.dcs_phi > 0.0        ? "subslam_gn_monotone_dcs"
+                   : m.chi2_switch_prior ? "subslam_gn_monotone_chi2prior"
+                                         : "subslam_gn_monotone";
           configs.push_back(m);
         }
       }
@@ -370,7 +388,8 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         if (!configs[k].robust) continue;
         Config m = configs[k];
         m.polish = true;
-        m.name = m.switch_prior > 0.0        ? "subslam_gn_switchable_fixedprior_polish"
+        m.name = m.dcs_phi > 0.0             ? "subslam_gn_dcs_polish"
+                 : m.switch_prior > 0.0      ? "subslam_gn_switchable_fixedprior_polish"
                  : m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish"
                                        : "subslam_gn_switchable_polish";
         configs.push_back(m);
@@ -398,12 +417,13 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     std::printf(
         "{\"bench\": \"outliers\", \"dataset\": \"%s\", \"solver\": \"%s\", \"outliers\": %zu, "
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
-        "\"rmse_raw\": %.5g, \"switch_prior\": %g, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
+        "\"rmse_raw\": %.5g, \"switch_prior\": %g, \"dcs_phi\": %g, \"dcs_per_dof\": %s, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
         "\"factorizations\": %d, \"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
         stem.c_str(), config.name, outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
-        rmse(g, clean), raw_rmse, config.switch_prior, r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
+        rmse(g, clean), raw_rmse, config.switch_prior, config.dcs_phi,
+        config.dcs_per_dof ? "true" : "false", r.chi2_final, r.iterations, r.polish_iterations, r.factorizations, r.pattern_rebuilds,
         r.converged ? "true" : "false",
         r.seconds, r.cpu_seconds);
     std::fflush(stdout);
@@ -484,6 +504,9 @@ int main(int argc, char** argv) {
   int max_iterations = 50;
   std::string priors = "both";
   bool monotone_too = false, polish = false;
+  std::string robust = "switchable";
+  double dcs_phi = 1.0;
+  bool dcs_per_dof = false;
   std::size_t max_vertices = 100000;
   std::string ordering = "auto";
   for (int k = 1; k < argc; ++k) {
@@ -498,6 +521,9 @@ int main(int argc, char** argv) {
     else if (a == "--datasets") datasets = true;
     else if (a == "--monotone-too") monotone_too = true;
     else if (a == "--polish") polish = true;
+    else if (a == "--robust" && k + 1 < argc) robust = argv[++k];
+    else if (a == "--dcs-phi" && k + 1 < argc) dcs_phi = std::strtod(argv[++k], nullptr);
+    else if (a == "--dcs-phi-per-dof") dcs_per_dof = true;
     else if (a == "--outliers") outliers = true;
     else if (a == "--scaling") scaling = true;
     else {
@@ -506,12 +532,18 @@ int main(int argc, char** argv) {
     }
   }
   if (!datasets && !outliers && !scaling) datasets = outliers = scaling = true;
+  if ((robust != "switchable" && robust != "dcs") || !(dcs_phi > 0.0)) {
+    std::fprintf(stderr, "subslam_solver_bench: --robust switchable|dcs, --dcs-phi X > 0\n");
+    return 2;
+  }
   if (!fs::exists(root) && (datasets || outliers)) {
     std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
     return 1;
   }
   if (datasets) bench_datasets(root, repeat, only);
-  if (outliers) bench_outliers(root, repeat, only, max_iterations, priors, monotone_too, polish);
+  if (outliers)
+    bench_outliers(root, repeat, only, max_iterations, priors, monotone_too, polish,
+                   robust == "dcs" ? dcs_phi : 0.0, dcs_per_dof);
   if (ordering != "auto" && ordering != "amd" && ordering != "nesdis") {
     std::fprintf(stderr, "subslam_solver_bench: --ordering auto|amd|nesdis\n");
     return 2;

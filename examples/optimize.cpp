@@ -2,7 +2,7 @@
 //
 //   subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] [--max-iterations N]
 //                    [--init odometry|chordal] [--linear cholmod|ldlt]
-//                    [--robust none|switchable] [--error g2o|log]
+//                    [--robust none|switchable|dcs] [--dcs-phi X] [--error g2o|log]
 //                    [--switch-prior file|chi2|X] [--steps auto|monotone|all]
 //                    [--decouple X] [--polish] [--repair-information]
 //                    [--ordering auto|amd|nesdis] [--json]
@@ -12,7 +12,9 @@
 // `--error g2o` (default) minimizes g2o's own χ² (error [t; q.vec]), `--error log` the library's
 // Log(Z⁻¹·Xi⁻¹·Xj). Without a FIX line the first vertex is held fixed during the solve (as g2o
 // does) and not marked fixed in OUT.g2o. `--robust switchable` gives every loop edge (between
-// non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back.
+// non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back. `--robust
+// dcs` does the same but solves with Dynamic Covariance Scaling (LoopRobustness::dcs, Φ from
+// `--dcs-phi`, default 1) instead of switch unknowns: the switch values written are DCS's scales.
 // `--switch-prior` sets the information λ of every switch prior: `file` keeps the file's
 // (default), `chi2` uses the 99.9% χ² quantile of the edge's degrees of freedom (see
 // solver/switch_prior.hpp), a number sets it. Switches added by `--robust switchable` get the
@@ -67,7 +69,7 @@ struct Arguments {
   std::fprintf(stderr,
                "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
                "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
-               "[--robust none|switchable] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
+               "[--robust none|switchable|dcs] [--dcs-phi X] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
                "[--polish] [--repair-information] [--ordering auto|amd|nesdis] [--json]\n",
                message);
   std::exit(2);
@@ -105,7 +107,16 @@ Arguments parse(int argc, char** argv) {
     } else if (arg == "--linear") {
       a.ldlt = !choose(value(), "cholmod", "ldlt");
     } else if (arg == "--robust") {
-      a.switchable = !choose(value(), "none", "switchable");
+      const std::string v = value();
+      if (v != "none" && v != "switchable" && v != "dcs") usage(("bad value '" + v + "' for --robust").c_str());
+      a.switchable = v != "none";
+      if (v == "dcs") a.solve.loop_robustness = subslam::LoopRobustness::dcs;
+    } else if (arg == "--dcs-phi") {
+      const std::string v = value();
+      char* end = nullptr;
+      a.solve.dcs_phi = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(a.solve.dcs_phi > 0.0))
+        usage(("bad value '" + v + "' for --dcs-phi").c_str());
     } else if (arg == "--error") {
       a.solve.error_model =
           choose(value(), "g2o", "log") ? subslam::ErrorModel::quaternion : subslam::ErrorModel::log;
@@ -252,6 +263,7 @@ int main(int argc, char** argv) {
       subslam::SolveOptions po = args.solve;
       po.monotone = true;
       po.optimize_switches = false;
+      po.loop_robustness = subslam::LoopRobustness::switchable;
       po.decouple_switch_below = std::max(po.decouple_switch_below, 0.01);
       subslam::SolveReport pr;
       if (args.ldlt) {
