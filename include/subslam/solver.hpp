@@ -1,10 +1,11 @@
 #pragma once
 // solver/: the PoseGraphSolver concept, Gauss–Newton / Levenberg–Marquardt with switchable
-// constraints, linear-solver policies, chordal initialization.
+// constraints or Dynamic Covariance Scaling, linear-solver policies, chordal initialization.
 
 #include "subslam/solver/bundle_adjustment.hpp"
 #include "subslam/solver/chordal_initialization.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"
+#include "subslam/solver/dynamic_covariance_scaling.hpp"
 #include "subslam/solver/edge_error.hpp"
 #include "subslam/solver/eigen_ldlt.hpp"
 #include "subslam/solver/gauss_newton_solver.hpp"
