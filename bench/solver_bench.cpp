@@ -368,19 +368,20 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         configs.push_back({"subslam_gn_switchable", SolveMethod::gauss_newton, false, false, true});
       if (priors != "file")
         configs.push_back({"subslam_gn_switchable_chi2prior", SolveMethod::gauss_newton, false, true, true});
-      if (monotone_too) {
-        const std::size_t n = configs.size();
-        for (std::size_t k = 0; k < n; ++k) {
-          Config m = configs[k];
-          m.robust = false;
-          m.name = m.dcs_phi > 0.0        ? "subslam_gn_monotone_dcs"
-                   : m.chi2_switch_prior ? "subslam_gn_monotone_chi2prior"
-                                         : "subslam_gn_monotone";
-          configs.push_back(m);
-        }
-      }
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
+    }
+    if (switchable && monotone_too) {
+      const std::size_t n = configs.size();
+      for (std::size_t k = 0; k < n; ++k) {
+        Config m = configs[k];
+        m.robust = false;
+        m.name = m.dcs_phi > 0.0          ? "subslam_gn_monotone_dcs"
+                 : m.switch_prior > 0.0   ? "subslam_gn_monotone_fixedprior"
+                 : m.chi2_switch_prior    ? "subslam_gn_monotone_chi2prior"
+                                          : "subslam_gn_monotone";
+        configs.push_back(m);
+      }
     }
     if (switchable && polish) {
       const std::size_t n = configs.size();

@@ -125,8 +125,8 @@ TEST_CASE("held switches at 0 leave the pattern: the solve equals the outlier-fr
 TEST_CASE("DCS kernel: its derivative is the squared scale, off exactly beyond 3 phi") {
   for (double phi : {0.5, 1.0, 7.5}) {
     for (double q : {0.0, 0.3, 1.0, 2.9, 7.4, 7.6, 22.0, 300.0}) {
-      const double h = 1e-6 * (1.0 + q);
-      const double derivative = (dcs_cost(q + h, phi) - dcs_cost(std::max(q - h, 0.0), phi)) / (q + h - std::max(q - h, 0.0));
+      const double lo = std::max(q - 1e-6 * (1.0 + q), 0.0), hi = q + 1e-6 * (1.0 + q);
+      const double derivative = (dcs_cost(hi, phi) - dcs_cost(lo, phi)) / (hi - lo);
       const double s = dcs_scale(q, phi);
       CHECK(derivative == doctest::Approx(s * s).epsilon(1e-5));
       CHECK(dcs_cost(q, phi) <= 3.0 * phi);
@@ -166,7 +166,8 @@ TEST_CASE("DCS down-weights injected wrong loops without switch unknowns") {
       const bool wrong = std::find(sp.wrong.begin(), sp.wrong.end(), e.id) != sp.wrong.end();
       if (e.switch_->value < 0.5) (wrong ? wrong_off : true_off) += 1;
       // The written switch value is DCS's scale at the final poses.
-      const Vector6 err = edge_error(e.measurement.inverse(), g.vertex(e.from).pose, g.vertex(e.to).pose, ErrorModel::log);
+      const Vector6 err = edge_error(e.measurement.inverse(), g.vertex(e.from).pose,
+                                     g.vertex(e.to).pose, ErrorModel::log);
       CHECK(e.switch_->value == doctest::Approx(dcs_scale(err.dot(e.information * err), o.dcs_phi)));
     }
     CHECK(wrong_off == sp.wrong.size());

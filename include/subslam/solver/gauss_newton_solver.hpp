@@ -483,7 +483,8 @@ class GaussNewtonSolver {
     dcs_phi_ = options.dcs_phi;
     for (Term& t : terms_) {
       const Edge& e = graph.edge(t.edge);
-      t.fixed_weight = t.dcs ? dcs_scale(chi2_of(t, poses_), dcs_phi_) : (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
+      if (t.dcs) t.fixed_weight = dcs_scale(chi2_of(t, poses_), dcs_phi_);
+      else t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
     }
     retraction_ = options.retraction;
     prior_information_ = options.gauge_prior_information;
