@@ -283,14 +283,18 @@ int main(int argc, char** argv) {
     if (auto_fixed) graph.set_fixed(0, false);
     subslam::write_g2o(args.output, g);
     const std::string dataset = std::filesystem::path(args.input).stem().string();
+    // What handled the loops: a file's own switches count as switchable unless DCS replaced them.
+    const bool dcs = switches > 0 && args.solve.loop_robustness == subslam::LoopRobustness::dcs;
+    const char* robust = dcs ? "dcs" : switches > 0 ? "switchable" : "none";
     std::printf(
         "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
-        "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"solver\": \"%s\", \"linear\": \"%s\", "
+        "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"robust\": \"%s\", "
+        "\"dcs_phi\": %.6g, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
         "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
-        g.repaired_information,
+        g.repaired_information, robust, dcs ? args.solve.dcs_phi : 0.0,
         args.solve.method == subslam::SolveMethod::gauss_newton ? "gn" : "lm",
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",

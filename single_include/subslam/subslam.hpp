@@ -1230,7 +1230,7 @@ class PoseGraph {
 
 // ---- begin subslam/solver.hpp ----
 // solver/: the PoseGraphSolver concept, Gauss–Newton / Levenberg–Marquardt with switchable
-// constraints, linear-solver policies, chordal initialization.
+// constraints or Dynamic Covariance Scaling, linear-solver policies, chordal initialization.
 
 
 // ---- begin subslam/solver/bundle_adjustment.hpp ----
@@ -1963,6 +1963,27 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
 }  // namespace subslam
 // ---- end subslam/solver/chordal_initialization.hpp ----
 
+// ---- begin subslam/solver/dynamic_covariance_scaling.hpp ----
+// Dynamic Covariance Scaling (Agarwal, Tipaldi, Spinello, Stachniss, Burgard, ICRA 2013): a
+// loop with χ² q = eᵀΩe is scaled by s = min(1, 2Φ/(Φ + q)), the closed
+// form of its switch variable, so a DCS solve has no switch unknowns. Its Hessian and gradient
+// contributions weigh s², recomputed at every linearization (iteratively reweighted least
+// squares). That is Gauss–Newton on the kernel whose derivative is s²:
+//   ρ(q) = q for q ≤ Φ,   ρ(q) = Φ·(3q − Φ)/(q + Φ) beyond (bounded by 3Φ),
+// which is the χ² a DCS solve reports and that its steps are accepted on. s < 0.5, the
+// switch-off criterion of the switchable solve, holds exactly for q > 3Φ.
+
+namespace subslam {
+
+/// DCS's scale s of a loop with χ² `q`, for Φ = `phi` > 0.
+inline double dcs_scale(double q, double phi) { return q <= phi ? 1.0 : 2.0 * phi / (phi + q); }
+
+/// DCS's cost ρ(q), whose derivative is dcs_scale(q, phi)².
+inline double dcs_cost(double q, double phi) { return q <= phi ? q : phi * (3.0 * q - phi) / (q + phi); }
+
+}  // namespace subslam
+// ---- end subslam/solver/dynamic_covariance_scaling.hpp ----
+
 // ---- begin subslam/solver/edge_error.hpp ----
 // The error of a pose-graph edge and its Jacobians with respect to right perturbations of the two
 // poses, X·Exp(δ).
@@ -2080,7 +2101,8 @@ static_assert(LinearSolver<EigenLDLT>);
 // The default PoseGraphSolver: sparse Gauss–Newton / Levenberg–Marquardt on SE(3) with
 // switchable constraints (Sünderhauf & Protzel, IROS 2012), over a LinearSolver policy.
 //
-// Unknowns: a right perturbation δ (6) per free vertex (active, not fixed, in some edge), and one
+// Unknowns: a right perturbation δ (6, or 3 in planar solves, whose errors and Jacobians come
+// from solver/planar_edge_error.hpp) per free vertex (active, not fixed, in some edge), and one
 // scalar per switch. Per edge, r = ψ(s)·e with e from solver/edge_error.hpp, ψ(s) = s on the
 // clamped range [0, 1] (values are projected back into it after every step), and a switch prior
 // r_s = 1 − s with weight λ_s. H and the gradient are assembled straight into a CSC pattern
@@ -2091,7 +2113,9 @@ static_assert(LinearSolver<EigenLDLT>);
 // i–i, j–j and i–j blocks, all in the pattern already), and its step recovered afterwards from
 // the vertex steps. That keeps one unknown per loop and its fill out of every factorization.
 // With SolveOptions::decouple_switch_below, the pattern (and analysis) is also rebuilt when the
-// set of switched-off loops left out of it changes.
+// set of switched-off loops left out of it changes. With LoopRobustness::dcs the switched loops
+// have no switch unknown: their ψ is DCS's scale at the linearization point, held through the
+// iteration's trials, and χ² counts them by DCS's kernel.
 //
 // Gauge: fixed vertices are not unknowns. Each component of the graph (over the edges without
 // a switch) with no fixed vertex gets a weak prior on its lowest-id vertex, pulling it to its
@@ -2111,9 +2135,123 @@ static_assert(LinearSolver<EigenLDLT>);
 #include <Eigen/Core>
 
 
+// ---- begin subslam/solver/planar_edge_error.hpp ----
+// The edge error of solver/edge_error.hpp for planar poses (rotation about z only, z = 0), in
+// the 3 planar unknowns [υx, υy, ω] of a right perturbation X·Exp(δ): the same e and Jacobians
+// as the SE(3) ones restricted to those rows and columns (their other rows vanish on planar
+// poses), computed with 2×2 rotations instead of quaternion products and 6×6 adjoints.
+//
+// E = Z⁻¹·Xi⁻¹·Xj, T = Xi⁻¹·Xj; ∂e/∂δj = D, ∂e/∂δi = −D·Ad(T⁻¹) with the SE(2) adjoint
+// Ad(R, t) = [[R, (t_y, −t_x)ᵀ], [0, 1]].
+// - `log`: e = Log(E) of SE(2) = [V(θ)⁻¹·t; θ], V(θ)⁻¹ = [[a, θ/2], [−θ/2, a]] with
+//   a = (θ/2)·cot(θ/2); D = J_r⁻¹(e) = [[a, −θ/2, υy/2 + g·υx], [θ/2, a, −υx/2 + g·υy], [0, 0, 1]]
+//   with g = (1 − a)/θ (the planar rows and columns of SE3::right_jacobian_inverse).
+// - `quaternion`: e = [t_E; sign·q_E.z] with q_E.w·sign ≥ 0; D = [[R_E, 0], [0, ½·sign·q_E.w]].
+
+#include <cmath>
+
+
+namespace subslam {
+
+/// What a planar solve reads of an SE3: the rotation about z as its quaternion's (w, z) =
+/// (cos θ/2, sin θ/2) and the translation's (x, y). Composition keeps the half-angle form, so
+/// results agree with the SE(3) products on planar poses.
+struct PlanarPose {
+  double w = 1.0, z = 0.0;  // half-angle quaternion of the rotation about z
+  double x = 0.0, y = 0.0;
+
+  PlanarPose() = default;
+  PlanarPose(double w_, double z_, double x_, double y_) : w(w_), z(z_), x(x_), y(y_) {}
+  explicit PlanarPose(const SE3& p)
+      : w(p.quaternion().w()), z(p.quaternion().z()), x(p.translation().x()), y(p.translation().y()) {}
+
+  /// cos θ and sin θ, as in the quaternion's rotation matrix.
+  double cos() const { return 1.0 - 2.0 * z * z; }
+  double sin() const { return 2.0 * w * z; }
+
+  /// This·other.
+  PlanarPose compose(const PlanarPose& o) const {
+    const double c = cos(), s = sin();
+    return {w * o.w - z * o.z, w * o.z + z * o.w, c * o.x - s * o.y + x, s * o.x + c * o.y + y};
+  }
+
+  /// This⁻¹·other.
+  PlanarPose between(const PlanarPose& o) const {
+    const double c = cos(), s = sin();
+    const double dx = o.x - x, dy = o.y - y;
+    return {w * o.w + z * o.z, w * o.z - z * o.w, c * dx + s * dy, -s * dx + c * dy};
+  }
+
+  /// [υx, υy, θ] = Log of SE(2), θ ∈ [−π, π]; `jacobian` (optional) receives J_r⁻¹ of it.
+  Vector3 log(Matrix3* jacobian = nullptr) const {
+    const double sign = w < 0.0 ? -1.0 : 1.0;
+    const double theta = 2.0 * std::atan2(sign * z, sign * w);
+    // g = (1 − a)/θ with a = (θ/2)·cot(θ/2); its series below the small angle, where 1 − a
+    // cancels (terms to θ⁵, exact to ~1e-17 there).
+    double g;
+    if (std::abs(theta) < detail::small_angle) {
+      const double t2 = theta * theta;
+      g = theta * (1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0);
+    } else {
+      const double half = 0.5 * theta;
+      g = (1.0 - half * std::cos(half) / std::sin(half)) / theta;
+    }
+    const double a = 1.0 - g * theta;
+    const double h = 0.5 * theta;
+    const Vector3 xi(a * x + h * y, -h * x + a * y, theta);
+    if (jacobian != nullptr)
+      *jacobian << a, -h, 0.5 * xi.y() + g * xi.x(), h, a, -0.5 * xi.x() + g * xi.y(), 0.0, 0.0, 1.0;
+    return xi;
+  }
+};
+
+/// e of the planar edge with inverse measurement `z_inv` between `xi` and `xj`, in [υx, υy, ω];
+/// the 3×3 Jacobians are filled when non-null.
+inline Vector3 planar_edge_error(const PlanarPose& z_inv, const PlanarPose& xi, const PlanarPose& xj,
+                                 ErrorModel model, Matrix3* j_i = nullptr, Matrix3* j_j = nullptr) {
+  const PlanarPose t = xi.between(xj);
+  const PlanarPose e_pose = z_inv.compose(t);
+  const bool jacobians = j_i != nullptr || j_j != nullptr;
+  Vector3 e;
+  Matrix3 d;
+  if (model == ErrorModel::log) {
+    e = e_pose.log(jacobians ? &d : nullptr);
+  } else {
+    const double sign = e_pose.w < 0.0 ? -1.0 : 1.0;
+    e << e_pose.x, e_pose.y, sign * e_pose.z;
+    if (jacobians) {
+      const double c = e_pose.cos(), s = e_pose.sin();
+      d << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 0.5 * sign * e_pose.w;
+    }
+  }
+  if (j_j != nullptr) *j_j = d;
+  if (j_i != nullptr) {
+    // Ad(T⁻¹): T⁻¹ = (R_Tᵀ, −u) with u = R_Tᵀ·t_T.
+    const double c = t.cos(), s = t.sin();
+    const double ux = c * t.x + s * t.y, uy = -s * t.x + c * t.y;
+    Matrix3 ad;
+    ad << c, s, -uy, -s, c, ux, 0.0, 0.0, 1.0;
+    *j_i = -d * ad;
+  }
+  return e;
+}
+
+/// The rows and columns [υx, υy, ωz] of a 6×6 information (or any matrix in the SE(3) order).
+inline Matrix3 planar_block(const Matrix6& m) {
+  constexpr int index[3] = {0, 1, 5};
+  Matrix3 r;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) r(a, b) = m(index[a], index[b]);
+  return r;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/planar_edge_error.hpp ----
+
 // ---- begin subslam/solver/pose_graph_solver.hpp ----
 // The pose-graph solver policy: moves the poses (and switch values) of a PoseGraph to a minimum
-// of χ² = Σ ψ(s)²·eᵀΩe + Σ λ_s·(1 − s)² (+ the weak gauge priors, see SolveOptions).
+// of χ² = Σ ψ(s)²·eᵀΩe + Σ λ_s·(1 − s)² (+ the weak gauge priors, see SolveOptions), or with
+// LoopRobustness::dcs of Σ eᵀΩe + Σ_switched ρ_Φ(eᵀΩe).
 //
 // ```cpp
 // template <class S> concept PoseGraphSolver = requires(S s, PoseGraph& g, const SolveOptions& o) {
@@ -2145,6 +2283,13 @@ enum class SolveMethod { gauss_newton, levenberg_marquardt };
 /// swings the translation along an arc). Neither changed an outcome measured in
 /// docs/benchmarks.md; `product` reproduces g2o's iterations more closely.
 enum class Retraction { product, exp };
+
+/// How the solve treats edges with a switch (loops that may be wrong). `switchable`: each switch
+/// is an unknown with its prior λ (Sünderhauf & Protzel, IROS 2012). `dcs`: Dynamic Covariance
+/// Scaling (solver/dynamic_covariance_scaling.hpp): no switch unknowns; each such loop weighs s²
+/// with s = min(1, 2Φ/(Φ + eᵀΩe)) from the current poses, Φ = SolveOptions::dcs_phi, and the
+/// switch priors are not used. The solve writes s at the final poses into the switch values.
+enum class LoopRobustness { switchable, dcs };
 
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
@@ -2212,8 +2357,11 @@ struct SolveOptions {
   /// Initial Marquardt damping λ (relative to diag(H)) of LM, and of GN's fallback.
   double initial_lambda = 1e-5;
   double max_lambda = 1e10;
-  /// Optimize the switch variables (false: hold them at their current values).
+  /// Optimize the switch variables (false: hold them at their current values). Switchable only.
   bool optimize_switches = true;
+  LoopRobustness loop_robustness = LoopRobustness::switchable;
+  /// DCS's Φ (loop_robustness == dcs): a switched loop counts as off (s < 0.5) beyond χ² = 3Φ.
+  double dcs_phi = 1.0;
   /// Information (times I₆) of the weak prior that pins a component without a fixed vertex to
   /// its first vertex's pose at the start of the solve. Components are taken over the edges
   /// without a switch, so a loop whose switch goes to 0 can never leave a part unanchored.
@@ -2222,7 +2370,10 @@ struct SolveOptions {
   Retraction retraction = Retraction::exp;
   /// Move vertices only in x, y and yaw (3 unknowns each instead of 6): for planar graphs (2D
   /// files as planar SE(3)), whose out-of-plane residuals and gradients stay exactly zero. About
-  /// 8× fewer factorization flops than the full problem, the same optimum.
+  /// 8× fewer factorization flops than the full problem, the same optimum. Errors and Jacobians
+  /// are then computed in SE(2) (solver/planar_edge_error.hpp) from each pose's yaw and x, y and
+  /// the information's [υx, υy, ωz] block: out-of-plane parts of poses, measurements and
+  /// information are not read, so χ² is the planar one.
   bool planar = false;
   /// Switched loops whose ψ(s) is below this at the start of an iteration (switches optimized or
   /// held) leave the pattern of H: their i–j and switch couplings (∝ ψ², ψ) are dropped from the
@@ -2250,6 +2401,7 @@ struct SolveOptions {
       fail("monotone = false needs method gauss_newton");
     if (!(decouple_switch_below >= 0.0 && decouple_switch_below < 1.0))
       fail("decouple_switch_below must be in [0, 1)");
+    if (!(dcs_phi > 0.0) || dcs_phi > 1e300) fail("dcs_phi must be positive and finite");
     if (!(gauge_prior_information > 0.0) || gauge_prior_information > 1e300)
       fail("gauge_prior_information must be positive and finite");
   }
@@ -2349,7 +2501,7 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model, options.planar};
+                  options.error_model, options.planar, options.loop_robustness};
     report.symbolic_reused = have_structure_ && key == key_;
     if (!report.symbolic_reused) build_structure(graph, options);
     load_state(graph, options);
@@ -2400,14 +2552,15 @@ class GaussNewtonSolver {
       row.iteration = it;
       const auto t_iter = Clock::now();
       auto t = Clock::now();
+      // Linearized first: it sets DCS's scales, which decide the coupling as switches do.
+      linearize();
+      row.linearize_seconds = seconds_since(t);
       if (update_coupling(options.decouple_switch_below)) {
         build_pattern();
         if (h_.n > 0) linear_.analyze(h_);
         ++report.pattern_rebuilds;
         factor_current = false;
       }
-      linearize();
-      row.linearize_seconds = seconds_since(t);
       t = Clock::now();
       assemble();
       row.assemble_seconds = seconds_since(t);
@@ -2536,6 +2689,7 @@ class GaussNewtonSolver {
     bool switches = true;
     ErrorModel model = ErrorModel::log;
     bool planar = false;
+    LoopRobustness robustness = LoopRobustness::switchable;
     bool operator==(const Key&) const = default;
   };
 
@@ -2552,10 +2706,13 @@ class GaussNewtonSolver {
     VertexId from = 0, to = 0;
     int bi = -1, bj = -1;  // vertex blocks (-1: fixed)
     int sw = -1;           // index into switches_ (-1: no switch variable)
-    double fixed_weight = 1.0;  // ψ of a switch that is held constant
+    bool dcs = false;      // a switched loop under LoopRobustness::dcs
+    double fixed_weight = 1.0;  // ψ of a switch that is held constant, or DCS's scale
     double prior_information = 0.0;
     SE3 z_inv;
     Matrix6 w;
+    PlanarPose z_inv_planar;  // planar solves: z_inv and the [υx, υy, ωz] block of w
+    Matrix3 w_planar;
     Slot ii, jj, ij;
     // The i–j and switch couplings are in H's pattern (see SolveOptions::decouple_switch_below).
     bool coupled = true;
@@ -2570,9 +2727,16 @@ class GaussNewtonSolver {
     double applied_inverse_pivot = 0.0;
   };
 
+  template <int D>
+  using VectorD = Eigen::Matrix<double, D, 1>;
+  template <int D>
+  using MatrixD = Eigen::Matrix<double, D, D>;
+
+  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3).
+  template <int D>
   struct Linearization {
-    Vector6 e;
-    Matrix6 ji, jj;
+    VectorD<D> e;
+    MatrixD<D> ji, jj;
   };
 
   struct Prior {
@@ -2617,9 +2781,15 @@ class GaussNewtonSolver {
       term.bj = vertex_block_[e.to];
       term.z_inv = e.measurement.inverse();
       term.w = model_information(e.information, options.error_model);
+      if (options.planar) {
+        term.z_inv_planar = PlanarPose(term.z_inv);
+        term.w_planar = planar_block(term.w);
+      }
       if (e.switch_) {
         term.prior_information = e.switch_->prior_information;
-        if (options.optimize_switches) {
+        if (options.loop_robustness == LoopRobustness::dcs) {
+          term.dcs = true;
+        } else if (options.optimize_switches) {
           term.sw = static_cast<int>(switch_terms_.size());
           switch_terms_.push_back(terms_.size());
         }
@@ -2655,7 +2825,8 @@ class GaussNewtonSolver {
     }
     rhs_.resize(dof_ * nv + static_cast<int>(switch_terms_.size()));
     step_.resize(rhs_.size());
-    linearization_.resize(terms_.size());
+    if (dof_ == 6) linearization_.resize(terms_.size());
+    else planar_linearization_.resize(terms_.size());
   }
 
   // Sets which terms are coupled in H: ψ ≥ threshold (so every edge without a switch, as
@@ -2762,11 +2933,13 @@ class GaussNewtonSolver {
       switches_[k] = std::clamp(e.switch_->value, 0.0, 1.0);
     }
     trial_switches_ = switches_;
+    model_ = options.error_model;
+    dcs_phi_ = options.dcs_phi;
     for (Term& t : terms_) {
       const Edge& e = graph.edge(t.edge);
-      t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
+      if (t.dcs) t.fixed_weight = dcs_scale(chi2_of(t, poses_), dcs_phi_);
+      else t.fixed_weight = (e.switch_ && t.sw < 0) ? e.weight() : 1.0;
     }
-    model_ = options.error_model;
     retraction_ = options.retraction;
     prior_information_ = options.gauge_prior_information;
     for (Prior& p : priors_) p.anchor_inverse = poses_[p.vertex].inverse();
@@ -2776,32 +2949,80 @@ class GaussNewtonSolver {
     for (VertexId v : free_vertices_) graph.set_pose(v, poses_[v]);
     for (std::size_t k = 0; k < switch_terms_.size(); ++k)
       graph.set_switch_value(terms_[switch_terms_[k]].edge, switches_[k]);
+    for (const Term& t : terms_)
+      if (t.dcs) graph.set_switch_value(t.edge, dcs_scale(chi2_of(t, poses_), dcs_phi_));
+  }
+
+  double chi2_of(const Term& t, const std::vector<SE3>& poses) const {
+    if (dof_ == 3) {
+      const VectorD<3> e = error<3>(t, poses);
+      return e.dot(information<3>(t) * e);
+    }
+    const VectorD<6> e = error<6>(t, poses);
+    return e.dot(information<6>(t) * e);
   }
 
   double weight(const Term& t, const std::vector<double>& switches) const {
     return t.sw >= 0 ? switches[static_cast<std::size_t>(t.sw)] : t.fixed_weight;
   }
 
+  // The edge error in the D unknowns of a vertex, its Jacobians when non-null.
+  template <int D>
+  VectorD<D> error(const Term& t, const std::vector<SE3>& poses, MatrixD<D>* ji = nullptr,
+                   MatrixD<D>* jj = nullptr) const {
+    if constexpr (D == 6)
+      return edge_error(t.z_inv, poses[t.from], poses[t.to], model_, ji, jj);
+    else
+      return planar_edge_error(t.z_inv_planar, PlanarPose(poses[t.from]), PlanarPose(poses[t.to]), model_, ji,
+                               jj);
+  }
+
+  template <int D>
+  const MatrixD<D>& information(const Term& t) const {
+    if constexpr (D == 6) return t.w;
+    else return t.w_planar;
+  }
+
+  // A gauge prior's error Log(anchor⁻¹·X), with J_r⁻¹ of it when `j` is non-null.
+  template <int D>
+  VectorD<D> prior_error(const Prior& p, const std::vector<SE3>& poses, MatrixD<D>* j = nullptr) const {
+    if constexpr (D == 6) return (p.anchor_inverse * poses[p.vertex]).log(j);
+    else return PlanarPose(p.anchor_inverse).compose(PlanarPose(poses[p.vertex])).log(j);
+  }
+
   double evaluate(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
+    return dof_ == 6 ? evaluate_blocks<6>(poses, switches) : evaluate_blocks<3>(poses, switches);
+  }
+
+  template <int D>
+  double evaluate_blocks(const std::vector<SE3>& poses, const std::vector<double>& switches) const {
     double chi2 = 0.0;
     for (const Term& t : terms_) {
-      const Vector6 e = edge_error(t.z_inv, poses[t.from], poses[t.to], model_);
+      const VectorD<D> e = error<D>(t, poses);
+      if (t.dcs) {
+        chi2 += dcs_cost(e.dot(information<D>(t) * e), dcs_phi_);
+        continue;
+      }
       const double psi = weight(t, switches);
-      chi2 += psi * psi * e.dot(t.w * e);
+      chi2 += psi * psi * e.dot(information<D>(t) * e);
       if (t.sw >= 0) chi2 += t.prior_information * (1.0 - psi) * (1.0 - psi);
     }
-    for (const Prior& p : priors_) {
-      const Vector6 e = (p.anchor_inverse * poses[p.vertex]).log();
-      chi2 += prior_information_ * e.squaredNorm();
-    }
+    for (const Prior& p : priors_) chi2 += prior_information_ * prior_error<D>(p, poses).squaredNorm();
     return chi2;
   }
 
   void linearize() {
+    if (dof_ == 6) linearize_blocks<6>(linearization_);
+    else linearize_blocks<3>(planar_linearization_);
+  }
+
+  template <int D>
+  void linearize_blocks(std::vector<Linearization<D>>& out) {
     for (std::size_t k = 0; k < terms_.size(); ++k) {
-      const Term& t = terms_[k];
-      Linearization& l = linearization_[k];
-      l.e = edge_error(t.z_inv, poses_[t.from], poses_[t.to], model_, &l.ji, &l.jj);
+      Term& t = terms_[k];
+      Linearization<D>& l = out[k];
+      l.e = error<D>(t, poses_, &l.ji, &l.jj);
+      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(information<D>(t) * l.e), dcs_phi_);
     }
   }
 
@@ -2817,52 +3038,39 @@ class GaussNewtonSolver {
     }
   }
 
-  // The columns of a 6-column Jacobian that a vertex's D unknowns perturb: all of them, or
-  // [υx, υy, ωz] for planar solves.
-  template <int D>
-  static Eigen::Matrix<double, 6, D> reduce(const Matrix6& j) {
-    if constexpr (D == 6) {
-      return j;
-    } else {
-      Eigen::Matrix<double, 6, 3> r;
-      r.col(0) = j.col(0);
-      r.col(1) = j.col(1);
-      r.col(2) = j.col(5);
-      return r;
-    }
-  }
-
   void assemble() {
-    if (dof_ == 6) assemble_blocks<6>();
-    else assemble_blocks<3>();
+    if (dof_ == 6) assemble_blocks<6>(linearization_);
+    else assemble_blocks<3>(planar_linearization_);
   }
 
   template <int D>
-  void assemble_blocks() {
-    using MatrixD = Eigen::Matrix<double, D, D>;
+  void assemble_blocks(const std::vector<Linearization<D>>& linearization) {
     std::fill(h_.values.begin(), h_.values.end(), 0.0);
     Eigen::VectorXd& g = rhs_;
     g.setZero();
     const int nv = vertex_count_;
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const Term& t = terms_[k];
-      const Linearization& l = linearization_[k];
+      const Linearization<D>& l = linearization[k];
+      const MatrixD<D>& w = information<D>(t);
+      const MatrixD<D>& ji = l.ji;
+      const MatrixD<D>& jj = l.jj;
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
-      const Vector6 we = t.w * l.e;
-      const Eigen::Matrix<double, 6, D> ji = reduce<D>(l.ji), jj = reduce<D>(l.jj);
-      Eigen::Matrix<double, D, 6> ai, aj;
+      const VectorD<D> we = w * l.e;
       if (t.bi >= 0) {
-        ai.noalias() = ji.transpose() * t.w;
-        add<D, D>(t.ii, MatrixD(psi2 * ai * ji));
+        MatrixD<D> ai;
+        ai.noalias() = ji.transpose() * w;
+        add<D, D>(t.ii, MatrixD<D>(psi2 * ai * ji));
         g.template segment<D>(D * t.bi) += psi2 * (ji.transpose() * we);
+        if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD<D>(psi2 * ai * jj));  // only with bj ≥ 0 too
       }
       if (t.bj >= 0) {
-        aj.noalias() = jj.transpose() * t.w;
-        add<D, D>(t.jj, MatrixD(psi2 * aj * jj));
+        MatrixD<D> aj;
+        aj.noalias() = jj.transpose() * w;
+        add<D, D>(t.jj, MatrixD<D>(psi2 * aj * jj));
         g.template segment<D>(D * t.bj) += psi2 * (jj.transpose() * we);
       }
-      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(psi2 * ai * jj));
       if (t.sw >= 0) {
         const double q = l.e.dot(we);
         SwitchRow& r = switch_rows_[static_cast<std::size_t>(t.sw)];
@@ -2876,10 +3084,9 @@ class GaussNewtonSolver {
       }
     }
     for (const Prior& p : priors_) {
-      Matrix6 j6;
-      const Vector6 e = (p.anchor_inverse * poses_[p.vertex]).log(&j6);
-      const Eigen::Matrix<double, 6, D> j = reduce<D>(j6);
-      add<D, D>(p.slot, MatrixD(prior_information_ * j.transpose() * j));
+      MatrixD<D> j;
+      const VectorD<D> e = prior_error<D>(p, poses_, &j);
+      add<D, D>(p.slot, MatrixD<D>(prior_information_ * j.transpose() * j));
       g.template segment<D>(D * p.block) += prior_information_ * (j.transpose() * e);
     }
     g = -g;
@@ -2903,7 +3110,6 @@ class GaussNewtonSolver {
 
   template <int D>
   bool set_damping_blocks(double lambda) {
-    using MatrixD = Eigen::Matrix<double, D, D>;
     for (std::size_t k = 0; k < diagonal_index_.size(); ++k) {
       const double d = saved_diagonal_[k];
       h_.values[static_cast<std::size_t>(diagonal_index_[k])] += damped(d, lambda) - damped(d, applied_lambda_);
@@ -2921,9 +3127,9 @@ class GaussNewtonSolver {
       const Term& t = terms_[switch_terms_[k]];
       const auto hi = r.to_i.template head<D>();
       const auto hj = r.to_j.template head<D>();
-      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD(-c * hi * hi.transpose()));
-      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD(-c * hj * hj.transpose()));
-      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD(-c * hi * hj.transpose()));
+      if (t.ii.base >= 0 && t.coupled) add<D, D>(t.ii, MatrixD<D>(-c * hi * hi.transpose()));
+      if (t.jj.base >= 0 && t.coupled) add<D, D>(t.jj, MatrixD<D>(-c * hj * hj.transpose()));
+      if (t.ij.base >= 0) add<D, D>(t.ij, MatrixD<D>(-c * hi * hj.transpose()));
     }
     return positive;
   }
@@ -2988,6 +3194,7 @@ class GaussNewtonSolver {
   ErrorModel model_ = ErrorModel::log;
   Retraction retraction_ = Retraction::exp;
   double prior_information_ = 1e-6;
+  double dcs_phi_ = 1.0;
   int vertex_count_ = 0;
   int dof_ = 6;  // unknowns per vertex: 6, or 3 (x, y, yaw) in planar solves
   int unknowns_ = 0;
@@ -3008,7 +3215,8 @@ class GaussNewtonSolver {
   SparseSymmetric h_;
   Eigen::VectorXd rhs_;
   Eigen::VectorXd step_;
-  std::vector<Linearization> linearization_;
+  std::vector<Linearization<6>> linearization_;
+  std::vector<Linearization<3>> planar_linearization_;
   std::vector<SE3> poses_, trial_poses_, best_poses_;
   std::vector<double> switches_, trial_switches_, best_switches_;
 };
@@ -4802,30 +5010,46 @@ class TwoView {
     return true;
   }
 
+  // The rows of A·v = 0 for F or H: a minimal sample (exactly 8 rows) keeps them for
+  // elimination; a refit on more matches accumulates AᵀA for its smallest eigenvector.
+  class NullSpaceRows {
+   public:
+    explicit NullSpaceRows(bool minimal) : minimal_(minimal) {}
+
+    void add(const Vector9& row) {
+      if (minimal_)
+        rows_[count_++] = row;
+      else
+        ata_.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+
+    bool solve(Vector9& v) {
+      if (minimal_) return count_ == rows_.size() && minimal_null_vector(rows_, v);
+      ata_ = ata_.selfadjointView<Eigen::Lower>();
+      v = null_vector(ata_);
+      return true;
+    }
+
+   private:
+    bool minimal_;
+    MinimalSystem rows_;
+    std::size_t count_ = 0;
+    Matrix9 ata_ = Matrix9::Zero();
+  };
+
   // F with x_aᵀ·F·x_b = 0 from the matches in `idx` (≥ 8), in pixels.
   template <class Indices>
   bool fit_f(const Indices& idx, Matrix3& f) const {
-    const bool minimal = idx.size() == 8;
-    MinimalSystem rows;
-    Matrix9 ata = Matrix9::Zero();
-    std::size_t n = 0;
+    NullSpaceRows rows(idx.size() == 8);
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 row;
       row << a.x() * b.x(), a.x() * b.y(), a.x(), a.y() * b.x(), a.y() * b.y(), a.y(), b.x(), b.y(), 1.0;
-      if (minimal)
-        rows[n++] = row;
-      else
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(row);
+      rows.add(row);
     }
     Vector9 v;
-    if (minimal) {
-      if (!minimal_null_vector(rows, v)) return false;
-    } else {
-      ata = ata.selfadjointView<Eigen::Lower>();
-      v = null_vector(ata);
-    }
+    if (!rows.solve(v)) return false;
     Matrix3 fn;
     fn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     Eigen::JacobiSVD<Matrix3> svd(fn, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -4848,31 +5072,18 @@ class TwoView {
   // H with x_a ~ H·x_b from the matches in `idx` (≥ 4), in pixels.
   template <class Indices>
   bool fit_h(const Indices& idx, Matrix3& h) const {
-    const bool minimal = idx.size() == 4;
-    MinimalSystem rows;
-    Matrix9 ata = Matrix9::Zero();
-    std::size_t n = 0;
+    NullSpaceRows rows(idx.size() == 4);
     for (int i : idx) {
       const Vector2& a = qa_[static_cast<std::size_t>(i)];
       const Vector2& b = qb_[static_cast<std::size_t>(i)];
       Vector9 r1, r2;
       r1 << 0, 0, 0, -b.x(), -b.y(), -1, a.y() * b.x(), a.y() * b.y(), a.y();
       r2 << b.x(), b.y(), 1, 0, 0, 0, -a.x() * b.x(), -a.x() * b.y(), -a.x();
-      if (minimal) {
-        rows[n++] = r1;
-        rows[n++] = r2;
-      } else {
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(r1);
-        ata.selfadjointView<Eigen::Lower>().rankUpdate(r2);
-      }
+      rows.add(r1);
+      rows.add(r2);
     }
     Vector9 v;
-    if (minimal) {
-      if (!minimal_null_vector(rows, v)) return false;
-    } else {
-      ata = ata.selfadjointView<Eigen::Lower>();
-      v = null_vector(ata);
-    }
+    if (!rows.solve(v)) return false;
     Matrix3 hn;
     hn << v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8);
     h = ta_.inverse() * hn * tb_;
