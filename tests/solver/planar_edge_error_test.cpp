@@ -128,13 +128,17 @@ TEST_CASE("planar Log is SE(3)'s Log and right Jacobian inverse on planar poses,
 }
 
 TEST_CASE("planar graph with switches: the 3-unknown solve equals the SE(3) solve to 1e-9") {
+  for (const LoopRobustness robustness : {LoopRobustness::switchable, LoopRobustness::dcs})
   for (const ErrorModel model : {ErrorModel::log, ErrorModel::quaternion})
     for (const bool fix_first : {true, false}) {  // no fixed vertex: a gauge prior
+      CAPTURE(static_cast<int>(robustness));
       CAPTURE(static_cast<int>(model));
       CAPTURE(fix_first);
       PoseGraph planar_graph = planar_ring_with_outliers(fix_first);
       PoseGraph full_graph = planar_graph;
       SolveOptions o;
+      o.loop_robustness = robustness;
+      o.dcs_phi = 5.0;  // off beyond χ² = 15, far above a true 3-dof loop's
       o.error_model = model;
       o.monotone = false;
       o.decouple_switch_below = 0.01;
