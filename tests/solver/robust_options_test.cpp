@@ -177,6 +177,42 @@ TEST_CASE("DCS down-weights injected wrong loops without switch unknowns") {
   }
 }
 
+TEST_CASE("DCS under Levenberg–Marquardt reaches Gauss–Newton's optimum") {
+  // LM damps the same IRLS system (loops weighted s² from the linearization point) and accepts
+  // its steps on the same DCS χ², so both methods must end at one minimum with one off-set.
+  Spoiled sp = make_spoiled(12, 1.0, 3);
+  SolveOptions o;
+  o.loop_robustness = LoopRobustness::dcs;
+  o.dcs_phi = 7.5;
+  // IRLS converges linearly here (about 430 iterations to |Δx| < 1e-10 for either method):
+  // stopping on the step, not on χ², puts both within 1e-7 of the minimum.
+  o.max_iterations = 1000;
+  o.function_tolerance = 0.0;
+  PoseGraph gn = sp.graph;
+  GaussNewtonSolver<> gn_solver;
+  const SolveReport rg = gn_solver.solve(gn, o);
+  o.method = SolveMethod::levenberg_marquardt;
+  PoseGraph lm = sp.graph;
+  GaussNewtonSolver<> lm_solver;
+  const SolveReport rl = lm_solver.solve(lm, o);
+  INFO(rg.full_report());
+  INFO(rl.full_report());
+  CHECK(rg.converged);
+  CHECK(rl.converged);
+  CHECK(rl.final_chi2 == doctest::Approx(rg.final_chi2).epsilon(1e-12));
+  CHECK(max_translation_gap(gn, lm) < 1e-6);
+  std::size_t wrong_off = 0;
+  for (const Edge& e : gn.edges()) {
+    if (!e.switch_) continue;
+    const double s_lm = lm.edge(e.id).switch_->value;
+    CHECK((e.switch_->value < 0.5) == (s_lm < 0.5));
+    CHECK(s_lm == doctest::Approx(e.switch_->value).epsilon(1e-5));
+    const bool wrong = std::find(sp.wrong.begin(), sp.wrong.end(), e.id) != sp.wrong.end();
+    if (wrong && s_lm < 0.5) ++wrong_off;
+  }
+  CHECK(wrong_off == sp.wrong.size());
+}
+
 TEST_CASE("DCS leaves a clean graph's optimum unchanged") {
   // Every loop switched, none wrong: with Φ above every loop's χ² the kernel is χ² itself.
   Spoiled sp = make_spoiled(0, 1.0, 6);

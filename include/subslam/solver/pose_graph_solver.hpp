@@ -42,6 +42,8 @@ enum class Retraction { product, exp };
 /// Scaling (solver/dynamic_covariance_scaling.hpp): no switch unknowns; each such loop weighs s²
 /// with s = min(1, 2Φ/(Φ + eᵀΩe)) from the current poses, Φ = SolveOptions::dcs_phi, and the
 /// switch priors are not used. The solve writes s at the final poses into the switch values.
+/// Either SolveMethod: s is held through an iteration's damped trials, which are accepted on
+/// DCS's χ², so LM reaches GN's minimum (tests/solver/robust_options_test.cpp).
 enum class LoopRobustness { switchable, dcs };
 
 enum class StopReason {
