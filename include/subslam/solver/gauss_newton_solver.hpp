@@ -294,10 +294,12 @@ class GaussNewtonSolver {
   template <int D>
   using MatrixD = Eigen::Matrix<double, D, D>;
 
-  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3).
+  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3), and Ω·e,
+  // which DCS's scale needs before assembly and the assembly needs again.
   template <int D>
   struct Linearization {
     VectorD<D> e;
+    VectorD<D> we;
     MatrixD<D> ji, jj;
   };
 
@@ -584,7 +586,8 @@ class GaussNewtonSolver {
       Term& t = terms_[k];
       Linearization<D>& l = out[k];
       l.e = error<D>(t, poses_, &l.ji, &l.jj);
-      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(information<D>(t) * l.e), dcs_phi_);
+      l.we = information<D>(t) * l.e;
+      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(l.we), dcs_phi_);
     }
   }
 
@@ -619,7 +622,7 @@ class GaussNewtonSolver {
       const MatrixD<D>& jj = l.jj;
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
-      const VectorD<D> we = w * l.e;
+      const VectorD<D>& we = l.we;
       if (t.bi >= 0) {
         MatrixD<D> ai;
         ai.noalias() = ji.transpose() * w;
