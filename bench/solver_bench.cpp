@@ -68,7 +68,7 @@ struct Run {
 };
 
 struct Config {
-  const char* name;
+  std::string name;
   SolveMethod method;
   bool chordal;
   bool chi2_switch_prior = false;
@@ -268,11 +268,11 @@ void bench_datasets(const fs::path& root, int repeat, const std::string& only) {
     for (const Config& c : configs) {
       try {
         const Run r = best_of(repeat, [&] { return run_subslam(file, c); });
-        print_row(name, c.name, r, ceres_seconds);
+        print_row(name, c.name.c_str(), r, ceres_seconds);
       } catch (const Error& e) {
         // cubicle carries non-positive-definite information: rerun with the repair, say so.
         const Run r = best_of(repeat, [&] { return run_subslam(file, c, 100, true); });
-        print_row(name + " (repaired information)", c.name, r, 0.0);
+        print_row(name + " (repaired information)", c.name.c_str(), r, 0.0);
       }
     }
   }
@@ -303,6 +303,14 @@ struct Reference {
     return false;
   }
 };
+
+// How a switchable config handles its loops, as its variants' names say it: DCS, one fixed
+// switch prior, the χ² rule, or (no suffix) the file's switch priors.
+std::string loop_handling_suffix(const Config& c) {
+  if (c.dcs_phi > 0.0) return "_dcs";
+  if (c.switch_prior > 0.0) return "_fixedprior";
+  return c.chi2_switch_prior ? "_chi2prior" : "";
+}
 
 void bench_outliers(const fs::path& root, int repeat, const std::string& only, int max_iterations,
                     const std::string& priors, bool monotone_too, bool polish, double dcs_phi,
@@ -376,10 +384,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
       for (std::size_t k = 0; k < n; ++k) {
         Config m = configs[k];
         m.robust = false;
-        m.name = m.dcs_phi > 0.0          ? "subslam_gn_monotone_dcs"
-                 : m.switch_prior > 0.0   ? "subslam_gn_monotone_fixedprior"
-                 : m.chi2_switch_prior    ? "subslam_gn_monotone_chi2prior"
-                                          : "subslam_gn_monotone";
+        m.name = "subslam_gn_monotone" + loop_handling_suffix(m);
         configs.push_back(m);
       }
     }
@@ -389,10 +394,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         if (!configs[k].robust) continue;
         Config m = configs[k];
         m.polish = true;
-        m.name = m.dcs_phi > 0.0             ? "subslam_gn_dcs_polish"
-                 : m.switch_prior > 0.0      ? "subslam_gn_switchable_fixedprior_polish"
-                 : m.chi2_switch_prior ? "subslam_gn_switchable_chi2prior_polish"
-                                       : "subslam_gn_switchable_polish";
+        m.name += "_polish";
         configs.push_back(m);
       }
     }
@@ -420,7 +422,7 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
         "\"switched_off\": %zu, \"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.5g, "
         "\"rmse_raw\": %.5g, \"switch_prior\": %g, \"dcs_phi\": %g, \"dcs_per_dof\": %s, \"chi2_final\": %.8g, \"iterations\": %d, \"polish_iterations\": %d, "
         "\"factorizations\": %d, \"pattern_rebuilds\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f}\n",
-        stem.c_str(), config.name, outliers, off,
+        stem.c_str(), config.name.c_str(), outliers, off,
         off ? static_cast<double>(true_off) / static_cast<double>(off) : (outliers ? 0.0 : 1.0),
         outliers ? static_cast<double>(true_off) / static_cast<double>(outliers) : 1.0,
         rmse(g, clean), raw_rmse, config.switch_prior, config.dcs_phi,
