@@ -67,6 +67,21 @@ constexpr bool descriptors_agree() {
     return true;
 }
 
+/// The member types of a class that owns a policy bundle (System, Relocalizer), and the
+/// compile-time check that the bundle's descriptors agree. The owner derives from it and names
+/// the types in its own scope with one using-declaration (a dependent base's members are not
+/// found otherwise). The diagnostic names the owner in its "required from 'class …'" line.
+template <class Policies>
+struct PolicyTypes {
+  using Detector = typename Policies::Detector;
+  using Matcher = typename Policies::Matcher;
+  using PlaceRecognizer = typename Policies::PlaceRecognizer;
+  using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "the policies' Detector makes descriptors of another kind than its Matcher "
+                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
+};
+
 namespace detail {
 
 /// Throws Error(invalid_argument) naming `who` when the place recognizer's vocabulary is for

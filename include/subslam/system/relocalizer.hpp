@@ -93,15 +93,12 @@ struct Relocalization {
 };
 
 template <SystemPolicies Policies = DefaultPolicies>
-class Relocalizer {
+class Relocalizer : public PolicyTypes<Policies> {
+  using Types = PolicyTypes<Policies>;
+
  public:
-  using Detector = typename Policies::Detector;
-  using Matcher = typename Policies::Matcher;
-  using PlaceRecognizer = typename Policies::PlaceRecognizer;
-  using Solver = typename Policies::Solver;
-  static_assert(descriptors_agree<Policies>(),
-                "Relocalizer: the policies' Detector makes descriptors of another kind than its "
-                "Matcher compares");
+  using typename Types::Detector, typename Types::Matcher, typename Types::PlaceRecognizer,
+      typename Types::Solver;
 
   /// Fills `place_recognizer` with the map's active keyframes. Throws Error(invalid_argument)
   /// for an empty or inconsistent map, Error(version_mismatch) when the recognizer's vocabulary

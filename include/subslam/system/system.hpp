@@ -93,15 +93,12 @@ struct SystemStatistics {
 };
 
 template <SystemPolicies Policies = DefaultPolicies>
-class System {
+class System : public PolicyTypes<Policies> {
+  using Types = PolicyTypes<Policies>;
+
  public:
-  using Detector = typename Policies::Detector;
-  using Matcher = typename Policies::Matcher;
-  using PlaceRecognizer = typename Policies::PlaceRecognizer;
-  using Solver = typename Policies::Solver;
-  static_assert(descriptors_agree<Policies>(),
-                "System: the policies' Detector makes descriptors of another kind than its Matcher "
-                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
+  using typename Types::Detector, typename Types::Matcher, typename Types::PlaceRecognizer,
+      typename Types::Solver;
 
   System(const Camera& camera, const SystemOptions& options, PlaceRecognizer place_recognizer,
          Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
