@@ -36,3 +36,22 @@ add_test(NAME examples/optimize_switchable_polish
 set_tests_properties(examples/optimize_switchable_polish PROPERTIES
   FIXTURES_REQUIRED solver_outliers
   PASS_REGULAR_EXPRESSION "\"switches_off\": 2[0-9],.*\"converged\": true.*\"polish_iterations\": [1-9]")
+
+# A bad Φ is refused with a message that names it, not a crash. CTest ignores the exit code when
+# a pass expression is set: the usage line after the message is what only usage() (exit 2) prints.
+foreach(_case IN ITEMS "negative|-1" "text|abc")
+  string(REPLACE "|" ";" _case "${_case}")
+  list(GET _case 0 _name)
+  list(GET _case 1 _phi)
+  add_test(NAME examples/optimize_dcs_phi_${_name}
+    COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_demo}" -o "${_solver_out}/bad_phi.g2o"
+            --robust dcs --dcs-phi ${_phi})
+  set_tests_properties(examples/optimize_dcs_phi_${_name} PROPERTIES
+    PASS_REGULAR_EXPRESSION "subslam_optimize: bad value '${_phi}' for --dcs-phi\nusage: subslam_optimize ")
+endforeach()
+# An infinite Φ parses as a number and is refused by SolveOptions::validate().
+add_test(NAME examples/optimize_dcs_phi_infinite
+  COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_demo}" -o "${_solver_out}/bad_phi.g2o"
+          --robust dcs --dcs-phi inf)
+set_tests_properties(examples/optimize_dcs_phi_infinite PROPERTIES
+  PASS_REGULAR_EXPRESSION "subslam_optimize: SolveOptions: dcs_phi must be positive and finite")
