@@ -7,6 +7,8 @@
 //   unit             the paper's unit-translation edges
 // One JSON line per (sequence, configuration): fps, per-frame latency quantiles, keyframes,
 // submaps, merged share, tracking percentage, ATE (Sim3) when there is ground truth.
+// Then one "flow_odometry" line per sequence: FlowOdometry alone (no keyframes, no loops),
+// its fps, posed share, segments, and the ATE (Sim3) of its longest segment.
 //
 // --sensitivity runs instead the synchronous default once per small change of one threshold
 // (a few percent either way), then one "system_sensitivity" line per sequence with the
@@ -133,6 +135,48 @@ std::optional<double> run(const LoadedSequence& sequence, const Configuration& c
   return ate_rmse;
 }
 
+/// FlowOdometry on the sequence, once: its JSON line.
+void run_flow_odometry(const LoadedSequence& sequence) {
+  FlowOdometry odometry(sequence.camera);
+  std::vector<double> frame_ms;
+  const auto started = std::chrono::steady_clock::now();
+  for (const cv::Mat& image : sequence.images) {
+    const auto frame_started = std::chrono::steady_clock::now();
+    odometry.process(image);
+    frame_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - frame_started).count());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::vector<std::vector<StampedPose>> segments;
+  std::size_t posed = 0;
+  for (std::size_t k = 0; k < odometry.frame_count(); ++k) {
+    if (!odometry.posed(k)) continue;
+    ++posed;
+    if (segments.size() <= odometry.segment(k)) segments.resize(odometry.segment(k) + 1);
+    segments[odometry.segment(k)].push_back({sequence.timestamps[k], odometry.pose(k)});
+  }
+  std::vector<StampedPose> longest;
+  for (const std::vector<StampedPose>& segment : segments)
+    if (segment.size() > longest.size()) longest = segment;
+  std::ostringstream out;
+  out.precision(6);
+  out << "{\"name\":\"flow_odometry\",\"sequence\":\"" << sequence.name << "\",\"fps\":"
+      << static_cast<double>(sequence.images.size()) / seconds << ",\"median_ms\":" << quantile(frame_ms, 0.5)
+      << ",\"p95_ms\":" << quantile(frame_ms, 0.95) << ",\"frames\":" << sequence.images.size()
+      << ",\"posed_percentage\":" << tracking_percentage(posed, sequence.images.size())
+      << ",\"segments\":" << odometry.segment(odometry.frame_count() - 1) + 1
+      << ",\"longest_segment_frames\":" << longest.size();
+  if (!sequence.ground_truth.empty() && longest.size() >= 3) {
+    try {
+      const AteResult ate = compute_ate(longest, sequence.ground_truth, AlignmentKind::sim3);
+      out << ",\"ate_rmse\":" << ate.rmse << ",\"ate_relative\":" << ate.relative_rmse();
+    } catch (const Error& e) {
+      std::fprintf(stderr, "no ATE for %s: %s\n", sequence.name.c_str(), e.what());
+    }
+  }
+  std::cout << out.str() << "}" << std::endl;
+}
+
 /// The synchronous default and one change of one threshold per configuration.
 std::vector<Configuration> sensitivity_configurations() {
   std::vector<Configuration> out;
@@ -208,6 +252,7 @@ int main(int argc, char** argv) {
       for (const Configuration& configuration : configurations)
         if (const auto ate = run(*sequence, configuration, vocabulary, sensitivity ? 1 : repeat))
           ates.push_back(*ate);
+      if (!sensitivity && !sequence->images.empty()) run_flow_odometry(*sequence);
       if (sensitivity && !ates.empty())
         std::cout << "{\"name\":\"system_sensitivity\",\"sequence\":\"" << sequence->name
                   << "\",\"runs\":" << ates.size() << ",\"ate_median\":" << quantile(ates, 0.5)

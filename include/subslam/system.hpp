@@ -1,10 +1,11 @@
 #pragma once
 // system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
-// scheduling, end-condition — and its options;
+// scheduling, end-condition — and its options; optical-flow odometry;
 // maps (save/load, continuation) and the relocalizer.
 
 #include "subslam/policies.hpp"
 #include "subslam/system/end_condition.hpp"
+#include "subslam/system/flow_odometry.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
 #include "subslam/system/map.hpp"

@@ -1,0 +1,153 @@
+// Optical-flow odometry: rendered sequences with exact ground truth, a lost stretch, bad input,
+// and the TUM fr3 cabinet (skipped when the shared data is absent).
+#include <doctest/doctest.h>
+
+#include <map>
+#include <vector>
+
+#include "subslam/eval/ate.hpp"
+#include "subslam/io/sequence.hpp"
+#include "subslam/sim.hpp"
+#include "subslam/system/flow_odometry.hpp"
+#include "support/data.hpp"
+
+using namespace subslam;
+
+namespace flow_odometry_test {
+
+/// ATE (Sim3) of each segment with at least `min_frames` posed frames, keyed by segment.
+std::map<std::size_t, AteResult> segment_ate(const FlowOdometry& vo, std::span<const StampedPose> truth,
+                                             std::size_t min_frames) {
+  std::map<std::size_t, std::vector<StampedPose>> segments;
+  for (std::size_t k = 0; k < vo.frame_count(); ++k)
+    if (vo.posed(k)) segments[vo.segment(k)].push_back({truth[k].timestamp, vo.pose(k)});
+  std::map<std::size_t, AteResult> out;
+  for (const auto& [segment, estimate] : segments)
+    if (estimate.size() >= min_frames) out[segment] = compute_ate(estimate, truth, AlignmentKind::sim3);
+  return out;
+}
+
+std::vector<StampedPose> stamped(const std::vector<SE3>& poses) {
+  std::vector<StampedPose> out;
+  for (std::size_t k = 0; k < poses.size(); ++k) out.push_back({0.1 * static_cast<double>(k), poses[k]});
+  return out;
+}
+
+}  // namespace flow_odometry_test
+
+using namespace flow_odometry_test;
+
+TEST_CASE("FlowOdometry: a rendered arc is posed in one segment within 1% of its length") {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  const sim::Renderer renderer(sim::make_room());
+  sim::LoopOptions loop;
+  loop.frames_per_lap = 100;
+  loop.laps = 0.4;
+  const std::vector<SE3> poses = sim::loop_trajectory(loop);
+  const std::vector<StampedPose> truth = stamped(poses);
+  FlowOdometry vo(camera);
+  std::size_t tracked = 0;
+  for (const SE3& pose : poses) {
+    const FlowFrameResult r = vo.process(renderer.render(pose, camera));
+    tracked += r.status == FlowFrameStatus::tracked ? 1 : 0;
+    CHECK(r.status != FlowFrameStatus::lost);
+  }
+  const auto ate = segment_ate(vo, truth, 4);
+  REQUIRE(ate.size() == 1);
+  const AteResult& r = ate.begin()->second;
+  MESSAGE("rendered arc: " << tracked << " of " << poses.size() << " frames tracked by PnP, "
+          << r.count << " posed, ATE " << r.rmse << " m over " << r.ground_truth_length << " m");
+  CHECK(r.count == poses.size());
+  CHECK(r.rmse < 0.01 * r.ground_truth_length);
+  // Relative rotations, which the Sim(3) alignment cannot hide.
+  double worst_deg = 0.0;
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    const SE3 estimated = vo.pose(k - 1).inverse() * vo.pose(k);
+    const SE3 expected = poses[k - 1].inverse() * poses[k];
+    worst_deg = std::max(worst_deg, (estimated.so3().inverse() * expected.so3()).log().norm() * 180.0 / 3.14159265358979323846);
+  }
+  MESSAGE("worst relative rotation error " << worst_deg << " deg");
+  CHECK(worst_deg < 0.3);
+}
+
+TEST_CASE("FlowOdometry: textureless frames lose the track, and a new segment starts after them") {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  const sim::Renderer renderer(sim::make_room());
+  sim::LoopOptions loop;
+  loop.frames_per_lap = 100;
+  loop.laps = 0.45;
+  const std::vector<SE3> poses = sim::loop_trajectory(loop);
+  FlowOdometry vo(camera);
+  std::vector<FlowFrameResult> results;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    sim::RenderOptions options;
+    options.textureless = k >= 15 && k < 18;
+    results.push_back(vo.process(renderer.render(poses[k], camera, options)));
+  }
+  // Each textureless frame, and the first textured one after them (nothing tracked into it),
+  // is lost: the origin of a new segment, never a pose made up from the old one.
+  for (std::size_t k = 15; k <= 18; ++k) {
+    CHECK(results[k].status == FlowFrameStatus::lost);
+    CHECK(results[k].segment == k - 14);
+  }
+  const auto ate = segment_ate(vo, stamped(poses), 8);
+  REQUIRE(ate.size() == 2);
+  CHECK(ate.begin()->first == 0);
+  CHECK(ate.rbegin()->first == 4);
+  CHECK(ate.rbegin()->second.count == poses.size() - 18);
+  for (const auto& [segment, r] : ate) {
+    MESSAGE("segment " << segment << ": " << r.count << " frames, ATE " << r.rmse << " m over "
+                       << r.ground_truth_length << " m");
+    CHECK(r.rmse < 0.01 * r.ground_truth_length);
+  }
+  CHECK(results.back().status == FlowFrameStatus::tracked);
+}
+
+TEST_CASE("FlowOdometry: bad input and bad options give clear errors") {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  FlowOdometry vo(camera);
+  CHECK_THROWS_WITH_AS(vo.process(cv::Mat()), doctest::Contains("empty image"), Error);
+  CHECK_THROWS_WITH_AS(vo.process(cv::Mat(240, 320, CV_8UC1, cv::Scalar(0))), doctest::Contains("320x240"), Error);
+  CHECK_THROWS_WITH_AS(vo.process(cv::Mat(480, 640, CV_16UC1, cv::Scalar(0))), doctest::Contains("8-bit"), Error);
+  CHECK(vo.frame_count() == 0);
+  FlowOdometryOptions options;
+  options.flow_window = 20;
+  CHECK_THROWS_WITH_AS(FlowOdometry(camera, options), doctest::Contains("flow_window"), Error);
+  options = {};
+  options.window = 1;
+  CHECK_THROWS_WITH_AS(FlowOdometry(camera, options), doctest::Contains("window"), Error);
+  // A black frame is a first frame with no tracks, then a loss: never a made-up pose.
+  const FlowFrameResult first = vo.process(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+  CHECK(first.status == FlowFrameStatus::first_frame);
+  CHECK(first.tracks == 0);
+  const FlowFrameResult second = vo.process(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+  CHECK(second.status == FlowFrameStatus::lost);
+}
+
+TEST_CASE("FlowOdometry: the TUM fr3 cabinet is posed, most of it in one segment") {
+  const auto folder = test::shared_data("sequences/tum_fr3_cabinet_sub58");
+  if (!folder) return;
+  const Sequence sequence = Sequence::open(DatasetKind::tum, *folder);
+  REQUIRE(sequence.size() == 58);
+  const Camera camera(535.4, 539.2, 320.1, 247.6, 640, 480);  // fr3, as examples/config/tum_fr3.yaml
+  FlowOdometry vo(camera);
+  for (std::size_t k = 0; k < sequence.size(); ++k) vo.process(sequence.load_gray(k));
+  std::map<std::size_t, std::vector<StampedPose>> segments;
+  std::size_t posed = 0;
+  for (std::size_t k = 0; k < vo.frame_count(); ++k)
+    if (vo.posed(k)) {
+      segments[vo.segment(k)].push_back({sequence.frames()[k].timestamp, vo.pose(k)});
+      ++posed;
+    }
+  const auto longest = std::max_element(segments.begin(), segments.end(), [](const auto& a, const auto& b) {
+    return a.second.size() < b.second.size();
+  });
+  const AteResult r = compute_ate(longest->second, sequence.ground_truth(), AlignmentKind::sim3);
+  MESSAGE("cabinet: " << posed << " of 58 frames posed, " << segments.size() << " segments, the longest "
+                      << r.count << " frames, ATE " << r.rmse << " m over " << r.ground_truth_length << " m");
+  // The descriptor front-end poses single pairs only (docs/system.md): one segment of more than
+  // half the sequence at a few percent of its length is what flow adds.
+  CHECK(posed >= 55);
+  CHECK(r.count >= 30);
+  CHECK(r.rmse < 0.04 * r.ground_truth_length);
+}
