@@ -2289,6 +2289,8 @@ enum class Retraction { product, exp };
 /// Scaling (solver/dynamic_covariance_scaling.hpp): no switch unknowns; each such loop weighs s²
 /// with s = min(1, 2Φ/(Φ + eᵀΩe)) from the current poses, Φ = SolveOptions::dcs_phi, and the
 /// switch priors are not used. The solve writes s at the final poses into the switch values.
+/// Either SolveMethod: s is held through an iteration's damped trials, which are accepted on
+/// DCS's χ², so LM reaches GN's minimum (tests/solver/robust_options_test.cpp).
 enum class LoopRobustness { switchable, dcs };
 
 enum class StopReason {
@@ -2732,10 +2734,12 @@ class GaussNewtonSolver {
   template <int D>
   using MatrixD = Eigen::Matrix<double, D, D>;
 
-  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3).
+  // e and its Jacobians in the D unknowns of a vertex (planar solves compute them in 3), and Ω·e,
+  // which DCS's scale needs before assembly and the assembly needs again.
   template <int D>
   struct Linearization {
     VectorD<D> e;
+    VectorD<D> we;
     MatrixD<D> ji, jj;
   };
 
@@ -3022,7 +3026,8 @@ class GaussNewtonSolver {
       Term& t = terms_[k];
       Linearization<D>& l = out[k];
       l.e = error<D>(t, poses_, &l.ji, &l.jj);
-      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(information<D>(t) * l.e), dcs_phi_);
+      l.we = information<D>(t) * l.e;
+      if (t.dcs) t.fixed_weight = dcs_scale(l.e.dot(l.we), dcs_phi_);
     }
   }
 
@@ -3057,7 +3062,7 @@ class GaussNewtonSolver {
       const MatrixD<D>& jj = l.jj;
       const double psi = weight(t, switches_);
       const double psi2 = psi * psi;
-      const VectorD<D> we = w * l.e;
+      const VectorD<D>& we = l.we;
       if (t.bi >= 0) {
         MatrixD<D> ai;
         ai.noalias() = ji.transpose() * w;
@@ -10498,7 +10503,7 @@ struct Sequence {
 
 // ---- begin subslam/system.hpp ----
 // system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
-// scheduling, end-condition — and its options;
+// scheduling, end-condition — and its options; optical-flow odometry;
 // maps (save/load, continuation) and the relocalizer.
 
 
@@ -10558,6 +10563,21 @@ constexpr bool descriptors_agree() {
   else
     return true;
 }
+
+/// The member types of a class that owns a policy bundle (System, Relocalizer), and the
+/// compile-time check that the bundle's descriptors agree. The owner derives from it and names
+/// the types in its own scope with one using-declaration (a dependent base's members are not
+/// found otherwise). The diagnostic names the owner in its "required from 'class …'" line.
+template <class Policies>
+struct PolicyTypes {
+  using Detector = typename Policies::Detector;
+  using Matcher = typename Policies::Matcher;
+  using PlaceRecognizer = typename Policies::PlaceRecognizer;
+  using Solver = typename Policies::Solver;
+  static_assert(descriptors_agree<Policies>(),
+                "the policies' Detector makes descriptors of another kind than its Matcher "
+                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
+};
 
 namespace detail {
 
@@ -10622,6 +10642,619 @@ class EndCondition {
 
 }  // namespace subslam
 // ---- end subslam/system/end_condition.hpp ----
+
+// ---- begin subslam/system/flow_odometry.hpp ----
+// Monocular visual odometry from corners tracked by optical flow.
+//
+// Corners (Shi–Tomasi) are followed from frame to frame by pyramidal Lucas–Kanade and kept
+// only where the backward flow returns to where they started. A segment starts at the origin;
+// once a frame and the segment's first frame share enough tracks with enough parallax, the
+// essential matrix between them fixes the first two poses (unit baseline), the tracks are
+// triangulated and the frames between are posed by PnP. Every later frame is posed by PnP on
+// the tracks that carry a point, new points are triangulated once their rays part by
+// `triangulation_min_parallax_deg`, and the newest `window` frames are bundle-adjusted with
+// every point they see. A frame that PnP cannot pose starts a new segment.
+//
+// Why beside the descriptor front-end: where texture is poor and the view moves far between
+// frames (the TUM fr3 cabinet at 1.5 Hz, about 6° and 0.145 m a frame), descriptor matches
+// chain through three frames for two or three points, optical flow for tens: enough for PnP
+// on points that rest on several views, where no single pair of views fixes the pose
+// (docs/frontend.md, "Optical-flow odometry").
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+
+// ---- begin subslam/system/detail/pnp.hpp ----
+// PnP for the system's tracking and the relocalizer: an EPnP consensus by RANSAC, then
+// Levenberg–Marquardt on its inliers, kept only where it still explains as many of the
+// correspondences (on a near-degenerate inlier set, a few points nearly on a line or at one
+// depth, the refinement can leave the consensus for a pose metres off).
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+
+namespace subslam::detail {
+
+struct PnpSettings {
+  double reprojection_px = 3.0;  ///< inlier threshold (pixels)
+  int min_inliers = 15;
+  int iterations = 100;          ///< RANSAC iterations
+  double confidence = 0.99;
+};
+
+/// Reused buffers of `solve_pnp` (cv::Point3f/2f or cv::Point3d/2d, as the caller's points).
+template <typename Point3, typename Point2>
+struct PnpScratch {
+  std::vector<Point3> object;
+  std::vector<Point2> image, projected;
+  std::vector<int> inliers;
+};
+
+/// Indices of the correspondences in front of the camera that (rvec, tvec) reprojects within
+/// `reprojection_px`.
+template <typename Point3, typename Point2>
+void pnp_consistent(const std::vector<Point3>& object, const std::vector<Point2>& image,
+                    const cv::Matx33d& k, const cv::Mat& rvec, const cv::Mat& tvec,
+                    double reprojection_px, std::vector<Point2>& projected, std::vector<int>& out) {
+  out.clear();
+  cv::projectPoints(object, rvec, tvec, k, cv::noArray(), projected);
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  const double tz = tvec.at<double>(2);
+  for (std::size_t i = 0; i < object.size(); ++i) {
+    const Point3& p = object[i];
+    const double depth = r(2, 0) * p.x + r(2, 1) * p.y + r(2, 2) * p.z + tz;
+    if (depth > 0.0 && cv::norm(projected[i] - image[i]) <= reprojection_px)
+      out.push_back(static_cast<int>(i));
+  }
+}
+
+/// The camera-from-object pose of undistorted pixels `image` of points `object`, or nullopt
+/// (too few correspondences or inliers, a degenerate configuration, a non-finite pose).
+/// `inlier_count` receives the inliers of the returned pose.
+template <typename Point3, typename Point2>
+std::optional<SE3> solve_pnp(const std::vector<Point3>& object, const std::vector<Point2>& image,
+                             const Camera& camera, const PnpSettings& settings,
+                             PnpScratch<Point3, Point2>& scratch, int& inlier_count) {
+  inlier_count = 0;
+  if (static_cast<int>(object.size()) < settings.min_inliers) return std::nullopt;
+  const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
+  cv::Mat rvec, tvec;
+  std::vector<int>& inliers = scratch.inliers;
+  try {
+    if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, settings.iterations,
+                            static_cast<float>(settings.reprojection_px), settings.confidence, inliers,
+                            cv::SOLVEPNP_EPNP) ||
+        static_cast<int>(inliers.size()) < settings.min_inliers)
+      return std::nullopt;
+    const cv::Mat ransac_rvec = rvec.clone(), ransac_tvec = tvec.clone();
+    const std::size_t ransac_inliers = inliers.size();
+    scratch.object.clear();
+    scratch.image.clear();
+    for (int i : inliers) {
+      scratch.object.push_back(object[static_cast<std::size_t>(i)]);
+      scratch.image.push_back(image[static_cast<std::size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(scratch.object, scratch.image, k, cv::noArray(), rvec, tvec);
+    pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
+    if (inliers.size() < ransac_inliers) {
+      rvec = ransac_rvec;
+      tvec = ransac_tvec;
+      pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
+    }
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // a degenerate configuration
+  }
+  if (static_cast<int>(inliers.size()) < settings.min_inliers) return std::nullopt;
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  Matrix3 rotation;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
+  const SE3 pose(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+  if (!pose.is_finite()) return std::nullopt;
+  inlier_count = static_cast<int>(inliers.size());
+  return pose;
+}
+
+}  // namespace subslam::detail
+// ---- end subslam/system/detail/pnp.hpp ----
+
+namespace subslam {
+
+struct FlowOdometryOptions {
+  // --- Corners and flow ---
+  int max_corners = 2000;            ///< tracks kept alive; new corners fill up to this
+  double corner_quality = 0.0003;    ///< Shi–Tomasi quality, relative to the image's best corner
+  double corner_min_distance = 10.0; ///< pixels between corners (and from live tracks)
+  int flow_window = 41;              ///< Lucas–Kanade window (pixels, odd)
+  int flow_levels = 4;               ///< pyramid levels above the image
+  double forward_backward_px = 1.0;  ///< a track survives when the backward flow returns this close
+
+  // --- Start of a segment ---
+  int min_tracks = 30;                    ///< tracks shared with the segment's first frame
+  double init_min_parallax_deg = 3.0;     ///< median parallax of the essential matrix's inliers
+  double init_ransac_px = 1.0;            ///< essential-matrix RANSAC threshold
+
+  // --- Tracking ---
+  int pnp_min_inliers = 15;
+  double reprojection_px = 3.0;           ///< PnP inliers, triangulation and bundle outliers
+  double triangulation_min_parallax_deg = 3.0;
+  std::size_t window = 10;                ///< newest frames refined by bundle adjustment
+  int bundle_iterations = 15;
+
+  void validate() const {
+    auto require = [](bool ok, const char* what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("FlowOdometryOptions: ") + what);
+    };
+    require(max_corners >= 8, "max_corners must be >= 8");
+    require(corner_quality > 0.0 && corner_quality < 1.0, "corner_quality must be in (0, 1)");
+    require(corner_min_distance >= 1.0, "corner_min_distance must be >= 1 pixel");
+    require(flow_window >= 5 && flow_window % 2 == 1, "flow_window must be odd and >= 5");
+    require(flow_levels >= 0 && flow_levels <= 8, "flow_levels must be in [0, 8]");
+    require(forward_backward_px > 0.0, "forward_backward_px must be positive");
+    require(min_tracks >= 8, "min_tracks must be >= 8 (the essential matrix needs 5, RANSAC more)");
+    require(init_min_parallax_deg > 0.0, "init_min_parallax_deg must be positive");
+    require(init_ransac_px > 0.0, "init_ransac_px must be positive");
+    require(pnp_min_inliers >= 6, "pnp_min_inliers must be >= 6");
+    require(reprojection_px > 0.0, "reprojection_px must be positive");
+    require(triangulation_min_parallax_deg > 0.0, "triangulation_min_parallax_deg must be positive");
+    require(window >= 2, "window must be >= 2 frames");
+    require(bundle_iterations >= 0, "bundle_iterations must be >= 0");
+  }
+};
+
+enum class FlowFrameStatus : std::uint8_t {
+  first_frame,   ///< the origin of a new segment (the first frame, or the one after a loss)
+  initializing,  ///< not posed yet: too little parallax to the segment's first frame
+  initialized,   ///< the essential matrix to the first frame posed the segment's frames
+  tracked,       ///< posed by PnP on the tracks' points
+  lost,          ///< PnP failed: the frame is the origin of a new segment
+};
+
+constexpr std::string_view to_string(FlowFrameStatus status) noexcept {
+  switch (status) {
+    case FlowFrameStatus::first_frame: return "first_frame";
+    case FlowFrameStatus::initializing: return "initializing";
+    case FlowFrameStatus::initialized: return "initialized";
+    case FlowFrameStatus::tracked: return "tracked";
+    case FlowFrameStatus::lost: return "lost";
+  }
+  return "unknown";
+}
+
+struct FlowFrameResult {
+  FlowFrameStatus status = FlowFrameStatus::first_frame;
+  std::size_t segment = 0;
+  int tracks = 0;   ///< tracks alive after the frame
+  int inliers = 0;  ///< PnP inliers (tracked) or essential-matrix inliers (initialized)
+  bool posed = false;
+  SE3 pose;  ///< T_segment_cam as estimated now (later bundle adjustments may move it)
+};
+
+class FlowOdometry {
+ public:
+  explicit FlowOdometry(const Camera& camera, const FlowOdometryOptions& options = {})
+      : camera_(camera), options_(options) {
+    options_.validate();
+  }
+
+  /// Tracks `image` (8-bit gray or BGR, the camera's size) from the previous frame and poses it.
+  FlowFrameResult process(const cv::Mat& image) {
+    if (image.empty()) throw Error(ErrorKind::invalid_argument, "FlowOdometry: empty image");
+    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+      throw Error(ErrorKind::invalid_argument, "FlowOdometry: image must be 8-bit gray or BGR");
+    if (image.cols != camera_.width() || image.rows != camera_.height())
+      throw Error(ErrorKind::invalid_argument,
+                  "FlowOdometry: image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                      ", the camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+    if (image.channels() == 3) {
+      cv::cvtColor(image, current_, cv::COLOR_BGR2GRAY);
+    } else {
+      image.copyTo(current_);
+    }
+    const int k = static_cast<int>(frames_.size());
+    frames_.push_back({});
+    if (k > 0) follow_tracks(k);
+    add_corners(k);
+
+    FlowFrameResult result;
+    if (k == 0) {
+      result = start_segment(k, FlowFrameStatus::first_frame);
+    } else if (!initialized_) {
+      result = try_initialize(k);
+    } else {
+      result = track(k);
+    }
+    forget_old_tracks(k);
+    std::swap(previous_, current_);
+    result.tracks = alive_tracks(k);
+    frames_[static_cast<std::size_t>(k)].status = result.status;
+    return result;
+  }
+
+  std::size_t frame_count() const { return frames_.size(); }
+  /// Whether frame `k` has a pose (the frames of a segment that never started have none).
+  bool posed(std::size_t k) const { return frames_.at(k).posed; }
+  /// T_segment_cam of frame `k`, refined by every bundle adjustment since.
+  const SE3& pose(std::size_t k) const { return frames_.at(k).pose; }
+  std::size_t segment(std::size_t k) const { return frames_.at(k).segment; }
+  FlowFrameStatus status(std::size_t k) const { return frames_.at(k).status; }
+  const FlowOdometryOptions& options() const { return options_; }
+
+ private:
+  struct Observation {
+    int frame;
+    cv::Point2f pixel;  ///< as tracked in the image (distorted)
+    Vector2 normalized;
+  };
+  struct Track {
+    std::vector<Observation> seen;
+    std::optional<Vector3> point;  ///< in the segment's frame
+    bool alive = true;
+  };
+  struct Frame {
+    SE3 pose;
+    std::size_t segment = 0;
+    bool posed = false;
+    FlowFrameStatus status = FlowFrameStatus::first_frame;
+  };
+
+  Observation observe(int frame, cv::Point2f pixel) const {
+    return {frame, pixel, camera_.pixel_to_normalized(Vector2(pixel.x, pixel.y))};
+  }
+
+  static double degrees(double radians) { return radians * 180.0 / 3.14159265358979323846; }
+  static double ray_angle_deg(const Vector3& a, const Vector3& b) {
+    return degrees(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)));
+  }
+  static Vector3 ray(const Vector2& normalized) { return Vector3(normalized.x(), normalized.y(), 1.0); }
+
+  int alive_tracks(int k) const {
+    int n = 0;
+    for (const Track& t : tracks_) n += t.alive && t.seen.back().frame == k;
+    return n;
+  }
+
+  void follow_tracks(int k) {
+    flow_from_.clear();
+    flow_track_.clear();
+    for (std::size_t i = 0; i < tracks_.size(); ++i)
+      if (tracks_[i].alive && tracks_[i].seen.back().frame == k - 1) {
+        flow_from_.push_back(tracks_[i].seen.back().pixel);
+        flow_track_.push_back(i);
+      }
+    if (flow_from_.empty()) return;
+    const cv::Size window(options_.flow_window, options_.flow_window);
+    cv::calcOpticalFlowPyrLK(previous_, current_, flow_from_, flow_to_, flow_status_, flow_error_, window,
+                             options_.flow_levels);
+    cv::calcOpticalFlowPyrLK(current_, previous_, flow_to_, flow_back_, flow_back_status_, flow_error_, window,
+                             options_.flow_levels);
+    const double limit2 = options_.forward_backward_px * options_.forward_backward_px;
+    for (std::size_t j = 0; j < flow_from_.size(); ++j) {
+      Track& t = tracks_[flow_track_[j]];
+      const cv::Point2f p = flow_to_[j];
+      const cv::Point2f back = flow_back_[j] - flow_from_[j];
+      const bool inside = p.x >= 0.0f && p.y >= 0.0f && p.x <= static_cast<float>(current_.cols - 1) &&
+                          p.y <= static_cast<float>(current_.rows - 1);
+      if (flow_status_[j] && flow_back_status_[j] && inside && back.dot(back) <= limit2) {
+        t.seen.push_back(observe(k, p));
+      } else {
+        t.alive = false;
+      }
+    }
+  }
+
+  void add_corners(int k) {
+    corner_mask_.create(current_.size(), CV_8U);
+    corner_mask_.setTo(cv::Scalar(255));
+    int alive = 0;
+    const int radius = static_cast<int>(std::lround(options_.corner_min_distance));
+    for (const Track& t : tracks_)
+      if (t.alive && t.seen.back().frame == k) {
+        cv::circle(corner_mask_, t.seen.back().pixel, radius, cv::Scalar(0), -1);
+        ++alive;
+      }
+    if (alive >= options_.max_corners) return;
+    cv::goodFeaturesToTrack(current_, corners_, options_.max_corners - alive, options_.corner_quality,
+                            options_.corner_min_distance, corner_mask_);
+    for (const cv::Point2f& c : corners_) {
+      Track t;
+      t.seen.push_back(observe(k, c));
+      tracks_.push_back(std::move(t));
+    }
+  }
+
+  FlowFrameResult start_segment(int k, FlowFrameStatus status) {
+    if (k > 0) ++segment_;
+    first_ = k;
+    initialized_ = false;
+    Frame& f = frames_[static_cast<std::size_t>(k)];
+    f.segment = segment_;
+    f.pose = SE3();
+    f.posed = true;
+    for (Track& t : tracks_) {
+      t.point.reset();
+      // A track of the old segment continues only from this frame on.
+      if (t.alive && t.seen.back().frame == k) {
+        const Observation here = t.seen.back();
+        t.seen.assign(1, here);
+      } else {
+        t.alive = false;
+      }
+    }
+    FlowFrameResult result;
+    result.status = status;
+    result.segment = segment_;
+    result.posed = true;
+    return result;
+  }
+
+  FlowFrameResult try_initialize(int k) {
+    Frame& frame = frames_[static_cast<std::size_t>(k)];
+    frame.segment = segment_;
+    from_first_.clear();
+    to_current_.clear();
+    for (const Track& t : tracks_)
+      if (t.alive && t.seen.front().frame == first_ && t.seen.back().frame == k) {
+        from_first_.push_back(cv::Point2d(t.seen.front().normalized.x(), t.seen.front().normalized.y()));
+        to_current_.push_back(cv::Point2d(t.seen.back().normalized.x(), t.seen.back().normalized.y()));
+      }
+    if (static_cast<int>(from_first_.size()) < options_.min_tracks)
+      return start_segment(k, FlowFrameStatus::lost);  // the first frame's view is gone
+
+    FlowFrameResult waiting;
+    waiting.status = FlowFrameStatus::initializing;
+    waiting.segment = segment_;
+    const double focal = std::max(camera_.fx(), camera_.fy());
+    cv::Mat inliers;
+    cv::Mat e = cv::findEssentialMat(from_first_, to_current_, 1.0, cv::Point2d(0.0, 0.0), cv::RANSAC, 0.999,
+                                     options_.init_ransac_px / focal, inliers);
+    if (e.rows != 3 || e.cols != 3) return waiting;  // several solutions stacked: ambiguous
+    cv::Mat r, t;
+    const int good = cv::recoverPose(e, from_first_, to_current_, r, t, 1.0, cv::Point2d(0.0, 0.0), inliers);
+    if (good < options_.min_tracks) return waiting;
+    Matrix3 rotation;
+    Vector3 translation;
+    for (int i = 0; i < 3; ++i) {
+      translation(i) = t.at<double>(i);
+      for (int j = 0; j < 3; ++j) rotation(i, j) = r.at<double>(i, j);
+    }
+    const SE3 current_from_first(rotation, translation);
+    parallax_.clear();
+    for (std::size_t i = 0; i < from_first_.size(); ++i) {
+      if (!inliers.at<unsigned char>(static_cast<int>(i))) continue;
+      const Vector3 a(from_first_[i].x, from_first_[i].y, 1.0);
+      const Vector3 b(to_current_[i].x, to_current_[i].y, 1.0);
+      parallax_.push_back(ray_angle_deg(a, current_from_first.so3().inverse() * b));
+    }
+    const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
+    std::nth_element(parallax_.begin(), middle, parallax_.end());
+    if (*middle < options_.init_min_parallax_deg) return waiting;
+
+    frame.pose = current_from_first.inverse();
+    frame.posed = true;
+    triangulate(k);
+    for (int f = first_ + 1; f < k; ++f) {
+      int pnp_inliers = 0;
+      if (const auto pose = pose_by_pnp(f, pnp_inliers)) {
+        frames_[static_cast<std::size_t>(f)].pose = *pose;
+        frames_[static_cast<std::size_t>(f)].posed = true;
+      }
+    }
+    initialized_ = true;
+    init_frame_ = k;
+    bundle_adjust_window(k);
+    FlowFrameResult result;
+    result.status = FlowFrameStatus::initialized;
+    result.segment = segment_;
+    result.inliers = good;
+    result.posed = true;
+    result.pose = frame.pose;
+    return result;
+  }
+
+  /// T_segment_cam of frame f from the tracks it sees that carry a point.
+  std::optional<SE3> pose_by_pnp(int f, int& inliers) {
+    pnp_object_.clear();
+    pnp_image_.clear();
+    for (const Track& t : tracks_) {
+      if (!t.point) continue;
+      for (const Observation& o : t.seen)
+        if (o.frame == f) {
+          pnp_object_.emplace_back(t.point->x(), t.point->y(), t.point->z());
+          const Vector2 uv = camera_.undistort_pixel(Vector2(o.pixel.x, o.pixel.y));
+          pnp_image_.emplace_back(uv.x(), uv.y());
+        }
+    }
+    detail::PnpSettings settings;
+    settings.reprojection_px = options_.reprojection_px;
+    settings.min_inliers = options_.pnp_min_inliers;
+    settings.iterations = 300;
+    settings.confidence = 0.999;
+    const std::optional<SE3> camera_from_segment =
+        detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers);
+    if (!camera_from_segment) return std::nullopt;
+    return camera_from_segment->inverse();
+  }
+
+  FlowFrameResult track(int k) {
+    Frame& frame = frames_[static_cast<std::size_t>(k)];
+    frame.segment = segment_;
+    int inliers = 0;
+    const std::optional<SE3> pose = pose_by_pnp(k, inliers);
+    if (!pose) return start_segment(k, FlowFrameStatus::lost);
+    frame.pose = *pose;
+    frame.posed = true;
+    triangulate(k);
+    bundle_adjust_window(k);
+    FlowFrameResult result;
+    result.status = FlowFrameStatus::tracked;
+    result.segment = segment_;
+    result.inliers = inliers;
+    result.posed = true;
+    result.pose = frame.pose;
+    return result;
+  }
+
+  /// Midpoint triangulation of the tracks seen in frame k that have no point yet, between their
+  /// first posed view and k, where the rays part enough and every posed view agrees.
+  void triangulate(int k) {
+    const double focal = std::max(camera_.fx(), camera_.fy());
+    const double max_error = options_.reprojection_px / focal;
+    const SE3& b = frames_[static_cast<std::size_t>(k)].pose;
+    for (Track& t : tracks_) {
+      if (t.point || !t.alive || t.seen.back().frame != k || t.seen.size() < 2) continue;
+      const Observation* first = nullptr;
+      for (const Observation& o : t.seen)
+        if (o.frame != k && frames_[static_cast<std::size_t>(o.frame)].posed) {
+          first = &o;
+          break;
+        }
+      if (first == nullptr) continue;
+      const SE3& a = frames_[static_cast<std::size_t>(first->frame)].pose;
+      const Vector3 da = a.so3() * ray(first->normalized).normalized();
+      const Vector3 db = b.so3() * ray(t.seen.back().normalized).normalized();
+      if (ray_angle_deg(da, db) < options_.triangulation_min_parallax_deg) continue;
+      Eigen::Matrix<double, 3, 2> m;
+      m.col(0) = da;
+      m.col(1) = -db;
+      const Eigen::Vector2d s = (m.transpose() * m).ldlt().solve(m.transpose() * (b.translation() - a.translation()));
+      if (!(s(0) > 0.0) || !(s(1) > 0.0)) continue;
+      const Vector3 point = 0.5 * (a.translation() + s(0) * da + b.translation() + s(1) * db);
+      bool agrees = true;
+      for (const Observation& o : t.seen) {
+        const Frame& f = frames_[static_cast<std::size_t>(o.frame)];
+        if (!f.posed) continue;
+        const Vector3 c = f.pose.inverse() * point;
+        if (!(c.z() > 0.0) || (Vector2(c.x() / c.z(), c.y() / c.z()) - o.normalized).norm() > max_error) {
+          agrees = false;
+          break;
+        }
+      }
+      if (agrees) t.point = point;
+    }
+  }
+
+  /// Bundle adjustment of the newest `window` posed frames of the segment and the points they
+  /// see; older frames that see those points join fixed, as does the segment's first frame (its
+  /// origin). A track an adjustment rejects loses its point and ends.
+  void bundle_adjust_window(int k) {
+    const int free_from = std::max(first_, k - static_cast<int>(options_.window) + 1);
+    camera_of_.assign(frames_.size(), -1);
+    ba_poses_.clear();
+    ba_fixed_.clear();
+    ba_points_.clear();
+    ba_observations_.clear();
+    ba_track_.clear();
+    ba_point_track_.clear();
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      const Track& t = tracks_[i];
+      if (!t.point || t.seen.back().frame < free_from) continue;
+      const auto point = static_cast<std::uint32_t>(ba_points_.size());
+      ba_points_.push_back(*t.point);
+      ba_point_track_.push_back(i);
+      for (const Observation& o : t.seen) {
+        const Frame& f = frames_[static_cast<std::size_t>(o.frame)];
+        if (!f.posed || o.frame < first_) continue;
+        int& camera = camera_of_[static_cast<std::size_t>(o.frame)];
+        if (camera < 0) {
+          camera = static_cast<int>(ba_poses_.size());
+          ba_poses_.push_back(f.pose);
+          ba_fixed_.push_back(o.frame < free_from || o.frame == first_);
+        }
+        ba_observations_.push_back({static_cast<std::uint32_t>(camera), point, o.normalized});
+        ba_track_.push_back(i);
+      }
+    }
+    if (ba_observations_.empty()) return;
+    BundleOptions bundle;
+    bundle.focal = std::max(camera_.fx(), camera_.fy());
+    bundle.max_iterations = options_.bundle_iterations;
+    bundle.huber_px = options_.reprojection_px;
+    bundle.outlier_px = options_.reprojection_px;
+    const BundleReport report = bundle_adjust(ba_poses_, ba_fixed_, ba_points_, ba_observations_, bundle);
+    for (const SE3& pose : ba_poses_)
+      if (!pose.is_finite()) return;  // keep the unrefined state rather than a broken one
+    for (std::size_t f = 0; f < frames_.size(); ++f)
+      if (camera_of_[f] >= 0) frames_[f].pose = ba_poses_[static_cast<std::size_t>(camera_of_[f])];
+    for (std::size_t p = 0; p < ba_points_.size(); ++p) tracks_[ba_point_track_[p]].point = ba_points_[p];
+    if (init_frame_ >= free_from) keep_unit_baseline(k);
+    for (std::size_t o = 0; o < ba_observations_.size(); ++o)
+      if (!report.inlier[o]) {
+        Track& t = tracks_[ba_track_[o]];
+        t.point.reset();
+        t.alive = false;
+      }
+  }
+
+  /// While no fixed frame but the first holds the segment's scale, the adjustment may change
+  /// it: scale the segment back so that the first frame and the one that started it stay a
+  /// unit apart (the gauge of a monocular segment is a similarity, not only a pose).
+  void keep_unit_baseline(int k) {
+    const double baseline = frames_[static_cast<std::size_t>(init_frame_)].pose.translation().norm();
+    if (!(baseline > 0.0) || !std::isfinite(baseline)) return;
+    const double scale = 1.0 / baseline;
+    for (int f = first_; f <= k; ++f) {
+      Frame& frame = frames_[static_cast<std::size_t>(f)];
+      frame.pose = SE3(frame.pose.so3(), frame.pose.translation() * scale);
+    }
+    for (Track& t : tracks_)
+      if (t.point) *t.point *= scale;
+  }
+
+  /// Ended tracks that no bundle adjustment can reach any more.
+  void forget_old_tracks(int k) {
+    const int oldest_needed = k - static_cast<int>(options_.window) + 1;
+    std::erase_if(tracks_, [&](const Track& t) { return !t.alive && t.seen.back().frame < oldest_needed; });
+  }
+
+  Camera camera_;
+  FlowOdometryOptions options_;
+  std::vector<Frame> frames_;
+  std::vector<Track> tracks_;
+  cv::Mat previous_, current_;
+  std::size_t segment_ = 0;
+  int first_ = 0;       ///< the current segment's first frame
+  int init_frame_ = 0;  ///< the frame whose essential matrix started the current segment
+  bool initialized_ = false;
+
+  // Reused buffers.
+  std::vector<cv::Point2f> flow_from_, flow_to_, flow_back_, corners_;
+  std::vector<unsigned char> flow_status_, flow_back_status_;
+  std::vector<float> flow_error_;
+  std::vector<std::size_t> flow_track_;
+  cv::Mat corner_mask_;
+  std::vector<cv::Point2d> from_first_, to_current_;
+  std::vector<double> parallax_;
+  std::vector<cv::Point3d> pnp_object_;
+  std::vector<cv::Point2d> pnp_image_;
+  detail::PnpScratch<cv::Point3d, cv::Point2d> pnp_scratch_;
+  std::vector<int> camera_of_;
+  std::vector<SE3> ba_poses_;
+  std::vector<char> ba_fixed_;
+  std::vector<Vector3> ba_points_;
+  std::vector<BundleObservation> ba_observations_;
+  std::vector<std::size_t> ba_track_, ba_point_track_;
+};
+
+}  // namespace subslam
+// ---- end subslam/system/flow_odometry.hpp ----
 
 // ---- begin subslam/system/frame_result.hpp ----
 // What `System::process` says about one frame.
@@ -11754,105 +12387,6 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
 #include <opencv2/imgproc.hpp>
 
 
-// ---- begin subslam/system/detail/pnp.hpp ----
-// PnP for the system's tracking and the relocalizer: an EPnP consensus by RANSAC, then
-// Levenberg–Marquardt on its inliers, kept only where it still explains as many of the
-// correspondences (on a near-degenerate inlier set, a few points nearly on a line or at one
-// depth, the refinement can leave the consensus for a pose metres off).
-
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-#include <optional>
-#include <vector>
-
-
-namespace subslam::detail {
-
-struct PnpSettings {
-  double reprojection_px = 3.0;  ///< inlier threshold (pixels)
-  int min_inliers = 15;
-  int iterations = 100;          ///< RANSAC iterations
-  double confidence = 0.99;
-};
-
-/// Reused buffers of `solve_pnp` (cv::Point3f/2f or cv::Point3d/2d, as the caller's points).
-template <typename Point3, typename Point2>
-struct PnpScratch {
-  std::vector<Point3> object;
-  std::vector<Point2> image, projected;
-  std::vector<int> inliers;
-};
-
-/// Indices of the correspondences in front of the camera that (rvec, tvec) reprojects within
-/// `reprojection_px`.
-template <typename Point3, typename Point2>
-void pnp_consistent(const std::vector<Point3>& object, const std::vector<Point2>& image,
-                    const cv::Matx33d& k, const cv::Mat& rvec, const cv::Mat& tvec,
-                    double reprojection_px, std::vector<Point2>& projected, std::vector<int>& out) {
-  out.clear();
-  cv::projectPoints(object, rvec, tvec, k, cv::noArray(), projected);
-  cv::Matx33d r;
-  cv::Rodrigues(rvec, r);
-  const double tz = tvec.at<double>(2);
-  for (std::size_t i = 0; i < object.size(); ++i) {
-    const Point3& p = object[i];
-    const double depth = r(2, 0) * p.x + r(2, 1) * p.y + r(2, 2) * p.z + tz;
-    if (depth > 0.0 && cv::norm(projected[i] - image[i]) <= reprojection_px)
-      out.push_back(static_cast<int>(i));
-  }
-}
-
-/// The camera-from-object pose of undistorted pixels `image` of points `object`, or nullopt
-/// (too few correspondences or inliers, a degenerate configuration, a non-finite pose).
-/// `inlier_count` receives the inliers of the returned pose.
-template <typename Point3, typename Point2>
-std::optional<SE3> solve_pnp(const std::vector<Point3>& object, const std::vector<Point2>& image,
-                             const Camera& camera, const PnpSettings& settings,
-                             PnpScratch<Point3, Point2>& scratch, int& inlier_count) {
-  inlier_count = 0;
-  if (static_cast<int>(object.size()) < settings.min_inliers) return std::nullopt;
-  const cv::Matx33d k(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
-  cv::Mat rvec, tvec;
-  std::vector<int>& inliers = scratch.inliers;
-  try {
-    if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, settings.iterations,
-                            static_cast<float>(settings.reprojection_px), settings.confidence, inliers,
-                            cv::SOLVEPNP_EPNP) ||
-        static_cast<int>(inliers.size()) < settings.min_inliers)
-      return std::nullopt;
-    const cv::Mat ransac_rvec = rvec.clone(), ransac_tvec = tvec.clone();
-    const std::size_t ransac_inliers = inliers.size();
-    scratch.object.clear();
-    scratch.image.clear();
-    for (int i : inliers) {
-      scratch.object.push_back(object[static_cast<std::size_t>(i)]);
-      scratch.image.push_back(image[static_cast<std::size_t>(i)]);
-    }
-    cv::solvePnPRefineLM(scratch.object, scratch.image, k, cv::noArray(), rvec, tvec);
-    pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
-    if (inliers.size() < ransac_inliers) {
-      rvec = ransac_rvec;
-      tvec = ransac_tvec;
-      pnp_consistent(object, image, k, rvec, tvec, settings.reprojection_px, scratch.projected, inliers);
-    }
-  } catch (const cv::Exception&) {
-    return std::nullopt;  // a degenerate configuration
-  }
-  if (static_cast<int>(inliers.size()) < settings.min_inliers) return std::nullopt;
-  cv::Matx33d r;
-  cv::Rodrigues(rvec, r);
-  Matrix3 rotation;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) rotation(i, j) = r(i, j);
-  const SE3 pose(rotation, Vector3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-  if (!pose.is_finite()) return std::nullopt;
-  inlier_count = static_cast<int>(inliers.size());
-  return pose;
-}
-
-}  // namespace subslam::detail
-// ---- end subslam/system/detail/pnp.hpp ----
-
 // ---- begin subslam/system/scale.hpp ----
 // Robust relative scale from matched distances: the same points seen at two scales.
 
@@ -11936,15 +12470,12 @@ struct Relocalization {
 };
 
 template <SystemPolicies Policies = DefaultPolicies>
-class Relocalizer {
+class Relocalizer : public PolicyTypes<Policies> {
+  using Types = PolicyTypes<Policies>;
+
  public:
-  using Detector = typename Policies::Detector;
-  using Matcher = typename Policies::Matcher;
-  using PlaceRecognizer = typename Policies::PlaceRecognizer;
-  using Solver = typename Policies::Solver;
-  static_assert(descriptors_agree<Policies>(),
-                "Relocalizer: the policies' Detector makes descriptors of another kind than its "
-                "Matcher compares");
+  using typename Types::Detector, typename Types::Matcher, typename Types::PlaceRecognizer,
+      typename Types::Solver;
 
   /// Fills `place_recognizer` with the map's active keyframes. Throws Error(invalid_argument)
   /// for an empty or inconsistent map, Error(version_mismatch) when the recognizer's vocabulary
@@ -12367,15 +12898,12 @@ struct SystemStatistics {
 };
 
 template <SystemPolicies Policies = DefaultPolicies>
-class System {
+class System : public PolicyTypes<Policies> {
+  using Types = PolicyTypes<Policies>;
+
  public:
-  using Detector = typename Policies::Detector;
-  using Matcher = typename Policies::Matcher;
-  using PlaceRecognizer = typename Policies::PlaceRecognizer;
-  using Solver = typename Policies::Solver;
-  static_assert(descriptors_agree<Policies>(),
-                "System: the policies' Detector makes descriptors of another kind than its Matcher "
-                "compares (binary descriptors need a Hamming matcher, real ones an L2 matcher)");
+  using typename Types::Detector, typename Types::Matcher, typename Types::PlaceRecognizer,
+      typename Types::Solver;
 
   System(const Camera& camera, const SystemOptions& options, PlaceRecognizer place_recognizer,
          Detector detector = Detector(), Matcher matcher = Matcher(), Solver solver = Solver(),
