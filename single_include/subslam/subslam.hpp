@@ -10998,11 +10998,7 @@ class FlowOdometry {
         t.alive = false;
       }
     }
-    FlowFrameResult result;
-    result.status = status;
-    result.segment = segment_;
-    result.posed = true;
-    return result;
+    return posed_result(status, 0, f.pose);
   }
 
   FlowFrameResult try_initialize(int k) {
@@ -11060,12 +11056,16 @@ class FlowOdometry {
     initialized_ = true;
     init_frame_ = k;
     bundle_adjust_window(k);
+    return posed_result(FlowFrameStatus::initialized, good, frame.pose);
+  }
+
+  FlowFrameResult posed_result(FlowFrameStatus status, int inliers, const SE3& pose) const {
     FlowFrameResult result;
-    result.status = FlowFrameStatus::initialized;
+    result.status = status;
     result.segment = segment_;
-    result.inliers = good;
+    result.inliers = inliers;
     result.posed = true;
-    result.pose = frame.pose;
+    result.pose = pose;
     return result;
   }
 
@@ -11103,13 +11103,7 @@ class FlowOdometry {
     frame.posed = true;
     triangulate(k);
     bundle_adjust_window(k);
-    FlowFrameResult result;
-    result.status = FlowFrameStatus::tracked;
-    result.segment = segment_;
-    result.inliers = inliers;
-    result.posed = true;
-    result.pose = frame.pose;
-    return result;
+    return posed_result(FlowFrameStatus::tracked, inliers, frame.pose);
   }
 
   /// Midpoint triangulation of the tracks seen in frame k that have no point yet, between their

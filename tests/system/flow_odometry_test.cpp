@@ -27,6 +27,14 @@ std::map<std::size_t, AteResult> segment_ate(const FlowOdometry& vo, std::span<c
   return out;
 }
 
+/// Views along part of an outward-looking ellipse in the rendered room (0.11 m, 3.6° a frame).
+std::vector<SE3> arc(double laps) {
+  sim::LoopOptions loop;
+  loop.frames_per_lap = 100;
+  loop.laps = laps;
+  return sim::loop_trajectory(loop);
+}
+
 std::vector<StampedPose> stamped(const std::vector<SE3>& poses) {
   std::vector<StampedPose> out;
   for (std::size_t k = 0; k < poses.size(); ++k) out.push_back({0.1 * static_cast<double>(k), poses[k]});
@@ -40,10 +48,7 @@ using namespace flow_odometry_test;
 TEST_CASE("FlowOdometry: a rendered arc is posed in one segment within 1% of its length") {
   const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
   const sim::Renderer renderer(sim::make_room());
-  sim::LoopOptions loop;
-  loop.frames_per_lap = 100;
-  loop.laps = 0.4;
-  const std::vector<SE3> poses = sim::loop_trajectory(loop);
+  const std::vector<SE3> poses = arc(0.4);
   const std::vector<StampedPose> truth = stamped(poses);
   FlowOdometry vo(camera);
   std::size_t tracked = 0;
@@ -73,10 +78,7 @@ TEST_CASE("FlowOdometry: a rendered arc is posed in one segment within 1% of its
 TEST_CASE("FlowOdometry: textureless frames lose the track, and a new segment starts after them") {
   const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
   const sim::Renderer renderer(sim::make_room());
-  sim::LoopOptions loop;
-  loop.frames_per_lap = 100;
-  loop.laps = 0.45;
-  const std::vector<SE3> poses = sim::loop_trajectory(loop);
+  const std::vector<SE3> poses = arc(0.45);
   FlowOdometry vo(camera);
   std::vector<FlowFrameResult> results;
   for (std::size_t k = 0; k < poses.size(); ++k) {
