@@ -15,3 +15,14 @@ add_test(NAME examples/run_unknown_option
   COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58" --frobnicate)
 set_tests_properties(examples/run_unknown_option PROPERTIES
   PASS_REGULAR_EXPRESSION "unknown option --frobnicate")
+# subslam_flow_odometry on the first 20 bundled cabinet frames: one long segment, files written.
+add_test(NAME examples/flow_odometry_bundled_sequence
+  COMMAND $<TARGET_FILE:subslam_flow_odometry> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
+    --max-frames 20 --output "${CMAKE_CURRENT_BINARY_DIR}/flow_odometry_trajectory.txt"
+    --plot "${CMAKE_CURRENT_BINARY_DIR}/flow_odometry_plot.png" --json)
+set_tests_properties(examples/flow_odometry_bundled_sequence PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"longest_segment_frames\":(1[5-9]|20),")
+add_test(NAME examples/flow_odometry_missing_dataset
+  COMMAND $<TARGET_FILE:subslam_flow_odometry> --dataset tum "${PROJECT_SOURCE_DIR}/no/such/sequence")
+set_tests_properties(examples/flow_odometry_missing_dataset PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*not found")

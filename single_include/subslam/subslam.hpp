@@ -9671,6 +9671,7 @@ struct PlotInput {
   std::vector<PlotLoop> loops;
   std::string title;
   std::string estimate_label = "estimate";
+  std::string group_label = "submap";  ///< legend name of the groups `submap` numbers (e.g. "segment")
   int width = 1000;
   int height = 800;
 };
@@ -9831,11 +9832,11 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
   for (std::size_t k = 0; k < shown; ++k) {
     const std::string label = input.submap.empty() || submap_order.size() == 1
                                   ? input.estimate_label
-                                  : "submap " + std::to_string(submap_order[k]);
+                                  : input.group_label + " " + std::to_string(submap_order[k]);
     entry(label, detail::palette_color(k), false, 2);
   }
   if (shown < submap_order.size())
-    entry("+" + std::to_string(submap_order.size() - shown) + " more submaps", detail::palette_color(shown), false, 2);
+    entry("+" + std::to_string(submap_order.size() - shown) + " more " + input.group_label + "s", detail::palette_color(shown), false, 2);
   if (any_on) entry("loop edge", loop_on, false, 1);
   if (any_off) entry("loop edge (off)", loop_off, true, 1);
   return image;
