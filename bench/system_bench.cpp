@@ -147,17 +147,14 @@ void run_flow_odometry(const LoadedSequence& sequence) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - frame_started).count());
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::vector<std::vector<StampedPose>> segments;
   std::size_t posed = 0;
-  for (std::size_t k = 0; k < odometry.frame_count(); ++k) {
-    if (!odometry.posed(k)) continue;
-    ++posed;
-    if (segments.size() <= odometry.segment(k)) segments.resize(odometry.segment(k) + 1);
-    segments[odometry.segment(k)].push_back({sequence.timestamps[k], odometry.pose(k)});
-  }
   std::vector<StampedPose> longest;
-  for (const std::vector<StampedPose>& segment : segments)
-    if (segment.size() > longest.size()) longest = segment;
+  for (const FlowSegment& segment : odometry.segments()) {
+    posed += segment.frames.size();
+    if (segment.frames.size() <= longest.size()) continue;
+    longest.clear();
+    for (const std::size_t k : segment.frames) longest.push_back({sequence.timestamps[k], odometry.pose(k)});
+  }
   std::ostringstream out;
   out.precision(6);
   out << "{\"name\":\"flow_odometry\",\"sequence\":\"" << sequence.name << "\",\"fps\":"

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -56,13 +55,10 @@ int main(int argc, char** argv) {
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 
-    std::map<std::size_t, std::vector<StampedPose>> segments;
+    const std::vector<FlowSegment> segments = odometry.segments();
     std::vector<StampedPose> posed;
-    for (std::size_t k = 0; k < odometry.frame_count(); ++k)
-      if (odometry.posed(k)) {
-        segments[odometry.segment(k)].push_back({timestamps[k], odometry.pose(k)});
-        posed.push_back({timestamps[k], odometry.pose(k)});
-      }
+    for (const FlowSegment& segment : segments)
+      for (const std::size_t k : segment.frames) posed.push_back({timestamps[k], odometry.pose(k)});
     if (auto out = args.get("--output")) write_tum_trajectory(*out, posed);
 
     const std::vector<StampedPose>& truth = sequence.ground_truth();
@@ -70,13 +66,15 @@ int main(int argc, char** argv) {
     std::size_t longest = 0;
     PlotInput plot;
     plot.group_label = "segment";
-    for (const auto& [segment, estimate] : segments) {
+    for (const FlowSegment& segment : segments) {
+      std::vector<StampedPose> estimate;
+      for (const std::size_t k : segment.frames) estimate.push_back({timestamps[k], odometry.pose(k)});
       std::optional<AteResult> ate;
       if (!truth.empty() && estimate.size() >= 3) {
         try {
           ate = compute_ate(estimate, truth, AlignmentKind::sim3);
         } catch (const Error& e) {
-          std::cerr << "warning: no ATE for segment " << segment << ": " << e.what() << '\n';
+          std::cerr << "warning: no ATE for segment " << segment.id << ": " << e.what() << '\n';
         }
       }
       if (estimate.size() > longest) {
@@ -89,7 +87,7 @@ int main(int argc, char** argv) {
       const Alignment alignment = ate ? ate->alignment : Alignment{};
       for (const StampedPose& p : estimate) {
         plot.estimate.push_back(alignment.apply(p.pose.translation()));
-        plot.submap.push_back(static_cast<int>(segment));
+        plot.submap.push_back(static_cast<int>(segment.id));
       }
     }
     if (auto png = args.get("--plot")) {

@@ -10654,7 +10654,9 @@ class EndCondition {
 // triangulated and the frames between are posed by PnP. Every later frame is posed by PnP on
 // the tracks that carry a point, new points are triangulated once their rays part by
 // `triangulation_min_parallax_deg`, and the newest `window` frames are bundle-adjusted with
-// every point they see. A frame that PnP cannot pose starts a new segment.
+// every point they see. A frame that PnP cannot pose is posed from the flow to the previous
+// frame (its two-view motion, scaled by the points it sees) when the points agree with it, and
+// otherwise starts a new segment.
 //
 // Why beside the descriptor front-end: where texture is poor and the view moves far between
 // frames (the TUM fr3 cabinet at 1.5 Hz, about 6° and 0.145 m a frame), descriptor matches
@@ -10798,6 +10800,10 @@ struct FlowOdometryOptions {
   double triangulation_min_parallax_deg = 3.0;
   std::size_t window = 10;                ///< newest frames refined by bundle adjustment
   int bundle_iterations = 15;
+  /// When PnP fails, pose the frame from the flow to the previous one (the rotation and the
+  /// direction of the essential matrix or homography, the length from the points it sees)
+  /// before giving the segment up.
+  bool two_view_fallback = true;
 
   void validate() const {
     auto require = [](bool ok, const char* what) {
@@ -10825,6 +10831,7 @@ enum class FlowFrameStatus : std::uint8_t {
   initializing,  ///< not posed yet: too little parallax to the segment's first frame
   initialized,   ///< the essential matrix to the first frame posed the segment's frames
   tracked,       ///< posed by PnP on the tracks' points
+  recovered,     ///< too few points for PnP: posed by the flow to the previous frame and the points
   lost,          ///< PnP failed: the frame is the origin of a new segment
 };
 
@@ -10834,6 +10841,7 @@ constexpr std::string_view to_string(FlowFrameStatus status) noexcept {
     case FlowFrameStatus::initializing: return "initializing";
     case FlowFrameStatus::initialized: return "initialized";
     case FlowFrameStatus::tracked: return "tracked";
+    case FlowFrameStatus::recovered: return "recovered";
     case FlowFrameStatus::lost: return "lost";
   }
   return "unknown";
@@ -10843,9 +10851,15 @@ struct FlowFrameResult {
   FlowFrameStatus status = FlowFrameStatus::first_frame;
   std::size_t segment = 0;
   int tracks = 0;   ///< tracks alive after the frame
-  int inliers = 0;  ///< PnP inliers (tracked) or essential-matrix inliers (initialized)
+  int inliers = 0;  ///< PnP inliers (tracked), essential-matrix inliers (initialized), agreeing points (recovered)
   bool posed = false;
   SE3 pose;  ///< T_segment_cam as estimated now (later bundle adjustments may move it)
+};
+
+/// The posed frames of one segment, in order; their poses share the segment's frame and scale.
+struct FlowSegment {
+  std::size_t id = 0;
+  std::vector<std::size_t> frames;
 };
 
 class FlowOdometry {
@@ -10897,6 +10911,16 @@ class FlowOdometry {
   std::size_t segment(std::size_t k) const { return frames_.at(k).segment; }
   FlowFrameStatus status(std::size_t k) const { return frames_.at(k).status; }
   const FlowOdometryOptions& options() const { return options_; }
+  /// Every segment that has a posed frame, in order of id.
+  std::vector<FlowSegment> segments() const {
+    std::vector<FlowSegment> out;
+    for (std::size_t k = 0; k < frames_.size(); ++k) {
+      if (!frames_[k].posed) continue;
+      if (out.empty() || out.back().id != frames_[k].segment) out.push_back({frames_[k].segment, {}});
+      out.back().frames.push_back(k);
+    }
+    return out;
+  }
 
  private:
   struct Observation {
@@ -11005,46 +11029,17 @@ class FlowOdometry {
   FlowFrameResult try_initialize(int k) {
     Frame& frame = frames_[static_cast<std::size_t>(k)];
     frame.segment = segment_;
-    from_first_.clear();
-    to_current_.clear();
-    for (const Track& t : tracks_)
-      if (t.alive && t.seen.front().frame == first_ && t.seen.back().frame == k) {
-        from_first_.push_back(cv::Point2d(t.seen.front().normalized.x(), t.seen.front().normalized.y()));
-        to_current_.push_back(cv::Point2d(t.seen.back().normalized.x(), t.seen.back().normalized.y()));
-      }
+    gather_pairs(first_, k);
     if (static_cast<int>(from_first_.size()) < options_.min_tracks)
       return start_segment(k, FlowFrameStatus::lost);  // the first frame's view is gone
 
     FlowFrameResult waiting;
     waiting.status = FlowFrameStatus::initializing;
     waiting.segment = segment_;
-    const double focal = std::max(camera_.fx(), camera_.fy());
-    cv::Mat inliers;
-    cv::Mat e = cv::findEssentialMat(from_first_, to_current_, 1.0, cv::Point2d(0.0, 0.0), cv::RANSAC, 0.999,
-                                     options_.init_ransac_px / focal, inliers);
-    if (e.rows != 3 || e.cols != 3) return waiting;  // several solutions stacked: ambiguous
-    cv::Mat r, t;
-    const int good = cv::recoverPose(e, from_first_, to_current_, r, t, 1.0, cv::Point2d(0.0, 0.0), inliers);
-    if (good < options_.min_tracks) return waiting;
-    Matrix3 rotation;
-    Vector3 translation;
-    for (int i = 0; i < 3; ++i) {
-      translation(i) = t.at<double>(i);
-      for (int j = 0; j < 3; ++j) rotation(i, j) = r.at<double>(i, j);
-    }
-    const SE3 current_from_first(rotation, translation);
-    parallax_.clear();
-    for (std::size_t i = 0; i < from_first_.size(); ++i) {
-      if (!inliers.at<unsigned char>(static_cast<int>(i))) continue;
-      const Vector3 a(from_first_[i].x, from_first_[i].y, 1.0);
-      const Vector3 b(to_current_[i].x, to_current_[i].y, 1.0);
-      parallax_.push_back(ray_angle_deg(a, current_from_first.so3().inverse() * b));
-    }
-    const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
-    std::nth_element(parallax_.begin(), middle, parallax_.end());
-    if (*middle < options_.init_min_parallax_deg) return waiting;
+    const std::optional<EssentialMotion> motion = essential_motion();
+    if (!motion || motion->median_parallax_deg < options_.init_min_parallax_deg) return waiting;
 
-    frame.pose = current_from_first.inverse();
+    frame.pose = motion->current_from_earlier.inverse();
     frame.posed = true;
     triangulate(k);
     for (int f = first_ + 1; f < k; ++f) {
@@ -11057,7 +11052,133 @@ class FlowOdometry {
     initialized_ = true;
     init_frame_ = k;
     bundle_adjust_window(k);
-    return posed_result(FlowFrameStatus::initialized, good, frame.pose);
+    return posed_result(FlowFrameStatus::initialized, motion->inliers, frame.pose);
+  }
+
+  /// Normalized image points of the tracks seen in both `earlier` and `k`, in from_first_ and
+  /// to_current_; pair_track_ holds their tracks.
+  void gather_pairs(int earlier, int k) {
+    from_first_.clear();
+    to_current_.clear();
+    pair_track_.clear();
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      const Track& t = tracks_[i];
+      if (!t.alive || t.seen.back().frame != k || t.seen.front().frame > earlier) continue;
+      const auto there = std::find_if(t.seen.begin(), t.seen.end(), [&](const Observation& o) { return o.frame == earlier; });
+      if (there == t.seen.end()) continue;
+      from_first_.push_back(cv::Point2d(there->normalized.x(), there->normalized.y()));
+      to_current_.push_back(cv::Point2d(t.seen.back().normalized.x(), t.seen.back().normalized.y()));
+      pair_track_.push_back(i);
+    }
+  }
+
+  /// A 3×3 rotation and a 3-vector translation, both CV_64F, as OpenCV's pose functions give them.
+  static SE3 se3_from_cv(const cv::Mat& r, const cv::Mat& t) {
+    Matrix3 rotation;
+    Vector3 translation;
+    for (int i = 0; i < 3; ++i) {
+      translation(i) = t.at<double>(i);
+      for (int j = 0; j < 3; ++j) rotation(i, j) = r.at<double>(i, j);
+    }
+    return SE3(rotation, translation);
+  }
+
+  struct EssentialMotion {
+    SE3 current_from_earlier;  ///< unit translation
+    int inliers = 0;
+    double median_parallax_deg = 0.0;
+  };
+
+  /// The essential matrix of the gathered pairs, decomposed; its inliers stay in pair_inlier_.
+  std::optional<EssentialMotion> essential_motion() {
+    const double focal = std::max(camera_.fx(), camera_.fy());
+    cv::Mat e = cv::findEssentialMat(from_first_, to_current_, 1.0, cv::Point2d(0.0, 0.0), cv::RANSAC, 0.999,
+                                     options_.init_ransac_px / focal, pair_inlier_);
+    if (e.rows != 3 || e.cols != 3) return std::nullopt;  // several solutions stacked: ambiguous
+    cv::Mat r, t;
+    EssentialMotion motion;
+    motion.inliers = cv::recoverPose(e, from_first_, to_current_, r, t, 1.0, cv::Point2d(0.0, 0.0), pair_inlier_);
+    if (motion.inliers < options_.min_tracks) return std::nullopt;
+    motion.current_from_earlier = se3_from_cv(r, t);
+    parallax_.clear();
+    for (std::size_t i = 0; i < from_first_.size(); ++i) {
+      if (!pair_inlier_.at<unsigned char>(static_cast<int>(i))) continue;
+      const Vector3 a(from_first_[i].x, from_first_[i].y, 1.0);
+      const Vector3 b(to_current_[i].x, to_current_[i].y, 1.0);
+      parallax_.push_back(ray_angle_deg(a, motion.current_from_earlier.so3().inverse() * b));
+    }
+    const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
+    std::nth_element(parallax_.begin(), middle, parallax_.end());
+    motion.median_parallax_deg = *middle;
+    return motion;
+  }
+
+  /// T_segment_cam of frame k when PnP has too few points. The flow to the previous frame gives
+  /// the rotation and the direction of travel (the essential matrix, and the homography's
+  /// decompositions: where the scene is nearly a plane, two motions fit the flow), the points
+  /// the length: each point's new ray fixes one, and the candidate whose median length
+  /// reprojects the most points within `reprojection_px` wins.
+  std::optional<SE3> pose_by_two_view(int k, int& inliers) {
+    const int previous = k - 1;
+    if (previous < first_ || !frames_[static_cast<std::size_t>(previous)].posed) return std::nullopt;
+    gather_pairs(previous, k);
+    if (static_cast<int>(from_first_.size()) < options_.min_tracks) return std::nullopt;
+    candidates_.clear();
+    if (const std::optional<EssentialMotion> motion = essential_motion()) candidates_.push_back(motion->current_from_earlier);
+    const double focal = std::max(camera_.fx(), camera_.fy());
+    const cv::Mat h = cv::findHomography(from_first_, to_current_, cv::RANSAC, options_.init_ransac_px / focal);
+    if (!h.empty()) {
+      std::vector<cv::Mat> rotations, translations, normals;
+      cv::decomposeHomographyMat(h, cv::Mat::eye(3, 3, CV_64F), rotations, translations, normals);
+      for (std::size_t c = 0; c < rotations.size(); ++c) {
+        const SE3 motion = se3_from_cv(rotations[c], translations[c]);
+        if (motion.translation().norm() > 1e-9)
+          candidates_.push_back(SE3(motion.so3(), motion.translation().normalized()));
+      }
+    }
+    const SE3& segment_from_previous = frames_[static_cast<std::size_t>(previous)].pose;
+    const SE3 previous_from_segment = segment_from_previous.inverse();
+    point_in_previous_.clear();
+    point_ray_.clear();
+    for (std::size_t i = 0; i < pair_track_.size(); ++i)
+      if (const Track& t = tracks_[pair_track_[i]]; t.point) {
+        point_in_previous_.push_back(previous_from_segment * *t.point);
+        point_ray_.emplace_back(to_current_[i].x, to_current_[i].y, 1.0);
+      }
+    const double max_error = options_.reprojection_px / focal;
+    std::optional<SE3> best;
+    int best_agree = 0;
+    for (const SE3& candidate : candidates_) {
+      const Matrix3 rotation = candidate.so3().matrix();
+      const Vector3& direction = candidate.translation();
+      parallax_.clear();  // reused for the lengths
+      for (std::size_t i = 0; i < point_in_previous_.size(); ++i) {
+        // b × (R X + s t) = 0 for the ray b of the point X seen from the new frame.
+        const Vector3 rotated = point_ray_[i].cross(rotation * point_in_previous_[i]);
+        const Vector3 along = point_ray_[i].cross(direction);
+        const double weight = along.squaredNorm();
+        if (!(weight > 1e-12)) continue;
+        const double length = -along.dot(rotated) / weight;
+        if (length > 0.0 && std::isfinite(length)) parallax_.push_back(length);
+      }
+      if (parallax_.size() < 3) continue;
+      const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
+      std::nth_element(parallax_.begin(), middle, parallax_.end());
+      const SE3 current_from_previous(candidate.so3(), direction * *middle);
+      int agree = 0;
+      for (std::size_t i = 0; i < point_in_previous_.size(); ++i) {
+        const Vector3 c = current_from_previous * point_in_previous_[i];
+        agree += c.z() > 0.0 && (Vector2(c.x() / c.z(), c.y() / c.z()) - point_ray_[i].head<2>()).norm() <= max_error;
+      }
+      if (agree > best_agree) {
+        best_agree = agree;
+        best = segment_from_previous * current_from_previous.inverse();
+      }
+    }
+    // Half the points the frame sees must agree: fewer, and the motion is a guess.
+    if (!best || best_agree < 3 || 2 * static_cast<std::size_t>(best_agree) < point_in_previous_.size()) return std::nullopt;
+    inliers = best_agree;
+    return best;
   }
 
   FlowFrameResult posed_result(FlowFrameStatus status, int inliers, const SE3& pose) const {
@@ -11098,13 +11219,18 @@ class FlowOdometry {
     Frame& frame = frames_[static_cast<std::size_t>(k)];
     frame.segment = segment_;
     int inliers = 0;
-    const std::optional<SE3> pose = pose_by_pnp(k, inliers);
+    FlowFrameStatus status = FlowFrameStatus::tracked;
+    std::optional<SE3> pose = pose_by_pnp(k, inliers);
+    if (!pose && options_.two_view_fallback) {
+      pose = pose_by_two_view(k, inliers);
+      status = FlowFrameStatus::recovered;
+    }
     if (!pose) return start_segment(k, FlowFrameStatus::lost);
     frame.pose = *pose;
     frame.posed = true;
     triangulate(k);
     bundle_adjust_window(k);
-    return posed_result(FlowFrameStatus::tracked, inliers, frame.pose);
+    return posed_result(status, inliers, frame.pose);
   }
 
   /// Midpoint triangulation of the tracks seen in frame k that have no point yet, between their
@@ -11236,6 +11362,10 @@ class FlowOdometry {
   std::vector<std::size_t> flow_track_;
   cv::Mat corner_mask_;
   std::vector<cv::Point2d> from_first_, to_current_;
+  std::vector<std::size_t> pair_track_;
+  cv::Mat pair_inlier_;
+  std::vector<SE3> candidates_;
+  std::vector<Vector3> point_in_previous_, point_ray_;
   std::vector<double> parallax_;
   std::vector<cv::Point3d> pnp_object_;
   std::vector<cv::Point2d> pnp_image_;

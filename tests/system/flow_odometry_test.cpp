@@ -2,6 +2,7 @@
 // and the TUM fr3 cabinet (skipped when the shared data is absent).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <map>
 #include <vector>
 
@@ -18,12 +19,13 @@ namespace flow_odometry_test {
 /// ATE (Sim3) of each segment with at least `min_frames` posed frames, keyed by segment.
 std::map<std::size_t, AteResult> segment_ate(const FlowOdometry& vo, std::span<const StampedPose> truth,
                                              std::size_t min_frames) {
-  std::map<std::size_t, std::vector<StampedPose>> segments;
-  for (std::size_t k = 0; k < vo.frame_count(); ++k)
-    if (vo.posed(k)) segments[vo.segment(k)].push_back({truth[k].timestamp, vo.pose(k)});
   std::map<std::size_t, AteResult> out;
-  for (const auto& [segment, estimate] : segments)
-    if (estimate.size() >= min_frames) out[segment] = compute_ate(estimate, truth, AlignmentKind::sim3);
+  for (const FlowSegment& segment : vo.segments()) {
+    if (segment.frames.size() < min_frames) continue;
+    std::vector<StampedPose> estimate;
+    for (const std::size_t k : segment.frames) estimate.push_back({truth[k].timestamp, vo.pose(k)});
+    out[segment.id] = compute_ate(estimate, truth, AlignmentKind::sim3);
+  }
   return out;
 }
 
@@ -73,6 +75,42 @@ TEST_CASE("FlowOdometry: a rendered arc is posed in one segment within 1% of its
   }
   MESSAGE("worst relative rotation error " << worst_deg << " deg");
   CHECK(worst_deg < 0.3);
+}
+
+TEST_CASE("FlowOdometry: where PnP is refused, the flow to the previous frame and the points pose the frame") {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  const sim::Renderer renderer(sim::make_room());
+  const std::vector<SE3> poses = arc(0.3);
+  const std::vector<StampedPose> truth = stamped(poses);
+  FlowOdometryOptions options;
+  options.pnp_min_inliers = 100000;  // no frame has that many points: every step is the fallback's
+  auto run = [&](bool fallback, std::size_t& recovered, std::size_t& lost) {
+    options.two_view_fallback = fallback;
+    FlowOdometry vo(camera, options);
+    recovered = lost = 0;
+    for (const SE3& pose : poses) {
+      const FlowFrameStatus status = vo.process(renderer.render(pose, camera)).status;
+      recovered += status == FlowFrameStatus::recovered;
+      lost += status == FlowFrameStatus::lost;
+    }
+    return segment_ate(vo, truth, 4);
+  };
+  std::size_t recovered = 0, lost = 0;
+  const auto ate = run(true, recovered, lost);
+  std::size_t recovered_without = 0, lost_without = 0;
+  run(false, recovered_without, lost_without);
+  MESSAGE("fallback only: " << recovered << " of " << poses.size() << " frames recovered, " << lost << " lost ("
+                            << lost_without << " without the fallback)");
+  // The room's walls are planes: where two essential matrices fit the flow and the points
+  // disagree with the one RANSAC found, the frame is refused rather than posed wrong.
+  CHECK(2 * recovered >= poses.size());
+  CHECK(recovered_without == 0);
+  CHECK(lost < lost_without);
+  REQUIRE(!ate.empty());
+  for (const auto& [segment, r] : ate) {
+    MESSAGE("segment " << segment << ": " << r.count << " frames, ATE " << r.rmse << " m over " << r.ground_truth_length << " m");
+    CHECK(r.rmse < 0.01 * r.ground_truth_length);
+  }
 }
 
 TEST_CASE("FlowOdometry: textureless frames lose the track, and a new segment starts after them") {
@@ -133,23 +171,24 @@ TEST_CASE("FlowOdometry: the TUM fr3 cabinet is posed, most of it in one segment
   REQUIRE(sequence.size() == 58);
   const Camera camera(535.4, 539.2, 320.1, 247.6, 640, 480);  // fr3, as examples/config/tum_fr3.yaml
   FlowOdometry vo(camera);
-  for (std::size_t k = 0; k < sequence.size(); ++k) vo.process(sequence.load_gray(k));
-  std::map<std::size_t, std::vector<StampedPose>> segments;
-  std::size_t posed = 0;
-  for (std::size_t k = 0; k < vo.frame_count(); ++k)
-    if (vo.posed(k)) {
-      segments[vo.segment(k)].push_back({sequence.frames()[k].timestamp, vo.pose(k)});
-      ++posed;
-    }
-  const auto longest = std::max_element(segments.begin(), segments.end(), [](const auto& a, const auto& b) {
-    return a.second.size() < b.second.size();
+  std::size_t recovered = 0;
+  for (std::size_t k = 0; k < sequence.size(); ++k)
+    recovered += vo.process(sequence.load_gray(k)).status == FlowFrameStatus::recovered ? 1 : 0;
+  const std::vector<FlowSegment> segments = vo.segments();
+  const FlowSegment& longest = *std::max_element(segments.begin(), segments.end(), [](const auto& a, const auto& b) {
+    return a.frames.size() < b.frames.size();
   });
-  const AteResult r = compute_ate(longest->second, sequence.ground_truth(), AlignmentKind::sim3);
-  MESSAGE("cabinet: " << posed << " of 58 frames posed, " << segments.size() << " segments, the longest "
-                      << r.count << " frames, ATE " << r.rmse << " m over " << r.ground_truth_length << " m");
-  // The descriptor front-end poses single pairs only (docs/system.md): one segment of more than
-  // half the sequence at a few percent of its length is what flow adds.
+  std::size_t posed = 0;
+  for (const FlowSegment& segment : segments) posed += segment.frames.size();
+  std::vector<StampedPose> estimate;
+  for (const std::size_t k : longest.frames) estimate.push_back({sequence.frames()[k].timestamp, vo.pose(k)});
+  const AteResult all = compute_ate(estimate, sequence.ground_truth(), AlignmentKind::sim3);
+  MESSAGE("cabinet: " << posed << " of 58 frames posed in " << segments.size() << " segments, the longest " << all.count << " frames ("
+                      << recovered << " posed by the two-view fallback), ATE " << all.rmse << " m over "
+                      << all.ground_truth_length << " m");
+  // The descriptor front-end poses single pairs only (docs/system.md). The frames after the
+  // longest segment see a bare box on a white floor, where the flow's steps are off by degrees.
   CHECK(posed >= 55);
-  CHECK(r.count >= 30);
-  CHECK(r.rmse < 0.04 * r.ground_truth_length);
+  CHECK(all.count >= 38);
+  CHECK(all.rmse < 0.04 * all.ground_truth_length);
 }
