@@ -10885,6 +10885,10 @@ class FlowOdometry {
     }
     const int k = static_cast<int>(frames_.size());
     frames_.push_back({});
+    // One pyramid per frame, for both flow passes and, as the previous frame, the next frame's.
+    cv::buildOpticalFlowPyramid(current_, current_pyramid_, cv::Size(options_.flow_window, options_.flow_window),
+                                options_.flow_levels, /*withDerivatives=*/true, cv::BORDER_REFLECT_101,
+                                cv::BORDER_CONSTANT, /*tryReuseInputImage=*/false);
     if (k > 0) follow_tracks(k);
     add_corners(k);
 
@@ -10898,6 +10902,7 @@ class FlowOdometry {
     }
     forget_old_tracks(k);
     std::swap(previous_, current_);
+    std::swap(previous_pyramid_, current_pyramid_);
     result.tracks = alive_tracks(k);
     frames_[static_cast<std::size_t>(k)].status = result.status;
     return result;
@@ -10950,6 +10955,13 @@ class FlowOdometry {
   }
   static Vector3 ray(const Vector2& normalized) { return Vector3(normalized.x(), normalized.y(), 1.0); }
 
+  /// The track's observation in frame f, if any (observations are in frame order).
+  static const Observation* observation_in(const Track& t, int f) {
+    const auto o = std::lower_bound(t.seen.begin(), t.seen.end(), f,
+                                    [](const Observation& seen, int frame) { return seen.frame < frame; });
+    return o != t.seen.end() && o->frame == f ? &*o : nullptr;
+  }
+
   int alive_tracks(int k) const {
     int n = 0;
     for (const Track& t : tracks_) n += t.alive && t.seen.back().frame == k;
@@ -10966,9 +10978,9 @@ class FlowOdometry {
       }
     if (flow_from_.empty()) return;
     const cv::Size window(options_.flow_window, options_.flow_window);
-    cv::calcOpticalFlowPyrLK(previous_, current_, flow_from_, flow_to_, flow_status_, flow_error_, window,
+    cv::calcOpticalFlowPyrLK(previous_pyramid_, current_pyramid_, flow_from_, flow_to_, flow_status_, flow_error_, window,
                              options_.flow_levels);
-    cv::calcOpticalFlowPyrLK(current_, previous_, flow_to_, flow_back_, flow_back_status_, flow_error_, window,
+    cv::calcOpticalFlowPyrLK(current_pyramid_, previous_pyramid_, flow_to_, flow_back_, flow_back_status_, flow_error_, window,
                              options_.flow_levels);
     const double limit2 = options_.forward_backward_px * options_.forward_backward_px;
     for (std::size_t j = 0; j < flow_from_.size(); ++j) {
@@ -11063,9 +11075,9 @@ class FlowOdometry {
     pair_track_.clear();
     for (std::size_t i = 0; i < tracks_.size(); ++i) {
       const Track& t = tracks_[i];
-      if (!t.alive || t.seen.back().frame != k || t.seen.front().frame > earlier) continue;
-      const auto there = std::find_if(t.seen.begin(), t.seen.end(), [&](const Observation& o) { return o.frame == earlier; });
-      if (there == t.seen.end()) continue;
+      if (!t.alive || t.seen.back().frame != k) continue;
+      const Observation* there = observation_in(t, earlier);
+      if (there == nullptr) continue;
       from_first_.push_back(cv::Point2d(there->normalized.x(), there->normalized.y()));
       to_current_.push_back(cv::Point2d(t.seen.back().normalized.x(), t.seen.back().normalized.y()));
       pair_track_.push_back(i);
@@ -11197,12 +11209,11 @@ class FlowOdometry {
     pnp_image_.clear();
     for (const Track& t : tracks_) {
       if (!t.point) continue;
-      for (const Observation& o : t.seen)
-        if (o.frame == f) {
-          pnp_object_.emplace_back(t.point->x(), t.point->y(), t.point->z());
-          const Vector2 uv = camera_.undistort_pixel(Vector2(o.pixel.x, o.pixel.y));
-          pnp_image_.emplace_back(uv.x(), uv.y());
-        }
+      if (const Observation* o = observation_in(t, f)) {
+        pnp_object_.emplace_back(t.point->x(), t.point->y(), t.point->z());
+        const Vector2 uv = camera_.undistort_pixel(Vector2(o->pixel.x, o->pixel.y));
+        pnp_image_.emplace_back(uv.x(), uv.y());
+      }
     }
     detail::PnpSettings settings;
     settings.reprojection_px = options_.reprojection_px;
@@ -11350,6 +11361,7 @@ class FlowOdometry {
   std::vector<Frame> frames_;
   std::vector<Track> tracks_;
   cv::Mat previous_, current_;
+  std::vector<cv::Mat> previous_pyramid_, current_pyramid_;
   std::size_t segment_ = 0;
   int first_ = 0;       ///< the current segment's first frame
   int init_frame_ = 0;  ///< the frame whose essential matrix started the current segment
