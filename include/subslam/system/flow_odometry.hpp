@@ -93,7 +93,7 @@ enum class FlowFrameStatus : std::uint8_t {
   initialized,   ///< the essential matrix to the first frame posed the segment's frames
   tracked,       ///< posed by PnP on the tracks' points
   recovered,     ///< too few points for PnP: posed by the flow to the previous frame and the points
-  lost,          ///< PnP failed: the frame is the origin of a new segment
+  lost,          ///< neither PnP nor the two-view fallback posed it: the origin of a new segment
 };
 
 constexpr std::string_view to_string(FlowFrameStatus status) noexcept {
