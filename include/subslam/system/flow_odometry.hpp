@@ -214,6 +214,12 @@ class FlowOdometry {
   static double ray_angle_deg(const Vector3& a, const Vector3& b) {
     return degrees(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)));
   }
+  /// The upper median of a non-empty vector, reordering it.
+  static double median_in_place(std::vector<double>& values) {
+    const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    return *middle;
+  }
   static Vector3 ray(const Vector2& normalized) { return Vector3(normalized.x(), normalized.y(), 1.0); }
 
   /// The track's observation in frame f, if any (observations are in frame order).
@@ -380,9 +386,7 @@ class FlowOdometry {
       const Vector3 b(to_current_[i].x, to_current_[i].y, 1.0);
       parallax_.push_back(ray_angle_deg(a, motion.current_from_earlier.so3().inverse() * b));
     }
-    const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
-    std::nth_element(parallax_.begin(), middle, parallax_.end());
-    motion.median_parallax_deg = *middle;
+    motion.median_parallax_deg = median_in_place(parallax_);
     return motion;
   }
 
@@ -424,7 +428,7 @@ class FlowOdometry {
     for (const SE3& candidate : candidates_) {
       const Matrix3 rotation = candidate.so3().matrix();
       const Vector3& direction = candidate.translation();
-      parallax_.clear();  // reused for the lengths
+      lengths_.clear();
       for (std::size_t i = 0; i < point_in_previous_.size(); ++i) {
         // b × (R X + s t) = 0 for the ray b of the point X seen from the new frame.
         const Vector3 rotated = point_ray_[i].cross(rotation * point_in_previous_[i]);
@@ -432,12 +436,10 @@ class FlowOdometry {
         const double weight = along.squaredNorm();
         if (!(weight > 1e-12)) continue;
         const double length = -along.dot(rotated) / weight;
-        if (length > 0.0 && std::isfinite(length)) parallax_.push_back(length);
+        if (length > 0.0 && std::isfinite(length)) lengths_.push_back(length);
       }
-      if (parallax_.size() < 3) continue;
-      const auto middle = parallax_.begin() + static_cast<std::ptrdiff_t>(parallax_.size() / 2);
-      std::nth_element(parallax_.begin(), middle, parallax_.end());
-      const SE3 current_from_previous(candidate.so3(), direction * *middle);
+      if (lengths_.size() < 3) continue;
+      const SE3 current_from_previous(candidate.so3(), direction * median_in_place(lengths_));
       int agree = 0;
       for (std::size_t i = 0; i < point_in_previous_.size(); ++i) {
         const Vector3 c = current_from_previous * point_in_previous_[i];
@@ -639,7 +641,7 @@ class FlowOdometry {
   cv::Mat pair_inlier_;
   std::vector<SE3> candidates_;
   std::vector<Vector3> point_in_previous_, point_ray_;
-  std::vector<double> parallax_;
+  std::vector<double> parallax_, lengths_;
   std::vector<cv::Point3d> pnp_object_;
   std::vector<cv::Point2d> pnp_image_;
   detail::PnpScratch<cv::Point3d, cv::Point2d> pnp_scratch_;
