@@ -11069,7 +11069,10 @@ class FlowOdometry {
     }
     initialized_ = true;
     init_frame_ = k;
-    bundle_adjust_window(k);
+    // All of the segment so far, not only the newest `window` frames: where the start needs
+    // many frames (forward motion), the frames between would otherwise keep their PnP poses
+    // on the pair's few points for good.
+    adjust_frames(first_, k);
     return posed_result(FlowFrameStatus::initialized, motion->inliers, frame.pose);
   }
 
@@ -11242,7 +11245,7 @@ class FlowOdometry {
     frame.pose = *pose;
     frame.posed = true;
     triangulate(k);
-    bundle_adjust_window(k);
+    adjust_frames(std::max(first_, k - static_cast<int>(options_.window) + 1), k);
     return posed_result(status, inliers, frame.pose);
   }
 
@@ -11285,11 +11288,10 @@ class FlowOdometry {
     }
   }
 
-  /// Bundle adjustment of the newest `window` posed frames of the segment and the points they
-  /// see; older frames that see those points join fixed, as does the segment's first frame (its
+  /// Bundle adjustment of the posed frames free_from..k of the segment and the points they see;
+  /// older frames that see those points join fixed, as does the segment's first frame (its
   /// origin). A track an adjustment rejects loses its point and ends.
-  void bundle_adjust_window(int k) {
-    const int free_from = std::max(first_, k - static_cast<int>(options_.window) + 1);
+  void adjust_frames(int free_from, int k) {
     camera_of_.assign(frames_.size(), -1);
     ba_poses_.clear();
     ba_fixed_.clear();

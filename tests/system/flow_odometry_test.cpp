@@ -192,3 +192,35 @@ TEST_CASE("FlowOdometry: the TUM fr3 cabinet is posed, most of it in one segment
   CHECK(all.count >= 38);
   CHECK(all.rmse < 0.04 * all.ground_truth_length);
 }
+
+TEST_CASE("FlowOdometry: on KITTI 07 the frames before the initializing one are adjusted with it") {
+  // Driving forward, the essential matrix reaches its parallax only about 30 frames after the
+  // segment's first frame, and few of that frame's tracks are left to triangulate: the frames
+  // between, posed by PnP on those few points, were off by up to 0.8° a step and their step
+  // lengths by a factor of 4 until the start adjusted all of them.
+  const auto folder = test::shared_data("sequences/kitti_07_first160");
+  if (!folder) return;
+  const Sequence sequence = Sequence::open(DatasetKind::kitti, *folder);
+  REQUIRE(sequence.camera());
+  FlowOdometry vo(*sequence.camera());
+  std::size_t initialized_at = 0;
+  for (std::size_t k = 0; k < 40 && initialized_at == 0; ++k)
+    if (vo.process(sequence.load_gray(k)).status == FlowFrameStatus::initialized) initialized_at = k;
+  REQUIRE(initialized_at > 10);  // otherwise this case does not test what it says
+  const std::span<const StampedPose> truth = sequence.ground_truth();
+  std::vector<double> ratios;
+  double worst_rotation_deg = 0.0;
+  for (std::size_t k = 1; k <= initialized_at; ++k) {
+    REQUIRE(vo.posed(k - 1));
+    REQUIRE(vo.posed(k));
+    const SE3 step = vo.pose(k - 1).inverse() * vo.pose(k);
+    const SE3 true_step = truth[k - 1].pose.inverse() * truth[k].pose;
+    worst_rotation_deg = std::max(worst_rotation_deg, (step.so3().inverse() * true_step.so3()).log().norm() * 180.0 / 3.14159265358979);
+    ratios.push_back(step.translation().norm() / true_step.translation().norm());
+  }
+  const auto [low, high] = std::minmax_element(ratios.begin(), ratios.end());
+  MESSAGE("KITTI 07: initialized at frame " << initialized_at << ", worst step rotation error " << worst_rotation_deg
+                                            << "°, step length over the truth's from " << *low << " to " << *high);
+  CHECK(worst_rotation_deg < 0.3);
+  CHECK(*high < 1.5 * *low);  // one scale for the whole start
+}
