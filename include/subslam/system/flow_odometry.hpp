@@ -247,17 +247,30 @@ class FlowOdometry {
     const cv::Size window(options_.flow_window, options_.flow_window);
     cv::calcOpticalFlowPyrLK(previous_pyramid_, current_pyramid_, flow_from_, flow_to_, flow_status_, flow_error_, window,
                              options_.flow_levels);
-    cv::calcOpticalFlowPyrLK(current_pyramid_, previous_pyramid_, flow_to_, flow_back_, flow_back_status_, flow_error_, window,
-                             options_.flow_levels);
-    const double limit2 = options_.forward_backward_px * options_.forward_backward_px;
+    // The backward pass only for the tracks the forward one kept inside the image.
+    flow_kept_.clear();
+    flow_kept_to_.clear();
     for (std::size_t j = 0; j < flow_from_.size(); ++j) {
-      Track& t = tracks_[flow_track_[j]];
       const cv::Point2f p = flow_to_[j];
-      const cv::Point2f back = flow_back_[j] - flow_from_[j];
       const bool inside = p.x >= 0.0f && p.y >= 0.0f && p.x <= static_cast<float>(current_.cols - 1) &&
                           p.y <= static_cast<float>(current_.rows - 1);
-      if (flow_status_[j] && flow_back_status_[j] && inside && back.dot(back) <= limit2) {
-        t.seen.push_back(observe(k, p));
+      if (flow_status_[j] && inside) {
+        flow_kept_.push_back(j);
+        flow_kept_to_.push_back(p);
+      } else {
+        tracks_[flow_track_[j]].alive = false;
+      }
+    }
+    if (flow_kept_.empty()) return;
+    cv::calcOpticalFlowPyrLK(current_pyramid_, previous_pyramid_, flow_kept_to_, flow_back_, flow_back_status_, flow_error_,
+                             window, options_.flow_levels);
+    const double limit2 = options_.forward_backward_px * options_.forward_backward_px;
+    for (std::size_t i = 0; i < flow_kept_.size(); ++i) {
+      const std::size_t j = flow_kept_[i];
+      Track& t = tracks_[flow_track_[j]];
+      const cv::Point2f back = flow_back_[i] - flow_from_[j];
+      if (flow_back_status_[i] && back.dot(back) <= limit2) {
+        t.seen.push_back(observe(k, flow_to_[j]));
       } else {
         t.alive = false;
       }
@@ -636,7 +649,8 @@ class FlowOdometry {
   std::vector<cv::Point2f> flow_from_, flow_to_, flow_back_, corners_;
   std::vector<unsigned char> flow_status_, flow_back_status_;
   std::vector<float> flow_error_;
-  std::vector<std::size_t> flow_track_;
+  std::vector<std::size_t> flow_track_, flow_kept_;
+  std::vector<cv::Point2f> flow_kept_to_;
   cv::Mat corner_mask_;
   std::vector<cv::Point2d> from_first_, to_current_;
   std::vector<std::size_t> pair_track_;
