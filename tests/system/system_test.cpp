@@ -25,8 +25,9 @@ struct RunResult {
 /// Runs the frames of `sequence` (the first `max_frames`; with `drop_every` k > 0, all but every
 /// k-th), ATE over the frames it was given.
 RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_frames = 100000,
-              std::size_t drop_every = 0) {
-  System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(test::default_vocabulary()));
+              std::size_t drop_every = 0, GridOrbDetector detector = GridOrbDetector()) {
+  System<DefaultPolicies> slam(*sequence.camera(), options, BowPlaceRecognizer(test::default_vocabulary()),
+                               std::move(detector));
   const std::size_t n = std::min(max_frames, sequence.size());
   for (std::size_t i = 0; i < n; ++i) {
     if (drop_every > 0 && i % drop_every == drop_every - 1) continue;
@@ -135,6 +136,28 @@ TEST_CASE("System: KITTI 07, first 160 frames (shared data)") {
   CHECK(result.ate->rmse <= 0.5);
   CHECK(result.statistics.submaps == 1);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
+}
+
+// With the detection pyramid built as the descriptors' (slightly different keypoints), KITTI
+// keyframe 6 gets only 38 points: the next frames are tracked from it first by PnP, then only
+// without a pose (too close for two views, too few points for PnP), then one is lost to every
+// keyframe. The PnP-posed frame kept before must still be there to become the keyframe that
+// tracks on; before, the pose-less frame displaced it and a second submap began.
+TEST_CASE("System: KITTI 07 with other keypoints keeps one submap (shared data)") {
+  const auto path = test::shared_data("sequences/kitti_07_first160");
+  if (!path) return;
+  const Sequence sequence = Sequence::open(DatasetKind::kitti, *path);
+  GridOrbDetector::Options detector;
+  detector.describe_per_level = true;
+  const RunResult result = run(sequence, synchronous(), 40, 0, GridOrbDetector(detector));
+  REQUIRE(result.ate.has_value());
+  MESSAGE("KITTI 07/40, describe_per_level: ATE " << result.ate->rmse << " m, keyframes "
+                                                  << result.statistics.keyframes << ", promoted "
+                                                  << result.statistics.promoted_frames);
+  CHECK(result.statistics.submaps == 1);
+  CHECK(result.statistics.promoted_frames >= 1);
+  // Measured 0.76 m over these 40 frames (22 m); split into two submaps it was 2.4 m.
+  CHECK(result.ate->rmse < 1.0);
 }
 
 TEST_CASE("System: rendered room, two laps (shared data)") {

@@ -669,20 +669,24 @@ class System : public PolicyTypes<Policies> {
         !tracking.scale_known && tracking_parent_[reference_] == invalid_id<KeyframeId>;
     record.interpolated = (tracking.low_parallax && !tracking.from_pnp) || length_unknown;
 
+    FrameResult result = make_result(record, false);
+    result.tracking_edge = false;
+    result.inliers = tracking.inliers;
+    result.pose = keyframe_pose_unlocked(reference_) * record.reference_to_frame;
+
     // Keep this frame so that it can become a keyframe if the next one cannot be tracked.
-    // Only a frame with a real pose estimate can later become a keyframe.
-    last_tracked_.valid = !tracking.low_parallax || tracking.from_pnp;
+    // Only a frame with a real pose estimate can become a keyframe, so one without (matched,
+    // but too close to the keyframe for PnP or two views) does not displace a kept one that
+    // has it: when the view then breaks off, the newest posed frame is still there to hand on.
+    const bool has_pose = !tracking.low_parallax || tracking.from_pnp;
+    if (!has_pose && last_tracked_.valid) return result;
+    last_tracked_.valid = has_pose;
     last_tracked_.record_index = frames_.size();
     last_tracked_.timestamp = record.timestamp;
+    // The detector reuses current_'s buffers: give it the previous tracked frame's back.
     std::swap(last_tracked_.features, current_);
     last_tracked_.estimate = std::move(tracking);
     last_tracked_.image = options_.keep_keyframe_images ? gray_.clone() : cv::Mat();
-    // The features are needed for this frame's result only through last_tracked_ now.
-    FrameResult result = make_result(record, false);
-    result.tracking_edge = false;
-    result.inliers = last_tracked_.estimate.inliers;
-    result.pose = keyframe_pose_unlocked(reference_) * record.reference_to_frame;
-    // The detector reuses current_'s buffers: give it the previous tracked frame's back.
     return result;
   }
 
