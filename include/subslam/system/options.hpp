@@ -30,10 +30,10 @@ struct SystemOptions {
   /// Also a keyframe when s falls below this share of the best s of any frame tracked from the
   /// last keyframe, so that tracking is handed on before it breaks.
   double keyframe_min_inlier_share = 0.5;
-  /// ... except from a submap's first keyframe (no points yet), which keeps tracking while s is
-  /// at least this multiple of `tracking_min_inliers`: that first pair sets the submap's scale
-  /// and first points, and driving forward the share falls long before the parallax grows.
-  /// 0 turns the exception off.
+  /// ... except from a keyframe without points (a submap's first; with EdgeScale::unit, every
+  /// keyframe), which keeps tracking while s is at least this multiple of
+  /// `tracking_min_inliers`: the first pair sets the submap's scale and first points, and
+  /// driving forward the share falls long before the parallax grows. 0 turns the exception off.
   double submap_start_inlier_margin = 2.0;
 
   // --- Tracking edges (strict) and loop-closure edges (lax) on s (sections III-B, III-C) ---
