@@ -11556,11 +11556,6 @@ struct SystemOptions {
   /// Also a keyframe when s falls below this share of the best s of any frame tracked from the
   /// last keyframe, so that tracking is handed on before it breaks.
   double keyframe_min_inlier_share = 0.5;
-  /// ... except from a keyframe without points (a submap's first; with EdgeScale::unit, every
-  /// keyframe), which keeps tracking while s is at least this multiple of
-  /// `tracking_min_inliers`: the first pair sets the submap's scale and first points, and
-  /// driving forward the share falls long before the parallax grows. 0 turns the exception off.
-  double submap_start_inlier_margin = 2.0;
 
   // --- Tracking edges (strict) and loop-closure edges (lax) on s (sections III-B, III-C) ---
   int tracking_min_inliers = 30;      ///< strict threshold on s
@@ -11631,7 +11626,6 @@ struct SystemOptions {
     require(std::isfinite(keyframe_min_inlier_share) && keyframe_min_inlier_share >= 0.0 &&
                 keyframe_min_inlier_share <= 1.0,
             "keyframe_min_inlier_share must be in [0, 1]");
-    require(finite_nonnegative(submap_start_inlier_margin), "submap_start_inlier_margin must be >= 0");
     require(pnp_min_inliers >= 6, "pnp_min_inliers must be >= 6");
     require(std::isfinite(pnp_reprojection_px) && pnp_reprojection_px > 0.0,
             "pnp_reprojection_px must be positive");
@@ -13617,11 +13611,7 @@ class System : public PolicyTypes<Policies> {
     if (rotation_deg >= options_.keyframe_min_rotation_deg) return true;          // (1)
     if (tracking.parallax_deg >= options_.keyframe_min_parallax_deg) return true;  // (1)
     const Keyframe& ref = keyframes_[reference_];
-    const bool submap_start_holds =
-        options_.submap_start_inlier_margin > 0.0 && ref.point_count() == 0 &&
-        tracking.inliers >= options_.submap_start_inlier_margin * options_.tracking_min_inliers;
-    if (!submap_start_holds &&
-        tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
+    if (tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
       return true;
     const double distance = place_.distance(current_, ref.id);
     log_message(LogLevel::debug, "descriptor distance to keyframe ", ref.id, ": ", distance);

@@ -30,11 +30,6 @@ struct SystemOptions {
   /// Also a keyframe when s falls below this share of the best s of any frame tracked from the
   /// last keyframe, so that tracking is handed on before it breaks.
   double keyframe_min_inlier_share = 0.5;
-  /// ... except from a keyframe without points (a submap's first; with EdgeScale::unit, every
-  /// keyframe), which keeps tracking while s is at least this multiple of
-  /// `tracking_min_inliers`: the first pair sets the submap's scale and first points, and
-  /// driving forward the share falls long before the parallax grows. 0 turns the exception off.
-  double submap_start_inlier_margin = 2.0;
 
   // --- Tracking edges (strict) and loop-closure edges (lax) on s (sections III-B, III-C) ---
   int tracking_min_inliers = 30;      ///< strict threshold on s
@@ -105,7 +100,6 @@ struct SystemOptions {
     require(std::isfinite(keyframe_min_inlier_share) && keyframe_min_inlier_share >= 0.0 &&
                 keyframe_min_inlier_share <= 1.0,
             "keyframe_min_inlier_share must be in [0, 1]");
-    require(finite_nonnegative(submap_start_inlier_margin), "submap_start_inlier_margin must be >= 0");
     require(pnp_min_inliers >= 6, "pnp_min_inliers must be >= 6");
     require(std::isfinite(pnp_reprojection_px) && pnp_reprojection_px > 0.0,
             "pnp_reprojection_px must be positive");

@@ -651,11 +651,7 @@ class System : public PolicyTypes<Policies> {
     if (rotation_deg >= options_.keyframe_min_rotation_deg) return true;          // (1)
     if (tracking.parallax_deg >= options_.keyframe_min_parallax_deg) return true;  // (1)
     const Keyframe& ref = keyframes_[reference_];
-    const bool submap_start_holds =
-        options_.submap_start_inlier_margin > 0.0 && ref.point_count() == 0 &&
-        tracking.inliers >= options_.submap_start_inlier_margin * options_.tracking_min_inliers;
-    if (!submap_start_holds &&
-        tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
+    if (tracking.inliers < options_.keyframe_min_inlier_share * reference_best_inliers_)
       return true;
     const double distance = place_.distance(current_, ref.id);
     log_message(LogLevel::debug, "descriptor distance to keyframe ", ref.id, ": ", distance);
