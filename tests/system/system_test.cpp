@@ -156,7 +156,7 @@ TEST_CASE("System: KITTI 07 with other keypoints keeps one submap (shared data)"
                                                   << result.statistics.promoted_frames);
   CHECK(result.statistics.submaps == 1);
   CHECK(result.statistics.promoted_frames >= 1);
-  // Measured 0.76 m over these 40 frames (22 m); split into two submaps it was 2.4 m.
+  // Measured 0.76 m over these 40 frames (9.7 m of path); split into two submaps it was 2.4 m.
   CHECK(result.ate->rmse < 1.0);
 }
 
