@@ -9309,8 +9309,8 @@ class FramePrefetcher {
 // ---- end subslam/io.hpp ----
 
 // ---- begin subslam/eval.hpp ----
-// eval/: timestamp association, Umeyama alignment, ATE, RPE, run statistics, trajectory plots,
-// Graphviz export.
+// eval/: timestamp association, Umeyama alignment, ATE, orientation error, RPE, the trajectory
+// report that gathers them, run statistics, trajectory plots, Graphviz export.
 
 
 // ---- begin subslam/eval/associate.hpp ----
@@ -9392,9 +9392,16 @@ inline std::vector<TimestampMatch> associate(std::span<const StampedPose> estima
 // monocular estimate, whose scale is arbitrary; SE(3) when the scale is metric; none when both
 // share a frame), and take statistics of the remaining position differences, in the ground
 // truth's units.
+//
+// A Sim(3) alignment can shrink a wrong estimate towards the ground truth's centroid, and the
+// rmse of an estimate collapsed onto that point is the spread of the ground truth itself (its
+// RMS radius about its mean, `collapse_rmse`). An ATE is informative only well below that
+// baseline: `collapse_ratio()` near 1 says the alignment found nothing to fit, and
+// `extent_ratio` near 0 says it did so by shrinking the estimate.
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
@@ -9484,6 +9491,20 @@ inline Alignment align_umeyama(std::span<const Vector3> src, std::span<const Vec
 
 namespace subslam {
 
+namespace detail {
+
+/// RMS distance of `points` from their mean.
+inline double rms_radius(std::span<const Vector3> points) {
+  Vector3 mean = Vector3::Zero();
+  for (const Vector3& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  double sum_sq = 0.0;
+  for (const Vector3& p : points) sum_sq += (p - mean).squaredNorm();
+  return std::sqrt(sum_sq / static_cast<double>(points.size()));
+}
+
+}  // namespace detail
+
 enum class AlignmentKind { sim3, se3, none };
 
 constexpr std::string_view to_string(AlignmentKind kind) noexcept {
@@ -9508,11 +9529,19 @@ struct AteResult {
   std::size_t count = 0;  ///< associated pose pairs
   Alignment alignment;    ///< maps the estimate onto the ground truth
   double ground_truth_length = 0.0;  ///< path length through the associated ground-truth poses
+  /// RMS distance of the associated ground-truth positions from their mean: the rmse of an
+  /// estimate with every pose at that mean.
+  double collapse_rmse = 0.0;
+  /// RMS radius about its mean of the aligned estimate over that of the ground truth
+  /// (collapse_rmse); 0 when the ground truth does not move.
+  double extent_ratio = 0.0;
   std::vector<TimestampMatch> matches;
   std::vector<double> errors;  ///< per match, after alignment
 
   /// rmse as a fraction of the ground-truth path length (0 for a path of length 0).
   double relative_rmse() const { return ground_truth_length > 0.0 ? rmse / ground_truth_length : 0.0; }
+  /// rmse over collapse_rmse; 1 when the ground truth does not move (no shape to compare).
+  double collapse_ratio() const { return collapse_rmse > 0.0 ? rmse / collapse_rmse : 1.0; }
 };
 
 /// Error(invalid_argument) when fewer than 3 poses associate within `max_dt` seconds.
@@ -9540,10 +9569,15 @@ inline AteResult compute_ate(std::span<const StampedPose> estimate,
   }
   if (kind != AlignmentKind::none) result.alignment = align_umeyama(src, dst, kind == AlignmentKind::sim3);
 
+  std::vector<Vector3> aligned(result.count);
+  for (std::size_t k = 0; k < result.count; ++k) aligned[k] = result.alignment.apply(src[k]);
+  result.collapse_rmse = detail::rms_radius(dst);
+  if (result.collapse_rmse > 0.0) result.extent_ratio = detail::rms_radius(aligned) / result.collapse_rmse;
+
   result.errors.resize(result.count);
   double sum = 0.0, sum_sq = 0.0;
   for (std::size_t k = 0; k < result.count; ++k) {
-    const double e = (result.alignment.apply(src[k]) - dst[k]).norm();
+    const double e = (aligned[k] - dst[k]).norm();
     result.errors[k] = e;
     sum += e;
     sum_sq += e * e;
@@ -9558,6 +9592,41 @@ inline AteResult compute_ate(std::span<const StampedPose> estimate,
                       ? sorted[result.count / 2]
                       : 0.5 * (sorted[result.count / 2 - 1] + sorted[result.count / 2]);
   return result;
+}
+
+/// The ATE of one component of an estimate (a set of poses that share no frame with the rest,
+/// such as one of a SLAM system's unmerged maps), aligned on its own.
+struct ComponentAte {
+  std::size_t component = 0;  ///< the label the component's poses carry
+  std::size_t poses = 0;      ///< estimated poses with that label (associated or not)
+  AteResult ate;
+};
+
+/// Each component of `estimate` (the poses with one label in `component_of`, one label per
+/// pose) against the ground truth, aligned on its own, in increasing label order. A component
+/// with fewer than 3 associated poses, or whose positions coincide (no scale to fit), is left
+/// out: there is nothing to align. Error(invalid_argument) when the label count differs from
+/// the pose count.
+inline std::vector<ComponentAte> compute_component_ates(std::span<const StampedPose> estimate,
+                                                        std::span<const std::size_t> component_of,
+                                                        std::span<const StampedPose> ground_truth,
+                                                        AlignmentKind kind, double max_dt = 0.02) {
+  if (component_of.size() != estimate.size())
+    throw Error(ErrorKind::invalid_argument,
+                "compute_component_ates: " + std::to_string(component_of.size()) + " labels for " +
+                    std::to_string(estimate.size()) + " poses");
+  std::map<std::size_t, std::vector<StampedPose>> components;
+  for (std::size_t i = 0; i < estimate.size(); ++i) components[component_of[i]].push_back(estimate[i]);
+  std::vector<ComponentAte> out;
+  for (const auto& [label, poses] : components) {
+    if (associate(poses, ground_truth, max_dt).size() < 3) continue;
+    try {
+      out.push_back({label, poses.size(), compute_ate(poses, ground_truth, kind, max_dt)});
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::numeric) throw;
+    }
+  }
+  return out;
 }
 
 /// `trajectory` with every pose moved by `alignment` (for plotting an estimate over the ground
@@ -9627,6 +9696,79 @@ inline void write_graph_dot(const std::filesystem::path& file, std::span<const D
 
 }  // namespace subslam
 // ---- end subslam/eval/graph_dot.hpp ----
+
+// ---- begin subslam/eval/orientation.hpp ----
+// Orientation error of an estimate, with the orientations aligned on their own: a position
+// alignment fitted to a shrunken or wrong estimate says nothing about its rotations, so they
+// get their own best rotation.
+//
+// Poses are camera-to-world, so two world frames differ by a rotation on the left: the aligning
+// R makes R·R_est,i ≈ R_gt,i. The R minimizing Σ ‖R·R_est,i − R_gt,i‖²_F (the chordal L2
+// mean, Hartley et al., "Rotation averaging", IJCV 103, 2013) is the projection onto SO(3) of
+// M = Σ R_gt,i·R_est,iᵀ; the error of pose i is the angle of R_gt,iᵀ·R·R_est,i.
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <span>
+#include <string>
+#include <vector>
+
+
+namespace subslam {
+
+struct OrientationError {
+  SO3 alignment;  ///< R, taking the estimate's world orientations onto the ground truth's
+  double rmse_deg = 0.0, mean_deg = 0.0, max_deg = 0.0;
+  std::size_t count = 0;  ///< pose pairs
+};
+
+/// The rotation R minimizing Σ ‖R·estimate_i − truth_i‖²_F. Error(invalid_argument) for
+/// sequences of different or zero length.
+inline SO3 align_orientations(std::span<const SO3> estimate, std::span<const SO3> truth) {
+  if (estimate.size() != truth.size() || estimate.empty())
+    throw Error(ErrorKind::invalid_argument,
+                "align_orientations: " + std::to_string(estimate.size()) + " estimated and " +
+                    std::to_string(truth.size()) + " ground-truth orientations (need equal, > 0)");
+  Matrix3 sum = Matrix3::Zero();
+  for (std::size_t i = 0; i < estimate.size(); ++i)
+    sum += truth[i].matrix() * estimate[i].matrix().transpose();
+  return SO3::from_matrix(sum);
+}
+
+/// The orientations of the matched pairs (from `associate`), aligned by align_orientations.
+/// Error(invalid_argument) for no match or an orientation that is not finite.
+inline OrientationError compute_orientation_error(std::span<const StampedPose> estimate,
+                                                  std::span<const StampedPose> ground_truth,
+                                                  std::span<const TimestampMatch> matches) {
+  std::vector<SO3> est(matches.size()), gt(matches.size());
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    est[k] = estimate[matches[k].estimate].pose.so3();
+    gt[k] = ground_truth[matches[k].ground_truth].pose.so3();
+    if (!est[k].quaternion().coeffs().allFinite() || !gt[k].quaternion().coeffs().allFinite())
+      throw Error(ErrorKind::invalid_argument,
+                  "compute_orientation_error: an orientation is not finite (estimate pose " +
+                      std::to_string(matches[k].estimate) + ")");
+  }
+  OrientationError result;
+  result.alignment = align_orientations(est, gt);
+  result.count = matches.size();
+  double sum_sq = 0.0;
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    const double deg = gt[k].between(result.alignment * est[k]).log().norm() * 180.0 /
+                       std::numbers::pi;
+    result.mean_deg += deg;
+    sum_sq += deg * deg;
+    result.max_deg = std::max(result.max_deg, deg);
+  }
+  const double n = static_cast<double>(result.count);
+  result.mean_deg /= n;
+  result.rmse_deg = std::sqrt(sum_sq / n);
+  return result;
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/orientation.hpp ----
 
 // ---- begin subslam/eval/plot.hpp ----
 // Top-view trajectory plot through OpenCV: the two world axes of largest extent, equal scale on
@@ -9973,6 +10115,129 @@ inline double largest_group_fraction(std::span<const int> ids) {
 
 }  // namespace subslam
 // ---- end subslam/eval/statistics.hpp ----
+
+// ---- begin subslam/eval/trajectory_report.hpp ----
+// Every figure of an estimate against its ground truth in one place, so that a small ATE is
+// never printed without what it takes to read it: the alignment's scale, the collapse baseline
+// and ratio, the extent after alignment, the orientation error (orientations aligned on their
+// own), the frame-to-frame RPE and, for an estimate in several unmerged components, each
+// component aligned on its own. The programs print `json_fields()`, `summary()` and `warning()`.
+
+#include <algorithm>
+#include <functional>
+#include <numbers>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string>
+#include <vector>
+
+
+namespace subslam {
+
+/// Above this ATE / collapse baseline an estimate is hardly closer to the truth than a single
+/// point at the truth's centroid.
+inline constexpr double uninformative_collapse_ratio = 0.5;
+
+struct TrajectoryReport {
+  AlignmentKind kind = AlignmentKind::sim3;
+  AteResult ate;
+  OrientationError orientation;
+  /// Between consecutive associated poses, the estimate's steps multiplied by the alignment's
+  /// scale; absent when that scale is not positive.
+  std::optional<RpeResult> rpe;
+  /// Each component aligned on its own (those with 3 associated poses); empty unless the
+  /// estimate has more than one.
+  std::vector<ComponentAte> components;
+
+  bool uninformative() const { return ate.collapse_ratio() > uninformative_collapse_ratio; }
+
+  /// The warning to print when `uninformative()`, else nothing.
+  std::optional<std::string> warning() const {
+    if (!uninformative()) return std::nullopt;
+    std::ostringstream out;
+    out.precision(3);
+    out << "ATE " << ate.rmse << " is " << ate.collapse_ratio()
+        << " of the collapse baseline " << ate.collapse_rmse << " (every pose at the truth's centroid): "
+        << (kind == AlignmentKind::sim3 ? "the alignment shrinks the estimate: " : "the estimate ")
+        << "it carries little information";
+    return out.str();
+  }
+
+  /// ",\"ate_scale\":...": the figures beside ate_rmse, for the end of a JSON object.
+  std::string json_fields() const {
+    std::string out;
+    const auto field = [&out](const char* name, double value) {
+      out.append(",\"").append(name).append("\":");
+      detail::append_double(out, value);
+    };
+    field("ate_scale", ate.alignment.scale);
+    field("ate_collapse_rmse", ate.collapse_rmse);
+    field("ate_collapse_ratio", ate.collapse_ratio());
+    field("extent_ratio", ate.extent_ratio);
+    field("rotation_rmse_deg", orientation.rmse_deg);
+    if (rpe) {
+      field("rpe_translation_rmse", rpe->translation_rmse);
+      field("rpe_rotation_rmse_deg", rpe->rotation_rmse * 180.0 / std::numbers::pi);
+    }
+    if (components.empty()) return out;
+    out.append(",\"components\":[");
+    for (const ComponentAte& c : components) {
+      out.append(&c == components.data() ? "{" : ",{")
+          .append("\"component\":").append(std::to_string(c.component))
+          .append(",\"poses\":").append(std::to_string(c.poses))
+          .append(",\"ate_count\":").append(std::to_string(c.ate.count));
+      field("ate_rmse", c.ate.rmse);
+      field("ate_scale", c.ate.alignment.scale);
+      field("ate_collapse_ratio", c.ate.collapse_ratio());
+      out.append("}");
+    }
+    out.append("]");
+    return out;
+  }
+
+  /// A few readable lines (no trailing newline).
+  std::string summary() const {
+    std::ostringstream out;
+    out.precision(4);
+    out << "ATE (" << to_string(kind) << ") " << ate.rmse << " over " << ate.count
+        << " poses, scale " << ate.alignment.scale << ", collapse baseline " << ate.collapse_rmse
+        << " (ratio " << ate.collapse_ratio() << "), extent " << ate.extent_ratio
+        << " of the truth's, orientation RMSE " << orientation.rmse_deg << " deg";
+    if (rpe)
+      out << ", RPE per step " << rpe->translation_rmse << " / "
+          << rpe->rotation_rmse * 180.0 / std::numbers::pi << " deg";
+    for (const ComponentAte& c : components)
+      out << "\n  component " << c.component << ": " << c.poses << " poses, ATE " << c.ate.rmse
+          << " over " << c.ate.count << ", scale " << c.ate.alignment.scale << ", collapse ratio "
+          << c.ate.collapse_ratio();
+    return out.str();
+  }
+};
+
+/// The report of `estimate` against `ground_truth`. `component_of` (empty, or one label per
+/// estimated pose) names the components to align on their own besides the whole. Errors as
+/// compute_ate's, and Error(invalid_argument) for an orientation that is not finite.
+inline TrajectoryReport evaluate_trajectory(std::span<const StampedPose> estimate,
+                                            std::span<const StampedPose> ground_truth,
+                                            AlignmentKind kind, double max_dt = 0.02,
+                                            std::span<const std::size_t> component_of = {}) {
+  TrajectoryReport report;
+  report.kind = kind;
+  report.ate = compute_ate(estimate, ground_truth, kind, max_dt);
+  report.orientation = compute_orientation_error(estimate, ground_truth, report.ate.matches);
+  if (report.ate.alignment.scale > 0.0)
+    report.rpe = compute_rpe(estimate, ground_truth, 1, report.ate.alignment.scale, max_dt);
+  const bool several_components =
+      std::adjacent_find(component_of.begin(), component_of.end(), std::not_equal_to<>()) !=
+      component_of.end();
+  if (several_components)
+    report.components = compute_component_ates(estimate, component_of, ground_truth, kind, max_dt);
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/eval/trajectory_report.hpp ----
 // ---- end subslam/eval.hpp ----
 
 // ---- begin subslam/sim.hpp ----

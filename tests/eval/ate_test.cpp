@@ -1,13 +1,16 @@
-// Timestamp association, Umeyama alignment and ATE.
+// Timestamp association, Umeyama alignment, ATE, orientation error and the trajectory report.
 #include <doctest/doctest.h>
 
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "io/test_files.hpp"
 #include "subslam/eval/ate.hpp"
+#include "subslam/eval/orientation.hpp"
 #include "subslam/eval/rpe.hpp"
 #include "subslam/eval/statistics.hpp"
+#include "subslam/eval/trajectory_report.hpp"
 #include "subslam/io/trajectory.hpp"
 #include "support/data.hpp"
 
@@ -170,4 +173,129 @@ TEST_CASE("RPE: zero for a moved and scaled copy, the step error for a known dri
   CHECK_THROWS_AS((void)compute_rpe(drift, gt, 0), Error);
   CHECK_THROWS_AS((void)compute_rpe(drift, gt, 100), Error);
   CHECK_THROWS_AS((void)compute_rpe(drift, gt, 1, -1.0), Error);
+}
+
+TEST_CASE("A blown-up estimate: the alignment shrinks it, the collapse ratio says so") {
+  const auto gt = test::helix_trajectory(200, 30.0);
+  // Positions unrelated to the truth, 10 km across: the best Sim(3) shrinks them to a point.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-5000.0, 5000.0);
+  auto est = gt;
+  for (StampedPose& p : est) p.pose.translation() = Vector3(u(rng), u(rng), u(rng));
+  const TrajectoryReport report = evaluate_trajectory(est, gt, AlignmentKind::sim3);
+  const AteResult& ate = report.ate;
+  CHECK(ate.alignment.scale < 1e-3);
+  CHECK(ate.extent_ratio < 0.2);
+  // Every pose at the truth's centroid scores the collapse baseline exactly.
+  auto collapsed = gt;
+  Vector3 centroid = Vector3::Zero();
+  for (const StampedPose& p : gt) centroid += p.pose.translation();
+  centroid /= static_cast<double>(gt.size());
+  double sum_sq = 0.0;
+  for (StampedPose& p : collapsed) {
+    sum_sq += (p.pose.translation() - centroid).squaredNorm();
+    p.pose.translation() = centroid;
+  }
+  CHECK(ate.collapse_rmse == doctest::Approx(std::sqrt(sum_sq / 200.0)).epsilon(1e-12));
+  CHECK(compute_ate(collapsed, gt, AlignmentKind::none).rmse ==
+        doctest::Approx(ate.collapse_rmse).epsilon(1e-12));
+  CHECK(ate.collapse_ratio() > 0.9);
+  CHECK(ate.collapse_ratio() <= 1.0 + 1e-12);
+  REQUIRE(report.warning());
+  CHECK(report.warning()->find("the alignment shrinks the estimate: it carries little information") !=
+        std::string::npos);
+  CHECK(report.json_fields().find("\"ate_collapse_ratio\":0.9") != std::string::npos);
+}
+
+TEST_CASE("A correct estimate, scaled and rotated: ratio ~0, scale the inverse, orientation ~0") {
+  const auto gt = test::helix_trajectory(200, 30.0);
+  const TrajectoryReport report =
+      evaluate_trajectory(transformed(gt, 25.0, some_transform()), gt, AlignmentKind::sim3);
+  CHECK(report.ate.collapse_ratio() < 1e-9);
+  CHECK(report.ate.collapse_rmse > 0.5);
+  CHECK(report.ate.alignment.scale == doctest::Approx(1.0 / 25.0).epsilon(1e-12));
+  CHECK(report.ate.extent_ratio == doctest::Approx(1.0).epsilon(1e-9));
+  CHECK(report.orientation.rmse_deg < 1e-6);
+  CHECK(report.orientation.count == 200);
+  REQUIRE(report.rpe);
+  CHECK(report.rpe->translation_rmse < 1e-9);
+  CHECK(!report.warning());
+  CHECK(report.components.empty());
+  CHECK(report.json_fields().find("\"ate_scale\":0.04") != std::string::npos);
+}
+
+TEST_CASE("Orientation error: a constant world offset is aligned away, per-pose errors stay") {
+  const auto gt = test::helix_trajectory(120, 10.0);
+  const SO3 offset = SO3::exp(Vector3(0.3, -1.1, 0.7));
+  // The estimate's world frame is rotated: R_est,i = Q·R_gt,i; the alignment is Q⁻¹.
+  auto est = gt;
+  for (StampedPose& p : est) p.pose = SE3(offset * p.pose.so3(), p.pose.translation());
+  const auto matches = associate(est, gt, 0.02);
+  const OrientationError rotated = compute_orientation_error(est, gt, matches);
+  CHECK(rotated.rmse_deg < 1e-6);
+  CHECK(rotated.alignment.between(offset.inverse()).log().norm() < 1e-9);
+
+  // Each pose turned by ±5° about one world axis, alternately: the best alignment is the
+  // identity (the two signs balance) and every pose keeps its 5°.
+  const double angle = 5.0 * std::numbers::pi / 180.0;
+  const Vector3 axis = Vector3(1.0, 2.0, -0.5).normalized();
+  auto perturbed = est;
+  for (std::size_t i = 0; i < perturbed.size(); ++i)
+    perturbed[i].pose = SE3(SO3::exp((i % 2 == 0 ? angle : -angle) * axis) * est[i].pose.so3(),
+                            est[i].pose.translation());
+  const OrientationError e = compute_orientation_error(perturbed, gt, matches);
+  CHECK(e.rmse_deg == doctest::Approx(5.0).epsilon(1e-9));
+  CHECK(e.max_deg == doctest::Approx(5.0).epsilon(1e-9));
+  CHECK(e.alignment.between(offset.inverse()).log().norm() < 1e-9);
+
+  // A NaN orientation is an error that names the pose, not a crash or a silent identity.
+  auto broken = gt;
+  broken[42].pose = SE3(SO3::exp(Vector3(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0)),
+                        broken[42].pose.translation());
+  CHECK_THROWS_WITH_AS((void)compute_orientation_error(broken, gt, matches),
+                       doctest::Contains("orientation is not finite (estimate pose 42)"), Error);
+  CHECK_THROWS_WITH_AS((void)evaluate_trajectory(broken, gt, AlignmentKind::sim3),
+                       doctest::Contains("estimate pose 42"), Error);
+  CHECK_THROWS_AS((void)align_orientations(std::vector<SO3>{}, std::vector<SO3>{}), Error);
+}
+
+TEST_CASE("Components aligned on their own: two pieces, each offset differently") {
+  const auto gt = test::helix_trajectory(202, 30.0);
+  // First half scaled by 3 and moved one way, second half by 0.5 and moved another: each half
+  // aligns exactly on its own, the whole does not.
+  SE3 second = some_transform();
+  second.translation() = Vector3(-40.0, 7.0, 2.0);
+  const auto first_half = transformed(gt, 3.0, SE3(SO3::exp(Vector3(0.0, 0.0, 0.8)), Vector3(5.0, 0.0, 0.0)));
+  const auto second_half = transformed(gt, 0.5, second);
+  std::vector<StampedPose> est;
+  std::vector<std::size_t> component_of;
+  for (std::size_t i = 0; i < 200; ++i) {
+    const bool first = i < 100;
+    est.push_back(first ? first_half[i] : second_half[i]);
+    component_of.push_back(first ? 4 : 9);
+  }
+  // Two poses of a third component: too few to align, left out.
+  est.push_back({gt[200].timestamp, SE3()});
+  est.push_back({gt[201].timestamp, SE3()});
+  component_of.insert(component_of.end(), {11, 11});
+
+  const TrajectoryReport report = evaluate_trajectory(est, gt, AlignmentKind::sim3, 0.02, component_of);
+  CHECK(report.ate.rmse > 0.1);
+  REQUIRE(report.components.size() == 2);
+  CHECK(report.components[0].component == 4);
+  CHECK(report.components[0].poses == 100);
+  CHECK(report.components[0].ate.count == 100);
+  CHECK(report.components[0].ate.rmse < 1e-9);
+  CHECK(report.components[0].ate.alignment.scale == doctest::Approx(1.0 / 3.0).epsilon(1e-12));
+  CHECK(report.components[1].component == 9);
+  CHECK(report.components[1].ate.rmse < 1e-9);
+  CHECK(report.components[1].ate.alignment.scale == doctest::Approx(2.0).epsilon(1e-12));
+  CHECK(report.components[1].ate.collapse_ratio() < 1e-9);
+  const std::string json = report.json_fields();
+  CHECK(json.find(",\"components\":[{\"component\":4,\"poses\":100,\"ate_count\":100,") != std::string::npos);
+  CHECK(json.find("{\"component\":9,") != std::string::npos);
+  CHECK(json.find("\"component\":11") == std::string::npos);
+  CHECK(report.summary().find("component 9: 100 poses") != std::string::npos);
+  CHECK_THROWS_AS((void)compute_component_ates(est, std::span(component_of).first(3), gt, AlignmentKind::sim3),
+                  Error);
 }
