@@ -11,7 +11,10 @@
 // Prints one JSON line:
 //   {"ate_rmse":..,"ate_mean":..,"ate_median":..,"ate_max":..,"count":..,"estimate_poses":..,
 //    "ground_truth_poses":..,"align":"sim3","scale":..,"ground_truth_length":..,"relative_rmse":..,
-//    "rpe_translation_rmse":..,"rpe_rotation_rmse_deg":..}   (RPE between consecutive associated poses)
+//    "ate_scale":..,"ate_collapse_rmse":..,"ate_collapse_ratio":..,"extent_ratio":..,
+//    "rotation_rmse_deg":..,"rpe_translation_rmse":..,"rpe_rotation_rmse_deg":..}
+// (docs/benchmarks.md, "Reading the figures"); a readable summary on stderr, and a warning
+// there when the ATE is above half the collapse baseline.
 // Exit status 0 on success, 1 on an error (message on stderr), 2 on a usage error.
 
 #include <cstdio>
@@ -120,7 +123,8 @@ int main(int argc, char** argv) {
       gt = subslam::read_trajectory(args.gt);
     }
     const auto est = subslam::read_trajectory(args.est);
-    const subslam::AteResult ate = subslam::compute_ate(est, gt, args.align, args.max_dt);
+    const subslam::TrajectoryReport report = subslam::evaluate_trajectory(est, gt, args.align, args.max_dt);
+    const subslam::AteResult& ate = report.ate;
     if (2 * ate.count < est.size())
       std::cerr << "subslam_evaluate: warning: only " << ate.count << " of " << est.size()
                 << " estimated poses have a ground-truth pose within " << args.max_dt
@@ -133,12 +137,10 @@ int main(int argc, char** argv) {
               << ",\"ground_truth_poses\":" << gt.size() << ",\"align\":\""
               << subslam::to_string(args.align) << "\",\"scale\":" << number(ate.alignment.scale)
               << ",\"ground_truth_length\":" << number(ate.ground_truth_length)
-              << ",\"relative_rmse\":" << number(ate.relative_rmse());
-    // Frame-to-frame drift, the estimate's steps scaled as the alignment scales them.
-    const subslam::RpeResult rpe = subslam::compute_rpe(est, gt, 1, ate.alignment.scale, args.max_dt);
-    std::cout << ",\"rpe_translation_rmse\":" << number(rpe.translation_rmse)
-              << ",\"rpe_rotation_rmse_deg\":" << number(rpe.rotation_rmse * 180.0 / 3.141592653589793)
-              << "}\n";
+              << ",\"relative_rmse\":" << number(ate.relative_rmse()) << report.json_fields()
+              << "}" << std::endl;  // flushed: the summary on stderr comes after it
+    std::cerr << report.summary() << '\n';
+    if (report.warning()) std::cerr << "subslam_evaluate: warning: " << *report.warning() << '\n';
 
     if (!args.plot.empty()) {
       subslam::PlotInput plot;

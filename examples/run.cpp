@@ -21,7 +21,9 @@ const std::string usage =
     "Runs the submap pose-graph SLAM system on a sequence. --output writes every frame's pose\n"
     "(TUM format), --output-keyframes the keyframes; --plot draws the trajectory (colored by\n"
     "submap, ground truth in gray). A final JSON line reports frames, keyframes, submaps,\n"
-    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse.\n"
+    "merged_fraction, tracking_percentage, fps and, when ground truth is found, ate_rmse with\n"
+    "ate_scale, ate_collapse_ratio, extent_ratio, rotation_rmse_deg, RPE and, for an unmerged\n"
+    "run, each merged component aligned on its own (docs/benchmarks.md, \"Reading the figures\").\n"
     "--verbose logs every pair the front-end tries.\n"
     "--save-map writes the map at the end (for subslam_relocalize --map); --load-map continues\n"
     "mapping from a saved map (frames must be later than the map's).";

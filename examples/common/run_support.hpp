@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -134,6 +135,30 @@ inline std::vector<StampedPose> to_stamped(const std::vector<StampedFramePose>& 
   return out;
 }
 
+/// The merged component of each active pose of `frame_poses` (as to_stamped(.., true) keeps
+/// them), named by the smallest submap id in it: the pieces an unmerged run's estimate falls
+/// into, each in a frame and scale of its own.
+template <typename SystemType>
+std::vector<std::size_t> component_labels(const SystemType& slam,
+                                          const std::vector<StampedFramePose>& frame_poses) {
+  const std::vector<StampedFramePose> keyframes = slam.keyframe_poses();
+  const std::vector<std::size_t> keyframe_component = slam.keyframe_components();
+  std::map<std::size_t, std::size_t> first_submap_of_component;
+  for (std::size_t k = 0; k < keyframes.size(); ++k) {
+    if (!keyframes[k].active) continue;
+    const auto [it, inserted] = first_submap_of_component.try_emplace(keyframe_component[k], keyframes[k].submap);
+    it->second = std::min<std::size_t>(it->second, keyframes[k].submap);
+  }
+  std::map<std::size_t, std::size_t> component_of_submap;
+  for (std::size_t k = 0; k < keyframes.size(); ++k)
+    if (keyframes[k].active)
+      component_of_submap[keyframes[k].submap] = first_submap_of_component[keyframe_component[k]];
+  std::vector<std::size_t> labels;
+  for (const StampedFramePose& p : frame_poses)
+    if (p.active) labels.push_back(component_of_submap.at(p.submap));
+  return labels;
+}
+
 /// Writes the requested files, evaluates against ground truth when there is one, draws the
 /// plot and prints the final JSON line (or a readable summary without --json); `extra_json`
 /// (",\"key\":value...") goes at the end of the line.
@@ -156,16 +181,19 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
       std::count_if(frame_poses.begin(), frame_poses.end(), [](const StampedFramePose& p) { return p.active; }));
   const double tracking_percentage = subslam::tracking_percentage(in_map, frames_fed);
   const double posed_percentage = subslam::tracking_percentage(frame_poses.size(), frames_fed);
-  std::optional<AteResult> ate;
+  std::optional<TrajectoryReport> report;
   const std::vector<StampedPose>& truth = sequence.ground_truth();
   const std::vector<StampedPose> estimate = to_stamped(frame_poses, true);
   if (!truth.empty() && estimate.size() >= 3) {
     try {
-      ate = compute_ate(estimate, truth, AlignmentKind::sim3);
+      report = evaluate_trajectory(estimate, truth, AlignmentKind::sim3, 0.02,
+                                   component_labels(slam, frame_poses));
     } catch (const Error& e) {
       std::cerr << "warning: no ATE: " << e.what() << '\n';
     }
   }
+  const AteResult* ate = report ? &report->ate : nullptr;
+  if (report && report->warning()) std::cerr << "warning: " << *report->warning() << '\n';
 
   if (auto png = args.get("--plot")) {
     PlotInput plot;
@@ -196,7 +224,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
        << ",\"loops_accepted\":" << stats.loops_accepted << ",\"loops_tried\":" << stats.loops_tried
        << ",\"fps\":" << (seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0)
        << ",\"seconds\":" << seconds;
-  if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count;
+  if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count << report->json_fields();
   json << ",\"edge_scale\":\""
        << (slam.options().edge_scale == EdgeScale::unit ? "unit" : "propagated") << '"'
        << extra_json << '}';
@@ -206,8 +234,9 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
     std::cout << "frames " << frames_fed << ", keyframes " << stats.keyframes << ", submaps "
               << stats.submaps << ", merged " << 100.0 * slam.merged_fraction() << "%, tracking "
               << tracking_percentage << "%";
-    if (ate) std::cout << ", ATE (Sim3) " << ate->rmse;
-    std::cout << '\n' << json.str() << '\n';
+    std::cout << '\n';
+    if (report) std::cout << report->summary() << '\n';
+    std::cout << json.str() << '\n';
   }
 }
 
