@@ -6,14 +6,17 @@
 //   no_refinement    propagated scale without the local bundle adjustment
 //   unit             the paper's unit-translation edges
 // One JSON line per (sequence, configuration): fps, per-frame latency quantiles, keyframes,
-// submaps, merged share, tracking percentage, ATE (Sim3) when there is ground truth.
+// submaps, merged share, tracking percentage and, when there is ground truth, the ATE (Sim3)
+// with the figures it takes to read it (TrajectoryReport: scale, collapse ratio, extent,
+// orientation RMSE, RPE; docs/benchmarks.md, "Reading the figures").
 // Then one "flow_odometry" line per sequence: FlowOdometry alone (no keyframes, no loops),
 // its fps, posed share, segments, and the ATE (Sim3) of its longest segment.
 //
 // --sensitivity runs instead the synchronous default once per small change of one threshold
 // (a few percent either way), then one "system_sensitivity" line per sequence with the
-// median, minimum and maximum ATE over them: a single run's ATE can sit at a lucky or an
-// unlucky point, and a robust system keeps the spread small.
+// median, minimum and maximum ATE over them, and the medians of the collapse ratio and the
+// orientation RMSE: a single run's ATE can sit at a lucky or an unlucky point, and a robust
+// system keeps the spread small.
 //
 // usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]
 #include <algorithm>
@@ -79,10 +82,14 @@ double quantile(std::vector<double> values, double q) {
   return values[std::min(index, values.size() - 1)];
 }
 
-/// Prints the configuration's JSON line; returns its ATE when there is one.
-std::optional<double> run(const LoadedSequence& sequence, const Configuration& configuration,
+struct RunFigures {
+  double ate_rmse = 0.0, ate_collapse_ratio = 0.0, rotation_rmse_deg = 0.0;
+};
+
+/// Prints the configuration's JSON line; returns its figures when there is ground truth.
+std::optional<RunFigures> run(const LoadedSequence& sequence, const Configuration& configuration,
                           const std::shared_ptr<const Vocabulary>& vocabulary, int repeat) {
-  std::optional<double> ate_rmse;
+  std::optional<RunFigures> figures;
   std::vector<double> fps_runs;
   std::vector<double> frame_ms;
   std::string tail;
@@ -117,9 +124,13 @@ std::optional<double> run(const LoadedSequence& sequence, const Configuration& c
         << ",\"optimization_seconds\":" << stats.optimization_seconds;
     if (!sequence.ground_truth.empty() && estimate.size() >= 3) {
       try {
-        const AteResult ate = compute_ate(estimate, sequence.ground_truth, AlignmentKind::sim3);
-        out << ",\"ate_rmse\":" << ate.rmse << ",\"ate_relative\":" << ate.relative_rmse();
-        ate_rmse = ate.rmse;
+        const TrajectoryReport report = evaluate_trajectory(estimate, sequence.ground_truth, AlignmentKind::sim3);
+        out << ",\"ate_rmse\":" << report.ate.rmse << ",\"ate_relative\":" << report.ate.relative_rmse()
+            << report.json_fields();
+        if (report.warning())
+          std::fprintf(stderr, "warning: %s %s: %s\n", sequence.name.c_str(), configuration.name.c_str(),
+                       report.warning()->c_str());
+        figures = RunFigures{report.ate.rmse, report.ate.collapse_ratio(), report.orientation.rmse_deg};
       } catch (const Error& e) {
         std::fprintf(stderr, "no ATE for %s: %s\n", sequence.name.c_str(), e.what());
       }
@@ -132,7 +143,7 @@ std::optional<double> run(const LoadedSequence& sequence, const Configuration& c
             << ",\"fps\":" << quantile(fps_runs, 0.5) << ",\"median_ms\":" << quantile(frame_ms, 0.5)
             << ",\"p95_ms\":" << quantile(frame_ms, 0.95) << ",\"max_ms\":" << quantile(frame_ms, 1.0)
             << tail << "}" << std::endl;
-  return ate_rmse;
+  return figures;
 }
 
 /// FlowOdometry on the sequence, once: its JSON line.
@@ -231,6 +242,7 @@ int main(int argc, char** argv) {
         {"kitti_07_first160", DatasetKind::kitti, sequences / "kitti_07_first160"},
         {"rendered_room_loop", DatasetKind::tum, sequences / "rendered_room_loop"},
         {"euroc_v101_first20", DatasetKind::euroc, sequences / "euroc_v101_first20"},
+        {"tum_fr1_rpy", DatasetKind::tum, sequences / "tum_fr1_rpy"},
     };
     std::vector<Configuration> configurations(4);
     configurations[0].name = "default";
@@ -245,16 +257,20 @@ int main(int argc, char** argv) {
       if (!only.empty() && entry.name != only) continue;
       const std::optional<LoadedSequence> sequence = load(entry);
       if (!sequence) continue;
-      std::vector<double> ates;
+      std::vector<double> ates, collapse_ratios, rotation_errors;
       for (const Configuration& configuration : configurations)
-        if (const auto ate = run(*sequence, configuration, vocabulary, sensitivity ? 1 : repeat))
-          ates.push_back(*ate);
+        if (const auto figures = run(*sequence, configuration, vocabulary, sensitivity ? 1 : repeat)) {
+          ates.push_back(figures->ate_rmse);
+          collapse_ratios.push_back(figures->ate_collapse_ratio);
+          rotation_errors.push_back(figures->rotation_rmse_deg);
+        }
       if (!sensitivity && !sequence->images.empty()) run_flow_odometry(*sequence);
       if (sensitivity && !ates.empty())
         std::cout << "{\"name\":\"system_sensitivity\",\"sequence\":\"" << sequence->name
                   << "\",\"runs\":" << ates.size() << ",\"ate_median\":" << quantile(ates, 0.5)
                   << ",\"ate_min\":" << quantile(ates, 0.0) << ",\"ate_max\":" << quantile(ates, 1.0)
-                  << "}" << std::endl;
+                  << ",\"ate_collapse_ratio_median\":" << quantile(collapse_ratios, 0.5)
+                  << ",\"rotation_rmse_deg_median\":" << quantile(rotation_errors, 0.5) << "}" << std::endl;
     }
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << '\n';
