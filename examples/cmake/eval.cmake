@@ -10,6 +10,12 @@ add_test(NAME examples/evaluate_self
 set_tests_properties(examples/evaluate_self PROPERTIES
   PASS_REGULAR_EXPRESSION "\"ate_rmse\":(0|[0-9.]+e-(0[7-9]|[1-9][0-9])),.*\"count\":58,.*\"scale\":(1|0\\.99999|1\\.00000)"
   FIXTURES_SETUP eval_plot)
+# Against itself the figures beside the ATE say "faithful": nothing left to the collapse
+# baseline, the extent kept, no orientation error.
+add_test(NAME examples/evaluate_self_figures
+  COMMAND $<TARGET_FILE:subslam_evaluate> --gt "${_eval_gt}" --est "${_eval_gt}")
+set_tests_properties(examples/evaluate_self_figures PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"ate_collapse_ratio\":(0|[0-9.]+e-(0[7-9]|[1-9][0-9])),\"extent_ratio\":(1|0\\.99999|1\\.00000)[0-9]*,\"rotation_rmse_deg\":(0|[0-9.]+e-(0[5-9]|[1-9][0-9])),")
 add_test(NAME examples/evaluate_plot_written
   COMMAND ${CMAKE_COMMAND} -E sha256sum "${_eval_out}/self.png")
 set_tests_properties(examples/evaluate_plot_written PROPERTIES FIXTURES_REQUIRED eval_plot)

@@ -6,6 +6,12 @@ add_test(NAME examples/run_bundled_sequence
     --plot "${CMAKE_CURRENT_BINARY_DIR}/run_test_plot.png" --json)
 set_tests_properties(examples/run_bundled_sequence PROPERTIES
   PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,")
+# With ground truth the final line carries the figures it takes to read the ATE.
+add_test(NAME examples/run_report_fields
+  COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"
+    --synchronous --quiet --json)
+set_tests_properties(examples/run_report_fields PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"ate_rmse\":[^,]+,\"ate_count\":[0-9]+,\"ate_scale\":[^,]+,\"ate_collapse_rmse\":[^,]+,\"ate_collapse_ratio\":[^,]+,\"extent_ratio\":[^,]+,\"rotation_rmse_deg\":")
 # A missing dataset or an unknown option is a clear error, not a crash.
 add_test(NAME examples/run_missing_dataset
   COMMAND $<TARGET_FILE:subslam_run> --dataset kitti "${PROJECT_SOURCE_DIR}/no/such/sequence")
