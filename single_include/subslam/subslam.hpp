@@ -4504,9 +4504,11 @@ static_assert(DescriptorMatcher<L2Matcher>);
 // Conventions: matches go a → b (Match::query in a, Match::train in b). The result is T_ab,
 // camera b in camera a (p_a = T_ab·p_b; X_b = X_a·T_ab), with |t| = 1; points are in frame a at
 // that scale. Geometry uses Features::undistorted (pixels) and Features::normalized, so any
-// Camera with distortion works. Pure rotation (a homography, no parallax, enough rotation) is
-// reported as success with `rotation_only` set and a zero translation, since the direction of
-// travel is then unobservable; no motion at all is a failure (`no_parallax`).
+// Camera with distortion works. Pure rotation (no parallax, enough rotation, and a homography
+// or a rotation that wins Torr's GRIC over the general motion) is reported as success with
+// `rotation_only` set, a zero translation and the rotation fitted to the inliers' bearings,
+// since the direction of travel is then unobservable; no motion at all is a failure
+// (`no_parallax`).
 //
 // Not thread-safe (scratch buffers); the same input and seed give the same output.
 
@@ -4722,6 +4724,15 @@ struct TwoViewOptions {
   double max_direction_sigma_deg = std::numeric_limits<double>::infinity();
   bool allow_rotation_only = true;
   double min_rotation_deg = 0.5;  ///< a pure rotation smaller than this is "no motion"
+  /// Where F wins but its pose leaves less than `min_parallax_deg`, choose a pure rotation
+  /// over `no_parallax` when it explains the inliers better by Torr's GRIC (Torr, "Geometric
+  /// motion segmentation and model selection", Phil. Trans. R. Soc. A 356, 1998) and transfers
+  /// most of them within 3σ: the rotation pays for its residuals, the general motion for its
+  /// extra dimension and parameters. Off by default: in the System it turns the orientation
+  /// error on a hand-held rotation (TUM fr1_rpy) from 9.6° to 4.0–6.6°, but a rotation-only
+  /// keyframe carries no points, and in a translating scene that breaks the scale chain
+  /// (rendered room 0.08 → 0.47 m; docs/frontend.md, "Rotation model selection").
+  bool select_rotation_model = false;
   std::uint64_t seed = 0x5eed;
 
   void validate() const {
@@ -4838,9 +4849,12 @@ class TwoView {
     }
     rel.median_parallax_deg = parallax;
     if (best < 0 || parallax < options_.min_parallax_deg) {
-      // Too little parallax for a translation. With F chosen this is no rotation either: on
-      // low-texture scenes a wrong F often triangulates its points far away.
-      if (use_h && options_.allow_rotation_only) return rotation_only(result, camera);
+      // Too little parallax for a translation. With F chosen this is no rotation either,
+      // unless the rotation model wins the model selection: on low-texture scenes a wrong F
+      // often triangulates its points far away, and then a rotation does not explain them.
+      const bool rotation = use_h || (options_.select_rotation_model && best >= 0 &&
+                                      rotation_preferred(r, t, rel.inliers));
+      if (rotation && options_.allow_rotation_only) return rotation_only(result);
       return fail(result, TwoViewFailure::no_parallax);
     }
     if (best_good < options_.min_good_ratio * rel.inlier_count)
@@ -5421,25 +5435,90 @@ class TwoView {
     direction_deg = std::sqrt(std::max(0.0, symmetric_eigen<2>(direction_block).values(1))) * deg;
   }
 
-  // Pure rotation: H ≈ K·R·K⁻¹ up to scale; R is its nearest rotation.
-  TwoViewResult& rotation_only(TwoViewResult& result, const Camera& camera) {
-    const Matrix3 k = camera.K();
-    Matrix3 hn = k.inverse() * h_ * k;
-    if (hn.determinant() < 0) hn = -hn;
-    Eigen::JacobiSVD<Matrix3> svd(hn, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    hn /= svd.singularValues()(1);
-    const SO3 rotation = SO3::from_matrix(hn);
+  // Both transfers within 3σ: rotation_error2 is a quarter of their squares' sum.
+  static constexpr double kRotationGate = 4.5;
+
+  // Pure rotation: x_a ~ R_ab·x_b for every inlier. R is fitted to the inliers' bearing
+  // vectors (Kabsch), then again to those it transfers within 3σ.
+  TwoViewResult& rotation_only(TwoViewResult& result) {
+    RelativePose& rel = result.relative;
+    const Matrix3 r = fit_rotation(rel.inliers);
+    const SO3 rotation = SO3::from_matrix(r);
     const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
     if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
-    RelativePose& rel = result.relative;
     rel.pose = SE3(rotation, Vector3::Zero());
     rel.rotation_only = true;
     rel.median_parallax_deg = 0.0;
+    rel.rotation_sigma_deg = 0.0;
+    rel.direction_sigma_deg = 0.0;
     rel.points.clear();
     rel.point_match.clear();
     result.ok = true;
     result.reason = TwoViewFailure::none;
     return result;
+  }
+
+  static Matrix3 kabsch(const Matrix3& correlation) {
+    Eigen::JacobiSVD<Matrix3> svd(correlation, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Matrix3 d = Matrix3::Identity();
+    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1.0;
+    return svd.matrixU() * d * svd.matrixV().transpose();
+  }
+
+  // Squared transfer error of match i under a pure rotation R_ab, both ways, in pixels², over
+  // four: about the squared distance of the match to the rotation's manifold in R⁴.
+  double rotation_error2(const Matrix3& r, int i) const {
+    const auto k = static_cast<std::size_t>(i);
+    const Vector3 b_in_a = r * rb_[k].homogeneous();
+    const Vector3 a_in_b = r.transpose() * ra_[k].homogeneous();
+    if (!(b_in_a.z() > 0.0) || !(a_in_b.z() > 0.0)) return std::numeric_limits<double>::infinity();
+    const Vector2 ea = b_in_a.hnormalized() - ra_[k], eb = a_in_b.hnormalized() - rb_[k];
+    const double fx2 = focal_x_ * focal_x_, fy2 = focal_y_ * focal_y_;
+    return 0.25 * (fx2 * (ea.x() * ea.x() + eb.x() * eb.x()) + fy2 * (ea.y() * ea.y() + eb.y() * eb.y()));
+  }
+
+  Matrix3 fit_rotation(const std::vector<int>& inliers) const {
+    auto fit = [&](auto&& keep) {
+      Matrix3 correlation = Matrix3::Zero();
+      for (int i : inliers) {
+        if (!keep(i)) continue;
+        const auto k = static_cast<std::size_t>(i);
+        correlation += ra_[k].homogeneous().normalized() * rb_[k].homogeneous().normalized().transpose();
+      }
+      return kabsch(correlation);
+    };
+    Matrix3 r = fit([](int) { return true; });
+    const double gate = kRotationGate * options_.sigma_px * options_.sigma_px;
+    for (int round = 0; round < 2; ++round)
+      r = fit([&](int i) { return rotation_error2(r, i) <= gate; });
+    return r;
+  }
+
+  // GRIC (r = 4 dimensions of a match, λ1 = ln r, λ2 = ln(r·n), λ3 = 2) of the pure rotation
+  // (manifold dimension 2, 3 parameters) against the general motion (R, t) (dimension 3,
+  // 5 parameters), over the chosen model's inliers.
+  bool rotation_preferred(const Matrix3& r, const Vector3& t, const std::vector<int>& inliers) const {
+    if (inliers.size() < 8) return false;
+    const Matrix3 rotation = fit_rotation(inliers);
+    const Matrix3 e = SO3::hat(t) * r;
+    const double sigma2 = options_.sigma_px * options_.sigma_px;
+    const double focal2 = focal_x_ * focal_y_;
+    const double n = static_cast<double>(inliers.size());
+    const double lambda1 = std::log(4.0), lambda2 = std::log(4.0 * n), lambda3 = 2.0;
+    double rotation_cost = lambda1 * 2.0 * n + lambda2 * 3.0;
+    double general_cost = lambda1 * 3.0 * n + lambda2 * 5.0;
+    // GRIC compares the two models; a chance consensus (a wrong F on low texture) is explained
+    // by neither, so the rotation must also transfer most inliers within 3σ (its fitting gate).
+    int explained = 0;
+    for (int i : inliers) {
+      const double error2 = rotation_error2(rotation, i);
+      explained += error2 <= kRotationGate * sigma2 ? 1 : 0;
+      rotation_cost += std::min(error2 / sigma2, lambda3 * 2.0);
+      const double s = sampson(e, i);
+      general_cost += std::min(focal2 * s * s / sigma2, lambda3 * 1.0);
+    }
+    return explained >= std::max(options_.min_inliers, static_cast<int>(options_.min_good_ratio * n)) &&
+           rotation_cost < general_cost;
   }
 
   static constexpr double kChiLine = 3.841;   // χ²(1 dof) at 95%: point to epipolar line

@@ -137,6 +137,50 @@ TEST_CASE("TwoView picks the homography for a pure rotation and returns the rota
   CHECK(result.relative.inlier_count > 200);
 }
 
+// A hand-held camera turns about the wrist: a rotation with a little translation, too little
+// for parallax. When F wins the model race there, the pair used to fail as no_parallax; GRIC
+// picks the rotation instead, fitted to the bearings (the race is tilted towards F here).
+TEST_CASE("TwoView: a rotation with a tiny baseline that F wins is a rotation by GRIC") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  const SE3 T_ab = motion(2.0, -9.0, 1.0, 0.01, 0.002, 0.003);
+  const SyntheticPair pair = synthetic_pair(camera, T_ab, 300, 0.7, 0.2, 0.0, 11);
+  TwoViewOptions f_wins;
+  f_wins.select_rotation_model = true;
+  f_wins.homography_ratio = 1.0;
+  f_wins.homography_inlier_share = 1.0;
+  TwoView with_selection(f_wins);
+  const TwoViewResult result = with_selection.estimate(pair.a, pair.b, pair.matches, camera);
+  MESSAGE("F inliers " << result.fundamental_inliers << ", H inliers " << result.homography_inliers
+                       << ", reason " << to_string(result.reason));
+  REQUIRE(result.relative.model == TwoViewModel::fundamental);
+  REQUIRE(result.ok);
+  CHECK(result.relative.rotation_only);
+  CHECK(result.relative.pose.translation().norm() == 0.0);
+  // The rotation absorbs the baseline's apparent turn, |t| / depth ≈ 0.15° at the median depth.
+  CHECK(rotation_error_deg(result.relative.pose, T_ab) < 0.25);
+
+  f_wins.select_rotation_model = false;
+  TwoView without_selection(f_wins);
+  const TwoViewResult plain = without_selection.estimate(pair.a, pair.b, pair.matches, camera);
+  CHECK_FALSE(plain.ok);
+  CHECK(plain.reason == TwoViewFailure::no_parallax);
+}
+
+// With parallax the general motion must keep winning even where a rotation is the larger part.
+TEST_CASE("TwoView: GRIC keeps the general motion when the baseline is visible") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  const SE3 T_ab = motion(2.0, -9.0, 1.0, 0.25, 0.02, 0.05);
+  const SyntheticPair pair = synthetic_pair(camera, T_ab, 300, 0.7, 0.2, 0.0, 12);
+  TwoViewOptions selecting;
+  selecting.select_rotation_model = true;
+  TwoView two_view(selecting);
+  const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
+  REQUIRE(result.ok);
+  CHECK_FALSE(result.relative.rotation_only);
+  CHECK(rotation_error_deg(result.relative.pose, T_ab) < 0.2);
+  CHECK(direction_error_deg(result.relative.pose, T_ab) < 5.0);
+}
+
 TEST_CASE("TwoView picks the homography for a single plane and gets the motion right") {
   const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
   const SE3 T_ab = motion(2.0, -6.0, 1.0, 1.2, 0.2, 0.3);
