@@ -13697,13 +13697,19 @@ class System : public PolicyTypes<Policies> {
     estimate.inliers = relative.inlier_count;
     estimate.features = std::max(1, relative.feature_count);
     estimate.parallax_deg = relative.median_parallax_deg;
-    const bool translation_observable = !relative.rotation_only;
-
     if (options_.edge_scale == EdgeScale::unit) {
-      estimate.relative = translation_observable
-                              ? relative.pose
-                              : SE3(relative.pose.so3(), Vector3::Zero());
+      estimate.relative = relative.pose;  // a rotation-only pose has no translation
       estimate.scale_known = true;
+      return estimate;
+    }
+
+    if (relative.rotation_only) {
+      // A turn on the spot: a's points, turned into b, keep their depths (the translation is
+      // below what parallax shows), so the keyframe chain keeps its points and its scale.
+      estimate.relative = SE3(relative.pose.so3(), Vector3::Zero());
+      points_from_pose(a, b, estimate);
+      estimate.parallax_deg = 0.0;
+      estimate.scale_known = estimate.points_b.size() >= options_.min_scale_points;
       return estimate;
     }
 
@@ -13720,7 +13726,6 @@ class System : public PolicyTypes<Policies> {
       scale = *measured;
       estimate.scale_known = true;
     }
-    if (!translation_observable) scale = 0.0;
     estimate.relative = SE3(relative.pose.so3(), relative.pose.translation() * scale);
     if (scale > 0.0) {
       const SE3 b_from_a = estimate.relative.inverse();
