@@ -107,8 +107,9 @@ TEST_CASE("System: a rendered pure rotation is posed by rotations, with no made-
   MESSAGE("pure rotation: orientation RMSE " << orientation.rmse_deg << "°, max " << orientation.max_deg
                                              << "°, farthest position " << farthest << ", keyframes "
                                              << run.statistics.keyframes);
-  // Measured 0.50° (max 1.1°): the error grows by 0.1–0.15° from keyframe to keyframe along
-  // the chain of rotations; issue 21 asks for 0.5°.
+  // Measured 0.50° (max 1.1°); issue 21 asks for 0.5°. The tracking edges alone give 0.037°:
+  // the loss is three loop edges across 64° of turn (a narrow overlap), verified by two views
+  // with rotations 0.9–2.9° off and kept by their switches (docs/frontend.md).
   CHECK(orientation.rmse_deg < 1.0);
   // The submap's unit is the first translation it measures, and a pure rotation has none: a
   // made-up edge length would be of that unit. Measured 0.0009.
