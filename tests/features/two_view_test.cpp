@@ -67,6 +67,17 @@ SE3 motion(double rx, double ry, double rz, double tx, double ty, double tz) {
   return SE3(SO3::exp(Vector3(rx, ry, rz) / test::degrees_per_radian), Vector3(tx, ty, tz));
 }
 
+// A 9° turn with the translation `t` riding along (a hand-held camera turning about the wrist).
+SyntheticPair turn_with_baseline(const Camera& camera, const Vector3& t, unsigned seed) {
+  return synthetic_pair(camera, motion(2.0, -9.0, 1.0, t.x(), t.y(), t.z()), 300, 0.7, 0.2, 0.0, seed);
+}
+
+TwoViewOptions selecting_rotation() {
+  TwoViewOptions options;
+  options.select_rotation_model = true;
+  return options;
+}
+
 }  // namespace
 
 // σ = 0.3 px on both views (FAST corners are about that precise). The errors left are the
@@ -142,10 +153,9 @@ TEST_CASE("TwoView picks the homography for a pure rotation and returns the rota
 // picks the rotation instead, fitted to the bearings (the race is tilted towards F here).
 TEST_CASE("TwoView: a rotation with a tiny baseline that F wins is a rotation by GRIC") {
   const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
-  const SE3 T_ab = motion(2.0, -9.0, 1.0, 0.01, 0.002, 0.003);
-  const SyntheticPair pair = synthetic_pair(camera, T_ab, 300, 0.7, 0.2, 0.0, 11);
-  TwoViewOptions f_wins;
-  f_wins.select_rotation_model = true;
+  const SyntheticPair pair = turn_with_baseline(camera, Vector3(0.01, 0.002, 0.003), 11);
+  const SE3& T_ab = pair.T_ab;
+  TwoViewOptions f_wins = selecting_rotation();
   f_wins.homography_ratio = 1.0;
   f_wins.homography_inlier_share = 1.0;
   TwoView with_selection(f_wins);
@@ -169,11 +179,9 @@ TEST_CASE("TwoView: a rotation with a tiny baseline that F wins is a rotation by
 // With parallax the general motion must keep winning even where a rotation is the larger part.
 TEST_CASE("TwoView: GRIC keeps the general motion when the baseline is visible") {
   const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
-  const SE3 T_ab = motion(2.0, -9.0, 1.0, 0.25, 0.02, 0.05);
-  const SyntheticPair pair = synthetic_pair(camera, T_ab, 300, 0.7, 0.2, 0.0, 12);
-  TwoViewOptions selecting;
-  selecting.select_rotation_model = true;
-  TwoView two_view(selecting);
+  const SyntheticPair pair = turn_with_baseline(camera, Vector3(0.25, 0.02, 0.05), 12);
+  const SE3& T_ab = pair.T_ab;
+  TwoView two_view(selecting_rotation());
   const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
   REQUIRE(result.ok);
   CHECK_FALSE(result.relative.rotation_only);
