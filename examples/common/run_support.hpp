@@ -197,7 +197,17 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
 
   if (auto png = args.get("--plot")) {
     PlotInput plot;
-    plot.title = sequence.name() + (ate ? "  ATE (Sim3) " + std::to_string(ate->rmse) : std::string());
+    // The ATE alone can flatter a shrunken estimate: the title carries what it takes to read it.
+    if (report) {
+      std::ostringstream title;
+      title.precision(3);
+      title << sequence.name() << "  ATE (Sim3) " << ate->rmse << ", " << ate->collapse_ratio()
+            << " of collapse, scale " << ate->alignment.scale << ", orientation "
+            << report->orientation.rmse_deg << " deg";
+      plot.title = title.str();
+    } else {
+      plot.title = sequence.name();
+    }
     const Alignment alignment = ate ? ate->alignment : Alignment{};
     for (const StampedFramePose& p : frame_poses) {
       if (!p.active) continue;
