@@ -13706,7 +13706,7 @@ class System : public PolicyTypes<Policies> {
     if (relative.rotation_only) {
       // A turn on the spot: a's points, turned into b, keep their depths (the translation is
       // below what parallax shows), so the keyframe chain keeps its points and its scale.
-      estimate.relative = SE3(relative.pose.so3(), Vector3::Zero());
+      estimate.relative = relative.pose;
       points_from_pose(a, b, estimate);
       estimate.parallax_deg = 0.0;
       estimate.scale_known = estimate.points_b.size() >= options_.min_scale_points;
