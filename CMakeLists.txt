@@ -61,6 +61,12 @@ add_library(subslam_warnings INTERFACE)
 target_compile_options(subslam_warnings INTERFACE -Wall -Wextra -Wpedantic
   $<$<BOOL:${SUBSLAM_WARNINGS_AS_ERRORS}>:-Werror>)
 
+# System<DefaultPolicies> compiled once for our own binaries that use it: linking this object
+# library adds the instance and declares it extern in the consumer (system/system.hpp's end).
+add_library(subslam_default_system OBJECT EXCLUDE_FROM_ALL cmake/default_system.cpp)
+target_link_libraries(subslam_default_system PUBLIC subslam::subslam PRIVATE subslam_warnings)
+target_compile_definitions(subslam_default_system INTERFACE SUBSLAM_EXTERN_DEFAULT_SYSTEM)
+
 set(SUBSLAM_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the shared datasets (tests and benchmarks skip what needs it when it is absent)")
 

@@ -12,6 +12,9 @@ foreach(source IN LISTS bench_sources)
   else()
     target_link_libraries(subslam_${stem} PRIVATE subslam::subslam subslam_warnings)
   endif()
+  if(stem STREQUAL "system_bench")
+    target_link_libraries(subslam_${stem} PRIVATE subslam_default_system)  # System<DefaultPolicies>
+  endif()
   target_include_directories(subslam_${stem} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_definitions(subslam_${stem} PRIVATE
     SUBSLAM_SHARED_DATA_DIR="${SUBSLAM_SHARED_DATA_DIR}"

@@ -14658,6 +14658,14 @@ class System : public PolicyTypes<Policies> {
 };
 
 }  // namespace subslam
+
+// A program that uses System<DefaultPolicies> in many translation units can compile it once:
+// SUBSLAM_EXTERN_DEFAULT_SYSTEM defined in every unit, `template class
+// subslam::System<subslam::DefaultPolicies>;` in one (the project's own binaries do:
+// cmake/default_system.cpp, docs/reliability.md "CI time").
+#ifdef SUBSLAM_EXTERN_DEFAULT_SYSTEM
+extern template class subslam::System<subslam::DefaultPolicies>;
+#endif
 // ---- end subslam/system/system.hpp ----
 // ---- end subslam/system.hpp ----
 // ---- end subslam/subslam.hpp ----
