@@ -6,6 +6,13 @@ add_test(NAME examples/run_bundled_sequence
     --plot "${CMAKE_CURRENT_BINARY_DIR}/run_test_plot.png" --json)
 set_tests_properties(examples/run_bundled_sequence PROPERTIES
   PASS_REGULAR_EXPRESSION "\"posed_percentage\":100,")
+# The demo of tools/demo.sh does what the README promises: every frame tracked in one submap,
+# and a trajectory well below the collapse baseline (ATE under half of it).
+add_test(NAME examples/run_demo_sequence
+  COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr1_rpy_180_330"
+    --synchronous --quiet --json)
+set_tests_properties(examples/run_demo_sequence PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"submaps\":1,\"merged_fraction\":1,\"tracking_percentage\":100,.*\"ate_collapse_ratio\":0\\.[0-4]")
 # With ground truth the final line carries the figures it takes to read the ATE.
 add_test(NAME examples/run_report_fields
   COMMAND $<TARGET_FILE:subslam_run> --dataset tum "${PROJECT_SOURCE_DIR}/data/tum_fr3_cabinet_sub58"

@@ -225,6 +225,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
     plot_trajectories(*png, plot);
   }
 
+  const double fps = seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0;
   std::ostringstream json;
   json.precision(6);
   json << "{\"dataset\":\"" << sequence.name() << "\",\"frames\":" << frames_fed
@@ -232,7 +233,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
        << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
        << ",\"tracking_percentage\":" << tracking_percentage << ",\"posed_percentage\":" << posed_percentage
        << ",\"loops_accepted\":" << stats.loops_accepted << ",\"loops_tried\":" << stats.loops_tried
-       << ",\"fps\":" << (seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0)
+       << ",\"fps\":" << fps
        << ",\"seconds\":" << seconds;
   if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count << report->json_fields();
   json << ",\"edge_scale\":\""
@@ -243,8 +244,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
   } else {
     std::cout << "frames " << frames_fed << ", keyframes " << stats.keyframes << ", submaps "
               << stats.submaps << ", merged " << 100.0 * slam.merged_fraction() << "%, tracking "
-              << tracking_percentage << "%";
-    std::cout << '\n';
+              << tracking_percentage << "%, " << fps << " fps\n";
     if (report) std::cout << report->summary() << '\n';
     std::cout << json.str() << '\n';
   }
