@@ -1,6 +1,7 @@
 #pragma once
 // io/: datasets (TUM RGB-D, EuRoC, KITTI odometry, image folders), trajectories (TUM, KITTI,
-// EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images and their prefetching.
+// EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images and their prefetching,
+// video files and cameras.
 
 #include "subslam/io/camera_yaml.hpp"
 #include "subslam/io/euroc_dataset.hpp"
@@ -14,4 +15,5 @@
 #include "subslam/io/text.hpp"
 #include "subslam/io/trajectory.hpp"
 #include "subslam/io/tum_dataset.hpp"
+#include "subslam/io/video_source.hpp"
 #include "subslam/io/yaml_config.hpp"

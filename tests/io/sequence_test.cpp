@@ -43,7 +43,12 @@ TEST_CASE("parse_dataset_kind and detect_dataset_kind") {
   CHECK(parse_dataset_kind("euroc") == DatasetKind::euroc);
   CHECK(parse_dataset_kind("kitti") == DatasetKind::kitti);
   CHECK(parse_dataset_kind("folder") == DatasetKind::folder);
-  CHECK_THROWS_WITH_AS((void)parse_dataset_kind("TUM "), doctest::Contains("expected tum, euroc, kitti or folder"), Error);
+  CHECK(parse_dataset_kind("video") == DatasetKind::video);
+  CHECK(parse_dataset_kind("camera") == DatasetKind::camera);
+  CHECK_THROWS_WITH_AS((void)parse_dataset_kind("TUM "),
+                       doctest::Contains("expected tum, euroc, kitti, folder, video or camera"), Error);
+  CHECK_THROWS_WITH_AS((void)Sequence::open(DatasetKind::video, "clip.avi"),
+                       doctest::Contains("VideoSource"), Error);
   CHECK(detect_dataset_kind(make_tum("io_detect_tum", false)) == DatasetKind::tum);
   CHECK(detect_dataset_kind(test::scratch_dir("io_detect_folder")) == DatasetKind::folder);
 }

@@ -36,6 +36,15 @@ inline std::vector<std::filesystem::path> list_images(const std::filesystem::pat
   return images;
 }
 
+/// Error(invalid_argument) naming `source` unless `image` is `expected` in size.
+inline void check_image_size(const cv::Mat& image, cv::Size expected, const std::string& source) {
+  if (image.size() != expected)
+    throw Error(ErrorKind::invalid_argument, source,
+                "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                    " but the camera expects " + std::to_string(expected.width) + "x" +
+                    std::to_string(expected.height));
+}
+
 }  // namespace detail
 
 /// Reads `file` as 8-bit gray; `expected_size` (when given) must match.
@@ -59,11 +68,7 @@ inline cv::Mat load_gray_image(const std::filesystem::path& file,
     throw Error(ErrorKind::unsupported, file.string(),
                 "expected an 8-bit image, got " + std::to_string(gray.elemSize1() * 8) +
                     " bits per channel");
-  if (expected_size && gray.size() != *expected_size)
-    throw Error(ErrorKind::invalid_argument, file.string(),
-                "image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
-                    " but the camera expects " + std::to_string(expected_size->width) + "x" +
-                    std::to_string(expected_size->height));
+  if (expected_size) detail::check_image_size(gray, *expected_size, file.string());
   return gray;
 }
 

@@ -25,12 +25,6 @@
 
 namespace subslam {
 
-struct LoadedFrame {
-  std::size_t index = 0;
-  double timestamp = 0.0;
-  cv::Mat image;  ///< CV_8UC1, as Sequence::load_gray returns it
-};
-
 class FramePrefetcher {
  public:
   /// Frames [first, min(end, size)) with at most `depth` (≥ 1) decoded ahead.

@@ -33,7 +33,8 @@
 
 namespace subslam {
 
-enum class DatasetKind { tum, euroc, kitti, folder };
+/// `video` and `camera` are streams (io/video_source.hpp), not folders a Sequence opens.
+enum class DatasetKind { tum, euroc, kitti, folder, video, camera };
 
 constexpr std::string_view to_string(DatasetKind kind) noexcept {
   switch (kind) {
@@ -41,16 +42,20 @@ constexpr std::string_view to_string(DatasetKind kind) noexcept {
     case DatasetKind::euroc: return "euroc";
     case DatasetKind::kitti: return "kitti";
     case DatasetKind::folder: return "folder";
+    case DatasetKind::video: return "video";
+    case DatasetKind::camera: return "camera";
   }
   return "unknown";
 }
 
-/// "tum", "euroc", "kitti" or "folder"; anything else is an Error(invalid_argument).
+/// "tum", "euroc", "kitti", "folder", "video" or "camera"; anything else is an
+/// Error(invalid_argument).
 inline DatasetKind parse_dataset_kind(std::string_view text) {
-  for (const DatasetKind kind : {DatasetKind::tum, DatasetKind::euroc, DatasetKind::kitti, DatasetKind::folder})
+  for (const DatasetKind kind : {DatasetKind::tum, DatasetKind::euroc, DatasetKind::kitti,
+                                 DatasetKind::folder, DatasetKind::video, DatasetKind::camera})
     if (text == to_string(kind)) return kind;
-  throw Error(ErrorKind::invalid_argument,
-              "unknown dataset kind '" + std::string(text) + "' (expected tum, euroc, kitti or folder)");
+  throw Error(ErrorKind::invalid_argument, "unknown dataset kind '" + std::string(text) +
+                                               "' (expected tum, euroc, kitti, folder, video or camera)");
 }
 
 /// The layout `folder` looks like: rgb.txt → tum, mav0/ → euroc, image_0/ + times.txt (or
@@ -64,6 +69,13 @@ inline DatasetKind detect_dataset_kind(const std::filesystem::path& folder) {
     return DatasetKind::kitti;
   return DatasetKind::folder;
 }
+
+/// A decoded frame as the frame-by-frame readers (FramePrefetcher, VideoSource) hand it out.
+struct LoadedFrame {
+  std::size_t index = 0;
+  double timestamp = 0.0;
+  cv::Mat image;  ///< CV_8UC1, as Sequence::load_gray returns it
+};
 
 class Sequence {
  public:
@@ -89,6 +101,11 @@ class Sequence {
       case DatasetKind::euroc: data = read_euroc_sequence(folder); break;
       case DatasetKind::kitti: data = read_kitti_sequence(folder); break;
       case DatasetKind::folder: data = read_image_folder(folder, folder_fps); break;
+      case DatasetKind::video:
+      case DatasetKind::camera:
+        throw Error(ErrorKind::invalid_argument, folder.string(),
+                    "a " + std::string(to_string(kind)) +
+                        " has no frame list: read it with VideoSource (io/video_source.hpp)");
     }
     if (config) {
       CameraSettings settings = load_camera_settings(*config);
