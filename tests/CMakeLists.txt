@@ -79,3 +79,6 @@ foreach(mode IN ITEMS find_package add_subdirectory single_header)
       -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
   set_tests_properties(consumer/${mode} PROPERTIES LABELS consumer)
 endforeach()
+
+# The video test leaves room.avi, its camera and ground truth for examples/run_video.
+set_tests_properties(io/video_source_test PROPERTIES FIXTURES_SETUP room_video)
