@@ -314,7 +314,7 @@ std::shared_ptr<const Vocabulary> vocabulary_for(const examples::Args& args, Det
 }
 
 template <class Policies>
-int run(const examples::Args& args, const std::string& variant, const examples::RunSetup& setup,
+int run(const examples::Args& args, const std::string& variant, examples::RunSetup& setup,
         typename Policies::PlaceRecognizer place, const std::string& vocabulary_how,
         typename Policies::Detector detector = typename Policies::Detector(),
         typename Policies::Matcher matcher = typename Policies::Matcher()) {
@@ -327,7 +327,7 @@ int run(const examples::Args& args, const std::string& variant, const examples::
   };
   System<Policies> slam(setup.camera, setup.options, std::move(place), std::move(detector),
                         std::move(matcher), make_solver());
-  const examples::RunCounts counts = examples::run_sequence(args, slam, setup.sequence);
+  const examples::RunCounts counts = examples::run_sequence(args, slam, setup.source);
   std::ostringstream extra;
   extra << ",\"variant\":" << json_string(variant);
   // Read back from the keyframes, not from the policy: the descriptors the run really used.
@@ -348,7 +348,7 @@ int run(const examples::Args& args, const std::string& variant, const examples::
     extra << ",\"solver\":\"lm_eigen_ldlt\",\"lm_solves\":" << solves->load();
   else
     extra << ",\"solver\":\"gauss_newton_cholmod\"";
-  examples::report_run(args, slam, setup.sequence, counts, extra.str());
+  examples::report_run(args, slam, setup.source, counts, extra.str());
   return 0;
 }
 
@@ -366,7 +366,7 @@ int main(int argc, char** argv) {
   try {
     const bool own_vocabulary = variant == "sift" || variant == "brisk";
     const bool no_vocabulary = variant == "global" || variant == "all";
-    const examples::RunSetup setup = examples::prepare_run(args, !own_vocabulary && !no_vocabulary);
+    examples::RunSetup setup = examples::prepare_run(args, !own_vocabulary && !no_vocabulary);
     if (variant == "default")
       return run<DefaultPolicies>(args, variant, setup, BowPlaceRecognizer(setup.vocabulary), "loaded");
     if (variant == "sift") {

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
   try {
     const examples::RunSetup setup = examples::prepare_run(args, /*with_vocabulary=*/false);
-    const Sequence& sequence = setup.sequence;
+    const Sequence& sequence = setup.source.sequence();
     FlowOdometry odometry(setup.camera);
     const std::size_t frames = examples::frame_limit(args, sequence.size());
     const auto progress_every = static_cast<std::size_t>(args.number("--progress", frames >= 200 ? 50 : 10));

@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
 
   try {
     const examples::RunSetup setup = examples::prepare_run(args);
-    const Sequence& sequence = setup.sequence;
+    const Sequence& sequence = setup.source.sequence();
     const std::size_t n = sequence.size();
     std::vector<char> build(n, 0);  // frames that build the map
     if (split) {

@@ -37,8 +37,7 @@ int main(int argc, char** argv) {
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
   if (args.flag("--verbose")) set_log_level(LogLevel::debug);
   try {
-    const examples::RunSetup setup = examples::prepare_run(args);
-    const Sequence& sequence = setup.sequence;
+    examples::RunSetup setup = examples::prepare_run(args);
     const std::optional<Map> loaded =
         args.get("--load-map") ? std::optional<Map>(load_map(*args.get("--load-map"), *setup.vocabulary))
                                : std::nullopt;
@@ -48,7 +47,8 @@ int main(int argc, char** argv) {
                                      setup.camera, setup.options, BowPlaceRecognizer(setup.vocabulary));
     System<DefaultPolicies>& slam = *system;
 
-    examples::report_run(args, slam, sequence, examples::run_sequence(args, slam, sequence));
+    const examples::RunCounts counts = examples::run_sequence(args, slam, setup.source);
+    examples::report_run(args, slam, setup.source, counts);
     if (auto out = args.get("--save-map")) save_map(*out, slam.export_map());
   } catch (const Error& e) {
     std::cerr << "error: " << e.what() << '\n';

@@ -32,3 +32,32 @@ add_test(NAME examples/flow_odometry_missing_dataset
   COMMAND $<TARGET_FILE:subslam_flow_odometry> --dataset tum "${PROJECT_SOURCE_DIR}/no/such/sequence")
 set_tests_properties(examples/flow_odometry_missing_dataset PROPERTIES
   PASS_REGULAR_EXPRESSION "error: .*not found")
+# subslam_run on a video: room.avi, 30 rendered frames written as MJPG by io/video_source_test
+# (fixture room_video) with its camera and ground truth; frames come as the stream gives them.
+set(room_video_dir "${PROJECT_BINARY_DIR}/tests/tmp/video")
+add_test(NAME examples/run_video
+  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
+    --config "${room_video_dir}/room_camera.yaml" --gt "${room_video_dir}/room_groundtruth.txt"
+    --output "${CMAKE_CURRENT_BINARY_DIR}/run_video_trajectory.txt" --synchronous --quiet --json)
+set_tests_properties(examples/run_video PROPERTIES FIXTURES_REQUIRED room_video
+  PASS_REGULAR_EXPRESSION "\"dataset\":\"room\",\"frames\":30,.*\"ate_rmse\":")
+add_test(NAME examples/run_video_max_frames
+  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
+    --config "${room_video_dir}/room_camera.yaml" --max-frames 12 --synchronous --quiet --json)
+set_tests_properties(examples/run_video_max_frames PROPERTIES FIXTURES_REQUIRED room_video
+  PASS_REGULAR_EXPRESSION "\"frames\":12,")
+# A video has no calibration of its own; a missing file or one that is not a video is a clear error.
+add_test(NAME examples/run_video_without_config
+  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${PROJECT_SOURCE_DIR}/no/such/video.avi")
+set_tests_properties(examples/run_video_without_config PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*video.avi: a video has no calibration: pass --config")
+add_test(NAME examples/run_video_missing_file
+  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${PROJECT_SOURCE_DIR}/no/such/video.avi"
+    --config "${PROJECT_SOURCE_DIR}/examples/config/tum_fr3.yaml")
+set_tests_properties(examples/run_video_missing_file PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*video.avi: video file not found")
+add_test(NAME examples/run_video_not_a_video
+  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${PROJECT_SOURCE_DIR}/README.md"
+    --config "${PROJECT_SOURCE_DIR}/examples/config/tum_fr3.yaml")
+set_tests_properties(examples/run_video_not_a_video PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*README.md: not a video OpenCV can decode")

@@ -1,12 +1,14 @@
 #pragma once
-// What the sequence-running examples share: opening the dataset, camera, options and vocabulary
-// from the command line; progress lines; trajectory files, ATE, plot and the final JSON line.
+// What the sequence-running examples share: opening the dataset, video or camera, the camera
+// model, options and vocabulary from the command line; progress lines; trajectory files, ATE,
+// plot and the final JSON line.
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include "common/args.hpp"
+#include "common/interrupt.hpp"
 #include "subslam/subslam.hpp"
 
 namespace subslam::examples {
@@ -23,19 +26,66 @@ namespace subslam::examples {
 /// The options and flags every sequence-running example takes (see run_usage).
 inline std::set<std::string> run_options() {
   return {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes", "--plot",
-          "--fps", "--max-frames", "--progress", "--edge-scale"};
+          "--fps", "--max-frames", "--progress", "--edge-scale", "--gt"};
 }
 inline std::set<std::string> run_flags() { return {"--synchronous", "--quiet", "--verbose", "--json"}; }
 
 /// The usage lines of run_options() and run_flags(), after the program's name.
 inline constexpr const char* run_usage =
     "--dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
-    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
-    "       [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
-    "       [--synchronous] [--quiet] [--verbose] [--json]\n";
+    "       | --dataset video FILE --config YAML | --dataset camera INDEX --config YAML\n"
+    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png] [--gt TUM_FILE]\n"
+    "       [--fps F (folder; video without frame times)] [--max-frames N] [--progress N]\n"
+    "       [--edge-scale unit|propagated] [--synchronous] [--quiet] [--verbose] [--json]\n"
+    "A video or camera run stops at the end of the stream or at Ctrl-C, and still finishes:\n"
+    "final optimization, every output file.\n";
+
+/// Where a run's frames come from, taken one at a time by next(): a dataset's Sequence (a frame
+/// list, decoded by index) or a video file or camera (frames as they come).
+class RunSource {
+ public:
+  explicit RunSource(Sequence sequence)
+      : name_(sequence.name()), ground_truth_(sequence.ground_truth()), sequence_(std::move(sequence)) {}
+  RunSource(VideoSource video, std::string name)
+      : name_(std::move(name)), video_(std::move(video)) {}
+
+  const std::string& name() const { return name_; }
+  /// The dataset's, or what --gt gave (a stream has none of its own).
+  const std::vector<StampedPose>& ground_truth() const { return ground_truth_; }
+  void set_ground_truth(std::vector<StampedPose> ground_truth) { ground_truth_ = std::move(ground_truth); }
+  /// The number of frames when known in advance (a dataset's); nothing for a stream.
+  std::optional<std::size_t> size() const {
+    return sequence_ ? std::optional<std::size_t>(sequence_->size()) : std::nullopt;
+  }
+  bool streams() const { return video_.has_value(); }
+
+  /// The frame list, for the tools that pick frames by index; Error(invalid_argument) for a stream.
+  const Sequence& sequence() const {
+    if (!sequence_)
+      throw Error(ErrorKind::invalid_argument, name_,
+                  "this tool needs a dataset with a frame list, not a video or camera stream");
+    return *sequence_;
+  }
+
+  /// The next frame; nothing at the end. A dataset frame that cannot be loaded is an Error, after
+  /// which next() goes on with the frame after it.
+  std::optional<LoadedFrame> next() {
+    if (video_) return video_->next();
+    if (next_index_ >= sequence_->size()) return std::nullopt;
+    const std::size_t index = next_index_++;
+    return LoadedFrame{index, sequence_->frames()[index].timestamp, sequence_->load_gray(index)};
+  }
+
+ private:
+  std::string name_;
+  std::vector<StampedPose> ground_truth_;
+  std::optional<Sequence> sequence_;
+  std::optional<VideoSource> video_;
+  std::size_t next_index_ = 0;
+};
 
 struct RunSetup {
-  Sequence sequence;
+  RunSource source;
   Camera camera;
   SystemOptions options;
   std::shared_ptr<const Vocabulary> vocabulary;
@@ -49,20 +99,54 @@ inline std::shared_ptr<const Vocabulary> load_vocabulary(const Args& args) {
   return std::make_shared<const Vocabulary>(Vocabulary::load(path));
 }
 
-/// The sequence, camera and options of the command line, and the vocabulary unless
+/// A video file or a camera (--dataset video|camera), whose calibration only --config gives.
+inline std::pair<RunSource, Camera> open_stream(const Args& args, DatasetKind kind,
+                                                const std::optional<std::filesystem::path>& config) {
+  const std::string& path = args.positional().front();
+  if (!config)
+    throw Error(ErrorKind::invalid_argument, path,
+                "a " + std::string(to_string(kind)) +
+                    " has no calibration: pass --config YAML with ORB-SLAM-style Camera.* keys");
+  const CameraSettings settings = load_camera_settings(*config);
+  const cv::Size size(settings.camera.width(), settings.camera.height());
+  if (kind == DatasetKind::video) {
+    VideoSource video = VideoSource::open_file(path, size, args.number("--fps", settings.fps.value_or(30.0)));
+    return {RunSource(std::move(video), std::filesystem::path(path).stem().string()), settings.camera};
+  }
+  std::size_t used = 0;
+  int index = -1;
+  try {
+    index = std::stoi(path, &used);
+  } catch (const std::exception&) {
+  }
+  if (index < 0 || used != path.size()) args.fail("--dataset camera takes the camera's INDEX (0, 1, ...)");
+  VideoSource camera = VideoSource::open_camera(index, size);
+  std::string name = camera.name();
+  return {RunSource(std::move(camera), std::move(name)), settings.camera};
+}
+
+/// The frame source, camera and options of the command line, and the vocabulary unless
 /// `with_vocabulary` is false (a policy that brings its own).
 inline RunSetup prepare_run(const Args& args, bool with_vocabulary = true) {
   const DatasetKind kind = parse_dataset_kind(args.required("--dataset"));
   std::optional<std::filesystem::path> config;
   if (auto c = args.get("--config")) config = *c;
-  Sequence sequence =
-      Sequence::open(kind, args.positional().front(), config, args.number("--fps", 30.0));
-  if (sequence.size() == 0)
-    throw Error(ErrorKind::invalid_argument, args.positional().front(), "the sequence has no frames");
-  const std::optional<Camera> camera = sequence.camera();
-  if (!camera)
-    throw Error(ErrorKind::invalid_argument, args.positional().front(),
-                "no camera calibration found: pass --config with ORB-SLAM-style Camera.* keys");
+  std::optional<RunSource> source;
+  std::optional<Camera> camera;
+  if (kind == DatasetKind::video || kind == DatasetKind::camera) {
+    std::tie(source, camera) = open_stream(args, kind, config);
+  } else {
+    Sequence sequence =
+        Sequence::open(kind, args.positional().front(), config, args.number("--fps", 30.0));
+    if (sequence.size() == 0)
+      throw Error(ErrorKind::invalid_argument, args.positional().front(), "the sequence has no frames");
+    camera = sequence.camera();
+    if (!camera)
+      throw Error(ErrorKind::invalid_argument, args.positional().front(),
+                  "no camera calibration found: pass --config with ORB-SLAM-style Camera.* keys");
+    source.emplace(std::move(sequence));
+  }
+  if (auto gt = args.get("--gt")) source->set_ground_truth(read_tum_trajectory(*gt));
   SystemOptions options;
   if (config) load_system_options(*config, options);
   if (auto scale = args.get("--edge-scale")) {
@@ -72,25 +156,29 @@ inline RunSetup prepare_run(const Args& args, bool with_vocabulary = true) {
   }
   if (args.flag("--synchronous")) options.synchronous = true;
   options.validate();
-  return RunSetup{std::move(sequence), *camera, options,
+  return RunSetup{std::move(*source), *camera, options,
                   with_vocabulary ? load_vocabulary(args) : nullptr};
 }
 
+/// min(size, --max-frames); `size` may be the largest size_t (a stream's unknown length).
 inline std::size_t frame_limit(const Args& args, std::size_t size) {
   const double limit = args.number("--max-frames", static_cast<double>(size));
   if (!(limit >= 1.0)) args.fail("--max-frames must be at least 1");
-  return std::min(size, static_cast<std::size_t>(limit));
+  // Compared as doubles first: converting a double at or above 2^64 to size_t is undefined.
+  return limit >= static_cast<double>(size) ? size : static_cast<std::size_t>(limit);
 }
 
+/// `total` is nothing for a stream, whose length is unknown.
 template <typename SystemType>
-void print_progress(const SystemType& slam, std::size_t done, std::size_t total,
+void print_progress(const SystemType& slam, std::size_t done, std::optional<std::size_t> total,
                     std::chrono::steady_clock::time_point started) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const SystemStatistics& s = slam.statistics();
-  std::fprintf(stderr, "[%zu/%zu] %.1f fps, keyframes %zu, submaps %zu, loops %zu/%zu\n", done,
-               total, seconds > 0 ? static_cast<double>(done) / seconds : 0.0, s.keyframes,
-               s.submaps, s.loops_accepted, s.loops_tried);
+  const std::string of_total = total ? "/" + std::to_string(*total) : std::string();
+  std::fprintf(stderr, "[%zu%s] %.1f fps, keyframes %zu, submaps %zu, loops %zu/%zu\n", done,
+               of_total.c_str(), seconds > 0 ? static_cast<double>(done) / seconds : 0.0,
+               s.keyframes, s.submaps, s.loops_accepted, s.loops_tried);
 }
 
 struct RunCounts {
@@ -99,28 +187,37 @@ struct RunCounts {
   double seconds = 0.0;        ///< processing and the final optimization
 };
 
-/// Feeds the sequence (up to --max-frames) to `slam` with progress lines, then finishes it.
+/// Feeds the source's frames (up to --max-frames) to `slam` with progress lines, then finishes
+/// it. A stream also stops at the first Ctrl-C.
 template <typename SystemType>
-RunCounts run_sequence(const Args& args, SystemType& slam, const Sequence& sequence) {
+RunCounts run_sequence(const Args& args, SystemType& slam, RunSource& source) {
   RunCounts counts;
-  counts.frames = frame_limit(args, sequence.size());
+  const std::size_t limit =
+      frame_limit(args, source.size().value_or(std::numeric_limits<std::size_t>::max()));
+  const std::optional<std::size_t> total =
+      limit == std::numeric_limits<std::size_t>::max() ? std::nullopt : std::optional<std::size_t>(limit);
   const std::size_t progress_every =
-      static_cast<std::size_t>(args.number("--progress", counts.frames >= 200 ? 50 : 10));
+      static_cast<std::size_t>(args.number("--progress", total && *total < 200 ? 10 : 50));
   const bool quiet = args.flag("--quiet");
+  if (source.streams()) stop_on_interrupt();
   const auto started = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < counts.frames; ++i) {
-    cv::Mat image;
+  while (counts.frames < limit && !interrupt_requested()) {
+    std::optional<LoadedFrame> frame;
     try {
-      image = sequence.load_gray(i);
+      frame = source.next();
     } catch (const Error& e) {
       ++counts.unreadable;
-      std::cerr << "warning: skipping frame " << i << ": " << e.what() << '\n';
+      std::cerr << "warning: skipping frame " << counts.frames++ << ": " << e.what() << '\n';
       continue;
     }
-    slam.process(image, sequence.frames()[i].timestamp);
-    if (!quiet && ((i + 1) % progress_every == 0 || i + 1 == counts.frames))
-      print_progress(slam, i + 1, counts.frames, started);
+    if (!frame) break;
+    ++counts.frames;
+    slam.process(frame->image, frame->timestamp);
+    if (!quiet && (counts.frames % progress_every == 0 || counts.frames == limit))
+      print_progress(slam, counts.frames, total, started);
   }
+  if (interrupt_requested())
+    std::cerr << "interrupted after " << counts.frames << " frames: finishing the run\n";
   slam.finish();
   counts.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return counts;
@@ -163,7 +260,7 @@ std::vector<std::size_t> component_labels(const SystemType& slam,
 /// plot and prints the final JSON line (or a readable summary without --json); `extra_json`
 /// (",\"key\":value...") goes at the end of the line.
 template <typename SystemType>
-void report_run(const Args& args, const SystemType& slam, const Sequence& sequence,
+void report_run(const Args& args, const SystemType& slam, const RunSource& source,
                 const RunCounts& counts, const std::string& extra_json = {}) {
   const std::size_t frames_fed = counts.frames, unreadable = counts.unreadable;
   const double seconds = counts.seconds;
@@ -182,7 +279,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
   const double tracking_percentage = subslam::tracking_percentage(in_map, frames_fed);
   const double posed_percentage = subslam::tracking_percentage(frame_poses.size(), frames_fed);
   std::optional<TrajectoryReport> report;
-  const std::vector<StampedPose>& truth = sequence.ground_truth();
+  const std::vector<StampedPose>& truth = source.ground_truth();
   const std::vector<StampedPose> estimate = to_stamped(frame_poses, true);
   if (!truth.empty() && estimate.size() >= 3) {
     try {
@@ -201,12 +298,12 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
     if (report) {
       std::ostringstream title;
       title.precision(3);
-      title << sequence.name() << "  ATE (Sim3) " << ate->rmse << ", " << ate->collapse_ratio()
+      title << source.name() << "  ATE (Sim3) " << ate->rmse << ", " << ate->collapse_ratio()
             << " of collapse, scale " << ate->alignment.scale << ", orientation "
             << report->orientation.rmse_deg << " deg";
       plot.title = title.str();
     } else {
-      plot.title = sequence.name();
+      plot.title = source.name();
     }
     const Alignment alignment = ate ? ate->alignment : Alignment{};
     for (const StampedFramePose& p : frame_poses) {
@@ -227,7 +324,7 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
 
   std::ostringstream json;
   json.precision(6);
-  json << "{\"dataset\":\"" << sequence.name() << "\",\"frames\":" << frames_fed
+  json << "{\"dataset\":\"" << source.name() << "\",\"frames\":" << frames_fed
        << ",\"unreadable_frames\":" << unreadable << ",\"keyframes\":" << stats.keyframes
        << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
        << ",\"tracking_percentage\":" << tracking_percentage << ",\"posed_percentage\":" << posed_percentage
