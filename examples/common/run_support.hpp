@@ -4,6 +4,7 @@
 // plot and the final JSON line.
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -113,13 +114,11 @@ inline std::pair<RunSource, Camera> open_stream(const Args& args, DatasetKind ki
     VideoSource video = VideoSource::open_file(path, size, args.number("--fps", settings.fps.value_or(30.0)));
     return {RunSource(std::move(video), std::filesystem::path(path).stem().string()), settings.camera};
   }
-  std::size_t used = 0;
   int index = -1;
-  try {
-    index = std::stoi(path, &used);
-  } catch (const std::exception&) {
-  }
-  if (index < 0 || used != path.size()) args.fail("--dataset camera takes the camera's INDEX (0, 1, ...)");
+  const char* const end = path.data() + path.size();
+  const auto [parsed_to, error] = std::from_chars(path.data(), end, index);
+  if (error != std::errc() || parsed_to != end || index < 0)
+    args.fail("--dataset camera takes the camera's INDEX (0, 1, ...)");
   VideoSource camera = VideoSource::open_camera(index, size);
   std::string name = camera.name();
   return {RunSource(std::move(camera), std::move(name)), settings.camera};
