@@ -1,6 +1,7 @@
 #pragma once
 // io/: datasets (TUM RGB-D, EuRoC, KITTI odometry, image folders), trajectories (TUM, KITTI,
-// EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images and their prefetching.
+// EuRoC csv), camera and parameter YAML (ORB-SLAM keys), images and their prefetching, and the
+// self-contained HTML map viewer.
 
 #include "subslam/io/camera_yaml.hpp"
 #include "subslam/io/euroc_dataset.hpp"
@@ -8,6 +9,7 @@
 #include "subslam/io/image.hpp"
 #include "subslam/io/image_folder.hpp"
 #include "subslam/io/kitti_dataset.hpp"
+#include "subslam/io/map_viewer.hpp"
 #include "subslam/io/prefetch.hpp"
 #include "subslam/io/sequence.hpp"
 #include "subslam/io/sequence_data.hpp"

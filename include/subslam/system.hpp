@@ -1,7 +1,7 @@
 #pragma once
 // system/: the SLAM system — keyframes, tracking and loop edges, submaps, optimization
 // scheduling, end-condition — and its options; optical-flow odometry;
-// maps (save/load, continuation) and the relocalizer.
+// maps (save/load, continuation, the viewer's input) and the relocalizer.
 
 #include "subslam/policies.hpp"
 #include "subslam/system/end_condition.hpp"
@@ -10,6 +10,7 @@
 #include "subslam/system/keyframe.hpp"
 #include "subslam/system/map.hpp"
 #include "subslam/system/map_file.hpp"
+#include "subslam/system/map_view.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/options_yaml.hpp"
 #include "subslam/system/relocalizer.hpp"
