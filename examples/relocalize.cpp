@@ -21,12 +21,13 @@ const char* usage =
     "usage: subslam_relocalize --map FILE --dataset tum|euroc|kitti|folder PATH [options]\n"
     "       subslam_relocalize --dataset KIND PATH (--split 0.8 | --holdout-every 5) [options]\n"
     "options: [--config YAML] [--vocabulary FILE] [--candidates K] [--save-map FILE]\n"
-    "         [--output reloc.txt] [--plot reloc.png] [--fps F] [--edge-scale unit|propagated]\n"
-    "         [--progress N] [--synchronous] [--quiet] [--json]\n"
+    "         [--output reloc.txt] [--plot reloc.png] [--viewer map.html] [--fps F]\n"
+    "         [--edge-scale unit|propagated] [--progress N] [--synchronous] [--quiet] [--json]\n"
     "With --map, every frame of the sequence is localized in the saved map. With --split F the\n"
     "map is built from the first F of the frames, with --holdout-every N from all frames but\n"
     "every N-th; the map is then fixed and the other frames are localized as independent images\n"
-    "(no tracking, loop edges only). --save-map writes the map that was built. Errors against\n"
+    "(no tracking, loop edges only). --save-map writes the map that was built; --viewer writes\n"
+    "it as one HTML page with the relocalized poses as a layer (docs/viewer.md). Errors against\n"
     "ground truth use the map's own Sim(3) alignment. A final JSON line reports\n"
     "relocalized_percentage, ate_rmse_relocalized, map_ate_rmse, frames_built,\n"
     "frames_relocalized and ms_per_image.";
@@ -43,7 +44,7 @@ std::vector<StampedPose> map_trajectory(const Map& map) {
 int main(int argc, char** argv) {
   examples::Args args(argc, argv, usage,
                       {"--map", "--dataset", "--config", "--vocabulary", "--split", "--holdout-every",
-                       "--candidates", "--save-map", "--output", "--plot", "--fps", "--edge-scale",
+                       "--candidates", "--save-map", "--output", "--plot", "--viewer", "--fps", "--edge-scale",
                        "--progress"},
                       {"--synchronous", "--quiet", "--json"});
   if (args.positional().size() != 1) args.fail("expected exactly one dataset PATH");
@@ -177,6 +178,13 @@ int main(int argc, char** argv) {
                    " (relocalized: \"submap " + std::to_string(relocalized_color) +
                    "\", black: error to the truth)";
       plot_trajectories(*png, plot);
+    }
+    if (auto html = args.get("--viewer")) {
+      ViewerInput view = examples::run_viewer_input(*map, truth, map_ate ? &*map_ate : nullptr, sequence.name());
+      const Alignment alignment = map_ate ? map_ate->alignment : Alignment{};
+      for (const StampedPose& p : relocalized) view.queries.push_back(alignment.apply(p.pose));
+      view.figures.push_back({"relocalized", std::to_string(relocalized.size()) + " of " + std::to_string(queried)});
+      examples::write_run_viewer(*html, view, quiet);
     }
 
     const double percentage = queried > 0 ? 100.0 * static_cast<double>(relocalized.size()) / static_cast<double>(queried) : 0.0;

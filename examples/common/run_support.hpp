@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/args.hpp"
+#include "common/run_viewer.hpp"
 #include "subslam/subslam.hpp"
 
 namespace subslam::examples {
@@ -23,14 +24,14 @@ namespace subslam::examples {
 /// The options and flags every sequence-running example takes (see run_usage).
 inline std::set<std::string> run_options() {
   return {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes", "--plot",
-          "--fps", "--max-frames", "--progress", "--edge-scale"};
+          "--fps", "--max-frames", "--progress", "--edge-scale", "--viewer"};
 }
 inline std::set<std::string> run_flags() { return {"--synchronous", "--quiet", "--verbose", "--json"}; }
 
 /// The usage lines of run_options() and run_flags(), after the program's name.
 inline constexpr const char* run_usage =
     "--dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
-    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png]\n"
+    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png] [--viewer map.html]\n"
     "       [--fps F (folder)] [--max-frames N] [--progress N] [--edge-scale unit|propagated]\n"
     "       [--synchronous] [--quiet] [--verbose] [--json]\n";
 
@@ -224,6 +225,8 @@ void report_run(const Args& args, const SystemType& slam, const Sequence& sequen
     }
     plot_trajectories(*png, plot);
   }
+  if (auto html = args.get("--viewer"))
+    write_run_viewer(*html, run_viewer_input(slam.export_map(), truth, ate, sequence.name()), args.flag("--quiet"));
 
   std::ostringstream json;
   json.precision(6);

@@ -243,7 +243,8 @@ function start() {
     const w = [0, 1, 2].map((k) => Math.cos(view.pitch) * (Math.cos(view.yaw) * across[k] + Math.sin(view.yaw) * side[k]) + Math.sin(view.pitch) * up[k]);
     const eye = view.target.map((x, k) => x + view.distance * w[k]);
     right = unit(cross(up, w)); screenUp = cross(w, right);
-    const near = view.distance / 100, far = view.distance + 4 * diagonal, f = 1 / Math.tan(Math.PI / 8);
+    // Far enough for the landmarks of a submap at another scale than the aligned one.
+    const near = view.distance / 100, far = 100 * (view.distance + diagonal), f = 1 / Math.tan(Math.PI / 8);
     const aspect = canvas.width / canvas.height;
     const rows = [right, screenUp, w];
     const m = new Float32Array(16);  // projection * view, column-major
