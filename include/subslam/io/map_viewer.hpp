@@ -400,7 +400,11 @@ inline ViewerReport write_viewer(const std::filesystem::path& path, const Viewer
     html += "<p class=\"note\">landmarks: 1 in " + std::to_string(report.landmark_stride) + " of " +
             std::to_string(finite_landmarks) + " shown</p>\n";
   html += "<p class=\"note\">drag: orbit, right or shift drag: pan, wheel: zoom</p></div>\n<pre id=\"selftest\"></pre>\n";
-  const auto count = [](const char* name, std::size_t n) { return "\"" + std::string(name) + "\": " + std::to_string(n); };
+  const auto count = [](const char* name, std::size_t n) {
+    // Appended piece by piece: GCC 12 warns (-Wrestrict, falsely) on "\"" + std::string.
+    std::string field(1, '"');
+    return field.append(name).append("\": ").append(std::to_string(n));
+  };
   html += "<script>const VIEWER_DATA = {\"counts\": {" + count("keyframes", report.keyframes) + ", " +
           count("frames", trajectory.size() / 3) + ", " + count("tracking_edges", tracking.size() / 6) + ", " +
           count("loops", loops.size() / 6) + ", " + count("loops_off", loops_off.size() / 6) + ", " +
