@@ -20,6 +20,7 @@
 
 #include "common/args.hpp"
 #include "common/interrupt.hpp"
+#include "common/run_viewer.hpp"
 #include "subslam/subslam.hpp"
 
 namespace subslam::examples {
@@ -27,7 +28,7 @@ namespace subslam::examples {
 /// The options and flags every sequence-running example takes (see run_usage).
 inline std::set<std::string> run_options() {
   return {"--dataset", "--config", "--vocabulary", "--output", "--output-keyframes", "--plot",
-          "--fps", "--max-frames", "--progress", "--edge-scale", "--gt"};
+          "--fps", "--max-frames", "--progress", "--edge-scale", "--gt", "--viewer"};
 }
 inline std::set<std::string> run_flags() { return {"--synchronous", "--quiet", "--verbose", "--json"}; }
 
@@ -35,9 +36,9 @@ inline std::set<std::string> run_flags() { return {"--synchronous", "--quiet", "
 inline constexpr const char* run_usage =
     "--dataset tum|euroc|kitti|folder PATH [--config YAML] [--vocabulary FILE]\n"
     "       | --dataset video FILE --config YAML | --dataset camera INDEX --config YAML\n"
-    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png] [--gt TUM_FILE]\n"
-    "       [--fps F (folder; video without frame times)] [--max-frames N] [--progress N]\n"
-    "       [--edge-scale unit|propagated] [--synchronous] [--quiet] [--verbose] [--json]\n"
+    "       [--output traj.txt] [--output-keyframes kf.txt] [--plot traj.png] [--viewer map.html]\n"
+    "       [--gt TUM_FILE] [--fps F (folder; video without frame times)] [--max-frames N]\n"
+    "       [--progress N] [--edge-scale unit|propagated] [--synchronous] [--quiet] [--verbose] [--json]\n"
     "A video or camera run stops at the end of the stream or at Ctrl-C, and still finishes:\n"
     "final optimization, every output file.\n";
 
@@ -320,6 +321,8 @@ void report_run(const Args& args, const SystemType& slam, const RunSource& sourc
     }
     plot_trajectories(*png, plot);
   }
+  if (auto html = args.get("--viewer"))
+    write_run_viewer(*html, run_viewer_input(slam.export_map(), truth, ate, source.name()), args.flag("--quiet"));
 
   const double fps = seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0;
   std::ostringstream json;
