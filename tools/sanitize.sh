@@ -13,6 +13,7 @@
 # (default 2); SUBSLAM_SHARED_DATA_DIR the shared data (tests that need it skip without).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source tools/step.sh
 mode=${1:-all}
 jobs=${SUBSLAM_JOBS:-2}
 shared=${SUBSLAM_SHARED_DATA_DIR:-$(pwd)/../shared/data}
@@ -40,11 +41,11 @@ run_asan() {
   targets=$(cmake --build build-asan --target help | sed -n 's/^\(\.\.\. \)\{0,1\}\(subslam_[a-z0-9_]*\).*/\2/p' |
             grep -v -e '^subslam_header_check$' -e '^subslam_doctest_main$' | sort -u)
   # shellcheck disable=SC2086
-  cmake --build build-asan -j"$jobs" --target $targets
+  step "asan build" cmake --build build-asan -j"$jobs" --target $targets
   ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(pwd)/tools/lsan.supp:print_suppressions=0 \
-    ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^(single_header|consumer)/'
+    step "asan tests" ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^(single_header|consumer)/'
 }
 
 # $1 = with_tests: also build and run the system tests (slow to build); without it only the
@@ -54,7 +55,7 @@ run_tsan() {
   if [ "${1:-}" = with_tests ]; then targets+=(subslam_tests_system); fi
   cmake -S . -B build-tsan "${generator[@]}" "${common[@]}" "-DCMAKE_CXX_FLAGS=-fsanitize=thread -fno-omit-frame-pointer" \
     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread"
-  cmake --build build-tsan -j"$jobs" --target "${targets[@]}"
+  step "tsan build" cmake --build build-tsan -j"$jobs" --target "${targets[@]}"
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(pwd)/tools/tsan.supp"
   # CHOLMOD runs some loops in OpenMP regions with a fixed num_threads clause (OMP_NUM_THREADS
   # does not lower it); libgomp is not instrumented, so TSan misses the region's fork and
@@ -62,7 +63,7 @@ run_tsan() {
   # docs/reliability.md). One OpenMP thread keeps CHOLMOD on the calling thread.
   export OMP_THREAD_LIMIT=1
   # The threaded System: asynchronous worker, free-time optimization between frames.
-  build-tsan/bin/subslam_run --dataset tum data/tum_fr3_cabinet_sub58 --json --quiet \
+  step "tsan run" build-tsan/bin/subslam_run --dataset tum data/tum_fr3_cabinet_sub58 --json --quiet \
     --output build-tsan/tsan_trajectory.txt
   if [ "${1:-}" = with_tests ]; then
     ctest --test-dir build-tsan --output-on-failure -R '^system/'

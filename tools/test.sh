@@ -6,11 +6,13 @@
 # SUBSLAM_SANITIZERS=0 leaves the sanitizer steps out (a quick local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tools/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON
-cmake --build build -j2
-ctest --test-dir build --output-on-failure -j2
+source tools/step.sh
+step dependencies tools/install-deps.sh
+step configure cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON
+step build cmake --build build -j2
+step tests ctest --test-dir build --output-on-failure -j2
 if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then
   bash tools/sanitize.sh asan
   bash tools/sanitize.sh tsan-run
 fi
+echo "== all steps: $SECONDS s"
