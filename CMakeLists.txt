@@ -25,6 +25,10 @@ option(SUBSLAM_WARNINGS_AS_ERRORS "Treat warnings in subslam's own targets as er
 # instrumented unity units compile superlinearly slower (docs/reliability.md), so
 # tools/sanitize.sh turns this off.
 option(SUBSLAM_UNITY_TESTS "Compile the module test binaries as unity builds" ON)
+# The module test binaries (tests/<module>/); off, SUBSLAM_BUILD_TESTS keeps the rest of the
+# suite: header self-containment, compile-failure, consumer and example entries. tools/test.sh
+# turns it off in its normal build when the sanitizer step runs the unit tests anyway.
+option(SUBSLAM_UNIT_TESTS "Build and register the module unit test binaries" ON)
 option(SUBSLAM_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

@@ -2,41 +2,46 @@
 # failure names its file while the build stays lean.
 find_path(DOCTEST_INCLUDE_DIR NAMES doctest/doctest.h REQUIRED)
 
-add_library(subslam_doctest_main OBJECT support/doctest_main.cpp)
-target_include_directories(subslam_doctest_main SYSTEM PUBLIC "${DOCTEST_INCLUDE_DIR}")
-target_compile_features(subslam_doctest_main PUBLIC cxx_std_20)
+# SUBSLAM_UNIT_TESTS off leaves them out (tools/test.sh runs them under the sanitizers then).
+if(SUBSLAM_UNIT_TESTS)
+  add_library(subslam_doctest_main OBJECT support/doctest_main.cpp)
+  target_include_directories(subslam_doctest_main SYSTEM PUBLIC "${DOCTEST_INCLUDE_DIR}")
+  target_compile_features(subslam_doctest_main PUBLIC cxx_std_20)
 
-set(SUBSLAM_TEST_MODULES core graph solver io features place sim eval system policies)
-foreach(module IN LISTS SUBSLAM_TEST_MODULES)
-  file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
-  if(NOT module_sources)
-    continue()
-  endif()
-  set(target subslam_tests_${module})
-  add_executable(${target} ${module_sources} $<TARGET_OBJECTS:subslam_doctest_main>)
-  # Every source of a module parses the same heavy headers and instantiates the same templates
-  # (System<DefaultPolicies>, the solver): compiled four to a translation unit, a module costs
-  # about half the CPU time (docs/reliability.md, "CI time"). Helpers shared by two test files
-  # live in a header (tests/support/, tests/<module>/*.hpp), never twice in anonymous namespaces.
-  if(SUBSLAM_UNITY_TESTS)
-    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-  endif()
-  target_link_libraries(${target} PRIVATE subslam::subslam subslam_warnings)
-  if(module STREQUAL "system")
-    target_link_libraries(${target} PRIVATE subslam_default_system)
-  endif()
-  target_include_directories(${target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_include_directories(${target} SYSTEM PRIVATE "${DOCTEST_INCLUDE_DIR}")
-  target_compile_definitions(${target} PRIVATE
-    SUBSLAM_SHARED_DATA_DIR="${SUBSLAM_SHARED_DATA_DIR}"
-    SUBSLAM_REPO_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-    SUBSLAM_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-  foreach(source IN LISTS module_sources)
-    get_filename_component(stem "${source}" NAME_WE)
-    get_filename_component(name "${source}" NAME)
-    add_test(NAME ${module}/${stem} COMMAND ${target} "--source-file=*${module}/${name}")
+  set(SUBSLAM_TEST_MODULES core graph solver io features place sim eval system policies)
+  foreach(module IN LISTS SUBSLAM_TEST_MODULES)
+    file(GLOB module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
+    if(NOT module_sources)
+      continue()
+    endif()
+    set(target subslam_tests_${module})
+    add_executable(${target} ${module_sources} $<TARGET_OBJECTS:subslam_doctest_main>)
+    # Every source of a module parses the same heavy headers and instantiates the same templates
+    # (System<DefaultPolicies>, the solver): compiled four to a translation unit, a module costs
+    # about half the CPU time (docs/reliability.md, "CI time"). Helpers shared by two test files
+    # live in a header (tests/support/, tests/<module>/*.hpp), never twice in anonymous namespaces.
+    if(SUBSLAM_UNITY_TESTS)
+      set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+    endif()
+    target_link_libraries(${target} PRIVATE subslam::subslam subslam_warnings)
+    if(module STREQUAL "system")
+      target_link_libraries(${target} PRIVATE subslam_default_system)
+    endif()
+    target_include_directories(${target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_include_directories(${target} SYSTEM PRIVATE "${DOCTEST_INCLUDE_DIR}")
+    target_compile_definitions(${target} PRIVATE
+      SUBSLAM_SHARED_DATA_DIR="${SUBSLAM_SHARED_DATA_DIR}"
+      SUBSLAM_REPO_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+      SUBSLAM_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+    foreach(source IN LISTS module_sources)
+      get_filename_component(stem "${source}" NAME_WE)
+      get_filename_component(name "${source}" NAME)
+      add_test(NAME ${module}/${stem} COMMAND ${target} "--source-file=*${module}/${name}")
+    endforeach()
   endforeach()
-endforeach()
+  # The video test leaves room.avi, its camera and ground truth for examples/run_video.
+  set_tests_properties(io/video_source_test PROPERTIES FIXTURES_SETUP room_video)
+endif()
 
 # Policies that break their concept must not compile, and the diagnostic must name the concept
 # (tests/policies/must_fail/*.cpp, each with an "// expect: ..." line).
@@ -83,5 +88,3 @@ foreach(mode IN ITEMS find_package add_subdirectory single_header)
   set_tests_properties(consumer/${mode} PROPERTIES LABELS consumer)
 endforeach()
 
-# The video test leaves room.avi, its camera and ground truth for examples/run_video.
-set_tests_properties(io/video_source_test PROPERTIES FIXTURES_SETUP room_video)

@@ -2,8 +2,9 @@
 # Sanitizer runs (docs/reliability.md):
 #   tools/sanitize.sh asan   AddressSanitizer + UndefinedBehaviorSanitizer build of every test
 #                            binary and example in build-asan, then all of CTest except the
-#                            build-plumbing entries (single_header/, consumer/: they compile
-#                            and link, they do not run subslam code)
+#                            entries that run no subslam code: build plumbing (single_header/,
+#                            consumer/), compile-failure checks (policies/must_fail_*) and the
+#                            browser loading a page (label browser)
 #   tools/sanitize.sh tsan   ThreadSanitizer build in build-tsan of subslam_run and the system
 #                            tests; runs the threaded System (free-time optimization on) over
 #                            the bundled TUM cabinet subset, and the system tests
@@ -45,7 +46,8 @@ run_asan() {
   ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(pwd)/tools/lsan.supp:print_suppressions=0 \
-    step "asan tests" ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^(single_header|consumer)/'
+    step "asan tests" ctest --test-dir build-asan --output-on-failure -j"$jobs" \
+      -E '^(single_header|consumer)/|^policies/must_fail_' -LE browser
 }
 
 # $1 = with_tests: also build and run the system tests (slow to build); without it only the

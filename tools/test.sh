@@ -1,14 +1,21 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds everything warning-free (warnings are errors) and runs the
-# whole test suite, then the sanitizer steps of tools/sanitize.sh (docs/reliability.md,
-# "Sanitizers"): every test binary and example under ASan + UBSan with all of CTest, and the
-# threaded System under TSan. This is the README's test command and what CI runs;
-# SUBSLAM_SANITIZERS=0 leaves the sanitizer steps out (a quick local run).
+# test suite, then the sanitizer steps of tools/sanitize.sh (docs/reliability.md, "Sanitizers"
+# and "CI time"): every unit test binary and example under ASan + UBSan with all of CTest, and
+# the threaded System under TSan. This is the README's test command and what CI runs;
+# SUBSLAM_SANITIZERS=0 leaves the sanitizer steps out and runs the unit tests in the Release
+# build instead (a quick local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/step.sh
 step dependencies tools/install-deps.sh
-step configure cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON
+# The unit tests run once: under ASan + UBSan when the sanitizer steps run (the normal build
+# then compiles everything else: header checks, examples, benchmarks, fuzzers, and runs their
+# CTest entries), else in this Release build.
+unit_tests=ON
+if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then unit_tests=OFF; fi
+step configure cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON \
+  -DSUBSLAM_UNIT_TESTS=$unit_tests
 step build cmake --build build -j2
 step tests ctest --test-dir build --output-on-failure -j2
 if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then

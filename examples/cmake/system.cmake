@@ -41,18 +41,21 @@ set_tests_properties(examples/flow_odometry_missing_dataset PROPERTIES
   PASS_REGULAR_EXPRESSION "error: .*not found")
 # subslam_run on a video: room.avi, 30 rendered frames written as MJPG by io/video_source_test
 # (fixture room_video) with its camera and ground truth; frames come as the stream gives them.
-set(room_video_dir "${PROJECT_BINARY_DIR}/tests/tmp/video")
-add_test(NAME examples/run_video
-  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
-    --config "${room_video_dir}/room_camera.yaml" --gt "${room_video_dir}/room_groundtruth.txt"
-    --output "${CMAKE_CURRENT_BINARY_DIR}/run_video_trajectory.txt" --synchronous --quiet --json)
-set_tests_properties(examples/run_video PROPERTIES FIXTURES_REQUIRED room_video
-  PASS_REGULAR_EXPRESSION "\"dataset\":\"room\",\"frames\":30,.*\"ate_rmse\":")
-add_test(NAME examples/run_video_max_frames
-  COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
-    --config "${room_video_dir}/room_camera.yaml" --max-frames 12 --synchronous --quiet --json)
-set_tests_properties(examples/run_video_max_frames PROPERTIES FIXTURES_REQUIRED room_video
-  PASS_REGULAR_EXPRESSION "\"frames\":12,")
+# Without the unit tests (SUBSLAM_UNIT_TESTS off) there is no such video: the entries go with them.
+if(SUBSLAM_UNIT_TESTS)
+  set(room_video_dir "${PROJECT_BINARY_DIR}/tests/tmp/video")
+  add_test(NAME examples/run_video
+    COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
+      --config "${room_video_dir}/room_camera.yaml" --gt "${room_video_dir}/room_groundtruth.txt"
+      --output "${CMAKE_CURRENT_BINARY_DIR}/run_video_trajectory.txt" --synchronous --quiet --json)
+  set_tests_properties(examples/run_video PROPERTIES FIXTURES_REQUIRED room_video
+    PASS_REGULAR_EXPRESSION "\"dataset\":\"room\",\"frames\":30,.*\"ate_rmse\":")
+  add_test(NAME examples/run_video_max_frames
+    COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
+      --config "${room_video_dir}/room_camera.yaml" --max-frames 12 --synchronous --quiet --json)
+  set_tests_properties(examples/run_video_max_frames PROPERTIES FIXTURES_REQUIRED room_video
+    PASS_REGULAR_EXPRESSION "\"frames\":12,")
+endif()
 # A video has no calibration of its own; a missing file or one that is not a video is a clear error.
 add_test(NAME examples/run_video_without_config
   COMMAND $<TARGET_FILE:subslam_run> --dataset video "${PROJECT_SOURCE_DIR}/no/such/video.avi")
