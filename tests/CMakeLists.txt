@@ -41,6 +41,15 @@ if(SUBSLAM_UNIT_TESTS)
   endforeach()
   # The video test leaves room.avi, its camera and ground truth for examples/run_video.
   set_tests_properties(io/video_source_test PROPERTIES FIXTURES_SETUP room_video)
+  # The longest entries (seconds under ASan, session 13) start first, so that a parallel run
+  # does not end on one of them alone; CTest orders by COST until it has timings of its own.
+  foreach(entry IN ITEMS system/synthetic_test=210 system/map_kill_test=150 system/flow_odometry_test=94
+                         system/relocalizer_test=82 io/atomic_write_test=78 system/system_test=54)
+    string(REPLACE "=" ";" name_and_cost "${entry}")
+    list(GET name_and_cost 0 name)
+    list(GET name_and_cost 1 cost)
+    set_tests_properties(${name} PROPERTIES COST ${cost})
+  endforeach()
 endif()
 
 # Policies that break their concept must not compile, and the diagnostic must name the concept
@@ -57,11 +66,18 @@ foreach(source IN LISTS must_fail_sources)
       "-DFLAGS=${must_fail_flags}" -P "${CMAKE_CURRENT_SOURCE_DIR}/policies/expect_compile_failure.cmake")
 endforeach()
 
-# Every public header compiles on its own: one generated translation unit per header.
+# Every public header compiles on its own: one generated translation unit per header. A module's
+# umbrella (subslam/<module>.hpp beside the folder subslam/<module>/) holds only includes of that
+# module's headers, each checked here, and subslam/subslam.hpp includes every umbrella: its unit
+# covers theirs, which were the heaviest (docs/reliability.md, "CI time").
 file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS RELATIVE "${PROJECT_SOURCE_DIR}/include"
      "${PROJECT_SOURCE_DIR}/include/subslam/*.hpp")
 set(header_units "")
 foreach(header IN LISTS public_headers)
+  string(REGEX REPLACE "\\.hpp$" "" header_stem "${header}")
+  if(IS_DIRECTORY "${PROJECT_SOURCE_DIR}/include/${header_stem}")
+    continue()
+  endif()
   string(MAKE_C_IDENTIFIER "${header}" unit)
   set(unit_file "${CMAKE_CURRENT_BINARY_DIR}/header_check/${unit}.cpp")
   file(CONFIGURE OUTPUT "${unit_file}" CONTENT "#include <${header}>\n#include <${header}>\n")
