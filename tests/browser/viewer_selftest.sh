@@ -20,11 +20,13 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # Headless Chromium has no GPU here: WebGL runs on SwiftShader through ANGLE, which newer
 # versions allow only when asked (--enable-unsafe-swiftshader). A profile of its own per call
-# keeps two runs (or a user's browser) from sharing a lock.
+# keeps two runs (or a user's browser) from sharing a lock. Containers often give /dev/shm a few
+# MB only: --disable-dev-shm-usage keeps Chromium's shared memory in /tmp instead.
 run_browser() {
   profile=$1
   shift
-  timeout 90 "$browser" --headless=new --no-sandbox --use-angle=swiftshader --enable-unsafe-swiftshader \
+  timeout 90 "$browser" --headless=new --no-sandbox --disable-dev-shm-usage \
+    --use-angle=swiftshader --enable-unsafe-swiftshader \
     --user-data-dir="$work/profile$profile" --no-first-run --hide-scrollbars --window-size=1200,800 \
     --enable-logging=stderr --v=0 "$@"
 }
