@@ -317,7 +317,7 @@ void report_run(const Args& args, const SystemType& slam, const RunSource& sourc
       if (e.kind != EdgeKind::loop) continue;
       plot.loops.push_back({alignment.apply(graph.vertex(e.from).pose.translation()),
                             alignment.apply(graph.vertex(e.to).pose.translation()),
-                            !e.switch_ || e.switch_->value >= slam.options().switch_off_threshold});
+                            e.is_on(slam.options().switch_off_threshold)});
     }
     plot_trajectories(*png, plot);
   }
