@@ -18,7 +18,11 @@
 // orientation RMSE: a single run's ATE can sit at a lucky or an unlucky point, and a robust
 // system keeps the spread small.
 //
+// --options FILE starts every configuration from the `System.*` keys of a YAML file
+// (system/options_yaml.hpp) instead of the defaults, to compare a change in the same run.
+//
 // usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]
+//                             [--options FILE]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -186,10 +190,10 @@ void run_flow_odometry(const LoadedSequence& sequence) {
 }
 
 /// The synchronous default and one change of one threshold per configuration.
-std::vector<Configuration> sensitivity_configurations() {
+std::vector<Configuration> sensitivity_configurations(const SystemOptions& base) {
   std::vector<Configuration> out;
   auto add = [&](std::string name, auto change) {
-    Configuration c{std::move(name), {}};
+    Configuration c{std::move(name), base};
     c.options.synchronous = true;
     change(c.options);
     out.push_back(std::move(c));
@@ -216,6 +220,7 @@ int main(int argc, char** argv) {
   int repeat = 3;
   std::string only;
   bool sensitivity = false;
+  fs::path options_file;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {
@@ -229,8 +234,10 @@ int main(int argc, char** argv) {
     else if (arg == "--repeat") repeat = std::max(1, std::atoi(value().c_str()));
     else if (arg == "--only") only = value();
     else if (arg == "--sensitivity") sensitivity = true;
+    else if (arg == "--options") options_file = value();
     else {
-      std::cerr << "usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]\n";
+      std::cerr << "usage: subslam_system_bench [--shared DIR] [--repeat N] [--only NAME] [--sensitivity]"
+                   " [--options FILE]\n";
       return 2;
     }
   }
@@ -244,7 +251,9 @@ int main(int argc, char** argv) {
         {"euroc_v101_first20", DatasetKind::euroc, sequences / "euroc_v101_first20"},
         {"tum_fr1_rpy", DatasetKind::tum, sequences / "tum_fr1_rpy"},
     };
-    std::vector<Configuration> configurations(4);
+    SystemOptions base;
+    if (!options_file.empty()) load_system_options(options_file, base);
+    std::vector<Configuration> configurations(4, Configuration{"", base});
     configurations[0].name = "default";
     configurations[1].name = "synchronous";
     configurations[1].options.synchronous = true;
@@ -252,7 +261,7 @@ int main(int argc, char** argv) {
     configurations[2].options.local_refinement_window = 0;
     configurations[3].name = "unit";
     configurations[3].options.edge_scale = EdgeScale::unit;
-    if (sensitivity) configurations = sensitivity_configurations();
+    if (sensitivity) configurations = sensitivity_configurations(base);
     for (const BenchSequence& entry : entries) {
       if (!only.empty() && entry.name != only) continue;
       const std::optional<LoadedSequence> sequence = load(entry);

@@ -12,4 +12,5 @@
 #include "subslam/solver/linear_solver.hpp"
 #include "subslam/solver/planar_edge_error.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
+#include "subslam/solver/pose_refinement.hpp"
 #include "subslam/solver/switch_prior.hpp"

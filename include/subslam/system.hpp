@@ -8,6 +8,7 @@
 #include "subslam/system/flow_odometry.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
+#include "subslam/system/local_map.hpp"
 #include "subslam/system/map.hpp"
 #include "subslam/system/map_file.hpp"
 #include "subslam/system/map_view.hpp"

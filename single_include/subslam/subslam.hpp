@@ -562,6 +562,9 @@ class SO3 {
     if (j_other != nullptr) j_other->setIdentity();
     SO3 r;
     r.q_ = q_ * other.q_;
+    // Unnormalized products compound: a chain of poses, each composed from the one before,
+    // would let the norm (and with it every rotated length) grow geometrically.
+    r.normalize();
     return r;
   }
 
@@ -569,6 +572,7 @@ class SO3 {
   SO3 between(const SO3& other, Matrix3* j_this = nullptr, Matrix3* j_other = nullptr) const {
     SO3 r;
     r.q_ = q_.conjugate() * other.q_;
+    r.normalize();
     if (j_this != nullptr) *j_this = -r.matrix().transpose();
     if (j_other != nullptr) j_other->setIdentity();
     return r;
@@ -3231,6 +3235,137 @@ static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
 }  // namespace subslam
 // ---- end subslam/solver/gauss_newton_solver.hpp ----
 
+// ---- begin subslam/solver/pose_refinement.hpp ----
+// Motion-only refinement: the pose of one camera from known world points and their
+// observations, by Gauss–Newton on the reprojection error under a Huber kernel.
+//
+// The system poses every frame against its local map with it: the points are the landmarks
+// (fixed), the prediction comes from the motion model or from PnP. Outliers are decided in
+// rounds: after each round an observation counts as an outlier when its error (in its own
+// sigma) is above `outlier_px`, and the next round solves on the inliers only, so that a
+// wrong match decided early can come back once the pose has moved (as ORB-SLAM's
+// PoseOptimization does, Mur-Artal et al., T-RO 2015). Poses are camera-to-world, as in
+// bundle_adjustment.hpp; the update is a left perturbation of the world-to-camera pose.
+
+#include <cmath>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+
+namespace subslam {
+
+struct PoseRefinementOptions {
+  double focal = 500.0;     ///< pixels per normalized unit: turns residuals into pixels
+  double huber_px = 2.0;    ///< Huber threshold, in sigmas of the observation
+  double outlier_px = 3.0;  ///< error (in sigmas of the observation) above which it is an outlier
+  int rounds = 4;           ///< outlier decisions
+  int iterations = 10;      ///< Gauss–Newton steps per round
+
+  void validate() const {
+    auto require = [](bool ok, const char* what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("PoseRefinementOptions: ") + what);
+    };
+    require(focal > 0.0 && std::isfinite(focal), "focal must be positive");
+    require(huber_px > 0.0 && std::isfinite(huber_px), "huber_px must be positive");
+    require(outlier_px > 0.0 && std::isfinite(outlier_px), "outlier_px must be positive");
+    require(rounds >= 1, "rounds must be >= 1");
+    require(iterations >= 1, "iterations must be >= 1");
+  }
+};
+
+struct PoseRefinementReport {
+  bool ok = false;            ///< a finite pose with at least 6 inliers
+  SE3 camera_to_world;        ///< the refined pose (the initial one when not ok)
+  std::size_t inlier_count = 0;
+  std::vector<char> inlier;   ///< per observation: in front of the camera and within outlier_px
+  double inlier_rmse_px = 0.0;
+};
+
+/// Refines `camera_to_world` from `points` (world frame) seen at `normalized` (undistorted
+/// normalized coordinates); `sigma` (same length, or empty for 1) is each observation's noise in
+/// units of a pixel, e.g. the pyramid scale of its keypoint.
+inline PoseRefinementReport refine_camera_pose(const SE3& camera_to_world,
+                                               std::span<const Vector3> points,
+                                               std::span<const Vector2> normalized,
+                                               std::span<const double> sigma,
+                                               const PoseRefinementOptions& options) {
+  options.validate();
+  if (points.size() != normalized.size() || (!sigma.empty() && sigma.size() != points.size()))
+    throw Error(ErrorKind::invalid_argument,
+                "refine_camera_pose: points, observations and sigmas differ in count");
+  PoseRefinementReport report;
+  report.camera_to_world = camera_to_world;
+  report.inlier.assign(points.size(), 1);
+  if (!camera_to_world.is_finite() || points.size() < 6) {
+    report.inlier.assign(points.size(), 0);
+    return report;
+  }
+  SE3 world_to_camera = camera_to_world.inverse();
+  const double huber = options.huber_px;
+  const double outlier2 = options.outlier_px * options.outlier_px;
+  auto sigma_of = [&](std::size_t i) { return sigma.empty() ? 1.0 : sigma[i]; };
+
+  for (int round = 0; round < options.rounds; ++round) {
+    for (int iteration = 0; iteration < options.iterations; ++iteration) {
+      Matrix6 h = Matrix6::Zero();
+      Vector6 g = Vector6::Zero();
+      std::size_t used = 0;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        if (!report.inlier[i]) continue;
+        const Vector3 p = world_to_camera * points[i];
+        if (!(p.z() > 1e-9)) continue;
+        const double scale = options.focal / sigma_of(i);
+        const double inv_z = 1.0 / p.z();
+        const Vector2 r = scale * (p.head<2>() * inv_z - normalized[i]);
+        Eigen::Matrix<double, 2, 3> d_projection;
+        d_projection << inv_z, 0.0, -p.x() * inv_z * inv_z, 0.0, inv_z, -p.y() * inv_z * inv_z;
+        d_projection *= scale;
+        Eigen::Matrix<double, 3, 6> d_point;
+        d_point.leftCols<3>().setIdentity();
+        d_point.rightCols<3>() << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
+        const Eigen::Matrix<double, 2, 6> j = d_projection * d_point;
+        double weight = 1.0, cost = 0.0;
+        detail::huber(r.squaredNorm(), huber, weight, cost);
+        h.noalias() += weight * j.transpose() * j;
+        g.noalias() += weight * j.transpose() * r;
+        ++used;
+      }
+      if (used < 6) break;
+      const SmallCholesky<6> cholesky(h);
+      if (!cholesky.positive_definite()) break;
+      const Vector6 step = -cholesky.solve(g);
+      if (!step.allFinite()) break;
+      world_to_camera = SE3::exp(step).compose(world_to_camera);
+      if (step.squaredNorm() < 1e-16) break;
+    }
+    // Decide outliers anew from the current pose: every observation may come back.
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Vector3 p = world_to_camera * points[i];
+      const double scale = options.focal / sigma_of(i);
+      report.inlier[i] =
+          p.z() > 1e-9 && (scale * (p.head<2>() / p.z() - normalized[i])).squaredNorm() <= outlier2;
+    }
+  }
+  double squared = 0.0;
+  report.inlier_count = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!report.inlier[i]) continue;
+    const Vector3 p = world_to_camera * points[i];
+    squared += (options.focal * (p.head<2>() / p.z() - normalized[i])).squaredNorm();
+    ++report.inlier_count;
+  }
+  const SE3 refined = world_to_camera.inverse();
+  if (!refined.is_finite() || report.inlier_count < 6) return report;
+  report.ok = true;
+  report.camera_to_world = refined;
+  report.inlier_rmse_px = std::sqrt(squared / static_cast<double>(report.inlier_count));
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/pose_refinement.hpp ----
+
 // ---- begin subslam/solver/switch_prior.hpp ----
 // Choosing the information λ of the switch priors. With prior (1 − s)·√λ, a loop whose own
 // χ² contribution q = eᵀΩe exceeds λ ends with s = λ/(λ + q) < 0.5, i.e. switched off. So λ is
@@ -3361,6 +3496,55 @@ constexpr std::optional<DescriptorKind> declared_descriptor_kind() {
 
 }  // namespace subslam
 // ---- end subslam/features/descriptor.hpp ----
+
+// ---- begin subslam/features/descriptor_distance.hpp ----
+// The distance between two descriptor rows, for either kind (features/descriptor.hpp): Hamming
+// bits for binary rows, the Euclidean distance for real ones, on the same scale as the
+// matchers' Match::distance (HammingMatcher, L2Matcher), so that a ceiling taken from a
+// matcher's matches applies here too.
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+/// Distance of row `i` of `a` to row `j` of `b`; both CV_8UC1 or both CV_32FC1, of one width.
+inline double descriptor_distance(const cv::Mat& a, int i, const cv::Mat& b, int j) {
+  if (a.type() != b.type() || a.cols != b.cols)
+    throw Error(ErrorKind::invalid_argument, "descriptor_distance: rows of different types or widths");
+  if (a.type() == CV_8UC1) {
+    const std::uint8_t* x = a.ptr<std::uint8_t>(i);
+    const std::uint8_t* y = b.ptr<std::uint8_t>(j);
+    int bits = 0, k = 0;
+    for (; k + 8 <= a.cols; k += 8) {
+      std::uint64_t u, v;
+      std::memcpy(&u, x + k, 8);
+      std::memcpy(&v, y + k, 8);
+      bits += std::popcount(u ^ v);
+    }
+    for (; k < a.cols; ++k) bits += std::popcount(static_cast<unsigned>(x[k] ^ y[k]));
+    return bits;
+  }
+  if (a.type() == CV_32FC1) {
+    const float* x = a.ptr<float>(i);
+    const float* y = b.ptr<float>(j);
+    double sum = 0.0;
+    for (int k = 0; k < a.cols; ++k) {
+      const double d = static_cast<double>(x[k]) - y[k];
+      sum += d * d;
+    }
+    return std::sqrt(sum);
+  }
+  throw Error(ErrorKind::invalid_argument, "descriptor_distance: descriptors must be CV_8UC1 or CV_32FC1");
+}
+
+}  // namespace subslam
+// ---- end subslam/features/descriptor_distance.hpp ----
 
 // ---- begin subslam/features/descriptor_matcher.hpp ----
 // The DescriptorMatcher policy: correspondences between the features of two images.
@@ -4486,6 +4670,150 @@ static_assert(DescriptorMatcher<L2Matcher>);
 
 }  // namespace subslam
 // ---- end subslam/features/l2_matcher.hpp ----
+
+// ---- begin subslam/features/projection_search.hpp ----
+// Search by projection: points whose image position is predicted (landmarks projected with a
+// predicted pose) are matched to the features of a frame near that position, by descriptor
+// distance. Only features within `radius_px` of the prediction compete, so the search finds
+// correspondences a whole-image matcher loses to repeated texture, and costs a few
+// comparisons per point. A match must be below `max_distance` and, against the second best
+// candidate, below `ratio` of its distance (Lowe's test); a feature takes at most one point,
+// the nearest in descriptor distance.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+/// The features of one frame in square cells of their undistorted positions, for radius queries.
+class FeatureGrid {
+ public:
+  void build(const Features& features, double cell_px = 32.0) {
+    cell_ = cell_px;
+    columns_ = std::max(1, static_cast<int>(std::ceil(std::max(1, features.image_width) / cell_)));
+    rows_ = std::max(1, static_cast<int>(std::ceil(std::max(1, features.image_height) / cell_)));
+    start_.assign(static_cast<std::size_t>(columns_ * rows_) + 1, 0);
+    cell_of_.resize(features.size());
+    for (std::size_t i = 0; i < features.size(); ++i) {
+      cell_of_[i] = cell_index(features.undistorted[i]);
+      ++start_[static_cast<std::size_t>(cell_of_[i]) + 1];
+    }
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    order_.resize(features.size());
+    fill_ = start_;
+    for (std::size_t i = 0; i < features.size(); ++i)
+      order_[fill_[static_cast<std::size_t>(cell_of_[i])]++] = static_cast<int>(i);
+    positions_ = &features.undistorted;
+  }
+
+  /// Calls visit(feature) for every feature within `radius` of `centre` (undistorted pixels).
+  template <class Visit>
+  void for_each_near(const Vector2& centre, double radius, Visit&& visit) const {
+    if (positions_ == nullptr || !centre.allFinite()) return;
+    const int c0 = clamp_column(static_cast<int>(std::floor((centre.x() - radius) / cell_)));
+    const int c1 = clamp_column(static_cast<int>(std::floor((centre.x() + radius) / cell_)));
+    const int r0 = clamp_row(static_cast<int>(std::floor((centre.y() - radius) / cell_)));
+    const int r1 = clamp_row(static_cast<int>(std::floor((centre.y() + radius) / cell_)));
+    const double r2 = radius * radius;
+    for (int r = r0; r <= r1; ++r)
+      for (int c = c0; c <= c1; ++c) {
+        const auto cell = static_cast<std::size_t>(r * columns_ + c);
+        for (int k = start_[cell]; k < start_[cell + 1]; ++k) {
+          const int f = order_[static_cast<std::size_t>(k)];
+          if (((*positions_)[static_cast<std::size_t>(f)] - centre).squaredNorm() <= r2) visit(f);
+        }
+      }
+  }
+
+ private:
+  int clamp_column(int c) const { return std::clamp(c, 0, columns_ - 1); }
+  int clamp_row(int r) const { return std::clamp(r, 0, rows_ - 1); }
+  int cell_index(const Vector2& p) const {
+    if (!p.allFinite()) return 0;
+    const int c = clamp_column(static_cast<int>(std::floor(p.x() / cell_)));
+    const int r = clamp_row(static_cast<int>(std::floor(p.y() / cell_)));
+    return r * columns_ + c;
+  }
+
+  double cell_ = 32.0;
+  int columns_ = 1, rows_ = 1;
+  std::vector<int> start_, fill_, cell_of_, order_;
+  const std::vector<Vector2>* positions_ = nullptr;
+};
+
+struct ProjectionSearchOptions {
+  double radius_px = 15.0;
+  double max_distance = 80.0;  ///< on Match::distance's scale (bits, or L2)
+  double ratio = 0.9;          ///< best < ratio · second best among the candidates of one point
+
+  void validate() const {
+    if (!(radius_px > 0.0) || !std::isfinite(radius_px))
+      throw Error(ErrorKind::invalid_argument, "ProjectionSearchOptions: radius_px must be positive");
+    if (!(max_distance >= 0.0) || !std::isfinite(max_distance))
+      throw Error(ErrorKind::invalid_argument, "ProjectionSearchOptions: max_distance must be >= 0");
+    if (!(ratio > 0.0 && ratio <= 1.0))
+      throw Error(ErrorKind::invalid_argument, "ProjectionSearchOptions: ratio must be in (0, 1]");
+  }
+};
+
+/// Matches point i (predicted at `predicted[i]`, undistorted pixels; its descriptor row i of
+/// `descriptors`) to the features of `frame` (indexed by `grid`, built on `frame`).
+/// `radius_scale` (empty, or one per point) widens each point's window. Replaces `out`:
+/// Match::query is the point, Match::train the feature. Points with a non-finite prediction
+/// are skipped.
+inline void search_by_projection(std::span<const Vector2> predicted, const cv::Mat& descriptors,
+                                 std::span<const double> radius_scale, const Features& frame,
+                                 const FeatureGrid& grid, const ProjectionSearchOptions& options,
+                                 std::vector<Match>& out) {
+  options.validate();
+  out.clear();
+  if (predicted.size() != static_cast<std::size_t>(descriptors.rows) ||
+      (!radius_scale.empty() && radius_scale.size() != predicted.size()))
+    throw Error(ErrorKind::invalid_argument,
+                "search_by_projection: predictions, descriptors and radius scales differ in count");
+  if (frame.empty() || predicted.empty()) return;
+  if (frame.descriptors.type() != descriptors.type() || frame.descriptors.cols != descriptors.cols)
+    throw Error(ErrorKind::invalid_argument,
+                "search_by_projection: the points' descriptors are not of the frame's type");
+  constexpr double none = std::numeric_limits<double>::infinity();
+  std::vector<double> taken(frame.size(), none);  // best distance that claimed each feature
+  std::vector<int> taker(frame.size(), -1);
+  for (std::size_t i = 0; i < predicted.size(); ++i) {
+    const double radius = options.radius_px * (radius_scale.empty() ? 1.0 : radius_scale[i]);
+    double best = none, second = none;
+    int best_feature = -1;
+    grid.for_each_near(predicted[i], radius, [&](int f) {
+      const double d = descriptor_distance(descriptors, static_cast<int>(i), frame.descriptors, f);
+      if (d < best) {
+        second = best;
+        best = d;
+        best_feature = f;
+      } else if (d < second) {
+        second = d;
+      }
+    });
+    if (best_feature < 0 || best > options.max_distance) continue;
+    if (second < none && best >= options.ratio * second) continue;
+    const auto f = static_cast<std::size_t>(best_feature);
+    if (best < taken[f]) {
+      taken[f] = best;
+      taker[f] = static_cast<int>(i);
+    }
+  }
+  for (std::size_t f = 0; f < taker.size(); ++f)
+    if (taker[f] >= 0)
+      out.push_back({taker[f], static_cast<int>(f), static_cast<int>(std::lround(taken[f]))});
+}
+
+}  // namespace subslam
+// ---- end subslam/features/projection_search.hpp ----
 
 // ---- begin subslam/features/two_view.hpp ----
 // TwoView: the relative pose of two calibrated views from feature matches (the paper's tracking
@@ -12478,6 +12806,104 @@ struct Keyframe {
 }  // namespace subslam
 // ---- end subslam/system/keyframe.hpp ----
 
+// ---- begin subslam/system/local_map.hpp ----
+// The local map a frame is tracked against: the landmarks of a few keyframes near the
+// reference (its tracking chain), each once, with its world position and a representative
+// descriptor.
+//
+// A landmark lives in the keyframes that observe it (Keyframe::landmarks, the same id in each),
+// its position in the newest of them that holds a point for it (Keyframe::points, in that
+// keyframe's frame). Building the map from the keyframes' current poses keeps it consistent
+// with every pose-graph optimization and rescaling without a second copy of the geometry to
+// update. `LandmarkTally` counts how often a landmark was expected in a frame and found there,
+// so that landmarks that are rarely found where they should be can be culled.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+
+namespace subslam {
+
+struct LocalMap {
+  std::vector<LandmarkId> ids;
+  std::vector<Vector3> positions;  ///< world frame, at the submap's scale
+  cv::Mat descriptors;             ///< row i: landmark i's descriptor (from its newest observation)
+  std::vector<std::uint32_t> views;  ///< keyframes of the map that observe landmark i
+  /// Where landmark i's position and descriptor come from.
+  std::vector<KeyframeId> source_keyframe;
+  std::vector<std::uint32_t> source_feature;
+
+  std::size_t size() const { return ids.size(); }
+  void clear() {
+    ids.clear();
+    positions.clear();
+    descriptors.release();
+    views.clear();
+    source_keyframe.clear();
+    source_feature.clear();
+  }
+};
+
+/// Fills `out` with the landmarks of `keyframes` (newest first; `camera_to_world[i]` is
+/// keyframes[i]'s pose) that have a point in at least one of them. `index` maps a landmark id
+/// to its row (scratch, replaced).
+inline void build_local_map(std::span<const Keyframe* const> keyframes,
+                            std::span<const SE3> camera_to_world, LocalMap& out,
+                            std::unordered_map<LandmarkId, std::size_t>& index) {
+  out.clear();
+  index.clear();
+  int descriptor_type = -1, descriptor_cols = 0;
+  for (std::size_t k = 0; k < keyframes.size(); ++k) {
+    const Keyframe& kf = *keyframes[k];
+    for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+      const LandmarkId id = kf.landmarks[f];
+      if (id == invalid_id<LandmarkId>) continue;
+      if (!kf.has_point(f) || index.count(id) != 0) continue;
+      index.emplace(id, out.ids.size());
+      out.ids.push_back(id);
+      out.positions.push_back(camera_to_world[k] * kf.points[f]);
+      out.source_keyframe.push_back(kf.id);
+      out.source_feature.push_back(static_cast<std::uint32_t>(f));
+      if (descriptor_type < 0) {
+        descriptor_type = kf.features.descriptors.type();
+        descriptor_cols = kf.features.descriptors.cols;
+      }
+    }
+  }
+  if (out.ids.empty()) return;
+  out.views.assign(out.ids.size(), 0);
+  for (const Keyframe* kf : keyframes)
+    for (const LandmarkId id : kf->landmarks)
+      if (const auto found = index.find(id); found != index.end()) ++out.views[found->second];
+  out.descriptors.create(static_cast<int>(out.ids.size()), descriptor_cols, descriptor_type);
+  std::unordered_map<KeyframeId, const Keyframe*> by_id;
+  for (const Keyframe* kf : keyframes) by_id.emplace(kf->id, kf);
+  for (std::size_t i = 0; i < out.ids.size(); ++i)
+    by_id.at(out.source_keyframe[i])
+        ->features.descriptors.row(static_cast<int>(out.source_feature[i]))
+        .copyTo(out.descriptors.row(static_cast<int>(i)));
+}
+
+/// How often a landmark was inside a tracked frame's view and how often it was found there.
+struct LandmarkTally {
+  std::uint32_t visible = 0;
+  std::uint32_t found = 0;
+
+  /// Expected often enough to judge, and found in less than `min_found_share` of those frames.
+  bool rarely_found(std::uint32_t min_visible, double min_found_share) const {
+    return visible >= min_visible &&
+           static_cast<double>(found) < min_found_share * static_cast<double>(visible);
+  }
+};
+
+}  // namespace subslam
+// ---- end subslam/system/local_map.hpp ----
+
 // ---- begin subslam/system/map.hpp ----
 // A map as it is saved, loaded, relocalized in and continued: everything a System knows about
 // its keyframes and graph, in plain data. `System::export_map()` makes one, the System
@@ -12568,6 +12994,27 @@ struct SystemOptions {
   double scale_drift_tolerance = 0.1;
   double scale_drift_loop_weight = 100.0;
 
+  // --- Local map (EdgeScale::propagated; system/local_map.hpp) ---
+  /// Every frame is also tracked against the landmarks of this many keyframes of the reference
+  /// keyframe's tracking chain (0 = off): they are projected with the predicted pose, searched
+  /// within `map_search_radius_px` and the pose refined on every landmark found. Where that
+  /// finds `map_min_inliers`, its pose replaces the two-view one, and the keyframe it makes
+  /// observes the same landmarks (not new copies of them). Off by default until it helps
+  /// everywhere: with 10 it lowers the rendered room's median ATE from 0.080 to 0.021 m but
+  /// raises KITTI 07's from 0.32 to 0.59 m (docs/benchmarks.md, "Local map").
+  std::size_t local_map_keyframes = 0;
+  int map_min_inliers = 30;
+  double map_search_radius_px = 15.0;
+  /// A landmark's match is the frame feature nearest in descriptor distance within the radius,
+  /// below `map_distance_factor` times the largest distance among the Matcher policy's matches
+  /// of the frame (what the matcher takes for a match, a little widened: the window already
+  /// rules out most wrong candidates), and below `map_ratio` of the second nearest.
+  double map_distance_factor = 1.5;
+  double map_ratio = 1.0;
+  /// A landmark expected in at least 8 tracked frames and found in less than this share of
+  /// them leaves the map.
+  double map_cull_found_share = 0.25;
+
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
   int regular_iterations = 5;
@@ -12620,6 +13067,16 @@ struct SystemOptions {
     require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
     require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
             "scale_drift_loop_weight must be positive");
+    require(map_min_inliers >= 6, "map_min_inliers must be >= 6");
+    require(std::isfinite(map_search_radius_px) && map_search_radius_px > 0.0,
+            "map_search_radius_px must be positive");
+    require(std::isfinite(map_distance_factor) && map_distance_factor > 0.0,
+            "map_distance_factor must be positive");
+    require(std::isfinite(map_ratio) && map_ratio > 0.0 && map_ratio <= 1.0,
+            "map_ratio must be in (0, 1]");
+    require(std::isfinite(map_cull_found_share) && map_cull_found_share >= 0.0 &&
+                map_cull_found_share <= 1.0,
+            "map_cull_found_share must be in [0, 1]");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");
@@ -12775,11 +13232,12 @@ void check_map_descriptors(const Map& map, const char* who) {
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 2:
+// Layout (little endian), version 3:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
-// Version 1 is version 2 without the options added since (see visit_map_options); it is still
-// read, and those options take their defaults. Files are always written in the newest version.
+// Versions 1 and 2 are version 3 without the options added since (see visit_map_options): 2
+// added the scale-drift options, 3 the local map's. They are still read, and those options take
+// their defaults. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -12814,7 +13272,7 @@ void check_map_descriptors(const Map& map, const char* who) {
 namespace subslam {
 
 /// The version save_map writes; load_map reads every version from 1 up to it.
-inline constexpr std::uint32_t map_file_version = 2;
+inline constexpr std::uint32_t map_file_version = 3;
 
 namespace detail {
 
@@ -12859,6 +13317,13 @@ void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.correct_scale_drift);
   f(o.scale_drift_tolerance);
   f(o.scale_drift_loop_weight);
+  if (version < 3) return;
+  f(o.local_map_keyframes);
+  f(o.map_min_inliers);
+  f(o.map_search_radius_px);
+  f(o.map_distance_factor);
+  f(o.map_ratio);
+  f(o.map_cull_found_share);
 }
 
 class MapWriter {
@@ -13495,6 +13960,12 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
   number("scale_drift_tolerance", options.scale_drift_tolerance);
+  number("local_map_keyframes", options.local_map_keyframes);
+  number("map_min_inliers", options.map_min_inliers);
+  number("map_search_radius_px", options.map_search_radius_px);
+  number("map_distance_factor", options.map_distance_factor);
+  number("map_ratio", options.map_ratio);
+  number("map_cull_found_share", options.map_cull_found_share);
   number("scale_drift_loop_weight", options.scale_drift_loop_weight);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);
@@ -14074,6 +14545,8 @@ struct SystemStatistics {
   std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
+  std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
+  std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
   std::size_t regular_optimizations = 0;
   std::size_t free_time_optimizations = 0;
   double frontend_seconds = 0.0;
@@ -14333,6 +14806,13 @@ class System : public PolicyTypes<Policies> {
     Vector3 point;  ///< in b's frame, at a's scale
   };
 
+  /// A feature of b found by projection to observe a landmark of the local map.
+  struct MapPoint {
+    int feature_b;
+    LandmarkId landmark;
+    Vector3 point;  ///< in b's frame
+  };
+
   /// A relative pose T_ab between a stored keyframe a and new features b, with the evidence.
   struct PairEstimate {
     bool ok = false;
@@ -14347,12 +14827,20 @@ class System : public PolicyTypes<Policies> {
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
     /// The points of b at a's scale (propagated mode only).
     std::vector<PairPoint> points_b;
+    /// The local map's landmarks b observes, when the pose came from the local map.
+    std::vector<MapPoint> map_points;
   };
 
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
                              double fallback_scale) {
     PairEstimate estimate;
     matcher_.match(a.features, b, matches_);
+    if (!matches_.empty()) {
+      // What the matcher accepts as a match is the ceiling of the search by projection.
+      int ceiling = 0;
+      for (const Match& m : matches_) ceiling = std::max(ceiling, m.distance);
+      descriptor_ceiling_ = ceiling;
+    }
     if (static_cast<int>(matches_.size()) < min_inliers) {
       log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, need ",
                   min_inliers);
@@ -14572,6 +15060,7 @@ class System : public PolicyTypes<Policies> {
     } else {
       result = add_untracked_keyframe(record, image);
     }
+    update_motion_model(record);
     frames_.push_back(record);
     return result;
   }
@@ -14587,11 +15076,205 @@ class System : public PolicyTypes<Policies> {
         static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
         ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
       refine_with_pnp(ref, current_, tracking);
+    if (options_.edge_scale == EdgeScale::propagated && options_.local_map_keyframes > 0)
+      track_local_map(tracking);
     log_message(LogLevel::debug, "track from ", ref.id, " (", ref.point_count(), " points): ",
                 tracking.ok ? "ok" : "failed", tracking.from_pnp ? " pnp" : "",
                 tracking.low_parallax ? " low-parallax" : "", " s ", tracking.inliers, " points ",
                 tracking.points_b.size(), " parallax ", tracking.parallax_deg);
     return tracking;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Tracking against the local map (SystemOptions::local_map_keyframes)
+
+  /// Poses the current frame against the landmarks of the reference keyframe's tracking chain:
+  /// they are projected with the predicted pose (the two-view or PnP estimate where it has one,
+  /// else the motion model), searched near their projection, and the pose refined on all found;
+  /// a second, narrower search with the refined pose adds the landmarks the prediction missed.
+  /// On success the estimate takes that pose, at the map's scale, and the landmarks found.
+  void track_local_map(PairEstimate& tracking) {
+    local_keyframes_.clear();
+    local_poses_.clear();
+    const SubmapId submap = keyframes_[reference_].submap;
+    for (KeyframeId k = reference_;
+         k != invalid_id<KeyframeId> && local_keyframes_.size() < options_.local_map_keyframes;
+         k = tracking_parent_[k]) {
+      if (keyframes_[k].submap != submap) break;
+      local_keyframes_.push_back(&keyframes_[k]);
+      local_poses_.push_back(keyframe_pose_unlocked(k));
+    }
+    build_local_map(local_keyframes_, local_poses_, local_map_, local_map_index_);
+    if (local_map_.size() < static_cast<std::size_t>(options_.map_min_inliers)) return;
+
+    const SE3& reference_pose = local_poses_.front();
+    const bool has_pose = tracking.ok && (!tracking.low_parallax || tracking.from_pnp);
+    SE3 predicted = reference_pose;
+    double radius = 2.0 * options_.map_search_radius_px;  // a poor prediction: a wider search
+    if (has_pose) {
+      predicted = reference_pose * tracking.relative;
+      radius = options_.map_search_radius_px;
+    } else if (const auto motion = predicted_from_motion()) {
+      predicted = *motion;
+    } else if (tracking.ok) {
+      predicted = reference_pose * tracking.relative;  // a turn (no translation) or no motion
+    }
+    feature_grid_.build(current_);
+    PoseRefinementReport refined = pose_from_map(predicted, radius, !has_pose);
+    if (!refined.ok || refined.inlier_count < static_cast<std::size_t>(options_.map_min_inliers)) {
+      std::size_t in_view = 0;
+      for (const Vector2& uv : map_pixels_) in_view += uv.allFinite() ? 1 : 0;
+      log_message(LogLevel::debug, "local map of ", local_map_.size(), " landmarks (", in_view,
+                  " in view, ", map_matches_.size(), " found within ", radius, " px, distance <= ",
+                  descriptor_ceiling_, "): ", refined.inlier_count, " inliers, not enough");
+      return;
+    }
+    PoseRefinementReport narrow = pose_from_map(refined.camera_to_world, radius / 3.0, false);
+    if (narrow.ok && narrow.inlier_count >= refined.inlier_count) refined = std::move(narrow);
+    const SE3 pose = refined.camera_to_world;
+    tally_landmarks(pose);
+
+    tracking.ok = true;
+    tracking.from_pnp = true;
+    tracking.scale_known = true;
+    tracking.relative = reference_pose.inverse() * pose;
+    tracking.inliers = static_cast<int>(refined.inlier_count);
+    tracking.features = static_cast<int>(std::max<std::size_t>(1, current_.size()));
+    const SE3 world_to_frame = pose.inverse();
+    tracking.map_points.clear();
+    for (std::size_t k = 0; k < map_matches_.size(); ++k) {
+      if (!refined.inlier[k]) continue;
+      const Match& m = map_matches_[k];
+      const auto row = static_cast<std::size_t>(m.query);
+      tracking.map_points.push_back(
+          {m.train, local_map_.ids[row], world_to_frame * local_map_.positions[row]});
+    }
+    points_from_pose(keyframes_[reference_], current_, tracking);
+    tracking.low_parallax = tracking.inliers < options_.tracking_min_inliers ||
+                            tracking.map_points.size() + tracking.points_b.size() <
+                                options_.min_scale_points;
+    ++stats_.map_tracked_frames;
+  }
+
+  /// The landmarks of `local_map_` projected with `predicted`, searched within `radius` pixels
+  /// (into `map_matches_`), and the pose refined on them; from PnP's pose when `robust_start`
+  /// (the prediction may be far off) and PnP finds one.
+  PoseRefinementReport pose_from_map(const SE3& predicted, double radius, bool robust_start) {
+    project_local_map(predicted);
+    ProjectionSearchOptions search;
+    search.radius_px = radius;
+    search.max_distance = descriptor_ceiling_ * options_.map_distance_factor;
+    search.ratio = options_.map_ratio;
+    search_by_projection(map_pixels_, local_map_.descriptors, {}, current_, feature_grid_, search,
+                         map_matches_);
+    map_world_.clear();
+    map_observed_.clear();
+    for (const Match& m : map_matches_) {
+      map_world_.push_back(local_map_.positions[static_cast<std::size_t>(m.query)]);
+      map_observed_.push_back(current_.normalized[static_cast<std::size_t>(m.train)]);
+    }
+    SE3 start = predicted;
+    if (robust_start && map_world_.size() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
+      pnp_object_.clear();
+      pnp_image_.clear();
+      for (std::size_t k = 0; k < map_matches_.size(); ++k) {
+        const Vector3& p = map_world_[k];
+        const Vector2& uv = current_.undistorted[static_cast<std::size_t>(map_matches_[k].train)];
+        pnp_object_.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                 static_cast<float>(p.z()));
+        pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+      }
+      detail::PnpSettings settings;
+      settings.reprojection_px = options_.pnp_reprojection_px;
+      settings.min_inliers = options_.pnp_min_inliers;
+      int inliers = 0;
+      if (const auto frame_from_world =
+              detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers))
+        start = frame_from_world->inverse();
+    }
+    PoseRefinementOptions refine;
+    refine.focal = std::max(camera_.fx(), camera_.fy());
+    refine.huber_px = options_.pnp_reprojection_px / 1.5;
+    refine.outlier_px = options_.pnp_reprojection_px;
+    return refine_camera_pose(start, map_world_, map_observed_, {}, refine);
+  }
+
+  /// Undistorted pixel positions of the local map's landmarks seen from `camera_to_world`
+  /// (NaN behind the camera or outside the image) into `map_pixels_`.
+  void project_local_map(const SE3& camera_to_world) {
+    const SE3 world_to_camera = camera_to_world.inverse();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    map_pixels_.assign(local_map_.size(), Vector2(nan, nan));
+    for (std::size_t i = 0; i < local_map_.size(); ++i) {
+      const Vector3 p = world_to_camera * local_map_.positions[i];
+      if (!(p.z() > 0.0)) continue;
+      const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(),
+                       camera_.fy() * p.y() / p.z() + camera_.cy());
+      if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height())
+        continue;
+      map_pixels_[i] = uv;
+    }
+  }
+
+  /// Counts, for every landmark the final pose sees, that it was expected and whether it was
+  /// found; culls those rarely found from the keyframes that observe them.
+  void tally_landmarks(const SE3& pose) {
+    project_local_map(pose);
+    found_rows_.assign(local_map_.size(), 0);
+    for (const Match& m : map_matches_) found_rows_[static_cast<std::size_t>(m.query)] = 1;
+    bool cull = false;
+    for (std::size_t i = 0; i < local_map_.size(); ++i) {
+      if (!map_pixels_[i].allFinite()) continue;
+      LandmarkTally& tally = landmark_tally_[local_map_.ids[i]];
+      ++tally.visible;
+      tally.found += found_rows_[i];
+      cull = cull || tally.rarely_found(8, options_.map_cull_found_share);
+    }
+    if (!cull) return;
+    for (const Keyframe* kf : local_keyframes_) {
+      Keyframe& keyframe = keyframes_[kf->id];
+      for (std::size_t f = 0; f < keyframe.landmarks.size(); ++f) {
+        const LandmarkId id = keyframe.landmarks[f];
+        if (id == invalid_id<LandmarkId>) continue;
+        const auto it = landmark_tally_.find(id);
+        if (it == landmark_tally_.end() || !it->second.rarely_found(8, options_.map_cull_found_share))
+          continue;
+        keyframe.landmarks[f] = invalid_id<LandmarkId>;
+        keyframe.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
+    for (auto it = landmark_tally_.begin(); it != landmark_tally_.end();) {
+      if (it->second.rarely_found(8, options_.map_cull_found_share)) {
+        ++stats_.culled_landmarks;
+        it = landmark_tally_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  /// The current frame's pose by the motion model: the previous frame's pose moved by the
+  /// motion between the two frames before it; nothing after a break (lost, new submap).
+  std::optional<SE3> predicted_from_motion() const {
+    if (!motion_.valid || frames_.empty() || frames_.back().reference == invalid_id<KeyframeId>)
+      return std::nullopt;
+    std::lock_guard lock(graph_mutex_);
+    return frame_pose_locked(frames_.back()) * motion_.velocity;
+  }
+
+  /// After a frame: the motion model's step from the previous frame to it, where both have a
+  /// pose estimate of their own in one submap.
+  void update_motion_model(const FrameRecord& record) {
+    motion_.valid = false;
+    if (frames_.empty() || record.reference == invalid_id<KeyframeId> || record.interpolated) return;
+    if (record.status != FrameStatus::tracked && record.status != FrameStatus::keyframe) return;
+    const FrameRecord& previous = frames_.back();
+    if (previous.reference == invalid_id<KeyframeId> || previous.interpolated ||
+        keyframes_[previous.reference].submap != keyframes_[record.reference].submap)
+      return;
+    std::lock_guard lock(graph_mutex_);
+    motion_.velocity = frame_pose_locked(previous).inverse() * frame_pose_locked(record);
+    motion_.valid = motion_.velocity.is_finite();
   }
 
   /// The last keyframe lost the frame: try the keyframes before it on its tracking chain,
@@ -14770,7 +15453,7 @@ class System : public PolicyTypes<Policies> {
     const SE3 initial = vertex_pose_unlocked(keyframes_[parent].vertex) * tracking.relative;
     const KeyframeId id =
         create_keyframe(record, std::move(features), image, submap, initial, tracking.inliers);
-    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b);
+    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b, tracking.map_points);
     Keyframe& kf = keyframes_[id];
     const double length = tracking.relative.translation().norm();
     last_edge_scale_.push_back(length > 0.0 ? length : reference_scale_of(parent));
@@ -14794,11 +15477,26 @@ class System : public PolicyTypes<Policies> {
 
   /// Gives b the points of a pair with a, and the landmarks they observe: a's where a has one,
   /// a new one (observed by both) where the pair triangulated it.
-  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points) {
+  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points,
+                    const std::vector<MapPoint>& map_points = {}) {
+    // Landmarks found by the local map first: b observes them, it does not copy them.
+    adopted_.clear();
+    for (const MapPoint& p : map_points) {
+      const auto fb = static_cast<std::size_t>(p.feature_b);
+      if (fb >= b.points.size()) continue;
+      b.points[fb] = p.point;
+      b.landmarks[fb] = p.landmark;
+      adopted_.push_back(p.landmark);
+    }
+    std::sort(adopted_.begin(), adopted_.end());
     for (const PairPoint& p : points) {
       const auto fb = static_cast<std::size_t>(p.feature_b);
       const auto fa = static_cast<std::size_t>(p.feature_a);
       if (fb >= b.points.size() || fa >= a.landmarks.size()) continue;
+      if (b.landmarks[fb] != invalid_id<LandmarkId>) continue;
+      if (a.landmarks[fa] != invalid_id<LandmarkId> &&
+          std::binary_search(adopted_.begin(), adopted_.end(), a.landmarks[fa]))
+        continue;  // b already observes that landmark through another feature
       b.points[fb] = p.point;
       if (a.landmarks[fa] == invalid_id<LandmarkId>) a.landmarks[fa] = next_landmark_++;
       b.landmarks[fb] = a.landmarks[fa];
@@ -15109,6 +15807,7 @@ class System : public PolicyTypes<Policies> {
         record.reference_to_frame.translation() *= factors[keyframes_[record.reference].vertex];
     if (last_tracked_.valid)
       last_tracked_.estimate.relative.translation() *= factors[keyframes_[reference_].vertex];
+    if (motion_.valid) motion_.velocity.translation() *= factors[keyframes_[reference_].vertex];
   }
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
@@ -15324,6 +16023,24 @@ class System : public PolicyTypes<Policies> {
   std::vector<char> ba_fixed_;
   std::vector<BundleObservation> ba_observations_;
   std::vector<std::size_t> observation_feature_;  ///< per observation: the feature of its keyframe
+  struct MotionModel {
+    bool valid = false;
+    SE3 velocity;  ///< T_previous_current of the last two frames
+  };
+  MotionModel motion_;
+  double descriptor_ceiling_ = 0.0;  ///< the largest distance of the matcher's last matches
+  LocalMap local_map_;
+  std::unordered_map<LandmarkId, std::size_t> local_map_index_;
+  std::unordered_map<LandmarkId, LandmarkTally> landmark_tally_;
+  std::vector<const Keyframe*> local_keyframes_;
+  std::vector<SE3> local_poses_;
+  FeatureGrid feature_grid_;
+  std::vector<Vector2> map_pixels_;
+  std::vector<Match> map_matches_;
+  std::vector<Vector3> map_world_;
+  std::vector<Vector2> map_observed_;
+  std::vector<char> found_rows_;
+  std::vector<LandmarkId> adopted_;
 
   // Guarded by graph_mutex_.
   mutable std::mutex graph_mutex_;

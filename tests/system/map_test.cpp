@@ -191,6 +191,12 @@ TEST_CASE("Map files store every SystemOptions field: each one set off its defau
   o.correct_scale_drift = false;
   o.scale_drift_tolerance = 0.2;
   o.scale_drift_loop_weight = 50.0;
+  o.local_map_keyframes = 8;  // the default is 0 (off)
+  o.map_min_inliers = 25;
+  o.map_search_radius_px = 12.0;
+  o.map_distance_factor = 1.25;
+  o.map_ratio = 0.9;
+  o.map_cull_found_share = 0.3;
   o.regular_optimization_edges = 21;
   o.regular_iterations = 6;
   o.free_time_iterations = 11;
@@ -216,7 +222,7 @@ TEST_CASE("Map files store every SystemOptions field: each one set off its defau
   }
 }
 
-TEST_CASE("Map files of version 1 still load; the options version 2 added take their defaults") {
+TEST_CASE("Map files of version 1 still load; the options versions 2 and 3 added take their defaults") {
   // Written by the version-1 writer (tests/fuzz/make_seeds.cpp's map: 8 cabinet frames,
   // keyframes cut to 6 features, synchronous and keep_keyframe_images set).
   const fs::path v1 = fs::path(__FILE__).parent_path() / "files" / "cabinet8_small_version1.map";
@@ -236,7 +242,7 @@ TEST_CASE("Map files of version 1 still load; the options version 2 added take t
           return o;
         }()));
 
-  // Saved again, it is a version-2 file with the same content.
+  // Saved again, it is a file of the current version with the same content.
   const std::vector<std::uint8_t> again = serialize_map(map);
   std::memcpy(&version, again.data() + 8, 4);
   CHECK(version == map_file_version);

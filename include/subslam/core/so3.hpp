@@ -102,6 +102,9 @@ class SO3 {
     if (j_other != nullptr) j_other->setIdentity();
     SO3 r;
     r.q_ = q_ * other.q_;
+    // Unnormalized products compound: a chain of poses, each composed from the one before,
+    // would let the norm (and with it every rotated length) grow geometrically.
+    r.normalize();
     return r;
   }
 
@@ -109,6 +112,7 @@ class SO3 {
   SO3 between(const SO3& other, Matrix3* j_this = nullptr, Matrix3* j_other = nullptr) const {
     SO3 r;
     r.q_ = q_.conjugate() * other.q_;
+    r.normalize();
     if (j_this != nullptr) *j_this = -r.matrix().transpose();
     if (j_other != nullptr) j_other->setIdentity();
     return r;

@@ -2,11 +2,12 @@
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 2:
+// Layout (little endian), version 3:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
-// Version 1 is version 2 without the options added since (see visit_map_options); it is still
-// read, and those options take their defaults. Files are always written in the newest version.
+// Versions 1 and 2 are version 3 without the options added since (see visit_map_options): 2
+// added the scale-drift options, 3 the local map's. They are still read, and those options take
+// their defaults. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -47,7 +48,7 @@
 namespace subslam {
 
 /// The version save_map writes; load_map reads every version from 1 up to it.
-inline constexpr std::uint32_t map_file_version = 2;
+inline constexpr std::uint32_t map_file_version = 3;
 
 namespace detail {
 
@@ -92,6 +93,13 @@ void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.correct_scale_drift);
   f(o.scale_drift_tolerance);
   f(o.scale_drift_loop_weight);
+  if (version < 3) return;
+  f(o.local_map_keyframes);
+  f(o.map_min_inliers);
+  f(o.map_search_radius_px);
+  f(o.map_distance_factor);
+  f(o.map_ratio);
+  f(o.map_cull_found_share);
 }
 
 class MapWriter {

@@ -69,6 +69,27 @@ struct SystemOptions {
   double scale_drift_tolerance = 0.1;
   double scale_drift_loop_weight = 100.0;
 
+  // --- Local map (EdgeScale::propagated; system/local_map.hpp) ---
+  /// Every frame is also tracked against the landmarks of this many keyframes of the reference
+  /// keyframe's tracking chain (0 = off): they are projected with the predicted pose, searched
+  /// within `map_search_radius_px` and the pose refined on every landmark found. Where that
+  /// finds `map_min_inliers`, its pose replaces the two-view one, and the keyframe it makes
+  /// observes the same landmarks (not new copies of them). Off by default until it helps
+  /// everywhere: with 10 it lowers the rendered room's median ATE from 0.080 to 0.021 m but
+  /// raises KITTI 07's from 0.32 to 0.59 m (docs/benchmarks.md, "Local map").
+  std::size_t local_map_keyframes = 0;
+  int map_min_inliers = 30;
+  double map_search_radius_px = 15.0;
+  /// A landmark's match is the frame feature nearest in descriptor distance within the radius,
+  /// below `map_distance_factor` times the largest distance among the Matcher policy's matches
+  /// of the frame (what the matcher takes for a match, a little widened: the window already
+  /// rules out most wrong candidates), and below `map_ratio` of the second nearest.
+  double map_distance_factor = 1.5;
+  double map_ratio = 1.0;
+  /// A landmark expected in at least 8 tracked frames and found in less than this share of
+  /// them leaves the map.
+  double map_cull_found_share = 0.25;
+
   // --- Back-end scheduling (section V-B) ---
   std::size_t regular_optimization_edges = 20;  ///< T_e
   int regular_iterations = 5;
@@ -121,6 +142,16 @@ struct SystemOptions {
     require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
     require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
             "scale_drift_loop_weight must be positive");
+    require(map_min_inliers >= 6, "map_min_inliers must be >= 6");
+    require(std::isfinite(map_search_radius_px) && map_search_radius_px > 0.0,
+            "map_search_radius_px must be positive");
+    require(std::isfinite(map_distance_factor) && map_distance_factor > 0.0,
+            "map_distance_factor must be positive");
+    require(std::isfinite(map_ratio) && map_ratio > 0.0 && map_ratio <= 1.0,
+            "map_ratio must be in (0, 1]");
+    require(std::isfinite(map_cull_found_share) && map_cull_found_share >= 0.0 &&
+                map_cull_found_share <= 1.0,
+            "map_cull_found_share must be in [0, 1]");
     require(regular_optimization_edges >= 1, "regular_optimization_edges (T_e) must be >= 1");
     require(regular_iterations >= 1, "regular_iterations must be >= 1");
     require(free_time_iterations >= 1, "free_time_iterations must be >= 1");

@@ -62,6 +62,12 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
   number("scale_drift_tolerance", options.scale_drift_tolerance);
+  number("local_map_keyframes", options.local_map_keyframes);
+  number("map_min_inliers", options.map_min_inliers);
+  number("map_search_radius_px", options.map_search_radius_px);
+  number("map_distance_factor", options.map_distance_factor);
+  number("map_ratio", options.map_ratio);
+  number("map_cull_found_share", options.map_cull_found_share);
   number("scale_drift_loop_weight", options.scale_drift_loop_weight);
   number("regular_optimization_edges", options.regular_optimization_edges);
   number("regular_iterations", options.regular_iterations);

@@ -36,13 +36,16 @@
 #include "subslam/core/log.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/core/small_cholesky.hpp"
+#include "subslam/features/projection_search.hpp"
 #include "subslam/features/two_view.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/policies.hpp"
 #include "subslam/solver/bundle_adjustment.hpp"
+#include "subslam/solver/pose_refinement.hpp"
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/frame_result.hpp"
 #include "subslam/system/keyframe.hpp"
+#include "subslam/system/local_map.hpp"
 #include "subslam/system/map.hpp"
 #include "subslam/system/options.hpp"
 #include "subslam/system/scale.hpp"
@@ -86,6 +89,8 @@ struct SystemStatistics {
   std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
+  std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
+  std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
   std::size_t regular_optimizations = 0;
   std::size_t free_time_optimizations = 0;
   double frontend_seconds = 0.0;
@@ -345,6 +350,13 @@ class System : public PolicyTypes<Policies> {
     Vector3 point;  ///< in b's frame, at a's scale
   };
 
+  /// A feature of b found by projection to observe a landmark of the local map.
+  struct MapPoint {
+    int feature_b;
+    LandmarkId landmark;
+    Vector3 point;  ///< in b's frame
+  };
+
   /// A relative pose T_ab between a stored keyframe a and new features b, with the evidence.
   struct PairEstimate {
     bool ok = false;
@@ -359,12 +371,20 @@ class System : public PolicyTypes<Policies> {
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
     /// The points of b at a's scale (propagated mode only).
     std::vector<PairPoint> points_b;
+    /// The local map's landmarks b observes, when the pose came from the local map.
+    std::vector<MapPoint> map_points;
   };
 
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
                              double fallback_scale) {
     PairEstimate estimate;
     matcher_.match(a.features, b, matches_);
+    if (!matches_.empty()) {
+      // What the matcher accepts as a match is the ceiling of the search by projection.
+      int ceiling = 0;
+      for (const Match& m : matches_) ceiling = std::max(ceiling, m.distance);
+      descriptor_ceiling_ = ceiling;
+    }
     if (static_cast<int>(matches_.size()) < min_inliers) {
       log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, need ",
                   min_inliers);
@@ -584,6 +604,7 @@ class System : public PolicyTypes<Policies> {
     } else {
       result = add_untracked_keyframe(record, image);
     }
+    update_motion_model(record);
     frames_.push_back(record);
     return result;
   }
@@ -599,11 +620,205 @@ class System : public PolicyTypes<Policies> {
         static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
         ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
       refine_with_pnp(ref, current_, tracking);
+    if (options_.edge_scale == EdgeScale::propagated && options_.local_map_keyframes > 0)
+      track_local_map(tracking);
     log_message(LogLevel::debug, "track from ", ref.id, " (", ref.point_count(), " points): ",
                 tracking.ok ? "ok" : "failed", tracking.from_pnp ? " pnp" : "",
                 tracking.low_parallax ? " low-parallax" : "", " s ", tracking.inliers, " points ",
                 tracking.points_b.size(), " parallax ", tracking.parallax_deg);
     return tracking;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Tracking against the local map (SystemOptions::local_map_keyframes)
+
+  /// Poses the current frame against the landmarks of the reference keyframe's tracking chain:
+  /// they are projected with the predicted pose (the two-view or PnP estimate where it has one,
+  /// else the motion model), searched near their projection, and the pose refined on all found;
+  /// a second, narrower search with the refined pose adds the landmarks the prediction missed.
+  /// On success the estimate takes that pose, at the map's scale, and the landmarks found.
+  void track_local_map(PairEstimate& tracking) {
+    local_keyframes_.clear();
+    local_poses_.clear();
+    const SubmapId submap = keyframes_[reference_].submap;
+    for (KeyframeId k = reference_;
+         k != invalid_id<KeyframeId> && local_keyframes_.size() < options_.local_map_keyframes;
+         k = tracking_parent_[k]) {
+      if (keyframes_[k].submap != submap) break;
+      local_keyframes_.push_back(&keyframes_[k]);
+      local_poses_.push_back(keyframe_pose_unlocked(k));
+    }
+    build_local_map(local_keyframes_, local_poses_, local_map_, local_map_index_);
+    if (local_map_.size() < static_cast<std::size_t>(options_.map_min_inliers)) return;
+
+    const SE3& reference_pose = local_poses_.front();
+    const bool has_pose = tracking.ok && (!tracking.low_parallax || tracking.from_pnp);
+    SE3 predicted = reference_pose;
+    double radius = 2.0 * options_.map_search_radius_px;  // a poor prediction: a wider search
+    if (has_pose) {
+      predicted = reference_pose * tracking.relative;
+      radius = options_.map_search_radius_px;
+    } else if (const auto motion = predicted_from_motion()) {
+      predicted = *motion;
+    } else if (tracking.ok) {
+      predicted = reference_pose * tracking.relative;  // a turn (no translation) or no motion
+    }
+    feature_grid_.build(current_);
+    PoseRefinementReport refined = pose_from_map(predicted, radius, !has_pose);
+    if (!refined.ok || refined.inlier_count < static_cast<std::size_t>(options_.map_min_inliers)) {
+      std::size_t in_view = 0;
+      for (const Vector2& uv : map_pixels_) in_view += uv.allFinite() ? 1 : 0;
+      log_message(LogLevel::debug, "local map of ", local_map_.size(), " landmarks (", in_view,
+                  " in view, ", map_matches_.size(), " found within ", radius, " px, distance <= ",
+                  descriptor_ceiling_, "): ", refined.inlier_count, " inliers, not enough");
+      return;
+    }
+    PoseRefinementReport narrow = pose_from_map(refined.camera_to_world, radius / 3.0, false);
+    if (narrow.ok && narrow.inlier_count >= refined.inlier_count) refined = std::move(narrow);
+    const SE3 pose = refined.camera_to_world;
+    tally_landmarks(pose);
+
+    tracking.ok = true;
+    tracking.from_pnp = true;
+    tracking.scale_known = true;
+    tracking.relative = reference_pose.inverse() * pose;
+    tracking.inliers = static_cast<int>(refined.inlier_count);
+    tracking.features = static_cast<int>(std::max<std::size_t>(1, current_.size()));
+    const SE3 world_to_frame = pose.inverse();
+    tracking.map_points.clear();
+    for (std::size_t k = 0; k < map_matches_.size(); ++k) {
+      if (!refined.inlier[k]) continue;
+      const Match& m = map_matches_[k];
+      const auto row = static_cast<std::size_t>(m.query);
+      tracking.map_points.push_back(
+          {m.train, local_map_.ids[row], world_to_frame * local_map_.positions[row]});
+    }
+    points_from_pose(keyframes_[reference_], current_, tracking);
+    tracking.low_parallax = tracking.inliers < options_.tracking_min_inliers ||
+                            tracking.map_points.size() + tracking.points_b.size() <
+                                options_.min_scale_points;
+    ++stats_.map_tracked_frames;
+  }
+
+  /// The landmarks of `local_map_` projected with `predicted`, searched within `radius` pixels
+  /// (into `map_matches_`), and the pose refined on them; from PnP's pose when `robust_start`
+  /// (the prediction may be far off) and PnP finds one.
+  PoseRefinementReport pose_from_map(const SE3& predicted, double radius, bool robust_start) {
+    project_local_map(predicted);
+    ProjectionSearchOptions search;
+    search.radius_px = radius;
+    search.max_distance = descriptor_ceiling_ * options_.map_distance_factor;
+    search.ratio = options_.map_ratio;
+    search_by_projection(map_pixels_, local_map_.descriptors, {}, current_, feature_grid_, search,
+                         map_matches_);
+    map_world_.clear();
+    map_observed_.clear();
+    for (const Match& m : map_matches_) {
+      map_world_.push_back(local_map_.positions[static_cast<std::size_t>(m.query)]);
+      map_observed_.push_back(current_.normalized[static_cast<std::size_t>(m.train)]);
+    }
+    SE3 start = predicted;
+    if (robust_start && map_world_.size() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
+      pnp_object_.clear();
+      pnp_image_.clear();
+      for (std::size_t k = 0; k < map_matches_.size(); ++k) {
+        const Vector3& p = map_world_[k];
+        const Vector2& uv = current_.undistorted[static_cast<std::size_t>(map_matches_[k].train)];
+        pnp_object_.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                 static_cast<float>(p.z()));
+        pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+      }
+      detail::PnpSettings settings;
+      settings.reprojection_px = options_.pnp_reprojection_px;
+      settings.min_inliers = options_.pnp_min_inliers;
+      int inliers = 0;
+      if (const auto frame_from_world =
+              detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers))
+        start = frame_from_world->inverse();
+    }
+    PoseRefinementOptions refine;
+    refine.focal = std::max(camera_.fx(), camera_.fy());
+    refine.huber_px = options_.pnp_reprojection_px / 1.5;
+    refine.outlier_px = options_.pnp_reprojection_px;
+    return refine_camera_pose(start, map_world_, map_observed_, {}, refine);
+  }
+
+  /// Undistorted pixel positions of the local map's landmarks seen from `camera_to_world`
+  /// (NaN behind the camera or outside the image) into `map_pixels_`.
+  void project_local_map(const SE3& camera_to_world) {
+    const SE3 world_to_camera = camera_to_world.inverse();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    map_pixels_.assign(local_map_.size(), Vector2(nan, nan));
+    for (std::size_t i = 0; i < local_map_.size(); ++i) {
+      const Vector3 p = world_to_camera * local_map_.positions[i];
+      if (!(p.z() > 0.0)) continue;
+      const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(),
+                       camera_.fy() * p.y() / p.z() + camera_.cy());
+      if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height())
+        continue;
+      map_pixels_[i] = uv;
+    }
+  }
+
+  /// Counts, for every landmark the final pose sees, that it was expected and whether it was
+  /// found; culls those rarely found from the keyframes that observe them.
+  void tally_landmarks(const SE3& pose) {
+    project_local_map(pose);
+    found_rows_.assign(local_map_.size(), 0);
+    for (const Match& m : map_matches_) found_rows_[static_cast<std::size_t>(m.query)] = 1;
+    bool cull = false;
+    for (std::size_t i = 0; i < local_map_.size(); ++i) {
+      if (!map_pixels_[i].allFinite()) continue;
+      LandmarkTally& tally = landmark_tally_[local_map_.ids[i]];
+      ++tally.visible;
+      tally.found += found_rows_[i];
+      cull = cull || tally.rarely_found(8, options_.map_cull_found_share);
+    }
+    if (!cull) return;
+    for (const Keyframe* kf : local_keyframes_) {
+      Keyframe& keyframe = keyframes_[kf->id];
+      for (std::size_t f = 0; f < keyframe.landmarks.size(); ++f) {
+        const LandmarkId id = keyframe.landmarks[f];
+        if (id == invalid_id<LandmarkId>) continue;
+        const auto it = landmark_tally_.find(id);
+        if (it == landmark_tally_.end() || !it->second.rarely_found(8, options_.map_cull_found_share))
+          continue;
+        keyframe.landmarks[f] = invalid_id<LandmarkId>;
+        keyframe.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
+    for (auto it = landmark_tally_.begin(); it != landmark_tally_.end();) {
+      if (it->second.rarely_found(8, options_.map_cull_found_share)) {
+        ++stats_.culled_landmarks;
+        it = landmark_tally_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  /// The current frame's pose by the motion model: the previous frame's pose moved by the
+  /// motion between the two frames before it; nothing after a break (lost, new submap).
+  std::optional<SE3> predicted_from_motion() const {
+    if (!motion_.valid || frames_.empty() || frames_.back().reference == invalid_id<KeyframeId>)
+      return std::nullopt;
+    std::lock_guard lock(graph_mutex_);
+    return frame_pose_locked(frames_.back()) * motion_.velocity;
+  }
+
+  /// After a frame: the motion model's step from the previous frame to it, where both have a
+  /// pose estimate of their own in one submap.
+  void update_motion_model(const FrameRecord& record) {
+    motion_.valid = false;
+    if (frames_.empty() || record.reference == invalid_id<KeyframeId> || record.interpolated) return;
+    if (record.status != FrameStatus::tracked && record.status != FrameStatus::keyframe) return;
+    const FrameRecord& previous = frames_.back();
+    if (previous.reference == invalid_id<KeyframeId> || previous.interpolated ||
+        keyframes_[previous.reference].submap != keyframes_[record.reference].submap)
+      return;
+    std::lock_guard lock(graph_mutex_);
+    motion_.velocity = frame_pose_locked(previous).inverse() * frame_pose_locked(record);
+    motion_.valid = motion_.velocity.is_finite();
   }
 
   /// The last keyframe lost the frame: try the keyframes before it on its tracking chain,
@@ -782,7 +997,7 @@ class System : public PolicyTypes<Policies> {
     const SE3 initial = vertex_pose_unlocked(keyframes_[parent].vertex) * tracking.relative;
     const KeyframeId id =
         create_keyframe(record, std::move(features), image, submap, initial, tracking.inliers);
-    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b);
+    adopt_points(keyframes_[parent], keyframes_[id], tracking.points_b, tracking.map_points);
     Keyframe& kf = keyframes_[id];
     const double length = tracking.relative.translation().norm();
     last_edge_scale_.push_back(length > 0.0 ? length : reference_scale_of(parent));
@@ -806,11 +1021,26 @@ class System : public PolicyTypes<Policies> {
 
   /// Gives b the points of a pair with a, and the landmarks they observe: a's where a has one,
   /// a new one (observed by both) where the pair triangulated it.
-  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points) {
+  void adopt_points(Keyframe& a, Keyframe& b, const std::vector<PairPoint>& points,
+                    const std::vector<MapPoint>& map_points = {}) {
+    // Landmarks found by the local map first: b observes them, it does not copy them.
+    adopted_.clear();
+    for (const MapPoint& p : map_points) {
+      const auto fb = static_cast<std::size_t>(p.feature_b);
+      if (fb >= b.points.size()) continue;
+      b.points[fb] = p.point;
+      b.landmarks[fb] = p.landmark;
+      adopted_.push_back(p.landmark);
+    }
+    std::sort(adopted_.begin(), adopted_.end());
     for (const PairPoint& p : points) {
       const auto fb = static_cast<std::size_t>(p.feature_b);
       const auto fa = static_cast<std::size_t>(p.feature_a);
       if (fb >= b.points.size() || fa >= a.landmarks.size()) continue;
+      if (b.landmarks[fb] != invalid_id<LandmarkId>) continue;
+      if (a.landmarks[fa] != invalid_id<LandmarkId> &&
+          std::binary_search(adopted_.begin(), adopted_.end(), a.landmarks[fa]))
+        continue;  // b already observes that landmark through another feature
       b.points[fb] = p.point;
       if (a.landmarks[fa] == invalid_id<LandmarkId>) a.landmarks[fa] = next_landmark_++;
       b.landmarks[fb] = a.landmarks[fa];
@@ -1121,6 +1351,7 @@ class System : public PolicyTypes<Policies> {
         record.reference_to_frame.translation() *= factors[keyframes_[record.reference].vertex];
     if (last_tracked_.valid)
       last_tracked_.estimate.relative.translation() *= factors[keyframes_[reference_].vertex];
+    if (motion_.valid) motion_.velocity.translation() *= factors[keyframes_[reference_].vertex];
   }
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
@@ -1336,6 +1567,24 @@ class System : public PolicyTypes<Policies> {
   std::vector<char> ba_fixed_;
   std::vector<BundleObservation> ba_observations_;
   std::vector<std::size_t> observation_feature_;  ///< per observation: the feature of its keyframe
+  struct MotionModel {
+    bool valid = false;
+    SE3 velocity;  ///< T_previous_current of the last two frames
+  };
+  MotionModel motion_;
+  double descriptor_ceiling_ = 0.0;  ///< the largest distance of the matcher's last matches
+  LocalMap local_map_;
+  std::unordered_map<LandmarkId, std::size_t> local_map_index_;
+  std::unordered_map<LandmarkId, LandmarkTally> landmark_tally_;
+  std::vector<const Keyframe*> local_keyframes_;
+  std::vector<SE3> local_poses_;
+  FeatureGrid feature_grid_;
+  std::vector<Vector2> map_pixels_;
+  std::vector<Match> map_matches_;
+  std::vector<Vector3> map_world_;
+  std::vector<Vector2> map_observed_;
+  std::vector<char> found_rows_;
+  std::vector<LandmarkId> adopted_;
 
   // Guarded by graph_mutex_.
   mutable std::mutex graph_mutex_;
