@@ -2,7 +2,8 @@
 // the same run (when built with it), plus robustness to outlier loops and scaling on generated
 // graphs. Prints one JSON line per row.
 //
-//   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]
+//   subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers [--large] [--rules default|all]]
+//                        [--outliers-shared] [--scaling]
 //                        [--max-vertices N] [--only SUBSTRING] [--max-iterations N]
 //                        [--switch-prior file|chi2|both|X] [--monotone-too] [--polish]
 //                        [--robust switchable|dcs] [--dcs-phi X] [--dcs-phi-per-dof]
@@ -14,6 +15,7 @@
 // `cpu_seconds` is the process CPU time of the same run, which a busy machine disturbs less.
 
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -24,6 +26,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <subslam/graph/outliers.hpp>
 #include <subslam/graph/synthetic.hpp>
 #include <subslam/io/g2o.hpp>
 #include <subslam/solver/chordal_initialization.hpp>
@@ -84,6 +87,7 @@ struct Config {
   // of freedom (3 planar, 6) when dcs_per_dof.
   double dcs_phi = 0.0;
   bool dcs_per_dof = false;
+  bool staged = false;  // LoopRobustness::staged (the default rule; robust is then ignored)
 };
 
 // Parse, fix the gauge as g2o does, (chordal,) solve: the work of one subslam_optimize call.
@@ -107,6 +111,7 @@ Run run_subslam(const fs::path& file, const Config& c, int max_iterations = 100,
     o.monotone = false;
     o.decouple_switch_below = c.decouple;
   }
+  o.loop_robustness = c.staged ? LoopRobustness::staged : LoopRobustness::switchable;
   if (c.dcs_phi > 0.0) {
     o.loop_robustness = LoopRobustness::dcs;
     o.dcs_phi = c.dcs_phi * (c.dcs_per_dof ? (o.planar ? 3.0 : 6.0) : 1.0);
@@ -434,6 +439,153 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
   }
 }
 
+// One spoiled graph of the generated set: a base file, a kind of wrong loops, their count, a seed.
+struct Spoil {
+  std::string base;  // path under the data root
+  OutlierMode mode;
+  std::size_t count;
+  std::uint64_t seed;
+};
+
+const char* mode_name(OutlierMode m) {
+  return m == OutlierMode::random ? "random" : m == OutlierMode::local ? "local" : "group";
+}
+
+// The generated set: every graph of 2d/ and 3d/ (tinyGrid3D, 9 vertices, is too small for 100
+// wrong loops), with random, local and group wrong loops (groups of 10). `large` adds 2000 of
+// each kind and more seeds (documented in docs/benchmarks.md; takes much longer).
+std::vector<Spoil> spoil_set(bool large) {
+  const char* bases[] = {"2d/MIT.g2o",         "2d/ais2klinik.g2o",  "2d/city10000.g2o",
+                         "2d/intel.g2o",       "2d/manhattanOlson3500.g2o", "2d/ring.g2o",
+                         "2d/ringCity.g2o",    "3d/smallGrid3D.g2o", "3d/sphere2500.g2o",
+                         "3d/torus3D.g2o",     "3d/parking-garage.g2o", "3d/cubicle.g2o",
+                         "3d/sphere_bignoise_vertex3.g2o"};
+  std::vector<Spoil> out;
+  for (const char* b : bases) {
+    out.push_back({b, OutlierMode::random, 100, 11});
+    out.push_back({b, OutlierMode::random, 1000, 12});
+    out.push_back({b, OutlierMode::local, 300, 13});
+    out.push_back({b, OutlierMode::group, 200, 14});
+    if (large) {
+      for (std::uint64_t seed : {21u, 22u, 23u}) {
+        out.push_back({b, OutlierMode::random, 2000, seed});
+        out.push_back({b, OutlierMode::local, 2000, seed});
+        out.push_back({b, OutlierMode::group, 2000, seed});
+        out.push_back({b, OutlierMode::random, 300, seed});
+      }
+    }
+  }
+  return out;
+}
+
+// A rule of the generated-outliers bench: how subslam_optimize would treat the file's loops.
+struct Rule {
+  const char* name;
+  LoopRobustness robustness;
+  bool polish;  // switchable / DCS: re-solve with the switches held at 0/1
+};
+
+// --outliers: makes each spoiled graph of spoil_set() (subslam_add_outliers' generator, switches
+// with Vertigo's prior 1 on every loop) in a temporary folder, solves it with each rule as
+// subslam_optimize does (parse included), and scores it: precision = share of the switched-off
+// loops that are wrong, recall = share of the wrong loops switched off, RMSE of the positions
+// against the same solver's solution of the graph without the wrong loops (both from the file's
+// initial values). One JSON line per graph and rule, then the worst row per rule.
+void bench_generated_outliers(const fs::path& root, const std::string& only, bool large, bool all_rules,
+                              int repeat) {
+  const fs::path dir = fs::temp_directory_path() / ("subslam_outliers_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::vector<Rule> rules = {{"staged", LoopRobustness::staged, false}};
+  if (all_rules) {
+    rules.push_back({"switchable", LoopRobustness::switchable, false});
+    rules.push_back({"dcs_polish", LoopRobustness::dcs, true});
+  }
+  struct Worst {
+    double precision = 2, recall = 2, rmse = -1;
+    std::string precision_row, recall_row, rmse_row;
+  };
+  std::map<std::string, Worst> worst;
+  std::map<std::string, G2oGraph> references;
+  for (const Spoil& spoil : spoil_set(large)) {
+    const fs::path base = root / spoil.base;
+    if (!fs::exists(base)) continue;
+    const std::string stem = base.stem().string();
+    const std::string name = stem + "_" + mode_name(spoil.mode) + std::to_string(spoil.count) + "_s" +
+                             std::to_string(spoil.seed);
+    if (!only.empty() && name.find(only) == std::string::npos) continue;
+    const bool repair = stem == "cubicle";
+    G2oReadOptions ro;
+    ro.repair_information = repair;
+    if (!references.count(stem)) {
+      // The outlier-free solution: the plain solve of the base file (subslam_optimize's).
+      references[stem] = run_subslam(base, {"ref", SolveMethod::gauss_newton, false}, 100, repair).result;
+    }
+    const PoseGraph& clean = references[stem].graph;
+    G2oGraph spoiled = read_g2o(base, ro);
+    const std::size_t original_edges = spoiled.graph.edge_count();
+    OutlierOptions oo;
+    oo.mode = spoil.mode;
+    oo.count = spoil.count;
+    oo.seed = spoil.seed;
+    oo.planar = spoiled.planar;
+    add_outlier_loops(spoiled.graph, oo);
+    spoiled.switch_ids.resize(spoiled.graph.edge_count(), -1);
+    for (const Edge& e : spoiled.graph.edges())
+      if (e.kind == EdgeKind::loop && !e.switch_) spoiled.add_switch(e.id, 1.0);
+    const fs::path file = dir / (name + ".g2o");
+    write_g2o(file, spoiled);
+    const auto bytes = fs::file_size(file);
+    for (const Rule& rule : rules) {
+      Config c{rule.name, SolveMethod::gauss_newton, false, false, rule.robustness != LoopRobustness::staged};
+      c.polish = rule.polish;
+      if (rule.robustness == LoopRobustness::dcs) c.dcs_phi = 1.0;
+      c.staged = rule.robustness == LoopRobustness::staged;
+      const Run r = best_of(repeat, [&] { return run_subslam(file, c, 100, repair); });
+      const PoseGraph& g = r.result.graph;
+      std::size_t wrong = 0, off = 0, wrong_off = 0;
+      for (const Edge& e : g.edges()) {
+        const bool outlier = e.id >= original_edges;
+        wrong += outlier;
+        const double value = r.switch_values.empty() ? (e.switch_ ? e.switch_->value : 1.0) : r.switch_values[e.id];
+        if (e.switch_ && value < 0.5) {
+          ++off;
+          wrong_off += outlier;
+        }
+      }
+      const double precision = off ? static_cast<double>(wrong_off) / static_cast<double>(off) : (wrong ? 0.0 : 1.0);
+      const double recall = wrong ? static_cast<double>(wrong_off) / static_cast<double>(wrong) : 1.0;
+      const double error = rmse(g, clean);
+      char row[1024];
+      std::snprintf(row, sizeof row,
+                    "{\"bench\": \"outliers_generated\", \"graph\": \"%s\", \"vertices\": %zu, \"edges\": %zu, "
+                    "\"outlier_kind\": \"%s\", \"outliers\": %zu, \"seed\": %llu, \"rule\": \"%s\", "
+                    "\"precision\": %.4f, \"recall\": %.4f, \"rmse\": %.4g, \"switched_off\": %zu, "
+                    "\"iterations\": %d, \"converged\": %s, \"seconds\": %.4f, \"cpu_seconds\": %.4f, "
+                    "\"file_bytes\": %llu}",
+                    stem.c_str(), g.vertex_count(), g.edge_count(), mode_name(spoil.mode), spoil.count,
+                    static_cast<unsigned long long>(spoil.seed), rule.name, precision, recall, error, off,
+                    r.iterations + r.polish_iterations, r.converged ? "true" : "false", r.seconds, r.cpu_seconds,
+                    static_cast<unsigned long long>(bytes));
+      std::printf("%s\n", row);
+      std::fflush(stdout);
+      Worst& w = worst[rule.name];
+      if (precision < w.precision) { w.precision = precision; w.precision_row = row; }
+      if (recall < w.recall) { w.recall = recall; w.recall_row = row; }
+      if (error > w.rmse) { w.rmse = error; w.rmse_row = row; }
+    }
+    fs::remove(file);
+  }
+  for (const auto& [rule, w] : worst) {
+    std::printf("{\"bench\": \"outliers_generated_worst\", \"rule\": \"%s\", \"by\": \"precision\", \"row\": %s}\n",
+                rule.c_str(), w.precision_row.c_str());
+    std::printf("{\"bench\": \"outliers_generated_worst\", \"rule\": \"%s\", \"by\": \"recall\", \"row\": %s}\n",
+                rule.c_str(), w.recall_row.c_str());
+    std::printf("{\"bench\": \"outliers_generated_worst\", \"rule\": \"%s\", \"by\": \"rmse\", \"row\": %s}\n",
+                rule.c_str(), w.rmse_row.c_str());
+  }
+  fs::remove_all(dir);
+}
+
 // Time per iteration against size on generated sphere graphs; the exponents are the slopes of
 // log(time per iteration) and log(flops per factorization) over log(vertices) between the
 // smallest and the largest size. `ordering`: amd, nesdis (CholmodSupernodal::Options) or auto
@@ -502,7 +654,8 @@ void bench_scaling(std::size_t max_vertices, const std::string& ordering) {
 int main(int argc, char** argv) {
   fs::path root = fs::path(SUBSLAM_SHARED_DATA_DIR) / "posegraph";
   int repeat = 1;
-  bool datasets = false, outliers = false, scaling = false;
+  bool datasets = false, outliers = false, scaling = false, shared_outliers = false;
+  bool large = false, all_rules = false;
   std::string only;
   int max_iterations = 50;
   std::string priors = "both";
@@ -528,23 +681,27 @@ int main(int argc, char** argv) {
     else if (a == "--dcs-phi" && k + 1 < argc) dcs_phi = std::strtod(argv[++k], nullptr);
     else if (a == "--dcs-phi-per-dof") dcs_per_dof = true;
     else if (a == "--outliers") outliers = true;
+    else if (a == "--outliers-shared") shared_outliers = true;
+    else if (a == "--large") large = true;
+    else if (a == "--rules" && k + 1 < argc) all_rules = std::string(argv[++k]) == "all";
     else if (a == "--scaling") scaling = true;
     else {
-      std::fprintf(stderr, "usage: subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers] [--scaling]\n");
+      std::fprintf(stderr, "usage: subslam_solver_bench [--data DIR] [--repeat N] [--datasets] [--outliers [--large] [--rules default|all]] [--outliers-shared] [--scaling]\n");
       return 2;
     }
   }
-  if (!datasets && !outliers && !scaling) datasets = outliers = scaling = true;
+  if (!datasets && !outliers && !scaling && !shared_outliers) datasets = outliers = scaling = true;
   if ((robust != "switchable" && robust != "dcs") || !(dcs_phi > 0.0)) {
     std::fprintf(stderr, "subslam_solver_bench: --robust switchable|dcs, --dcs-phi X > 0\n");
     return 2;
   }
-  if (!fs::exists(root) && (datasets || outliers)) {
+  if (!fs::exists(root) && (datasets || outliers || shared_outliers)) {
     std::fprintf(stderr, "subslam_solver_bench: no data at %s (use --data)\n", root.string().c_str());
     return 1;
   }
   if (datasets) bench_datasets(root, repeat, only);
-  if (outliers)
+  if (outliers) bench_generated_outliers(root, only, large, all_rules, repeat);
+  if (shared_outliers)
     bench_outliers(root, repeat, only, max_iterations, priors, monotone_too, polish,
                    robust == "dcs" ? dcs_phi : 0.0, dcs_per_dof);
   if (ordering != "auto" && ordering != "amd" && ordering != "nesdis") {

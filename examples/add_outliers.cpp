@@ -6,17 +6,15 @@
 //                        [--group-size K] [--local-span S] [--seed SEED] [--switchable]
 //
 // random: both ends anywhere; local: ends at most S ids apart (default 50); group: N/K groups of
-// K consecutive, mutually consistent wrong loops (default K = 10). Measurements: a random
-// rotation (yaw only for 2D files) and a translation up to the graph's largest odometry step in
-// each axis. Information: the first loop edge's, else the first edge's. `--switchable` writes
+// K consecutive, mutually consistent wrong loops (default K = 10); see graph/outliers.hpp. `--switchable` writes
 // a switch (value 1, prior information 1) on every loop edge, true ones too; otherwise the
 // wrong loops are ordinary edges. One JSON line reports what was added.
 
-#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
 #include <string>
+#include <subslam/graph/outliers.hpp>
 #include <subslam/io/g2o.hpp>
 
 namespace {
@@ -67,55 +65,17 @@ int main(int argc, char** argv) {
   try {
     subslam::G2oGraph g = subslam::read_g2o(input);
     subslam::PoseGraph& graph = g.graph;
-    const auto n = static_cast<long>(graph.vertex_count());
-    if (n < 4) throw subslam::Error(subslam::ErrorKind::invalid_argument, input, "fewer than 4 vertices");
-    if (mode == "local" && span >= n) span = n - 1;
-    double step = 0.0;
-    subslam::Matrix6 information = graph.edge_count() ? graph.edge(0).information : subslam::Matrix6::Identity();
-    bool have_loop_info = false;
-    for (const subslam::Edge& e : graph.edges()) {
-      if (e.kind == subslam::EdgeKind::tracking)
-        step = std::max(step, e.measurement.translation().cwiseAbs().maxCoeff());
-      else if (!have_loop_info) {
-        information = e.information;
-        have_loop_info = true;
-      }
-    }
-    if (!(step > 0.0)) step = 1.0;
-    std::mt19937_64 rng(static_cast<std::uint64_t>(seed));
-    std::uniform_real_distribution<double> unit(-1.0, 1.0);
-    std::uniform_int_distribution<long> any(0, n - 1);
-    const auto random_measurement = [&]() {
-      const subslam::Vector3 t(step * unit(rng), step * unit(rng), g.planar ? 0.0 : step * unit(rng));
-      if (g.planar) return subslam::SE3(subslam::SO3::exp(subslam::Vector3(0, 0, M_PI * unit(rng))), t);
-      Eigen::Quaterniond q(unit(rng), unit(rng), unit(rng), unit(rng));
-      while (q.norm() < 1e-3) q = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng));
-      return subslam::SE3(q.normalized(), t);
-    };
-    const auto add = [&](long from, long to, const subslam::SE3& z) {
-      graph.add_edge(subslam::EdgeKind::loop, static_cast<subslam::VertexId>(from),
-                     static_cast<subslam::VertexId>(to), z, information);
-      g.switch_ids.push_back(-1);
-    };
-    long added = 0;
-    while (added < count) {
-      if (mode == "group") {
-        const long k = std::min(group, count - added);
-        const long from = std::uniform_int_distribution<long>(0, n - 1 - k)(rng);
-        long to = std::uniform_int_distribution<long>(0, n - 1 - k)(rng);
-        if (std::abs(to - from) <= k + 1) continue;
-        const subslam::SE3 z = random_measurement();
-        for (long j = 0; j < k; ++j) add(from + j, to + j, z);
-        added += k;
-      } else {
-        const long from = any(rng);
-        const long to = mode == "random" ? any(rng)
-                                         : from + std::uniform_int_distribution<long>(-span, span)(rng);
-        if (to < 0 || to >= n || std::abs(to - from) <= 1) continue;
-        add(from, to, random_measurement());
-        ++added;
-      }
-    }
+    subslam::OutlierOptions oo;
+    oo.mode = mode == "random" ? subslam::OutlierMode::random
+              : mode == "local" ? subslam::OutlierMode::local
+                                : subslam::OutlierMode::group;
+    oo.count = static_cast<std::size_t>(count);
+    oo.group_size = static_cast<std::size_t>(group);
+    oo.local_span = static_cast<std::size_t>(span);
+    oo.seed = static_cast<std::uint64_t>(seed);
+    oo.planar = g.planar;
+    const long added = static_cast<long>(subslam::add_outlier_loops(graph, oo).size());
+    g.switch_ids.resize(graph.edge_count(), -1);
     if (switchable)
       for (const subslam::Edge& e : graph.edges())
         if (e.kind == subslam::EdgeKind::loop && !e.switch_) g.add_switch(e.id);

@@ -43,6 +43,7 @@
 #include "subslam/solver/linear_solver.hpp"
 #include "subslam/solver/planar_edge_error.hpp"
 #include "subslam/solver/pose_graph_solver.hpp"
+#include "subslam/solver/switch_prior.hpp"
 
 namespace subslam {
 
@@ -56,6 +57,106 @@ class GaussNewtonSolver {
 
   SolveReport solve(PoseGraph& graph, const SolveOptions& options = {}) {
     options.validate();
+    if (options.loop_robustness == LoopRobustness::staged && options.optimize_switches) {
+      bool switched = false;
+      for (const Edge& e : graph.edges()) switched = switched || e.switch_.has_value();
+      if (switched) return solve_staged(graph, options);
+    }
+    return solve_once(graph, options, 0.0);
+  }
+
+  const Linear& linear_solver() const { return linear_; }
+
+ private:
+  // LoopRobustness::staged (see pose_graph_solver.hpp): a switchable solve with the χ² switch
+  // prior of the edges' dimension, then loops classified by their own χ² against that map, then
+  // solves with the switches held at 1 / 0, re-classifying every loop against each clean map
+  // until the set of accepted loops repeats.
+  SolveReport solve_staged(PoseGraph& graph, const SolveOptions& options) {
+    const auto t_start = Clock::now();
+    const int dof = options.planar ? 3 : 6;
+    const double threshold = chi2_switch_prior(dof);
+    std::vector<EdgeId> loops;
+    for (const Edge& e : graph.edges())
+      if (e.switch_) loops.push_back(e.id);
+    SolveReport report;
+    const auto append = [&report](const SolveReport& r, bool first) {
+      if (first) {
+        report = r;
+        return;
+      }
+      for (IterationRow row : r.rows) {
+        row.iteration += report.iterations;
+        report.rows.push_back(row);
+      }
+      report.iterations += r.iterations;
+      report.final_chi2 = r.final_chi2;
+      report.converged = r.converged;
+      report.stop_reason = r.stop_reason;
+      report.pattern_rebuilds += r.pattern_rebuilds;
+      report.setup_seconds += r.setup_seconds;
+      report.analyze_seconds += r.analyze_seconds;
+    };
+    // Phase 1: every loop on, switches free, each switch's prior λ the χ² quantile of the
+    // edge's degrees of freedom whatever the graph carries; every Gauss–Newton step taken.
+    for (EdgeId id : loops) graph.set_switch_value(id, 1.0);
+    SolveOptions first = options;
+    first.loop_robustness = LoopRobustness::switchable;
+    first.monotone = options.method != SolveMethod::gauss_newton;
+    first.decouple_switch_below = std::max(options.decouple_switch_below, 0.01);
+    append(solve_once(graph, first, threshold), true);
+    report.staged_rounds = 1;
+    // Phase 2 and 3: classify by the loop's own χ² at the current map, solve with the switches
+    // held, until the accepted set repeats.
+    SolveOptions held = options;
+    held.loop_robustness = LoopRobustness::switchable;
+    held.optimize_switches = false;
+    held.monotone = true;
+    held.decouple_switch_below = std::max(options.decouple_switch_below, 0.01);
+    std::vector<char> accepted(loops.size(), 2);
+    for (int round = 0; round < options.staged_max_rounds; ++round) {
+      const std::vector<double> q = loop_chi2(graph, loops, options);
+      bool changed = false;
+      for (std::size_t k = 0; k < loops.size(); ++k) {
+        const char on = q[k] <= threshold ? 1 : 0;
+        changed = changed || on != accepted[k];
+        accepted[k] = on;
+        graph.set_switch_value(loops[k], on ? 1.0 : 0.0);
+      }
+      if (!changed) break;
+      append(solve_once(graph, held, 0.0), false);
+      ++report.staged_rounds;
+    }
+    report.switches = loops.size();
+    report.total_seconds = seconds_since(t_start);
+    return report;
+  }
+
+  // Each loop's own χ² eᵀΩe at the graph's poses, in the options' error model.
+  static std::vector<double> loop_chi2(const PoseGraph& graph, const std::vector<EdgeId>& loops,
+                                       const SolveOptions& options) {
+    std::vector<double> q(loops.size());
+    for (std::size_t k = 0; k < loops.size(); ++k) {
+      const Edge& e = graph.edge(loops[k]);
+      const Matrix6 w = model_information(e.information, options.error_model);
+      const SE3& xi = graph.vertex(e.from).pose;
+      const SE3& xj = graph.vertex(e.to).pose;
+      const SE3 z_inv = e.measurement.inverse();
+      if (options.planar) {
+        const Vector3 r = planar_edge_error(PlanarPose(z_inv), PlanarPose(xi), PlanarPose(xj),
+                                            options.error_model, nullptr, nullptr);
+        q[k] = r.dot(planar_block(w) * r);
+      } else {
+        const Vector6 r = edge_error(z_inv, xi, xj, options.error_model, nullptr, nullptr);
+        q[k] = r.dot(w * r);
+      }
+    }
+    return q;
+  }
+
+  // One solve of the objective `options` describe; `prior_override` > 0 replaces every switch
+  // prior's information.
+  SolveReport solve_once(PoseGraph& graph, const SolveOptions& options, double prior_override) {
     const auto t_start = Clock::now();
     SolveReport report;
     report.solver = "GaussNewtonSolver";
@@ -63,9 +164,9 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model, options.planar, options.loop_robustness};
+                  options.error_model, options.planar, options.loop_robustness, prior_override};
     report.symbolic_reused = have_structure_ && key == key_;
-    if (!report.symbolic_reused) build_structure(graph, options);
+    if (!report.symbolic_reused) build_structure(graph, options, prior_override);
     load_state(graph, options);
     if (!report.symbolic_reused) {
       // The first pattern already leaves out the loops decoupled at the start (a polish solve
@@ -237,9 +338,6 @@ class GaussNewtonSolver {
     return report;
   }
 
-  const Linear& linear_solver() const { return linear_; }
-
- private:
   using Clock = std::chrono::steady_clock;
   static double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -252,6 +350,7 @@ class GaussNewtonSolver {
     ErrorModel model = ErrorModel::log;
     bool planar = false;
     LoopRobustness robustness = LoopRobustness::switchable;
+    double prior_override = 0.0;
     bool operator==(const Key&) const = default;
   };
 
@@ -312,7 +411,7 @@ class GaussNewtonSolver {
 
   int block_size(int b, int vertex_blocks) const { return b < vertex_blocks ? dof_ : 1; }
 
-  void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+  void build_structure(const PoseGraph& graph, const SolveOptions& options, double prior_override) {
     dof_ = options.planar ? 3 : 6;
     const auto vertices = graph.vertices();
     const auto edges = graph.edges();
@@ -350,7 +449,7 @@ class GaussNewtonSolver {
         term.w_planar = planar_block(term.w);
       }
       if (e.switch_) {
-        term.prior_information = e.switch_->prior_information;
+        term.prior_information = prior_override > 0.0 ? prior_override : e.switch_->prior_information;
         if (options.loop_robustness == LoopRobustness::dcs) {
           term.dcs = true;
         } else if (options.optimize_switches) {

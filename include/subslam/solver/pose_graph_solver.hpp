@@ -44,7 +44,14 @@ enum class Retraction { product, exp };
 /// switch priors are not used. The solve writes s at the final poses into the switch values.
 /// Either SolveMethod: s is held through an iteration's damped trials, which are accepted on
 /// DCS's χ², so LM reaches GN's minimum (tests/solver/robust_options_test.cpp).
-enum class LoopRobustness { switchable, dcs };
+/// `staged` (default): the rule of docs/solver.md, "Wrong loops": (1) a switchable solve from
+/// all switches at 1 with every switch prior's λ set to the 99.9% χ² quantile of the edge's
+/// degrees of freedom (the graph's own priors are not used), (2) every switched loop accepted
+/// (s = 1) when its own χ² eᵀΩe at that map is within the same quantile, else rejected (s = 0),
+/// (3) a solve with the switches held, re-classifying every loop against the new map and
+/// solving again until the accepted set repeats (SolveOptions::staged_max_rounds). The switch
+/// values left in the graph are 1 / 0. With `optimize_switches = false` it is `switchable`.
+enum class LoopRobustness { switchable, dcs, staged };
 
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
@@ -114,7 +121,9 @@ struct SolveOptions {
   double max_lambda = 1e10;
   /// Optimize the switch variables (false: hold them at their current values). Switchable only.
   bool optimize_switches = true;
-  LoopRobustness loop_robustness = LoopRobustness::switchable;
+  LoopRobustness loop_robustness = LoopRobustness::staged;
+  /// LoopRobustness::staged: classify-and-solve rounds after the switchable phase at most.
+  int staged_max_rounds = 8;
   /// DCS's Φ (loop_robustness == dcs): a switched loop counts as off (s < 0.5) beyond χ² = 3Φ.
   double dcs_phi = 1.0;
   /// Information (times I₆) of the weak prior that pins a component without a fixed vertex to
@@ -147,6 +156,7 @@ struct SolveOptions {
       throw Error(ErrorKind::invalid_argument, "SolveOptions: " + what);
     };
     if (max_iterations < 0) fail("max_iterations must be >= 0");
+    if (staged_max_rounds < 1) fail("staged_max_rounds must be >= 1");
     if (!(function_tolerance >= 0.0)) fail("function_tolerance must be >= 0");
     if (!(gradient_tolerance >= 0.0)) fail("gradient_tolerance must be >= 0");
     if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
@@ -175,6 +185,7 @@ struct SolveReport {
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
   int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
+  int staged_rounds = 0;         // LoopRobustness::staged: solves (the switchable one included)
   double initial_chi2 = 0.0;
   double final_chi2 = 0.0;
   int iterations = 0;
