@@ -439,6 +439,19 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
   }
 }
 
+// `only` is empty (everything) or comma-separated substrings, one of which `name` must contain.
+bool matches(const std::string& only, const std::string& name) {
+  if (only.empty()) return true;
+  std::size_t start = 0;
+  while (start <= only.size()) {
+    const std::size_t end = std::min(only.find(',', start), only.size());
+    const std::string part = only.substr(start, end - start);
+    if (!part.empty() && name.find(part) != std::string::npos) return true;
+    start = end + 1;
+  }
+  return false;
+}
+
 // One spoiled graph of the generated set: a base file, a kind of wrong loops, their count, a seed.
 struct Spoil {
   std::string base;  // path under the data root
@@ -489,8 +502,8 @@ struct Rule {
 // with Vertigo's prior 1 on every loop) in a temporary folder, solves it with each rule as
 // subslam_optimize does (parse included), and scores it: precision = share of the switched-off
 // loops that are wrong, recall = share of the wrong loops switched off, RMSE of the positions
-// against the same solver's solution of the graph without the wrong loops (both from the file's
-// initial values). One JSON line per graph and rule, then the worst row per rule.
+// against the solution of the graph without its wrong loops (chordal initialization + GN). One
+// JSON line per graph and rule, then the worst row per rule and measure.
 void bench_generated_outliers(const fs::path& root, const std::string& only, bool large, bool all_rules,
                               int repeat) {
   const fs::path dir = fs::temp_directory_path() / ("subslam_outliers_" + std::to_string(::getpid()));
@@ -512,13 +525,14 @@ void bench_generated_outliers(const fs::path& root, const std::string& only, boo
     const std::string stem = base.stem().string();
     const std::string name = stem + "_" + mode_name(spoil.mode) + std::to_string(spoil.count) + "_s" +
                              std::to_string(spoil.seed);
-    if (!only.empty() && name.find(only) == std::string::npos) continue;
+    if (!matches(only, name)) continue;
     const bool repair = stem == "cubicle";
     G2oReadOptions ro;
     ro.repair_information = repair;
     if (!references.count(stem)) {
-      // The outlier-free solution: the plain solve of the base file (subslam_optimize's).
-      references[stem] = run_subslam(base, {"ref", SolveMethod::gauss_newton, false}, 100, repair).result;
+      // The outlier-free solution: chordal initialization and Gauss–Newton on the base file (the
+      // lower χ² than from odometry on every graph here).
+      references[stem] = run_subslam(base, {"ref", SolveMethod::gauss_newton, true}, 100, repair).result;
     }
     const PoseGraph& clean = references[stem].graph;
     G2oGraph spoiled = read_g2o(base, ro);

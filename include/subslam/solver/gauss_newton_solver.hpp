@@ -37,6 +37,7 @@
 
 #include "subslam/core/se3.hpp"
 #include "subslam/graph/pose_graph.hpp"
+#include "subslam/solver/chordal_initialization.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"
 #include "subslam/solver/dynamic_covariance_scaling.hpp"
 #include "subslam/solver/edge_error.hpp"
@@ -68,23 +69,24 @@ class GaussNewtonSolver {
   const Linear& linear_solver() const { return linear_; }
 
  private:
-  // LoopRobustness::staged (see pose_graph_solver.hpp): a switchable solve with the χ² switch
-  // prior of the edges' dimension, then loops classified by their own χ² against that map, then
-  // solves with the switches held at 1 / 0, re-classifying every loop against each clean map
-  // until the set of accepted loops repeats.
+  // LoopRobustness::staged (see pose_graph_solver.hpp and docs/solver.md, "Wrong loops"):
+  // (1) a switchable solve from every switch at 1, each switch prior's λ the 99.9% χ² quantile
+  // of the edge's degrees of freedom (the graph's own priors are not used), every GN step taken;
+  // (2) each loop accepted when its own χ² at that map is within the χ² quantile of tail
+  // 0.01 / (number of switched loops) (Bonferroni: all true loops pass with probability ≥ 0.99
+  // when the information is right), else rejected; (3) chordal initialization from the
+  // accepted loops and a solve with the switches held at 1 / 0; every loop classified again at
+  // each new map and solved again (without a new initialization) until the set repeats.
   SolveReport solve_staged(PoseGraph& graph, const SolveOptions& options) {
     const auto t_start = Clock::now();
     const int dof = options.planar ? 3 : 6;
-    const double threshold = chi2_switch_prior(dof);
     std::vector<EdgeId> loops;
     for (const Edge& e : graph.edges())
       if (e.switch_) loops.push_back(e.id);
+    const double prior = chi2_switch_prior(dof);
+    const double limit = chi2_quantile_upper(dof, staged_family_error / static_cast<double>(loops.size()));
     SolveReport report;
-    const auto append = [&report](const SolveReport& r, bool first) {
-      if (first) {
-        report = r;
-        return;
-      }
+    const auto append = [&report](const SolveReport& r) {
       for (IterationRow row : r.rows) {
         row.iteration += report.iterations;
         report.rows.push_back(row);
@@ -97,17 +99,13 @@ class GaussNewtonSolver {
       report.setup_seconds += r.setup_seconds;
       report.analyze_seconds += r.analyze_seconds;
     };
-    // Phase 1: every loop on, switches free, each switch's prior λ the χ² quantile of the
-    // edge's degrees of freedom whatever the graph carries; every Gauss–Newton step taken.
     for (EdgeId id : loops) graph.set_switch_value(id, 1.0);
     SolveOptions first = options;
     first.loop_robustness = LoopRobustness::switchable;
     first.monotone = options.method != SolveMethod::gauss_newton;
     first.decouple_switch_below = std::max(options.decouple_switch_below, 0.01);
-    append(solve_once(graph, first, threshold), true);
+    report = solve_once(graph, first, prior);
     report.staged_rounds = 1;
-    // Phase 2 and 3: classify by the loop's own χ² at the current map, solve with the switches
-    // held, until the accepted set repeats.
     SolveOptions held = options;
     held.loop_robustness = LoopRobustness::switchable;
     held.optimize_switches = false;
@@ -118,19 +116,24 @@ class GaussNewtonSolver {
       const std::vector<double> q = loop_chi2(graph, loops, options);
       bool changed = false;
       for (std::size_t k = 0; k < loops.size(); ++k) {
-        const char on = q[k] <= threshold ? 1 : 0;
+        const char on = q[k] <= limit ? 1 : 0;
         changed = changed || on != accepted[k];
         accepted[k] = on;
         graph.set_switch_value(loops[k], on ? 1.0 : 0.0);
       }
       if (!changed) break;
-      append(solve_once(graph, held, 0.0), false);
+      // Chordal initialization weighs loops by ψ², so it sees the accepted ones only.
+      if (round == 0) chordal_initialization<Linear>(graph);
+      append(solve_once(graph, held, 0.0));
       ++report.staged_rounds;
     }
     report.switches = loops.size();
     report.total_seconds = seconds_since(t_start);
     return report;
   }
+
+  // Family-wise error of LoopRobustness::staged's acceptance test over all switched loops.
+  static constexpr double staged_family_error = 0.01;
 
   // Each loop's own χ² eᵀΩe at the graph's poses, in the options' error model.
   static std::vector<double> loop_chi2(const PoseGraph& graph, const std::vector<EdgeId>& loops,

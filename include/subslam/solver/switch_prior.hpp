@@ -7,6 +7,8 @@
 // true loops: on sphere2500 without any outlier, 66 of its 2450 loops end switched off at the
 // optimum of that objective.
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 
 #include "subslam/core/error.hpp"
@@ -20,6 +22,37 @@ inline double chi2_switch_prior(int dof) {
   if (dof < 1 || dof > 6)
     throw Error(ErrorKind::invalid_argument, "chi2_switch_prior: dof must be in 1..6");
   return quantile_999[dof - 1];
+}
+
+/// P(X > x) for X ~ χ² with `dof` degrees of freedom (1 … 60): the regularized upper incomplete
+/// gamma function Q(dof/2, x/2), by its recursion in steps of one from Q(1/2) = erfc(√(x/2)) or
+/// Q(1) = e^(−x/2).
+inline double chi2_survival(int dof, double x) {
+  if (dof < 1 || dof > 60) throw Error(ErrorKind::invalid_argument, "chi2_survival: dof must be in 1..60");
+  if (!(x > 0.0)) return 1.0;
+  const double h = 0.5 * x;
+  double a = dof % 2 ? 0.5 : 1.0;
+  double q = dof % 2 ? std::erfc(std::sqrt(h)) : std::exp(-h);
+  // Q(a + 1, h) = Q(a, h) + h^a·e^(−h) / Γ(a + 1)
+  double term = dof % 2 ? std::sqrt(h) * std::exp(-h) / std::tgamma(1.5) : h * std::exp(-h);
+  while (a + 0.5 < 0.5 * dof) {
+    q += term;
+    a += 1.0;
+    term *= h / a;  // h^a·e^(−h) / Γ(a + 1) for the new a
+  }
+  return std::min(1.0, q);
+}
+
+/// The x with P(X > x) = `tail` for X ~ χ²(dof), by bisection on chi2_survival (0 < tail < 1).
+inline double chi2_quantile_upper(int dof, double tail) {
+  if (!(tail > 0.0 && tail < 1.0)) throw Error(ErrorKind::invalid_argument, "chi2_quantile_upper: tail must be in (0, 1)");
+  double lo = 0.0, hi = 1.0;
+  while (chi2_survival(dof, hi) > tail) hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-12 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (chi2_survival(dof, mid) > tail ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 /// Sets the prior information of every switch in `graph` to `information`; returns how many.

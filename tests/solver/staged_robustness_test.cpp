@@ -1,0 +1,154 @@
+// LoopRobustness::staged, the default rule for wrong loops: a consistent group of wrong loops as
+// large as the true loops near it is switched off, and graphs without switched loops are solved
+// exactly as before.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <subslam/graph/outliers.hpp>
+#include <subslam/graph/synthetic.hpp>
+#include <subslam/solver/gauss_newton_solver.hpp>
+
+using namespace subslam;
+
+namespace {
+
+double max_gap(const PoseGraph& a, const PoseGraph& b) {
+  double worst = 0.0;
+  for (const Vertex& v : a.vertices())
+    worst = std::max(worst, (v.pose.translation() - b.vertex(v.id).pose.translation()).norm());
+  return worst;
+}
+
+// A 12 × 12 synthetic sphere (12 poses per ring), a switch with Vertigo's prior 1 on every true
+// loop, and wrong loops that agree with each other: from the stretches a … a + K − 1 and the
+// same stretch one ring up, to b … b + K − 1, all saying that this stretch sits rigidly moved by
+// `offset`. As many wrong loops end on the stretch as true loops touch it. `clean` is the graph
+// without them.
+struct Grouped {
+  PoseGraph graph, clean;
+  std::vector<EdgeId> wrong;
+  std::size_t true_loops_near = 0;
+};
+
+Grouped make_grouped(std::uint64_t seed) {
+  SyntheticOptions so;
+  so.vertices = 144;
+  so.seed = seed;
+  SyntheticGraph s = make_synthetic_graph(so);
+  Grouped out;
+  const VertexId a = 30, b = 100, k = 6;
+  for (const Edge& e : s.graph.edges()) {
+    if (e.kind != EdgeKind::loop) continue;
+    s.graph.set_switch(e.id, Switch{1.0, 1.0});
+    const auto in = [&](VertexId v) { return v >= b && v < b + k; };
+    out.true_loops_near += in(e.from) || in(e.to);
+  }
+  out.clean = s.graph;
+  const SE3 offset(SO3::exp(Vector3(0.2, -0.1, 0.6)), Vector3(1.5, -1.0, 0.5));
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (VertexId from : {a, a + 12})
+    for (VertexId j = 0; j < k; ++j) {
+      const VertexId i = from + j, t = b + j;
+      Vector6 n;
+      for (int c = 0; c < 6; ++c) n[c] = noise(rng) * (c < 3 ? 0.05 : 0.01);
+      const SE3 z = s.truth[i].inverse() * offset * s.truth[t] * SE3::exp(n);
+      out.wrong.push_back(
+          s.graph.add_edge(EdgeKind::loop, i, t, z, s.graph.edge(0).information, Switch{1.0, 1.0}));
+    }
+  out.graph = std::move(s.graph);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("staged (default): a consistent group of wrong loops as large as the true loops near it is switched off") {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    CAPTURE(seed);
+    Grouped g = make_grouped(seed);
+    REQUIRE(g.wrong.size() >= g.true_loops_near);
+    GaussNewtonSolver<> clean_solver;
+    REQUIRE(clean_solver.solve(g.clean).converged);
+
+    // The group matters: held on, it bends the map by more than a metre.
+    PoseGraph held = g.graph;
+    SolveOptions ho;
+    ho.optimize_switches = false;
+    GaussNewtonSolver<> held_solver;
+    held_solver.solve(held, ho);
+    CHECK(max_gap(held, g.clean) > 0.5);
+
+    GaussNewtonSolver<> solver;
+    const SolveReport r = solver.solve(g.graph);
+    INFO(r.full_report());
+    CHECK(r.converged);
+    CHECK(r.staged_rounds >= 2);
+    std::size_t wrong_on = 0, true_off = 0;
+    for (const Edge& e : g.graph.edges()) {
+      if (!e.switch_) continue;
+      const bool wrong = std::find(g.wrong.begin(), g.wrong.end(), e.id) != g.wrong.end();
+      CHECK((e.switch_->value == 0.0 || e.switch_->value == 1.0));
+      if (wrong && e.is_on()) ++wrong_on;
+      if (!wrong && !e.is_on()) ++true_off;
+    }
+    CHECK(wrong_on == 0);
+    CHECK(true_off == 0);
+    CHECK(max_gap(g.graph, g.clean) < 1e-6);
+  }
+}
+
+TEST_CASE("staged (default): random wrong loops from the outlier generator are switched off, planar too") {
+  for (const bool planar : {false, true}) {
+    CAPTURE(planar);
+    SyntheticOptions so;
+    so.shape = planar ? SyntheticShape::grid : SyntheticShape::sphere;
+    so.vertices = 196;
+    so.seed = 5;
+    SyntheticGraph s = make_synthetic_graph(so);
+    for (const Edge& e : s.graph.edges())
+      if (e.kind == EdgeKind::loop) s.graph.set_switch(e.id, Switch{1.0, 1.0});
+    PoseGraph clean = s.graph;
+    const std::size_t original = s.graph.edge_count();
+    OutlierOptions oo;
+    oo.count = 60;
+    oo.seed = 7;
+    oo.planar = planar;
+    for (EdgeId id : add_outlier_loops(s.graph, oo)) s.graph.set_switch(id, Switch{1.0, 1.0});
+    SolveOptions o;
+    o.planar = planar;
+    GaussNewtonSolver<> clean_solver, solver;
+    clean_solver.solve(clean, o);
+    const SolveReport r = solver.solve(s.graph, o);
+    INFO(r.full_report());
+    for (const Edge& e : s.graph.edges())
+      if (e.switch_) CHECK(e.is_on() == (e.id < original));
+    CHECK(max_gap(s.graph, clean) < 1e-6);
+  }
+}
+
+TEST_CASE("staged (default): graphs without switched loops solve exactly as the switchable rule") {
+  SyntheticOptions so;
+  so.vertices = 100;
+  so.seed = 4;
+  const SyntheticGraph s = make_synthetic_graph(so);
+  // Odometry only (no loop closure at all), and the full graph with unswitched loops.
+  PoseGraph chain;
+  chain.new_submap();
+  for (const Vertex& v : s.graph.vertices()) chain.add_vertex(v.pose, 0, v.fixed);
+  for (const Edge& e : s.graph.edges())
+    if (e.kind == EdgeKind::tracking) chain.add_edge(e.kind, e.from, e.to, e.measurement, e.information);
+  for (const PoseGraph* base : {&chain, &s.graph}) {
+    PoseGraph a = *base, b = *base;
+    SolveOptions old;
+    old.loop_robustness = LoopRobustness::switchable;
+    GaussNewtonSolver<> sa, sb;
+    const SolveReport ra = sa.solve(a);
+    const SolveReport rb = sb.solve(b, old);
+    CHECK(ra.converged);
+    CHECK(ra.iterations == rb.iterations);
+    CHECK(ra.final_chi2 == rb.final_chi2);
+    CHECK(ra.staged_rounds == 0);
+    for (const Vertex& v : a.vertices()) CHECK(v.pose.matrix() == b.vertex(v.id).pose.matrix());
+  }
+}
