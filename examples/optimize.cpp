@@ -2,7 +2,7 @@
 //
 //   subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] [--max-iterations N]
 //                    [--init odometry|chordal] [--linear cholmod|ldlt]
-//                    [--robust none|switchable|dcs] [--dcs-phi X] [--error g2o|log]
+//                    [--robust none|staged|switchable|dcs] [--dcs-phi X] [--error g2o|log]
 //                    [--switch-prior file|chi2|X] [--steps auto|monotone|all]
 //                    [--decouple X] [--polish] [--repair-information]
 //                    [--ordering auto|amd|nesdis] [--json]
@@ -11,10 +11,14 @@
 // vertices, edges, chi2_initial, chi2_final, iterations, solve_seconds, total_seconds.
 // `--error g2o` (default) minimizes g2o's own χ² (error [t; q.vec]), `--error log` the library's
 // Log(Z⁻¹·Xi⁻¹·Xj). Without a FIX line the first vertex is held fixed during the solve (as g2o
-// does) and not marked fixed in OUT.g2o. `--robust switchable` gives every loop edge (between
-// non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back. `--robust
-// dcs` does the same but solves with Dynamic Covariance Scaling (LoopRobustness::dcs, Φ from
-// `--dcs-phi`, default 1) instead of switch unknowns: the switch values written are DCS's scales.
+// does) and not marked fixed in OUT.g2o. `--robust staged|switchable|dcs` gives every loop edge
+// (between non-consecutive ids) that has none a switch; OUT.g2o then writes every switch back.
+// How switched loops are solved: `staged` (the default, also for a file's own switches;
+// LoopRobustness::staged, docs/solver.md "Wrong loops": a switchable phase, loops classified by
+// their own χ², chordal initialization and solves with the switches held at 1 / 0 — the file's
+// switch priors, `--switch-prior`, `--steps` and `--decouple` do not change it), `switchable`
+// (one switchable solve with the file's priors), or `dcs` (Dynamic Covariance Scaling,
+// LoopRobustness::dcs, Φ from `--dcs-phi`, default 1): the switch values written are DCS's scales.
 // `--switch-prior` sets the information λ of every switch prior: `file` keeps the file's
 // (default), `chi2` uses the 99.9% χ² quantile of the edge's degrees of freedom (see
 // solver/switch_prior.hpp), a number sets it. Switches added by `--robust switchable` get the
@@ -69,7 +73,7 @@ struct Arguments {
   std::fprintf(stderr,
                "subslam_optimize: %s\nusage: subslam_optimize IN.g2o -o OUT.g2o [--solver gn|lm] "
                "[--max-iterations N] [--init odometry|chordal] [--linear cholmod|ldlt] "
-               "[--robust none|switchable|dcs] [--dcs-phi X] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
+               "[--robust none|staged|switchable|dcs] [--dcs-phi X] [--error g2o|log] [--switch-prior file|chi2|X] [--steps auto|monotone|all] [--decouple X] "
                "[--polish] [--repair-information] [--ordering auto|amd|nesdis] [--json]\n",
                message);
   std::exit(2);
@@ -108,9 +112,12 @@ Arguments parse(int argc, char** argv) {
       a.ldlt = !choose(value(), "cholmod", "ldlt");
     } else if (arg == "--robust") {
       const std::string v = value();
-      if (v != "none" && v != "switchable" && v != "dcs") usage(("bad value '" + v + "' for --robust").c_str());
+      if (v != "none" && v != "staged" && v != "switchable" && v != "dcs")
+        usage(("bad value '" + v + "' for --robust").c_str());
       a.switchable = v != "none";
-      if (v == "dcs") a.solve.loop_robustness = subslam::LoopRobustness::dcs;
+      a.solve.loop_robustness = v == "dcs"          ? subslam::LoopRobustness::dcs
+                                : v == "switchable" ? subslam::LoopRobustness::switchable
+                                                    : subslam::LoopRobustness::staged;
     } else if (arg == "--dcs-phi") {
       const std::string v = value();
       char* end = nullptr;
@@ -283,22 +290,25 @@ int main(int argc, char** argv) {
     if (auto_fixed) graph.set_fixed(0, false);
     subslam::write_g2o(args.output, g);
     const std::string dataset = std::filesystem::path(args.input).stem().string();
-    // What handled the loops: a file's own switches count as switchable unless DCS replaced them.
+    // What handled the loops (a file's own switches included).
     const bool dcs = switches > 0 && args.solve.loop_robustness == subslam::LoopRobustness::dcs;
-    const char* robust = dcs ? "dcs" : switches > 0 ? "switchable" : "none";
+    const char* robust = switches == 0 ? "none"
+                         : dcs         ? "dcs"
+                         : args.solve.loop_robustness == subslam::LoopRobustness::staged ? "staged"
+                                                                                          : "switchable";
     std::printf(
         "{\"dataset\": \"%s\", \"vertices\": %zu, \"edges\": %zu, \"switches\": %zu, "
         "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"robust\": \"%s\", "
         "\"dcs_phi\": %.6g, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
-        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
+        "\"iterations\": %d, \"staged_rounds\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
         g.repaired_information, robust, dcs ? args.solve.dcs_phi : 0.0,
         args.solve.method == subslam::SolveMethod::gauss_newton ? "gn" : "lm",
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
-        report.initial_chi2, report.final_chi2, report.iterations,
+        report.initial_chi2, report.final_chi2, report.iterations, report.staged_rounds,
         report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations, factorizations,
         read_seconds, init_seconds, solve_seconds, since(t0));
     return report.converged ? 0 : 3;

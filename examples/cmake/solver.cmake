@@ -26,9 +26,17 @@ set_tests_properties(examples/add_outliers PROPERTIES
 
 add_test(NAME examples/optimize_switchable
   COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_out}/outliers.g2o" -o "${_solver_out}/robust.g2o"
-          --switch-prior chi2)
+          --robust switchable --switch-prior chi2)
 set_tests_properties(examples/optimize_switchable PROPERTIES
   FIXTURES_REQUIRED solver_outliers PASS_REGULAR_EXPRESSION "\"switches_off\": 2[0-9],")
+
+# The default rule (LoopRobustness::staged) on the file's own switches, with Vertigo's prior 1:
+# exactly the 20 wrong loops off.
+add_test(NAME examples/optimize_staged_default
+  COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_out}/outliers.g2o" -o "${_solver_out}/staged.g2o")
+set_tests_properties(examples/optimize_staged_default PROPERTIES
+  FIXTURES_REQUIRED solver_outliers
+  PASS_REGULAR_EXPRESSION "\"switches_off\": 20,.*\"robust\": \"staged\".*\"converged\": true")
 
 add_test(NAME examples/optimize_switchable_polish
   COMMAND $<TARGET_FILE:subslam_optimize> "${_solver_out}/outliers.g2o" -o "${_solver_out}/polished.g2o"

@@ -174,7 +174,9 @@ TEST_CASE("switchable loop: an outlier is switched off, the switch obeys its clo
                                       SE3(SO3::exp(Vector3(0.5, -1, 2)), Vector3(3, -4, 2)), info,
                                       Switch{1.0, 1.0});
   GaussNewtonSolver<> solver;
-  const SolveReport rep = solver.solve(r.graph);
+  SolveOptions o;
+  o.loop_robustness = LoopRobustness::switchable;  // the switch's closed form is what is tested
+  const SolveReport rep = solver.solve(r.graph, o);
   INFO(rep.full_report());
   CHECK(rep.switches == 2);
   CHECK(r.graph.edge(good).switch_->value > 0.99);

@@ -60,6 +60,7 @@ TEST_CASE("non-monotone GN and decoupled switched-off loops: wrong loops off, sa
   REQUIRE(clean_solver.solve(sp.clean, co).converged);
 
   SolveOptions o;
+  o.loop_robustness = LoopRobustness::switchable;  // the options of the switchable solve itself
   o.monotone = false;
   o.function_tolerance = 0.0;
   o.max_iterations = 200;

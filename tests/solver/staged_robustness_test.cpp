@@ -8,6 +8,7 @@
 #include <subslam/graph/outliers.hpp>
 #include <subslam/graph/synthetic.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
+#include <subslam/solver/switch_prior.hpp>
 
 using namespace subslam;
 
@@ -68,6 +69,9 @@ TEST_CASE("staged (default): a consistent group of wrong loops as large as the t
     CAPTURE(seed);
     Grouped g = make_grouped(seed);
     REQUIRE(g.wrong.size() >= g.true_loops_near);
+    // The same rule on the graph without the group: which true loops it keeps is the reference
+    // (a true loop may fail the χ² test on its own: seed 2 has one whose χ² at the map without
+    // it is 65).
     GaussNewtonSolver<> clean_solver;
     REQUIRE(clean_solver.solve(g.clean).converged);
 
@@ -90,10 +94,10 @@ TEST_CASE("staged (default): a consistent group of wrong loops as large as the t
       const bool wrong = std::find(g.wrong.begin(), g.wrong.end(), e.id) != g.wrong.end();
       CHECK((e.switch_->value == 0.0 || e.switch_->value == 1.0));
       if (wrong && e.is_on()) ++wrong_on;
-      if (!wrong && !e.is_on()) ++true_off;
+      if (!wrong && e.is_on() != g.clean.edge(e.id).is_on()) ++true_off;
     }
     CHECK(wrong_on == 0);
-    CHECK(true_off == 0);
+    CHECK(true_off == 0);  // true loops judged as without the group
     CHECK(max_gap(g.graph, g.clean) < 1e-6);
   }
 }
@@ -138,7 +142,8 @@ TEST_CASE("staged (default): graphs without switched loops solve exactly as the 
   for (const Vertex& v : s.graph.vertices()) chain.add_vertex(v.pose, 0, v.fixed);
   for (const Edge& e : s.graph.edges())
     if (e.kind == EdgeKind::tracking) chain.add_edge(e.kind, e.from, e.to, e.measurement, e.information);
-  for (const PoseGraph* base : {&chain, &s.graph}) {
+  const PoseGraph* const bases[] = {&chain, &s.graph};
+  for (const PoseGraph* base : bases) {
     PoseGraph a = *base, b = *base;
     SolveOptions old;
     old.loop_robustness = LoopRobustness::switchable;
@@ -151,4 +156,14 @@ TEST_CASE("staged (default): graphs without switched loops solve exactly as the 
     CHECK(ra.staged_rounds == 0);
     for (const Vertex& v : a.vertices()) CHECK(v.pose.matrix() == b.vertex(v.id).pose.matrix());
   }
+}
+
+TEST_CASE("chi2_survival and chi2_quantile_upper agree with the tabulated quantiles") {
+  for (int dof = 1; dof <= 6; ++dof) {
+    CHECK(chi2_quantile_upper(dof, 0.001) == doctest::Approx(chi2_switch_prior(dof)).epsilon(1e-4));
+    CHECK(chi2_survival(dof, chi2_switch_prior(dof)) == doctest::Approx(0.001).epsilon(1e-3));
+  }
+  CHECK(chi2_quantile_upper(2, 0.5) == doctest::Approx(2.0 * std::log(2.0)));
+  CHECK(chi2_survival(6, 0.0) == 1.0);
+  CHECK_THROWS_AS(chi2_quantile_upper(3, 0.0), Error);
 }

@@ -34,6 +34,7 @@ TEST_CASE("switchable objective: numeric gradient is zero where GN converged") {
   }
   GaussNewtonSolver<> solver;
   SolveOptions o;
+  o.loop_robustness = LoopRobustness::switchable;  // the switchable objective's own optimum
   o.function_tolerance = 0.0;
   o.max_iterations = 100;
   const SolveReport r = solver.solve(g, o);
