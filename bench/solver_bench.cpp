@@ -384,6 +384,12 @@ void bench_outliers(const fs::path& root, int repeat, const std::string& only, i
     } else {
       configs.push_back({"subslam_gn_plain", SolveMethod::gauss_newton, false, false});
     }
+    if (switchable) {
+      // The default rule (LoopRobustness::staged) first; it ignores the other settings.
+      Config c{"subslam_gn_staged", SolveMethod::gauss_newton, false, false, false};
+      c.staged = true;
+      configs.insert(configs.begin(), c);
+    }
     if (switchable && monotone_too) {
       const std::size_t n = configs.size();
       for (std::size_t k = 0; k < n; ++k) {

@@ -2291,7 +2291,14 @@ enum class Retraction { product, exp };
 /// switch priors are not used. The solve writes s at the final poses into the switch values.
 /// Either SolveMethod: s is held through an iteration's damped trials, which are accepted on
 /// DCS's χ², so LM reaches GN's minimum (tests/solver/robust_options_test.cpp).
-enum class LoopRobustness { switchable, dcs };
+/// `staged` (default): the rule of docs/solver.md, "Wrong loops": (1) a switchable solve from
+/// all switches at 1 with every switch prior's λ set to the 99.9% χ² quantile of the edge's
+/// degrees of freedom (the graph's own priors are not used), (2) every switched loop accepted
+/// (s = 1) when its own χ² eᵀΩe at that map is within the same quantile, else rejected (s = 0),
+/// (3) a solve with the switches held, re-classifying every loop against the new map and
+/// solving again until the accepted set repeats (SolveOptions::staged_max_rounds). The switch
+/// values left in the graph are 1 / 0. With `optimize_switches = false` it is `switchable`.
+enum class LoopRobustness { switchable, dcs, staged };
 
 enum class StopReason {
   function_tolerance,  // relative χ² decrease below tolerance (converged)
@@ -2361,7 +2368,9 @@ struct SolveOptions {
   double max_lambda = 1e10;
   /// Optimize the switch variables (false: hold them at their current values). Switchable only.
   bool optimize_switches = true;
-  LoopRobustness loop_robustness = LoopRobustness::switchable;
+  LoopRobustness loop_robustness = LoopRobustness::staged;
+  /// LoopRobustness::staged: classify-and-solve rounds after the switchable phase at most.
+  int staged_max_rounds = 8;
   /// DCS's Φ (loop_robustness == dcs): a switched loop counts as off (s < 0.5) beyond χ² = 3Φ.
   double dcs_phi = 1.0;
   /// Information (times I₆) of the weak prior that pins a component without a fixed vertex to
@@ -2394,6 +2403,7 @@ struct SolveOptions {
       throw Error(ErrorKind::invalid_argument, "SolveOptions: " + what);
     };
     if (max_iterations < 0) fail("max_iterations must be >= 0");
+    if (staged_max_rounds < 1) fail("staged_max_rounds must be >= 1");
     if (!(function_tolerance >= 0.0)) fail("function_tolerance must be >= 0");
     if (!(gradient_tolerance >= 0.0)) fail("gradient_tolerance must be >= 0");
     if (!(step_tolerance >= 0.0)) fail("step_tolerance must be >= 0");
@@ -2422,6 +2432,7 @@ struct SolveReport {
   std::size_t gauge_priors = 0;
   bool symbolic_reused = false;  // the topology was unchanged since the last solve
   int pattern_rebuilds = 0;      // new patterns (and analyses) for decoupled switched loops
+  int staged_rounds = 0;         // LoopRobustness::staged: solves (the switchable one included)
   double initial_chi2 = 0.0;
   double final_chi2 = 0.0;
   int iterations = 0;
@@ -2484,6 +2495,90 @@ concept PoseGraphSolver = requires(S s, PoseGraph& graph, const SolveOptions& op
 }  // namespace subslam
 // ---- end subslam/solver/pose_graph_solver.hpp ----
 
+// ---- begin subslam/solver/switch_prior.hpp ----
+// Choosing the information λ of the switch priors. With prior (1 − s)·√λ, a loop whose own
+// χ² contribution q = eᵀΩe exceeds λ ends with s = λ/(λ + q) < 0.5, i.e. switched off. So λ is
+// the χ² level beyond which a loop counts as wrong, and a natural choice is a high quantile of
+// the χ² distribution with the edge's degrees of freedom: 99.9% gives 22.46 for SE(3) edges and
+// 16.27 for planar (x, y, θ) ones. Vertigo's files carry λ = 1, which is below the χ² of many
+// true loops: on sphere2500 without any outlier, 66 of its 2450 loops end switched off at the
+// optimum of that objective.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+
+namespace subslam {
+
+/// The 99.9% quantile of χ² with `dof` degrees of freedom, for dof 1 … 6.
+inline double chi2_switch_prior(int dof) {
+  static constexpr double quantile_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458};
+  if (dof < 1 || dof > 6)
+    throw Error(ErrorKind::invalid_argument, "chi2_switch_prior: dof must be in 1..6");
+  return quantile_999[dof - 1];
+}
+
+/// P(X > x) for X ~ χ² with `dof` degrees of freedom (1 … 60): the regularized upper incomplete
+/// gamma function Q(dof/2, x/2), by its recursion in steps of one from Q(1/2) = erfc(√(x/2)) or
+/// Q(1) = e^(−x/2).
+inline double chi2_survival(int dof, double x) {
+  if (dof < 1 || dof > 60) throw Error(ErrorKind::invalid_argument, "chi2_survival: dof must be in 1..60");
+  if (!(x > 0.0)) return 1.0;
+  const double h = 0.5 * x;
+  double a = dof % 2 ? 0.5 : 1.0;
+  double q = dof % 2 ? std::erfc(std::sqrt(h)) : std::exp(-h);
+  // Q(a + 1, h) = Q(a, h) + h^a·e^(−h) / Γ(a + 1)
+  double term = dof % 2 ? std::sqrt(h) * std::exp(-h) / std::tgamma(1.5) : h * std::exp(-h);
+  while (a + 0.5 < 0.5 * dof) {
+    q += term;
+    a += 1.0;
+    term *= h / a;  // h^a·e^(−h) / Γ(a + 1) for the new a
+  }
+  return std::min(1.0, q);
+}
+
+/// The x with P(X > x) = `tail` for X ~ χ²(dof), by bisection on chi2_survival (0 < tail < 1).
+inline double chi2_quantile_upper(int dof, double tail) {
+  if (!(tail > 0.0 && tail < 1.0)) throw Error(ErrorKind::invalid_argument, "chi2_quantile_upper: tail must be in (0, 1)");
+  double lo = 0.0, hi = 1.0;
+  while (chi2_survival(dof, hi) > tail) hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-12 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (chi2_survival(dof, mid) > tail ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/// Sets the prior information of every switch in `graph` to `information`; returns how many.
+inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
+  std::size_t n = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    graph.set_switch(e.id, Switch{e.switch_->value, information});
+    ++n;
+  }
+  return n;
+}
+
+/// Sets every switch to 1 (on: s ≥ threshold) or 0 (off); returns how many are off. Solving
+/// again with `SolveOptions::optimize_switches = false` then re-estimates the map from the loops
+/// judged true at full weight and without the wrong ones (with `decouple_switch_below > 0`
+/// the off loops also leave H's pattern): the "polish" of subslam_optimize and the bench.
+inline std::size_t binarize_switches(PoseGraph& graph, double threshold = 0.5) {
+  std::size_t off = 0;
+  for (const Edge& e : graph.edges()) {
+    if (!e.switch_) continue;
+    const bool on = e.switch_->value >= threshold;
+    graph.set_switch_value(e.id, on ? 1.0 : 0.0);
+    off += on ? 0 : 1;
+  }
+  return off;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/switch_prior.hpp ----
+
 namespace subslam {
 
 template <LinearSolver Linear = CholmodSupernodal>
@@ -2496,6 +2591,108 @@ class GaussNewtonSolver {
 
   SolveReport solve(PoseGraph& graph, const SolveOptions& options = {}) {
     options.validate();
+    if (options.loop_robustness == LoopRobustness::staged && options.optimize_switches) {
+      bool switched = false;
+      for (const Edge& e : graph.edges()) switched = switched || e.switch_.has_value();
+      if (switched) return solve_staged(graph, options);
+    }
+    return solve_once(graph, options, 0.0);
+  }
+
+  const Linear& linear_solver() const { return linear_; }
+
+ private:
+  // LoopRobustness::staged (see pose_graph_solver.hpp and docs/solver.md, "Wrong loops"):
+  // (1) a switchable solve from every switch at 1, each switch prior's λ the 99.9% χ² quantile
+  // of the edge's degrees of freedom (the graph's own priors are not used), every GN step taken;
+  // (2) each loop accepted when its own χ² at that map is within the χ² quantile of tail
+  // 0.01 / (number of switched loops) (Bonferroni: all true loops pass with probability ≥ 0.99
+  // when the information is right), else rejected; (3) chordal initialization from the
+  // accepted loops and a solve with the switches held at 1 / 0; every loop classified again at
+  // each new map and solved again (without a new initialization) until the set repeats.
+  SolveReport solve_staged(PoseGraph& graph, const SolveOptions& options) {
+    const auto t_start = Clock::now();
+    const int dof = options.planar ? 3 : 6;
+    std::vector<EdgeId> loops;
+    for (const Edge& e : graph.edges())
+      if (e.switch_) loops.push_back(e.id);
+    const double prior = chi2_switch_prior(dof);
+    const double limit = chi2_quantile_upper(dof, staged_family_error / static_cast<double>(loops.size()));
+    SolveReport report;
+    const auto append = [&report](const SolveReport& r) {
+      for (IterationRow row : r.rows) {
+        row.iteration += report.iterations;
+        report.rows.push_back(row);
+      }
+      report.iterations += r.iterations;
+      report.final_chi2 = r.final_chi2;
+      report.converged = r.converged;
+      report.stop_reason = r.stop_reason;
+      report.pattern_rebuilds += r.pattern_rebuilds;
+      report.setup_seconds += r.setup_seconds;
+      report.analyze_seconds += r.analyze_seconds;
+    };
+    for (EdgeId id : loops) graph.set_switch_value(id, 1.0);
+    SolveOptions first = options;
+    first.loop_robustness = LoopRobustness::switchable;
+    first.monotone = options.method != SolveMethod::gauss_newton;
+    first.decouple_switch_below = std::max(options.decouple_switch_below, 0.01);
+    report = solve_once(graph, first, prior);
+    report.staged_rounds = 1;
+    SolveOptions held = options;
+    held.loop_robustness = LoopRobustness::switchable;
+    held.optimize_switches = false;
+    held.monotone = true;
+    held.decouple_switch_below = std::max(options.decouple_switch_below, 0.01);
+    std::vector<char> accepted(loops.size(), 2);
+    for (int round = 0; round < options.staged_max_rounds; ++round) {
+      const std::vector<double> q = loop_chi2(graph, loops, options);
+      bool changed = false;
+      for (std::size_t k = 0; k < loops.size(); ++k) {
+        const char on = q[k] <= limit ? 1 : 0;
+        changed = changed || on != accepted[k];
+        accepted[k] = on;
+        graph.set_switch_value(loops[k], on ? 1.0 : 0.0);
+      }
+      if (!changed) break;
+      // Chordal initialization weighs loops by ψ², so it sees the accepted ones only.
+      if (round == 0) chordal_initialization<Linear>(graph);
+      append(solve_once(graph, held, 0.0));
+      ++report.staged_rounds;
+    }
+    report.switches = loops.size();
+    report.total_seconds = seconds_since(t_start);
+    return report;
+  }
+
+  // Family-wise error of LoopRobustness::staged's acceptance test over all switched loops.
+  static constexpr double staged_family_error = 0.01;
+
+  // Each loop's own χ² eᵀΩe at the graph's poses, in the options' error model.
+  static std::vector<double> loop_chi2(const PoseGraph& graph, const std::vector<EdgeId>& loops,
+                                       const SolveOptions& options) {
+    std::vector<double> q(loops.size());
+    for (std::size_t k = 0; k < loops.size(); ++k) {
+      const Edge& e = graph.edge(loops[k]);
+      const Matrix6 w = model_information(e.information, options.error_model);
+      const SE3& xi = graph.vertex(e.from).pose;
+      const SE3& xj = graph.vertex(e.to).pose;
+      const SE3 z_inv = e.measurement.inverse();
+      if (options.planar) {
+        const Vector3 r = planar_edge_error(PlanarPose(z_inv), PlanarPose(xi), PlanarPose(xj),
+                                            options.error_model, nullptr, nullptr);
+        q[k] = r.dot(planar_block(w) * r);
+      } else {
+        const Vector6 r = edge_error(z_inv, xi, xj, options.error_model, nullptr, nullptr);
+        q[k] = r.dot(w * r);
+      }
+    }
+    return q;
+  }
+
+  // One solve of the objective `options` describe; `prior_override` > 0 replaces every switch
+  // prior's information.
+  SolveReport solve_once(PoseGraph& graph, const SolveOptions& options, double prior_override) {
     const auto t_start = Clock::now();
     SolveReport report;
     report.solver = "GaussNewtonSolver";
@@ -2503,9 +2700,9 @@ class GaussNewtonSolver {
     report.method = options.method;
 
     const Key key{graph.instance_id(), graph.topology_version(), options.optimize_switches,
-                  options.error_model, options.planar, options.loop_robustness};
+                  options.error_model, options.planar, options.loop_robustness, prior_override};
     report.symbolic_reused = have_structure_ && key == key_;
-    if (!report.symbolic_reused) build_structure(graph, options);
+    if (!report.symbolic_reused) build_structure(graph, options, prior_override);
     load_state(graph, options);
     if (!report.symbolic_reused) {
       // The first pattern already leaves out the loops decoupled at the start (a polish solve
@@ -2677,9 +2874,6 @@ class GaussNewtonSolver {
     return report;
   }
 
-  const Linear& linear_solver() const { return linear_; }
-
- private:
   using Clock = std::chrono::steady_clock;
   static double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -2692,6 +2886,7 @@ class GaussNewtonSolver {
     ErrorModel model = ErrorModel::log;
     bool planar = false;
     LoopRobustness robustness = LoopRobustness::switchable;
+    double prior_override = 0.0;
     bool operator==(const Key&) const = default;
   };
 
@@ -2752,7 +2947,7 @@ class GaussNewtonSolver {
 
   int block_size(int b, int vertex_blocks) const { return b < vertex_blocks ? dof_ : 1; }
 
-  void build_structure(const PoseGraph& graph, const SolveOptions& options) {
+  void build_structure(const PoseGraph& graph, const SolveOptions& options, double prior_override) {
     dof_ = options.planar ? 3 : 6;
     const auto vertices = graph.vertices();
     const auto edges = graph.edges();
@@ -2790,7 +2985,7 @@ class GaussNewtonSolver {
         term.w_planar = planar_block(term.w);
       }
       if (e.switch_) {
-        term.prior_information = e.switch_->prior_information;
+        term.prior_information = prior_override > 0.0 ? prior_override : e.switch_->prior_information;
         if (options.loop_robustness == LoopRobustness::dcs) {
           term.dcs = true;
         } else if (options.optimize_switches) {
@@ -3230,57 +3425,6 @@ static_assert(PoseGraphSolver<GaussNewtonSolver<>>);
 
 }  // namespace subslam
 // ---- end subslam/solver/gauss_newton_solver.hpp ----
-
-// ---- begin subslam/solver/switch_prior.hpp ----
-// Choosing the information λ of the switch priors. With prior (1 − s)·√λ, a loop whose own
-// χ² contribution q = eᵀΩe exceeds λ ends with s = λ/(λ + q) < 0.5, i.e. switched off. So λ is
-// the χ² level beyond which a loop counts as wrong, and a natural choice is a high quantile of
-// the χ² distribution with the edge's degrees of freedom: 99.9% gives 22.46 for SE(3) edges and
-// 16.27 for planar (x, y, θ) ones. Vertigo's files carry λ = 1, which is below the χ² of many
-// true loops: on sphere2500 without any outlier, 66 of its 2450 loops end switched off at the
-// optimum of that objective.
-
-#include <cstddef>
-
-
-namespace subslam {
-
-/// The 99.9% quantile of χ² with `dof` degrees of freedom, for dof 1 … 6.
-inline double chi2_switch_prior(int dof) {
-  static constexpr double quantile_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458};
-  if (dof < 1 || dof > 6)
-    throw Error(ErrorKind::invalid_argument, "chi2_switch_prior: dof must be in 1..6");
-  return quantile_999[dof - 1];
-}
-
-/// Sets the prior information of every switch in `graph` to `information`; returns how many.
-inline std::size_t set_switch_priors(PoseGraph& graph, double information) {
-  std::size_t n = 0;
-  for (const Edge& e : graph.edges()) {
-    if (!e.switch_) continue;
-    graph.set_switch(e.id, Switch{e.switch_->value, information});
-    ++n;
-  }
-  return n;
-}
-
-/// Sets every switch to 1 (on: s ≥ threshold) or 0 (off); returns how many are off. Solving
-/// again with `SolveOptions::optimize_switches = false` then re-estimates the map from the loops
-/// judged true at full weight and without the wrong ones (with `decouple_switch_below > 0`
-/// the off loops also leave H's pattern): the "polish" of subslam_optimize and the bench.
-inline std::size_t binarize_switches(PoseGraph& graph, double threshold = 0.5) {
-  std::size_t off = 0;
-  for (const Edge& e : graph.edges()) {
-    if (!e.switch_) continue;
-    const bool on = e.switch_->value >= threshold;
-    graph.set_switch_value(e.id, on ? 1.0 : 0.0);
-    off += on ? 0 : 1;
-  }
-  return off;
-}
-
-}  // namespace subslam
-// ---- end subslam/solver/switch_prior.hpp ----
 // ---- end subslam/solver.hpp ----
 
 // ---- begin subslam/features.hpp ----

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -61,7 +62,7 @@ inline std::vector<EdgeId> add_outlier_loops(PoseGraph& graph, const OutlierOpti
   std::uniform_int_distribution<long> any(0, n - 1);
   const auto random_measurement = [&]() {
     const Vector3 t(step * unit(rng), step * unit(rng), options.planar ? 0.0 : step * unit(rng));
-    if (options.planar) return SE3(SO3::exp(Vector3(0, 0, M_PI * unit(rng))), t);
+    if (options.planar) return SE3(SO3::exp(Vector3(0, 0, std::numbers::pi * unit(rng))), t);
     Eigen::Quaterniond q(unit(rng), unit(rng), unit(rng), unit(rng));
     while (q.norm() < 1e-3) q = Eigen::Quaterniond(unit(rng), unit(rng), unit(rng), unit(rng));
     return SE3(q.normalized(), t);
