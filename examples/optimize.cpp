@@ -301,15 +301,15 @@ int main(int argc, char** argv) {
         "\"switches_added\": %zu, \"switches_off\": %zu, \"repaired_information\": %zu, \"robust\": \"%s\", "
         "\"dcs_phi\": %.6g, \"solver\": \"%s\", \"linear\": \"%s\", "
         "\"init\": \"%s\", \"error\": \"%s\", \"chi2_initial\": %.10g, \"chi2_final\": %.10g, "
-        "\"iterations\": %d, \"staged_rounds\": %d, \"converged\": %s, \"stop\": \"%s\", \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
+        "\"iterations\": %d, \"converged\": %s, \"stop\": \"%s\", \"staged_rounds\": %d, \"polish_iterations\": %d, \"factorizations\": %d, \"read_seconds\": %.4f, "
         "\"init_seconds\": %.4f, \"solve_seconds\": %.4f, \"total_seconds\": %.4f}\n",
         dataset.c_str(), graph.vertex_count(), graph.edge_count(), switches, added, off,
         g.repaired_information, robust, dcs ? args.solve.dcs_phi : 0.0,
         args.solve.method == subslam::SolveMethod::gauss_newton ? "gn" : "lm",
         report.linear_solver, args.chordal ? "chordal" : "odometry",
         args.solve.error_model == subslam::ErrorModel::quaternion ? "g2o" : "log",
-        report.initial_chi2, report.final_chi2, report.iterations, report.staged_rounds,
-        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), polish_iterations, factorizations,
+        report.initial_chi2, report.final_chi2, report.iterations,
+        report.converged ? "true" : "false", subslam::to_string(report.stop_reason), report.staged_rounds, polish_iterations, factorizations,
         read_seconds, init_seconds, solve_seconds, since(t0));
     return report.converged ? 0 : 3;
   } catch (const subslam::Error& e) {
