@@ -1848,7 +1848,8 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
   const auto edges = graph.edges();
   const std::size_t n_all = vertices.size();
 
-  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
+  // Anchors: fixed vertices, and the lowest-id vertex of every component without one; components
+  // over the edges of non-zero weight (a loop switched to 0 joins nothing).
   std::vector<VertexId> parent(n_all);
   std::iota(parent.begin(), parent.end(), VertexId{0});
   const auto find = [&](VertexId v) {
@@ -1859,6 +1860,7 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
   for (const Edge& e : edges) {
     if (!vertices[e.from].active || !vertices[e.to].active) continue;
     used[e.from] = used[e.to] = 1;
+    if (!(e.weight() > 0.0)) continue;
     const VertexId a = find(e.from), b = find(e.to);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
@@ -2656,7 +2658,13 @@ class GaussNewtonSolver {
       }
       if (!changed) break;
       // Chordal initialization weighs loops by ψ², so it sees the accepted ones only.
-      if (round == 0) chordal_initialization<Linear>(graph);
+      // A failed initialization (a linear system CHOLMOD cannot factor) keeps the robust map.
+      if (round == 0) {
+        try {
+          chordal_initialization<Linear>(graph);
+        } catch (const Error&) {
+        }
+      }
       append(solve_once(graph, held, 0.0));
       ++report.staged_rounds;
     }

@@ -7,6 +7,7 @@
 #include <random>
 #include <subslam/graph/outliers.hpp>
 #include <subslam/graph/synthetic.hpp>
+#include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
 
@@ -166,4 +167,57 @@ TEST_CASE("chi2_survival and chi2_quantile_upper agree with the tabulated quanti
   CHECK(chi2_quantile_upper(2, 0.5) == doctest::Approx(2.0 * std::log(2.0)));
   CHECK(chi2_survival(6, 0.0) == 1.0);
   CHECK_THROWS_AS(chi2_quantile_upper(3, 0.0), Error);
+}
+
+TEST_CASE("staged (default): two submaps joined only by loops that disagree stay solvable") {
+  // Two odometry chains, the second without a fixed vertex (a System submap before its merge),
+  // joined by three loops of which no two agree: all are rejected, and the chordal step and the
+  // held solves see two components (a loop at 0 joins nothing), each held by its own anchor.
+  PoseGraph g;
+  const SubmapId a = g.new_submap(), b = g.new_submap();
+  Matrix6 info = Matrix6::Identity() * 100.0;
+  const SE3 step(SO3::exp(Vector3(0, 0, 0.1)), Vector3(1, 0, 0));
+  SE3 x;
+  for (int k = 0; k < 20; ++k, x = x * step) g.add_vertex(x, a, k == 0);
+  SE3 y(SO3(), Vector3(0, 5, 0));
+  for (int k = 0; k < 20; ++k, y = y * step) g.add_vertex(y, b, false);
+  for (VertexId k = 0; k + 1 < 20; ++k) {
+    g.add_edge(EdgeKind::tracking, k, k + 1, step, info);
+    g.add_edge(EdgeKind::tracking, 20 + k, 21 + k, step, info);
+  }
+  const SE3 offsets[] = {SE3(SO3::exp(Vector3(0, 0, 2.0)), Vector3(3, 1, 0)),
+                         SE3(SO3::exp(Vector3(0, 0, -2.0)), Vector3(-4, 2, 0)),
+                         SE3(SO3::exp(Vector3(0, 0, 0.5)), Vector3(0, -6, 0))};
+  for (int k = 0; k < 3; ++k)
+    g.add_edge(EdgeKind::loop, static_cast<VertexId>(5 + 5 * k), static_cast<VertexId>(25 + 5 * k), offsets[k],
+               info, Switch{1.0, 1.0});
+  const PoseGraph before = g;
+  GaussNewtonSolver<> solver;
+  SolveReport r;
+  REQUIRE_NOTHROW(r = solver.solve(g));
+  INFO(r.full_report());
+  CHECK(r.converged);
+  std::size_t off = 0;
+  for (const Edge& e : g.edges()) off += e.switch_ && !e.is_on();
+  CHECK(off >= 2);
+  for (const Vertex& v : g.vertices()) CHECK(v.pose.is_finite());
+  if (off == 3) CHECK(max_gap(g, before) < 1e-6);  // nothing pulls either chain then
+}
+
+TEST_CASE("chordal initialization: a loop switched to 0 joins no components") {
+  // Without that, the second chain would share the first one's anchor through a loop that weighs
+  // nothing, and its rotations would have no equation tying them down (singular system).
+  PoseGraph g;
+  const SubmapId a = g.new_submap(), b = g.new_submap();
+  const SE3 step(SO3::exp(Vector3(0, 0, 0.1)), Vector3(1, 0, 0));
+  for (int k = 0; k < 6; ++k) g.add_vertex(SE3(), a, k == 0);
+  for (int k = 0; k < 6; ++k) g.add_vertex(SE3(SO3(), Vector3(0, 3, 0)), b, false);
+  for (VertexId k = 0; k + 1 < 6; ++k) {
+    g.add_edge(EdgeKind::tracking, k, k + 1, step, Matrix6::Identity());
+    g.add_edge(EdgeKind::tracking, 6 + k, 7 + k, step, Matrix6::Identity());
+  }
+  g.add_edge(EdgeKind::loop, 2, 8, SE3(), Matrix6::Identity(), Switch{0.0, 1.0});
+  REQUIRE_NOTHROW(chordal_initialization(g));
+  CHECK((g.vertex(6).pose.translation() - Vector3(0, 3, 0)).norm() < 1e-12);  // its own anchor
+  CHECK((g.vertex(0).pose.inverse() * g.vertex(5).pose).translation().norm() > 4.0);
 }

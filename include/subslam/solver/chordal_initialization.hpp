@@ -84,7 +84,8 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
   const auto edges = graph.edges();
   const std::size_t n_all = vertices.size();
 
-  // Anchors: fixed vertices, and the lowest-id vertex of every component without one.
+  // Anchors: fixed vertices, and the lowest-id vertex of every component without one; components
+  // over the edges of non-zero weight (a loop switched to 0 joins nothing).
   std::vector<VertexId> parent(n_all);
   std::iota(parent.begin(), parent.end(), VertexId{0});
   const auto find = [&](VertexId v) {
@@ -95,6 +96,7 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
   for (const Edge& e : edges) {
     if (!vertices[e.from].active || !vertices[e.to].active) continue;
     used[e.from] = used[e.to] = 1;
+    if (!(e.weight() > 0.0)) continue;
     const VertexId a = find(e.from), b = find(e.to);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }

@@ -123,7 +123,13 @@ class GaussNewtonSolver {
       }
       if (!changed) break;
       // Chordal initialization weighs loops by ψ², so it sees the accepted ones only.
-      if (round == 0) chordal_initialization<Linear>(graph);
+      // A failed initialization (a linear system CHOLMOD cannot factor) keeps the robust map.
+      if (round == 0) {
+        try {
+          chordal_initialization<Linear>(graph);
+        } catch (const Error&) {
+        }
+      }
       append(solve_once(graph, held, 0.0));
       ++report.staged_rounds;
     }
