@@ -256,6 +256,9 @@ class Relocalizer : public PolicyTypes<Policies> {
     if (verified_.size() > 1) {
       SolveOptions solve;
       solve.max_iterations = options_.solver_iterations;
+      // The system's rule for its loop edges (System::solve_options_for): the staged default
+      // is not measured on relocalization yet.
+      solve.loop_robustness = LoopRobustness::switchable;
       solver_.solve(graph, solve);
     }
     for (std::size_t i = 0; i < verified_.size(); ++i) {

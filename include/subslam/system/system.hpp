@@ -1432,12 +1432,20 @@ class System : public PolicyTypes<Policies> {
     ++stats_.regular_optimizations;
   }
 
+  /// The loop edges keep the switchable rule with their own switch prior: the staged default of
+  /// SolveOptions (issue 22) classifies every loop anew at each call, and its cost per regular
+  /// optimization and its effect on the sequences are not measured inside the system yet.
+  static SolveOptions solve_options_for(int iterations) {
+    SolveOptions solve_options;
+    solve_options.max_iterations = iterations;
+    solve_options.loop_robustness = LoopRobustness::switchable;
+    return solve_options;
+  }
+
   void optimize_locked(int iterations) {
     if (graph_.edge_count() == 0) return;
     const auto started = std::chrono::steady_clock::now();
-    SolveOptions solve_options;
-    solve_options.max_iterations = iterations;
-    solver_.solve(graph_, solve_options);
+    solver_.solve(graph_, solve_options_for(iterations));
     stats_.optimization_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }
@@ -1465,9 +1473,7 @@ class System : public PolicyTypes<Policies> {
       const int iterations = regular ? options_.regular_iterations : options_.free_time_iterations;
       lock.unlock();
       const auto started = std::chrono::steady_clock::now();
-      SolveOptions solve_options;
-      solve_options.max_iterations = iterations;
-      if (snapshot.edge_count() > 0) solver_.solve(snapshot, solve_options);
+      if (snapshot.edge_count() > 0) solver_.solve(snapshot, solve_options_for(iterations));
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       lock.lock();
