@@ -86,24 +86,23 @@ TEST_CASE("search_by_projection matches points to the feature near their predict
     options.radius_px = 15.0;
     options.max_distance = type == CV_8UC1 ? 50.0 : 100.0;
     std::vector<Match> matches;
+    auto right_matches = [&] {
+      std::size_t right = 0;
+      for (const Match& m : matches) right += picked[static_cast<std::size_t>(m.query)] == m.train ? 1 : 0;
+      return right;
+    };
     search_by_projection(predicted, descriptors, {}, frame, grid, options, matches);
-    std::size_t right = 0;
-    for (const Match& m : matches) right += picked[static_cast<std::size_t>(m.query)] == m.train ? 1 : 0;
-    CHECK(right == matches.size());
+    CHECK(right_matches() == matches.size());
     CHECK(matches.size() >= picked.size() * 95 / 100);
 
     // Predicted 40 pixels off, beyond the radius: nothing (the right feature is out of reach).
     for (Vector2& p : predicted) p += Vector2(40.0, 0.0);
     search_by_projection(predicted, descriptors, {}, frame, grid, options, matches);
-    std::size_t still_right = 0;
-    for (const Match& m : matches) still_right += picked[static_cast<std::size_t>(m.query)] == m.train ? 1 : 0;
-    CHECK(still_right == 0);
+    CHECK(right_matches() == 0);
     // A radius scale of 4 for every point reaches them again.
     const std::vector<double> wide(predicted.size(), 4.0);
     search_by_projection(predicted, descriptors, wide, frame, grid, options, matches);
-    std::size_t wide_right = 0;
-    for (const Match& m : matches) wide_right += picked[static_cast<std::size_t>(m.query)] == m.train ? 1 : 0;
-    CHECK(wide_right >= picked.size() * 9 / 10);
+    CHECK(right_matches() >= picked.size() * 9 / 10);
   }
 }
 

@@ -454,6 +454,19 @@ class System : public PolicyTypes<Policies> {
     return estimate;
   }
 
+  void add_pnp_correspondence(const Vector3& point, const Vector2& undistorted) {
+    pnp_object_.emplace_back(static_cast<float>(point.x()), static_cast<float>(point.y()),
+                             static_cast<float>(point.z()));
+    pnp_image_.emplace_back(static_cast<float>(undistorted.x()), static_cast<float>(undistorted.y()));
+  }
+
+  detail::PnpSettings pnp_settings() const {
+    detail::PnpSettings settings;
+    settings.reprojection_px = options_.pnp_reprojection_px;
+    settings.min_inliers = options_.pnp_min_inliers;
+    return settings;
+  }
+
   /// Pose of b from a's triangulated points (PnP, RANSAC) over the current `matches_`, at a's
   /// scale. Used for frames between keyframes, where two views may lack the parallax.
   bool refine_with_pnp(const Keyframe& a, const Features& b, PairEstimate& estimate) {
@@ -461,18 +474,13 @@ class System : public PolicyTypes<Policies> {
     pnp_image_.clear();
     for (const Match& m : matches_) {
       if (!a.has_point(static_cast<std::size_t>(m.query))) continue;
-      const Vector3& p = a.points[static_cast<std::size_t>(m.query)];
-      const Vector2& uv = b.undistorted[static_cast<std::size_t>(m.train)];
-      pnp_object_.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-      pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+      add_pnp_correspondence(a.points[static_cast<std::size_t>(m.query)],
+                             b.undistorted[static_cast<std::size_t>(m.train)]);
     }
     if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
-    detail::PnpSettings settings;
-    settings.reprojection_px = options_.pnp_reprojection_px;
-    settings.min_inliers = options_.pnp_min_inliers;
     int inliers = 0;
     const std::optional<SE3> b_from_a =
-        detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers);
+        detail::solve_pnp(pnp_object_, pnp_image_, camera_, pnp_settings(), pnp_scratch_, inliers);
     if (!b_from_a) {
       log_message(LogLevel::debug, "pnp from ", a.id, ": no pose from ", pnp_object_.size(), " points");
       return false;
@@ -721,19 +729,12 @@ class System : public PolicyTypes<Policies> {
     if (robust_start && map_world_.size() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
       pnp_object_.clear();
       pnp_image_.clear();
-      for (std::size_t k = 0; k < map_matches_.size(); ++k) {
-        const Vector3& p = map_world_[k];
-        const Vector2& uv = current_.undistorted[static_cast<std::size_t>(map_matches_[k].train)];
-        pnp_object_.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                 static_cast<float>(p.z()));
-        pnp_image_.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
-      }
-      detail::PnpSettings settings;
-      settings.reprojection_px = options_.pnp_reprojection_px;
-      settings.min_inliers = options_.pnp_min_inliers;
+      for (std::size_t k = 0; k < map_matches_.size(); ++k)
+        add_pnp_correspondence(map_world_[k],
+                               current_.undistorted[static_cast<std::size_t>(map_matches_[k].train)]);
       int inliers = 0;
       if (const auto frame_from_world =
-              detail::solve_pnp(pnp_object_, pnp_image_, camera_, settings, pnp_scratch_, inliers))
+              detail::solve_pnp(pnp_object_, pnp_image_, camera_, pnp_settings(), pnp_scratch_, inliers))
         start = frame_from_world->inverse();
     }
     PoseRefinementOptions refine;
@@ -762,6 +763,9 @@ class System : public PolicyTypes<Policies> {
 
   /// Counts, for every landmark the final pose sees, that it was expected and whether it was
   /// found; culls those rarely found from the keyframes that observe them.
+  /// Frames a landmark must have been expected in before it can be judged rarely found.
+  static constexpr std::uint32_t cull_min_visible = 8;
+
   void tally_landmarks(const SE3& pose) {
     project_local_map(pose);
     found_rows_.assign(local_map_.size(), 0);
@@ -772,7 +776,7 @@ class System : public PolicyTypes<Policies> {
       LandmarkTally& tally = landmark_tally_[local_map_.ids[i]];
       ++tally.visible;
       tally.found += found_rows_[i];
-      cull = cull || tally.rarely_found(8, options_.map_cull_found_share);
+      cull = cull || tally.rarely_found(cull_min_visible, options_.map_cull_found_share);
     }
     if (!cull) return;
     for (const Keyframe* kf : local_keyframes_) {
@@ -781,14 +785,15 @@ class System : public PolicyTypes<Policies> {
         const LandmarkId id = keyframe.landmarks[f];
         if (id == invalid_id<LandmarkId>) continue;
         const auto it = landmark_tally_.find(id);
-        if (it == landmark_tally_.end() || !it->second.rarely_found(8, options_.map_cull_found_share))
+        if (it == landmark_tally_.end() ||
+            !it->second.rarely_found(cull_min_visible, options_.map_cull_found_share))
           continue;
         keyframe.landmarks[f] = invalid_id<LandmarkId>;
         keyframe.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
       }
     }
     for (auto it = landmark_tally_.begin(); it != landmark_tally_.end();) {
-      if (it->second.rarely_found(8, options_.map_cull_found_share)) {
+      if (it->second.rarely_found(cull_min_visible, options_.map_cull_found_share)) {
         ++stats_.culled_landmarks;
         it = landmark_tally_.erase(it);
       } else {
