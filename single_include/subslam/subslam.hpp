@@ -5146,6 +5146,10 @@ struct RelativePose {
   int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
   TwoViewModel model = TwoViewModel::fundamental;
   bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
+  /// On a `no_parallax` failure: the inliers that the rotation in `pose` (the turn fitted to
+  /// them, zero translation) transfers within 3σ. A pair without parallax may still have turned
+  /// far (F wins the race on a hand-held turn); 0 when no rotation explains them.
+  int rotation_inliers = 0;
   double median_parallax_deg = 0.0;  ///< over the triangulated points
   /// First-order standard deviations of the rotation and of the translation direction, from
   /// the epipolar residuals of `points` at `sigma_px` (infinite when unconstrained; 0 for a
@@ -5335,7 +5339,7 @@ class TwoView {
       const bool rotation = use_h || (options_.select_rotation_model && best >= 0 &&
                                       rotation_preferred(r, t, rel.inliers));
       if (rotation && options_.allow_rotation_only) return rotation_only(result);
-      return fail(result, TwoViewFailure::no_parallax);
+      return no_parallax(result);
     }
     if (best_good < options_.min_good_ratio * rel.inlier_count)
       return fail(result, TwoViewFailure::degenerate);
@@ -5925,7 +5929,7 @@ class TwoView {
     const Matrix3 r = fit_rotation(rel.inliers);
     const SO3 rotation = SO3::from_matrix(r);
     const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
-    if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
+    if (angle_deg < options_.min_rotation_deg) return no_parallax(result);
     rel.pose = SE3(rotation, Vector3::Zero());
     rel.rotation_only = true;
     rel.median_parallax_deg = 0.0;
@@ -5936,6 +5940,23 @@ class TwoView {
     result.ok = true;
     result.reason = TwoViewFailure::none;
     return result;
+  }
+
+  // No parallax, so no translation: the pose is the turn that best explains the inliers, with
+  // the count it explains, and the caller decides whether that is enough to use it.
+  TwoViewResult& no_parallax(TwoViewResult& result) const {
+    RelativePose& rel = result.relative;
+    rel.pose = SE3();
+    rel.rotation_inliers = 0;
+    rel.points.clear();
+    rel.point_match.clear();
+    if (rel.inliers.size() >= 3) {
+      const Matrix3 r = fit_rotation(rel.inliers);
+      const double gate = kRotationGate * options_.sigma_px * options_.sigma_px;
+      for (int i : rel.inliers) rel.rotation_inliers += rotation_error2(r, i) <= gate ? 1 : 0;
+      rel.pose = SE3(SO3::from_matrix(r), Vector3::Zero());
+    }
+    return fail(result, TwoViewFailure::no_parallax);
   }
 
   static Matrix3 kabsch(const Matrix3& correlation) {
@@ -14387,9 +14408,12 @@ class Relocalizer : public PolicyTypes<Policies> {
       Verified v{kf.id, 0, std::max(1, static_cast<int>(std::min(kf.features.size(), query.size()))),
                  SE3(), true, {}};
       if (!two.ok) {
-        // The same viewpoint (no parallax): the keyframe's own pose, as the system treats it.
-        if (two.reason != TwoViewFailure::no_parallax) continue;
-        v.inliers = static_cast<int>(matches_.size());
+        // About the same viewpoint (no parallax): the keyframe's position, turned by the turn
+        // that explains the matches (the view may have turned far); without one, no estimate.
+        if (two.reason != TwoViewFailure::no_parallax || two.relative.rotation_inliers < min_inliers_)
+          continue;
+        v.inliers = two.relative.rotation_inliers;
+        v.relative = two.relative.pose;
       } else {
         const RelativePose& rel = two.relative;
         if (rel.inlier_count < min_inliers_) continue;
@@ -14980,6 +15004,10 @@ class System : public PolicyTypes<Policies> {
     int features = 0;         ///< n
     double parallax_deg = 0.0;
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
+    /// A low-parallax pair: the turn that explains at least the pair's threshold of matches
+    /// (TwoView's pure-rotation fit), and how many it explains.
+    std::optional<SO3> turn;
+    int turn_inliers = 0;
     /// The points of b at a's scale (propagated mode only).
     std::vector<PairPoint> points_b;
     /// The local map's landmarks b observes, when the pose came from the local map.
@@ -15004,11 +15032,15 @@ class System : public PolicyTypes<Policies> {
     const TwoViewResult result = two_view_.estimate(a.features, b, matches_, camera_);
     if (!result.ok) {
       log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, two-view ",
-                  to_string(result.reason), " (s ", result.relative.inlier_count, ")");
+                  to_string(result.reason), " (s ", result.relative.inlier_count, ", turn explains ",
+                  result.relative.rotation_inliers, ")");
       if (result.reason == TwoViewFailure::no_parallax) {
-        // Close to the keyframe: tracked (not lost), but not a keyframe.
+        // Close to the keyframe: tracked (not lost), but not a keyframe. The view may still have
+        // turned far (a hand-held turn): keep the turn that explains the matches, if one does.
         estimate.ok = true;
         estimate.low_parallax = true;
+        estimate.turn_inliers = result.relative.rotation_inliers;
+        if (estimate.turn_inliers >= min_inliers) estimate.turn = result.relative.pose.so3();
         estimate.inliers = static_cast<int>(matches_.size());
         estimate.features = static_cast<int>(b.size());
       }
@@ -15826,13 +15858,35 @@ class System : public PolicyTypes<Policies> {
       const Keyframe& target = keyframes_[candidate.id];
       PairEstimate estimate = estimate_pair(target, kf.features, options_.loop_min_inliers,
                                             reference_scale_of(target.id));
-      if (!estimate.ok) continue;  // a low-parallax result is a loop too: the same place
+      if (!estimate.ok) continue;
+      if (estimate.low_parallax && !pose_same_place_loop(target, kf, estimate)) continue;
       loops.push_back({candidate.id, std::move(estimate)});
     }
     std::stable_sort(loops.begin(), loops.end(), [](const LoopEstimate& a, const LoopEstimate& b) {
       return a.estimate.inliers > b.estimate.inliers;
     });
     return loops;
+  }
+
+  /// A loop pair without parallax is a loop at about the same place, yet the view may have
+  /// turned by tens of degrees: it is posed by PnP on the target's points where they support
+  /// the lax threshold, else by the turn that explains the matches (rotation only). Without
+  /// either it is no loop: an identity pose would pull the two views' orientations together.
+  bool pose_same_place_loop(const Keyframe& target, const Keyframe& kf, PairEstimate& estimate) {
+    if (options_.edge_scale == EdgeScale::propagated &&
+        target.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
+      PairEstimate by_pnp = estimate;
+      if (refine_with_pnp(target, kf.features, by_pnp) && by_pnp.inliers >= options_.loop_min_inliers) {
+        estimate = std::move(by_pnp);
+        return true;
+      }
+    }
+    if (!estimate.turn) return false;
+    estimate.relative = SE3(*estimate.turn, Vector3::Zero());
+    log_message(LogLevel::debug, "loop ", target.id, " -> ", kf.id, " at the same place: a turn of ",
+                estimate.turn->log().norm() * 180.0 / 3.14159265358979323846, " deg explains ",
+                estimate.turn_inliers, " matches");
+    return true;
   }
 
   void add_loop_edges(Keyframe& kf, const std::vector<LoopEstimate>& loops) {

@@ -174,6 +174,11 @@ TEST_CASE("TwoView: a rotation with a tiny baseline that F wins is a rotation by
   const TwoViewResult plain = without_selection.estimate(pair.a, pair.b, pair.matches, camera);
   CHECK_FALSE(plain.ok);
   CHECK(plain.reason == TwoViewFailure::no_parallax);
+  // Failing for want of parallax, the pair still tells how far the view turned (an identity
+  // would say it did not turn at all), and how many inliers that turn explains.
+  CHECK(plain.relative.pose.translation().norm() == 0.0);
+  CHECK(rotation_error_deg(plain.relative.pose, T_ab) < 0.25);
+  CHECK(plain.relative.rotation_inliers >= 0.9 * plain.relative.inlier_count);
 }
 
 // With parallax the general motion must keep winning even where a rotation is the larger part.
@@ -220,6 +225,8 @@ TEST_CASE("TwoView fails with a reason and never makes up a pose") {
     const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
     CHECK_FALSE(result.ok);
     CHECK(result.reason == TwoViewFailure::no_parallax);
+    CHECK(rotation_error_deg(result.relative.pose, SE3()) < 0.1);
+    CHECK(result.relative.rotation_inliers > 200);
   }
   SUBCASE("too few matches (no texture)") {
     const SyntheticPair pair = synthetic_pair(camera, motion(1, 2, 3, 1, 0, 0), 10, 0.5, 0.0, 0.0, 6);
@@ -233,8 +240,11 @@ TEST_CASE("TwoView fails with a reason and never makes up a pose") {
   SUBCASE("random matches") {
     SyntheticPair pair = synthetic_pair(camera, motion(1, 2, 3, 1, 0, 0), 300, 0.5, 1.0, 0.0, 8);
     const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
-    MESSAGE("random matches: " << to_string(result.reason) << ", F inliers " << result.fundamental_inliers);
+    MESSAGE("random matches: " << to_string(result.reason) << ", F inliers " << result.fundamental_inliers
+                               << ", turn explains " << result.relative.rotation_inliers);
     CHECK_FALSE(result.ok);
+    // No turn explains random matches either.
+    CHECK(result.relative.rotation_inliers < 15);
   }
   SUBCASE("tiny translation, tiny rotation") {
     const SyntheticPair pair = synthetic_pair(camera, motion(0.05, 0.0, 0.0, 0.002, 0.0, 0.0), 300, 0.5, 0.1, 0.0, 9);

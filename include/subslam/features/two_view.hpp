@@ -82,6 +82,10 @@ struct RelativePose {
   int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
   TwoViewModel model = TwoViewModel::fundamental;
   bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
+  /// On a `no_parallax` failure: the inliers that the rotation in `pose` (the turn fitted to
+  /// them, zero translation) transfers within 3σ. A pair without parallax may still have turned
+  /// far (F wins the race on a hand-held turn); 0 when no rotation explains them.
+  int rotation_inliers = 0;
   double median_parallax_deg = 0.0;  ///< over the triangulated points
   /// First-order standard deviations of the rotation and of the translation direction, from
   /// the epipolar residuals of `points` at `sigma_px` (infinite when unconstrained; 0 for a
@@ -271,7 +275,7 @@ class TwoView {
       const bool rotation = use_h || (options_.select_rotation_model && best >= 0 &&
                                       rotation_preferred(r, t, rel.inliers));
       if (rotation && options_.allow_rotation_only) return rotation_only(result);
-      return fail(result, TwoViewFailure::no_parallax);
+      return no_parallax(result);
     }
     if (best_good < options_.min_good_ratio * rel.inlier_count)
       return fail(result, TwoViewFailure::degenerate);
@@ -861,7 +865,7 @@ class TwoView {
     const Matrix3 r = fit_rotation(rel.inliers);
     const SO3 rotation = SO3::from_matrix(r);
     const double angle_deg = rotation.log().norm() * 180.0 / 3.14159265358979323846;
-    if (angle_deg < options_.min_rotation_deg) return fail(result, TwoViewFailure::no_parallax);
+    if (angle_deg < options_.min_rotation_deg) return no_parallax(result);
     rel.pose = SE3(rotation, Vector3::Zero());
     rel.rotation_only = true;
     rel.median_parallax_deg = 0.0;
@@ -872,6 +876,23 @@ class TwoView {
     result.ok = true;
     result.reason = TwoViewFailure::none;
     return result;
+  }
+
+  // No parallax, so no translation: the pose is the turn that best explains the inliers, with
+  // the count it explains, and the caller decides whether that is enough to use it.
+  TwoViewResult& no_parallax(TwoViewResult& result) const {
+    RelativePose& rel = result.relative;
+    rel.pose = SE3();
+    rel.rotation_inliers = 0;
+    rel.points.clear();
+    rel.point_match.clear();
+    if (rel.inliers.size() >= 3) {
+      const Matrix3 r = fit_rotation(rel.inliers);
+      const double gate = kRotationGate * options_.sigma_px * options_.sigma_px;
+      for (int i : rel.inliers) rel.rotation_inliers += rotation_error2(r, i) <= gate ? 1 : 0;
+      rel.pose = SE3(SO3::from_matrix(r), Vector3::Zero());
+    }
+    return fail(result, TwoViewFailure::no_parallax);
   }
 
   static Matrix3 kabsch(const Matrix3& correlation) {

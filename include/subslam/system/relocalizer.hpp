@@ -204,9 +204,12 @@ class Relocalizer : public PolicyTypes<Policies> {
       Verified v{kf.id, 0, std::max(1, static_cast<int>(std::min(kf.features.size(), query.size()))),
                  SE3(), true, {}};
       if (!two.ok) {
-        // The same viewpoint (no parallax): the keyframe's own pose, as the system treats it.
-        if (two.reason != TwoViewFailure::no_parallax) continue;
-        v.inliers = static_cast<int>(matches_.size());
+        // About the same viewpoint (no parallax): the keyframe's position, turned by the turn
+        // that explains the matches (the view may have turned far); without one, no estimate.
+        if (two.reason != TwoViewFailure::no_parallax || two.relative.rotation_inliers < min_inliers_)
+          continue;
+        v.inliers = two.relative.rotation_inliers;
+        v.relative = two.relative.pose;
       } else {
         const RelativePose& rel = two.relative;
         if (rel.inlier_count < min_inliers_) continue;

@@ -369,6 +369,10 @@ class System : public PolicyTypes<Policies> {
     int features = 0;         ///< n
     double parallax_deg = 0.0;
     bool scale_known = false;  ///< the scale came from shared points, not from a fallback
+    /// A low-parallax pair: the turn that explains at least the pair's threshold of matches
+    /// (TwoView's pure-rotation fit), and how many it explains.
+    std::optional<SO3> turn;
+    int turn_inliers = 0;
     /// The points of b at a's scale (propagated mode only).
     std::vector<PairPoint> points_b;
     /// The local map's landmarks b observes, when the pose came from the local map.
@@ -393,11 +397,15 @@ class System : public PolicyTypes<Policies> {
     const TwoViewResult result = two_view_.estimate(a.features, b, matches_, camera_);
     if (!result.ok) {
       log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, two-view ",
-                  to_string(result.reason), " (s ", result.relative.inlier_count, ")");
+                  to_string(result.reason), " (s ", result.relative.inlier_count, ", turn explains ",
+                  result.relative.rotation_inliers, ")");
       if (result.reason == TwoViewFailure::no_parallax) {
-        // Close to the keyframe: tracked (not lost), but not a keyframe.
+        // Close to the keyframe: tracked (not lost), but not a keyframe. The view may still have
+        // turned far (a hand-held turn): keep the turn that explains the matches, if one does.
         estimate.ok = true;
         estimate.low_parallax = true;
+        estimate.turn_inliers = result.relative.rotation_inliers;
+        if (estimate.turn_inliers >= min_inliers) estimate.turn = result.relative.pose.so3();
         estimate.inliers = static_cast<int>(matches_.size());
         estimate.features = static_cast<int>(b.size());
       }
@@ -1215,13 +1223,35 @@ class System : public PolicyTypes<Policies> {
       const Keyframe& target = keyframes_[candidate.id];
       PairEstimate estimate = estimate_pair(target, kf.features, options_.loop_min_inliers,
                                             reference_scale_of(target.id));
-      if (!estimate.ok) continue;  // a low-parallax result is a loop too: the same place
+      if (!estimate.ok) continue;
+      if (estimate.low_parallax && !pose_same_place_loop(target, kf, estimate)) continue;
       loops.push_back({candidate.id, std::move(estimate)});
     }
     std::stable_sort(loops.begin(), loops.end(), [](const LoopEstimate& a, const LoopEstimate& b) {
       return a.estimate.inliers > b.estimate.inliers;
     });
     return loops;
+  }
+
+  /// A loop pair without parallax is a loop at about the same place, yet the view may have
+  /// turned by tens of degrees: it is posed by PnP on the target's points where they support
+  /// the lax threshold, else by the turn that explains the matches (rotation only). Without
+  /// either it is no loop: an identity pose would pull the two views' orientations together.
+  bool pose_same_place_loop(const Keyframe& target, const Keyframe& kf, PairEstimate& estimate) {
+    if (options_.edge_scale == EdgeScale::propagated &&
+        target.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
+      PairEstimate by_pnp = estimate;
+      if (refine_with_pnp(target, kf.features, by_pnp) && by_pnp.inliers >= options_.loop_min_inliers) {
+        estimate = std::move(by_pnp);
+        return true;
+      }
+    }
+    if (!estimate.turn) return false;
+    estimate.relative = SE3(*estimate.turn, Vector3::Zero());
+    log_message(LogLevel::debug, "loop ", target.id, " -> ", kf.id, " at the same place: a turn of ",
+                estimate.turn->log().norm() * 180.0 / 3.14159265358979323846, " deg explains ",
+                estimate.turn_inliers, " matches");
+    return true;
   }
 
   void add_loop_edges(Keyframe& kf, const std::vector<LoopEstimate>& loops) {
