@@ -71,6 +71,41 @@ add_library(subslam_default_system OBJECT EXCLUDE_FROM_ALL cmake/default_system.
 target_link_libraries(subslam_default_system PUBLIC subslam::subslam PRIVATE subslam_warnings)
 target_compile_definitions(subslam_default_system INTERFACE SUBSLAM_EXTERN_DEFAULT_SYSTEM)
 
+# The Python module (python/, docs/python.md): a separate target that no C++ user links. On by
+# default when pybind11, the Python headers and an interpreter that imports numpy are found
+# (Python3_EXECUTABLE picks the interpreter); -DSUBSLAM_PYTHON=ON makes a missing one an error.
+if(NOT DEFINED SUBSLAM_PYTHON OR SUBSLAM_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+  set(_subslam_python_missing "")
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+    if(NOT pybind11_FOUND)
+      set(_subslam_python_missing "pybind11 (Debian: pybind11-dev)")
+    endif()
+    execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import numpy"
+                    RESULT_VARIABLE _subslam_numpy OUTPUT_QUIET ERROR_QUIET)
+    if(NOT _subslam_numpy EQUAL 0)
+      list(APPEND _subslam_python_missing "numpy for ${Python3_EXECUTABLE} (Debian: python3-numpy)")
+    endif()
+  else()
+    set(_subslam_python_missing "Python 3 with its headers (Debian: python3-dev)")
+  endif()
+  if(_subslam_python_missing)
+    if(SUBSLAM_PYTHON)
+      message(FATAL_ERROR "SUBSLAM_PYTHON is ON but missing: ${_subslam_python_missing}")
+    endif()
+    message(STATUS "subslam: Python module off, missing: ${_subslam_python_missing}")
+    set(_subslam_python_default OFF)
+  else()
+    set(_subslam_python_default ON)
+  endif()
+endif()
+option(SUBSLAM_PYTHON "Build the subslam Python module (python/)" ${_subslam_python_default})
+if(SUBSLAM_PYTHON)
+  message(STATUS "subslam: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION})")
+  add_subdirectory(python)
+endif()
+
 set(SUBSLAM_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the shared datasets (tests and benchmarks skip what needs it when it is absent)")
 
