@@ -104,3 +104,8 @@ foreach(mode IN ITEMS find_package add_subdirectory single_header)
   set_tests_properties(consumer/${mode} PROPERTIES LABELS consumer)
 endforeach()
 
+
+# The Python module's tests (tests/python/), when the module is built.
+if(SUBSLAM_PYTHON)
+  add_subdirectory(python)
+endif()
