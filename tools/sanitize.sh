@@ -18,11 +18,14 @@ source tools/step.sh
 mode=${1:-all}
 jobs=${SUBSLAM_JOBS:-2}
 shared=${SUBSLAM_SHARED_DATA_DIR:-$(pwd)/../shared/data}
+# The Python module stays out (SUBSLAM_PYTHON=OFF): an instrumented extension needs the sanitizer
+# runtime preloaded into the interpreter; the library code it calls is what the sanitizer runs cover.
 # -O1 -g1: the usual sanitizer setting; compiles in about half the time of -O2 -g and keeps
 # line numbers in reports.
 common=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
         -DSUBSLAM_WARNINGS_AS_ERRORS=ON
         -DSUBSLAM_BUILD_BENCHMARKS=OFF -DSUBSLAM_FUZZ_TESTS=OFF -DSUBSLAM_UNITY_TESTS=OFF
+        -DSUBSLAM_PYTHON=OFF
         "-DSUBSLAM_SHARED_DATA_DIR=$shared")
 # OpenCV's own worker threads are not instrumented; one thread keeps its internals out of the
 # reports (subslam's threads are what is under test).
