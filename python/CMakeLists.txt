@@ -4,9 +4,18 @@
 # it out of tools/sanitize.sh's list of subslam_* targets.
 
 set(SUBSLAM_PYTHON_PACKAGE_DIR "${PROJECT_BINARY_DIR}/python/subslam")
+# The pure-Python part and the stubs, copied next to the module whenever they change.
+set(SUBSLAM_PYTHON_FILES __init__.py __init__.pyi py.typed)
+set(python_package_copies)
+foreach(file IN LISTS SUBSLAM_PYTHON_FILES)
+  add_custom_command(OUTPUT "${SUBSLAM_PYTHON_PACKAGE_DIR}/${file}"
+    COMMAND ${CMAKE_COMMAND} -E copy "${CMAKE_CURRENT_SOURCE_DIR}/subslam/${file}" "${SUBSLAM_PYTHON_PACKAGE_DIR}/${file}"
+    DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/subslam/${file}" VERBATIM)
+  list(APPEND python_package_copies "${SUBSLAM_PYTHON_PACKAGE_DIR}/${file}")
+endforeach()
 # NO_EXTRAS: no link-time optimization, which would make linking the System slower than compiling it.
 pybind11_add_module(py_subslam_module MODULE NO_EXTRAS
-  module.cpp system.cpp solver.cpp eval.cpp)
+  module.cpp system.cpp solver.cpp eval.cpp ${python_package_copies})
 set_target_properties(py_subslam_module PROPERTIES
   OUTPUT_NAME _subslam
   LIBRARY_OUTPUT_DIRECTORY "${SUBSLAM_PYTHON_PACKAGE_DIR}"
@@ -15,15 +24,6 @@ set_target_properties(py_subslam_module PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(py_subslam_module PRIVATE subslam::subslam subslam_warnings)
 target_compile_features(py_subslam_module PRIVATE cxx_std_20)
-
-# The pure-Python part and the stubs, copied next to the module at build time.
-set(SUBSLAM_PYTHON_FILES __init__.py __init__.pyi py.typed)
-foreach(file IN LISTS SUBSLAM_PYTHON_FILES)
-  add_custom_command(TARGET py_subslam_module POST_BUILD
-    COMMAND ${CMAKE_COMMAND} -E copy_if_different
-            "${CMAKE_CURRENT_SOURCE_DIR}/subslam/${file}" "${SUBSLAM_PYTHON_PACKAGE_DIR}/${file}"
-    VERBATIM)
-endforeach()
 
 # Site-packages below the install prefix, as this interpreter names it: Debian's interpreter
 # reads lib/python3.X/dist-packages (under /usr and /usr/local), others lib/python3.X/site-packages.
