@@ -9,7 +9,11 @@ set(python_test_environment
   "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
   "SUBSLAM_PY_REFERENCE_RUN=$<TARGET_FILE:py_reference_run>"
   "SUBSLAM_SHARED_DATA_DIR=${SUBSLAM_SHARED_DATA_DIR}"
-  "SUBSLAM_REPO_DATA_DIR=${PROJECT_SOURCE_DIR}/data")
+  "SUBSLAM_REPO_DATA_DIR=${PROJECT_SOURCE_DIR}/data"
+  # test_install.py installs the python component of this build into a temporary prefix.
+  "SUBSLAM_BINARY_DIR=${PROJECT_BINARY_DIR}"
+  "SUBSLAM_CMAKE=${CMAKE_COMMAND}"
+  "SUBSLAM_PYTHON_INSTALL_DIR=${SUBSLAM_PYTHON_INSTALL_DIR}")
 # The χ² comparison runs the command-line solver when the examples are built (else it skips).
 if(SUBSLAM_BUILD_EXAMPLES)
   list(APPEND python_test_environment "SUBSLAM_OPTIMIZE=${PROJECT_BINARY_DIR}/bin/subslam_optimize")
