@@ -32,7 +32,7 @@ std::vector<StampedPose> stamped_poses(const py::array_t<double, py::array::c_st
 }
 
 cv::Mat image_view(const py::array& image, py::array& keep, const char* what) {
-  if (!py::isinstance<py::array_t<std::uint8_t>>(image) || image.dtype().kind() != 'u' || image.itemsize() != 1)
+  if (!py::isinstance<py::array_t<std::uint8_t>>(image))
     throw py::value_error(std::string(what) + ": the image must be a uint8 array, got dtype " +
                           py::str(image.dtype()).cast<std::string>());
   const bool gray = image.ndim() == 2;

@@ -335,14 +335,13 @@ void bind_relocalizer(py::module_& m) {
           [](PyRelocalizer& self, const py::array& image) {
             py::array keep;
             const cv::Mat view = image_view(image, keep, "Relocalizer.localize");
-            const Camera& camera = self.map->camera;
-            if (view.cols != camera.width() || view.rows != camera.height())
-              throw py::value_error("Relocalizer.localize: image size differs from the map's camera");
             py::gil_scoped_release nogil;
             std::lock_guard lock(self.mutex);
             return self.relocalizer->localize(view);
           },
-          py::arg("image"), "The image's pose in the map, or a Relocalization that is false.");
+          py::arg("image"),
+          "The image's pose in the map, or a Relocalization that is false; subslam.Error for an "
+          "image not of the map camera's size.");
 }
 
 }  // namespace

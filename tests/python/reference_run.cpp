@@ -4,6 +4,8 @@
 //       DIR (PNG images, camera.yaml, groundtruth.txt), runs the System in synchronous mode on
 //       the images read back from DIR and writes DIR/poses_cpp.txt: every frame pose as the 8
 //       numbers of a TUM row in C99 hex floats, so that the Python run can be compared bit for bit.
+//   py_reference_run video DIR FILE   writes DIR's images (as `render` left them) into FILE, an
+//       MJPG video at 10 fps, for the VideoSource test (the tests have no other video writer).
 //   py_reference_run time KIND PATH [CONFIG]   loads every frame of the sequence first, then
 //       times System::process (synchronous mode) over them and prints one JSON line with the
 //       frames and the seconds spent in process.
@@ -16,6 +18,7 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "subslam/subslam.hpp"
 
@@ -69,6 +72,15 @@ void render(const fs::path& dir, int frames) {
   std::fclose(out);
 }
 
+void write_video(const fs::path& dir, const fs::path& file) {
+  const Sequence frames = Sequence::open(DatasetKind::folder, dir);
+  const Camera camera = *frames.camera();
+  cv::VideoWriter writer(file.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10.0,
+                         cv::Size(camera.width(), camera.height()), /*isColor=*/false);
+  if (!writer.isOpened()) throw Error(ErrorKind::io, file.string(), "cannot open a video writer");
+  for (std::size_t i = 0; i < frames.size(); ++i) writer.write(frames.load_gray(i));
+}
+
 void time_process(DatasetKind kind, const fs::path& path, const std::optional<fs::path>& config) {
   const Sequence sequence = Sequence::open(kind, path, config);
   std::vector<cv::Mat> images;
@@ -91,11 +103,13 @@ int main(int argc, char** argv) {
     const std::string mode = argc > 1 ? argv[1] : "";
     if (mode == "render" && argc == 4) {
       render(argv[2], std::stoi(argv[3]));
+    } else if (mode == "video" && argc == 4) {
+      write_video(argv[2], argv[3]);
     } else if (mode == "time" && (argc == 4 || argc == 5)) {
       time_process(parse_dataset_kind(argv[2]), argv[3],
                    argc == 5 ? std::optional<fs::path>(argv[4]) : std::nullopt);
     } else {
-      std::fprintf(stderr, "usage: py_reference_run render DIR FRAMES | time KIND PATH [CONFIG]\n");
+      std::fprintf(stderr, "usage: py_reference_run render DIR FRAMES | video DIR FILE | time KIND PATH [CONFIG]\n");
       return 2;
     }
   } catch (const Error& e) {

@@ -1,10 +1,12 @@
 """SE3, Camera, the evaluation, trajectory files, the plot and the sequence readers."""
 
+import subprocess
+
 import numpy as np
 import pytest
 
 import subslam
-from conftest import REPO_DATA
+from conftest import REPO_DATA, tool
 
 CABINET = REPO_DATA / "tum_fr3_cabinet_sub58"
 
@@ -124,3 +126,17 @@ def test_tum_sequence_reader():
         sequence[58]
     with pytest.raises(subslam.Error, match="dataset kind|unknown|kind"):
         subslam.Sequence("nonsense", CABINET)
+
+
+def test_video_source(rendered, tmp_path):
+    video = tmp_path / "room.avi"
+    subprocess.run([tool("SUBSLAM_PY_REFERENCE_RUN"), "video", str(rendered), str(video)], check=True)
+    frames = list(subslam.VideoSource(video, size=(640, 480)))
+    assert len(frames) == 60
+    assert np.allclose([t for t, _ in frames], np.arange(60) / 10.0)
+    image = frames[7][1]
+    original = subslam.Sequence("folder", rendered)[7][1]
+    assert image.dtype == np.uint8 and image.shape == original.shape
+    assert np.abs(image.astype(np.int16) - original).mean() < 3  # MJPG is lossy
+    with pytest.raises(subslam.Error, match="size|640"):
+        subslam.VideoSource(video, size=(320, 240))

@@ -119,7 +119,7 @@ def test_map_round_trip_relocalizer_and_lifetimes(tmp_path, sequence, vocabulary
     extent = np.ptp(frame_poses[:, 1:4], axis=0).max()
     assert np.linalg.norm(answer.pose.translation - frame_poses[10, 1:4]) < 0.05 * extent
     assert relocalizer.map.camera.width == image.shape[1]
-    with pytest.raises(ValueError, match="size"):
+    with pytest.raises(subslam.Error, match="camera's size"):
         relocalizer.localize(image[:100])
 
     # Continue mapping from the saved map with later frames.
