@@ -72,9 +72,11 @@ target_link_libraries(subslam_default_system PUBLIC subslam::subslam PRIVATE sub
 target_compile_definitions(subslam_default_system INTERFACE SUBSLAM_EXTERN_DEFAULT_SYSTEM)
 
 # The Python module (python/, docs/python.md): a separate target that no C++ user links. On by
-# default when pybind11, the Python headers and an interpreter that imports numpy are found
-# (Python3_EXECUTABLE picks the interpreter); -DSUBSLAM_PYTHON=ON makes a missing one an error.
-if(NOT DEFINED SUBSLAM_PYTHON OR SUBSLAM_PYTHON)
+# default in a top-level build when pybind11, the Python headers and an interpreter that imports
+# numpy are found (Python3_EXECUTABLE picks the interpreter); off by default under
+# add_subdirectory, whose parent builds all targets; -DSUBSLAM_PYTHON=ON makes a missing piece an error.
+set(_subslam_python_default OFF)
+if((NOT DEFINED SUBSLAM_PYTHON AND PROJECT_IS_TOP_LEVEL) OR SUBSLAM_PYTHON)
   find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
   set(_subslam_python_missing "")
   if(Python3_FOUND)
@@ -95,7 +97,6 @@ if(NOT DEFINED SUBSLAM_PYTHON OR SUBSLAM_PYTHON)
       message(FATAL_ERROR "SUBSLAM_PYTHON is ON but missing: ${_subslam_python_missing}")
     endif()
     message(STATUS "subslam: Python module off, missing: ${_subslam_python_missing}")
-    set(_subslam_python_default OFF)
   else()
     set(_subslam_python_default ON)
   endif()
