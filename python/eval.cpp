@@ -206,12 +206,12 @@ void bind_sequences(py::module_& m) {
             if (index < 0) index += n;
             if (index < 0 || index >= n) throw py::index_error("Sequence index out of range");
             const auto i = static_cast<std::size_t>(index);
-            cv::Mat image;
+            LoadedFrame frame{i, s.frames()[i].timestamp, {}};
             {
               py::gil_scoped_release nogil;
-              image = s.load_gray(i);
+              frame.image = s.load_gray(i);
             }
-            return py::make_tuple(s.frames()[i].timestamp, to_numpy(std::move(image)));
+            return frame_tuple(std::move(frame));
           },
           py::arg("index"), "(timestamp, H×W uint8 image); subslam.Error when the file cannot be read.");
 
