@@ -14,8 +14,13 @@ step dependencies tools/install-deps.sh
 # CTest entries), else in this Release build.
 unit_tests=ON
 if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then unit_tests=OFF; fi
+# The Python module is built and tested for the interpreter whose packages install-deps.sh
+# installs (Debian's), also where another python3 comes first on PATH (pyenv); ON makes a
+# missing piece fail here rather than leave the module out.
+python=(-DSUBSLAM_PYTHON=ON)
+if [ -x /usr/bin/python3 ]; then python+=(-DPython3_EXECUTABLE=/usr/bin/python3); fi
 step configure cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSUBSLAM_WARNINGS_AS_ERRORS=ON \
-  -DSUBSLAM_UNIT_TESTS=$unit_tests
+  -DSUBSLAM_UNIT_TESTS=$unit_tests "${python[@]}"
 step build cmake --build build -j2
 step tests ctest --test-dir build --output-on-failure -j2
 if [ "${SUBSLAM_SANITIZERS:-1}" = 1 ]; then

@@ -14,9 +14,11 @@ set(python_test_environment
   "SUBSLAM_BINARY_DIR=${PROJECT_BINARY_DIR}"
   "SUBSLAM_CMAKE=${CMAKE_COMMAND}"
   "SUBSLAM_PYTHON_INSTALL_DIR=${SUBSLAM_PYTHON_INSTALL_DIR}")
-# The χ² comparison runs the command-line solver when the examples are built (else it skips).
+# The χ² comparison runs the command-line solver, and the example test subslam_run, when the
+# examples are built (else they skip).
 if(SUBSLAM_BUILD_EXAMPLES)
-  list(APPEND python_test_environment "SUBSLAM_OPTIMIZE=${PROJECT_BINARY_DIR}/bin/subslam_optimize")
+  list(APPEND python_test_environment "SUBSLAM_OPTIMIZE=${PROJECT_BINARY_DIR}/bin/subslam_optimize"
+       "SUBSLAM_RUN=${PROJECT_BINARY_DIR}/bin/subslam_run")
 endif()
 
 file(GLOB python_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
