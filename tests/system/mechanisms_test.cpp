@@ -42,6 +42,35 @@ TEST_CASE("SystemOptions::validate names what is wrong") {
   }
 }
 
+TEST_CASE("SystemOptions::validate refuses bad local-map options by name") {
+  const double nan = std::nan(""), inf = std::numeric_limits<double>::infinity();
+  auto refused = [](auto change, const char* name) {
+    SystemOptions options;
+    options.local_map_keyframes = 10;
+    change(options);
+    CHECK_THROWS_WITH_AS(options.validate(), doctest::Contains(name), Error);
+  };
+  for (const int inliers : {5, 0, -3})
+    refused([=](SystemOptions& o) { o.map_min_inliers = inliers; }, "map_min_inliers");
+  for (const double radius : {0.0, -1.0, nan, inf})
+    refused([=](SystemOptions& o) { o.map_search_radius_px = radius; }, "map_search_radius_px");
+  for (const double factor : {0.0, -0.5, nan, inf})
+    refused([=](SystemOptions& o) { o.map_distance_factor = factor; }, "map_distance_factor");
+  for (const double ratio : {0.0, 1.01, -0.2, nan})
+    refused([=](SystemOptions& o) { o.map_ratio = ratio; }, "map_ratio");
+  for (const double share : {-0.01, 1.5, nan})
+    refused([=](SystemOptions& o) { o.map_cull_found_share = share; }, "map_cull_found_share");
+  // The edges of each range are values a user may mean.
+  SystemOptions edges;
+  edges.local_map_keyframes = 10;
+  edges.map_min_inliers = 6;
+  edges.map_ratio = 1.0;
+  edges.map_cull_found_share = 0.0;
+  CHECK_NOTHROW(edges.validate());
+  edges.map_cull_found_share = 1.0;
+  CHECK_NOTHROW(edges.validate());
+}
+
 TEST_CASE("EndCondition counts consecutive dense rounds: S_nv <= T_e/(k+1), c times") {
   EndCondition end(20, 3, 3);  // T_e = 20, k = 3: threshold 5 new active vertices
   CHECK(end.threshold() == doctest::Approx(5.0));
