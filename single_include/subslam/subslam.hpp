@@ -15869,18 +15869,15 @@ class System : public PolicyTypes<Policies> {
   }
 
   /// A loop pair without parallax is a loop at about the same place, yet the view may have
-  /// turned by tens of degrees: it is posed by PnP on the target's points where they support
-  /// the lax threshold, else by the turn that explains the matches (rotation only). Without
-  /// either it is no loop: an identity pose would pull the two views' orientations together.
+  /// turned by tens of degrees: it is posed by PnP on the target's points where PnP finds a
+  /// pose, else by the turn that explains the matches (rotation only). Without either it is no
+  /// loop: an identity pose would pull the two views' orientations together.
   bool pose_same_place_loop(const Keyframe& target, const Keyframe& kf, PairEstimate& estimate) {
+    // refine_with_pnp leaves the estimate as it was when it finds no pose.
     if (options_.edge_scale == EdgeScale::propagated &&
-        target.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers)) {
-      PairEstimate by_pnp = estimate;
-      if (refine_with_pnp(target, kf.features, by_pnp) && by_pnp.inliers >= options_.loop_min_inliers) {
-        estimate = std::move(by_pnp);
-        return true;
-      }
-    }
+        target.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers) &&
+        refine_with_pnp(target, kf.features, estimate))
+      return true;
     if (!estimate.turn) return false;
     estimate.relative = SE3(*estimate.turn, Vector3::Zero());
     log_message(LogLevel::debug, "loop ", target.id, " -> ", kf.id, " at the same place: a turn of ",
