@@ -259,8 +259,8 @@ class Relocalizer : public PolicyTypes<Policies> {
     if (verified_.size() > 1) {
       SolveOptions solve;
       solve.max_iterations = options_.solver_iterations;
-      // The system's rule for its loop edges (System::solve_options_for): the staged default
-      // is not measured on relocalization yet.
+      // The system's rule for its loop edges (System::solve_options_for): the staged default's
+      // χ² test needs information that describes the noise, which Ω = 100·s/n does not.
       solve.loop_robustness = LoopRobustness::switchable;
       solver_.solve(graph, solve);
     }

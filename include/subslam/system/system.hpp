@@ -1464,9 +1464,11 @@ class System : public PolicyTypes<Policies> {
     ++stats_.regular_optimizations;
   }
 
-  /// The loop edges keep the switchable rule with their own switch prior: the staged default of
-  /// SolveOptions (issue 22) classifies every loop anew at each call, and its cost per regular
-  /// optimization and its effect on the sequences are not measured inside the system yet.
+  /// The loop edges keep the switchable rule with their own switch prior. The staged default of
+  /// SolveOptions classifies a loop by a χ² test of its residual, which needs information that
+  /// describes the noise; Ω = information_scale·s/n does not (its residuals are far below any
+  /// quantile), so staged accepts every loop here, including the wrong ones the switchable
+  /// solve weighs down (docs/solver.md, "Wrong loops inside the System").
   static SolveOptions solve_options_for(int iterations) {
     SolveOptions solve_options;
     solve_options.max_iterations = iterations;
