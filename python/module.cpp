@@ -71,7 +71,8 @@ std::string camera_repr(const Camera& c) {
 #define SUBSLAM_PY_OPTIONS(X)                                                                    \
   X(keyframe_min_rotation_deg) X(keyframe_min_parallax_deg) X(keyframe_min_descriptor_distance)  \
   X(keyframe_min_inlier_share) X(tracking_min_inliers) X(loop_min_inliers) X(loop_candidates)    \
-  X(loop_min_index_gap) X(promote_last_tracked_frame) X(recovery_keyframes) X(pnp_min_inliers)   \
+  X(loop_min_index_gap) X(promote_last_tracked_frame) X(keyframe_strict_on_two_view)           \
+  X(recovery_keyframes) X(pnp_min_inliers)                                                       \
   X(pnp_reprojection_px) X(triangulation_min_parallax_deg) X(edge_scale) X(information_scale)    \
   X(switch_prior_information) X(min_scale_points) X(local_refinement_window)                     \
   X(local_refinement_iterations) X(correct_scale_drift) X(scale_drift_tolerance)                 \

@@ -89,6 +89,7 @@ class SystemOptions:
     loop_candidates: int
     loop_min_index_gap: int
     promote_last_tracked_frame: bool
+    keyframe_strict_on_two_view: bool
     recovery_keyframes: int
     pnp_min_inliers: int
     pnp_reprojection_px: float

@@ -13144,6 +13144,15 @@ struct SystemOptions {
   /// Frames between keyframes are posed by PnP on the reference keyframe's points
   /// (EdgeScale::propagated) when at least this many inliers support it.
   int pnp_min_inliers = 15;
+  /// Such a frame can become a keyframe when its two views reach the strict s, even where PnP
+  /// finds fewer inliers than that (the reference's points are leaving the view, and a PnP on
+  /// the few left drifts off: 2–14° on a fast turn of the rendered room). Off, PnP's own
+  /// inliers must reach it, and the keyframe comes later, when PnP loses the frame. Medians
+  /// of 55 runs each (docs/benchmarks.md, "Keyframes while PnP thins out"): on, rendered room
+  /// 0.032 m / 1.1° (off: 0.095 m / 2.4°), fr1_rpy collapse ratio 0.75 / 2.7° (off: 0.87 /
+  /// 3.5°); but KITTI 07 0.57 m (off: 0.33 m), whose keyframes hold few points, so PnP is
+  /// weak there all the time and the earlier keyframes drift in scale.
+  bool keyframe_strict_on_two_view = true;
   double pnp_reprojection_px = 3.0;
   /// New points are triangulated only where the two rays part by at least this angle.
   double triangulation_min_parallax_deg = 0.5;
@@ -13405,12 +13414,13 @@ void check_map_descriptors(const Map& map, const char* who) {
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 3:
+// Layout (little endian), version 4:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
-// Versions 1 and 2 are version 3 without the options added since (see visit_map_options): 2
-// added the scale-drift options, 3 the local map's. They are still read, and those options take
-// their defaults. Files are always written in the newest version.
+// Versions 1 to 3 are version 4 without the options added since (see visit_map_options): 2
+// added the scale-drift options, 3 the local map's, 4 keyframe_strict_on_two_view. They are
+// still read, and those options take their defaults, except keyframe_strict_on_two_view, off
+// as in the System that wrote them. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -13445,7 +13455,7 @@ void check_map_descriptors(const Map& map, const char* who) {
 namespace subslam {
 
 /// The version save_map writes; load_map reads every version from 1 up to it.
-inline constexpr std::uint32_t map_file_version = 3;
+inline constexpr std::uint32_t map_file_version = 4;
 
 namespace detail {
 
@@ -13497,6 +13507,8 @@ void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.map_distance_factor);
   f(o.map_ratio);
   f(o.map_cull_found_share);
+  if (version < 4) return;
+  f(o.keyframe_strict_on_two_view);
 }
 
 class MapWriter {
@@ -13608,6 +13620,8 @@ inline void write_map_options(MapWriter& w, const SystemOptions& options) {
 
 inline SystemOptions read_map_options(MapReader& r, std::uint32_t version) {
   SystemOptions options;
+  // The System that wrote a file before version 4 asked PnP's inliers for a keyframe's strict s.
+  if (version < 4) options.keyframe_strict_on_two_view = false;
   visit_map_options(options, version, [&](auto& field) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, bool>) {
@@ -14156,6 +14170,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
     field = node.number() == 1.0;
   };
   flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
+  flag("keyframe_strict_on_two_view", options.keyframe_strict_on_two_view);
   flag("synchronous", options.synchronous);
   flag("correct_scale_drift", options.correct_scale_drift);
   flag("keep_keyframe_images", options.keep_keyframe_images);
@@ -15121,6 +15136,8 @@ class System : public PolicyTypes<Policies> {
                              b.undistorted[static_cast<std::size_t>(m.train)]);
     }
     if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
+    const int two_view_inliers =
+        options_.keyframe_strict_on_two_view && estimate.ok && !estimate.low_parallax ? estimate.inliers : 0;
     int inliers = 0;
     const std::optional<SE3> b_from_a =
         detail::solve_pnp(pnp_object_, pnp_image_, camera_, pnp_settings(), pnp_scratch_, inliers);
@@ -15135,8 +15152,9 @@ class System : public PolicyTypes<Policies> {
     estimate.inliers = std::max(estimate.inliers, inliers);
     estimate.features = static_cast<int>(std::min(a.features.size(), b.size()));
     points_from_pose(a, b, estimate);
-    // A keyframe needs the strict s and enough points to hand the scale on.
-    estimate.low_parallax = inliers < options_.tracking_min_inliers ||
+    // A keyframe needs the strict s (SystemOptions::keyframe_strict_on_two_view: of the two
+    // views where they gave a pose, else of PnP) and enough points to hand the scale on.
+    estimate.low_parallax = std::max(inliers, two_view_inliers) < options_.tracking_min_inliers ||
                             estimate.points_b.size() < options_.min_scale_points;
     return true;
   }

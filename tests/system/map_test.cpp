@@ -178,6 +178,7 @@ TEST_CASE("Map files store every SystemOptions field: each one set off its defau
   o.loop_candidates = 4;
   o.loop_min_index_gap = 9;
   o.promote_last_tracked_frame = false;
+  o.keyframe_strict_on_two_view = false;
   o.recovery_keyframes = 2;
   o.pnp_min_inliers = 16;
   o.pnp_reprojection_px = 2.5;
@@ -223,6 +224,8 @@ TEST_CASE("Map files store every SystemOptions field: each one set off its defau
 }
 
 TEST_CASE("Map files of version 1 still load; the options versions 2 and 3 added take their defaults") {
+  // ... but keyframe_strict_on_two_view (version 4) is off: the System that wrote them did not
+  // have it, and a map continued from such a file keeps making keyframes as it did.
   // Written by the version-1 writer (tests/fuzz/make_seeds.cpp's map: 8 cabinet frames,
   // keyframes cut to 6 features, synchronous and keep_keyframe_images set).
   const fs::path v1 = fs::path(__FILE__).parent_path() / "files" / "cabinet8_small_version1.map";
@@ -239,6 +242,7 @@ TEST_CASE("Map files of version 1 still load; the options versions 2 and 3 added
           SystemOptions o;
           o.synchronous = true;
           o.keep_keyframe_images = true;
+          o.keyframe_strict_on_two_view = false;
           return o;
         }()));
 

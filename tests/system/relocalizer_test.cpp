@@ -36,9 +36,11 @@ double rotation_deg(const SE3& a, const SE3& b) {
 template <typename ImageOf>
 HoldoutResult holdout(const Camera& camera, std::size_t frames, std::size_t every,
                       const std::vector<StampedPose>& truth, const ImageOf& image_of,
-                      double timestamp_step, double position_tolerance, double rotation_tolerance_deg) {
+                      double timestamp_step, double position_tolerance, double rotation_tolerance_deg,
+                      bool keyframe_strict_on_two_view = true) {
   SystemOptions options;
   options.synchronous = true;
+  options.keyframe_strict_on_two_view = keyframe_strict_on_two_view;
   System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   std::vector<std::size_t> held;
   std::vector<FrameId> map_frame_of(frames, invalid_id<FrameId>);  // sequence index -> map frame
@@ -232,7 +234,13 @@ TEST_CASE("Relocalizer on the shared rendered loop and KITTI 07, holdout every 5
       truth[m.estimate].pose = sequence.ground_truth()[m.ground_truth].pose;
     const auto image_of = [&](std::size_t i) { return sequence.load_gray(i); };
     const double step = sequence.size() > 1 ? sequence.frames()[1].timestamp - sequence.frames()[0].timestamp : 0.1;
-    const HoldoutResult r = holdout(*sequence.camera(), sequence.size(), 5, truth, image_of, step, 1e9, 1e9);
+    // KITTI is mapped with the keyframe rule docs/system.md gives for driving data: measured
+    // 0.786 m against the map's 0.749 m (1.05×). With the default (keyframe_strict_on_two_view)
+    // the map is better, 0.438 m, and the held-out frames relocalize at 0.507 m (1.16×): more of
+    // its keyframes are posed by PnP on few points.
+    const bool driving = name.find("kitti") != std::string::npos;
+    const HoldoutResult r =
+        holdout(*sequence.camera(), sequence.size(), 5, truth, image_of, step, 1e9, 1e9, !driving);
     const double percentage = 100.0 * static_cast<double>(r.localized) / static_cast<double>(r.held_out);
     MESSAGE(name << ": " << percentage << "% relocalized, RMSE " << r.relocalized_rmse << " vs map "
                  << r.map_rmse);

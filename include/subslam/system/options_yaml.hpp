@@ -85,6 +85,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
     field = node.number() == 1.0;
   };
   flag("promote_last_tracked_frame", options.promote_last_tracked_frame);
+  flag("keyframe_strict_on_two_view", options.keyframe_strict_on_two_view);
   flag("synchronous", options.synchronous);
   flag("correct_scale_drift", options.correct_scale_drift);
   flag("keep_keyframe_images", options.keep_keyframe_images);

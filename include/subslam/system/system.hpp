@@ -486,6 +486,8 @@ class System : public PolicyTypes<Policies> {
                              b.undistorted[static_cast<std::size_t>(m.train)]);
     }
     if (static_cast<int>(pnp_object_.size()) < options_.pnp_min_inliers) return false;
+    const int two_view_inliers =
+        options_.keyframe_strict_on_two_view && estimate.ok && !estimate.low_parallax ? estimate.inliers : 0;
     int inliers = 0;
     const std::optional<SE3> b_from_a =
         detail::solve_pnp(pnp_object_, pnp_image_, camera_, pnp_settings(), pnp_scratch_, inliers);
@@ -500,8 +502,9 @@ class System : public PolicyTypes<Policies> {
     estimate.inliers = std::max(estimate.inliers, inliers);
     estimate.features = static_cast<int>(std::min(a.features.size(), b.size()));
     points_from_pose(a, b, estimate);
-    // A keyframe needs the strict s and enough points to hand the scale on.
-    estimate.low_parallax = inliers < options_.tracking_min_inliers ||
+    // A keyframe needs the strict s (SystemOptions::keyframe_strict_on_two_view: of the two
+    // views where they gave a pose, else of PnP) and enough points to hand the scale on.
+    estimate.low_parallax = std::max(inliers, two_view_inliers) < options_.tracking_min_inliers ||
                             estimate.points_b.size() < options_.min_scale_points;
     return true;
   }
