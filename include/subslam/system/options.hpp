@@ -51,7 +51,7 @@ struct SystemOptions {
   /// the few left drifts off: 2–14° on a fast turn of the rendered room). Off, PnP's own
   /// inliers must reach it, and the keyframe comes later, when PnP loses the frame. Medians
   /// of 55 runs each (docs/benchmarks.md, "Keyframes while PnP thins out"): on, rendered room
-  /// 0.032 m / 1.1° (off: 0.095 m / 2.4°), fr1_rpy collapse ratio 0.75 / 2.7° (off: 0.87 /
+  /// 0.032 m / 1.0° (off: 0.095 m / 2.4°), fr1_rpy collapse ratio 0.75 / 2.7° (off: 0.87 /
   /// 3.5°); but KITTI 07 0.57 m (off: 0.33 m), whose keyframes hold few points, so PnP is
   /// weak there all the time and the earlier keyframes drift in scale.
   bool keyframe_strict_on_two_view = true;
