@@ -220,7 +220,16 @@ TEST_CASE("Relocalizer: an image of nothing is not localized; results are determ
 }
 
 TEST_CASE("Relocalizer on the shared rendered loop and KITTI 07, holdout every 5th (skipped when absent)") {
-  for (const std::string name : {"sequences/rendered_room_loop", "sequences/kitti_07_first160"}) {
+  // KITTI is mapped with the keyframe rule docs/system.md gives for driving data: measured
+  // 0.786 m against the map's 0.749 m (1.05×). With the default (keyframe_strict_on_two_view)
+  // the map is better, 0.438 m, and the held-out frames relocalize at 0.507 m (1.16×): more of
+  // its keyframes are posed by PnP on few points.
+  struct Case {
+    std::string name;
+    bool keyframe_strict_on_two_view;
+  };
+  for (const Case& c : {Case{"sequences/rendered_room_loop", true}, Case{"sequences/kitti_07_first160", false}}) {
+    const std::string& name = c.name;
     const auto path = test::shared_data(name);
     if (!path) continue;
     const Sequence sequence = Sequence::open(detect_dataset_kind(*path), *path);
@@ -234,13 +243,8 @@ TEST_CASE("Relocalizer on the shared rendered loop and KITTI 07, holdout every 5
       truth[m.estimate].pose = sequence.ground_truth()[m.ground_truth].pose;
     const auto image_of = [&](std::size_t i) { return sequence.load_gray(i); };
     const double step = sequence.size() > 1 ? sequence.frames()[1].timestamp - sequence.frames()[0].timestamp : 0.1;
-    // KITTI is mapped with the keyframe rule docs/system.md gives for driving data: measured
-    // 0.786 m against the map's 0.749 m (1.05×). With the default (keyframe_strict_on_two_view)
-    // the map is better, 0.438 m, and the held-out frames relocalize at 0.507 m (1.16×): more of
-    // its keyframes are posed by PnP on few points.
-    const bool driving = name.find("kitti") != std::string::npos;
-    const HoldoutResult r =
-        holdout(*sequence.camera(), sequence.size(), 5, truth, image_of, step, 1e9, 1e9, !driving);
+    const HoldoutResult r = holdout(*sequence.camera(), sequence.size(), 5, truth, image_of, step, 1e9,
+                                    1e9, c.keyframe_strict_on_two_view);
     const double percentage = 100.0 * static_cast<double>(r.localized) / static_cast<double>(r.held_out);
     MESSAGE(name << ": " << percentage << "% relocalized, RMSE " << r.relocalized_rmse << " vs map "
                  << r.map_rmse);
