@@ -75,7 +75,8 @@ std::string camera_repr(const Camera& c) {
   X(recovery_keyframes) X(pnp_min_inliers)                                                       \
   X(pnp_reprojection_px) X(triangulation_min_parallax_deg) X(edge_scale) X(information_scale)    \
   X(switch_prior_information) X(min_scale_points) X(local_refinement_window)                     \
-  X(local_refinement_iterations) X(correct_scale_drift) X(scale_drift_tolerance)                 \
+  X(local_refinement_iterations) X(final_refinement_iterations) X(correct_scale_drift)          \
+  X(scale_drift_tolerance)                                                                       \
   X(scale_drift_loop_weight) X(local_map_keyframes) X(map_min_inliers) X(map_search_radius_px)   \
   X(map_distance_factor) X(map_ratio) X(map_cull_found_share) X(regular_optimization_edges)      \
   X(regular_iterations) X(free_time_iterations) X(final_iterations) X(switch_off_threshold)      \

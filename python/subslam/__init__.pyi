@@ -100,6 +100,7 @@ class SystemOptions:
     min_scale_points: int
     local_refinement_window: int
     local_refinement_iterations: int
+    final_refinement_iterations: int
     correct_scale_drift: bool
     scale_drift_tolerance: float
     scale_drift_loop_weight: float

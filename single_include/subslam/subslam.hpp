@@ -1238,287 +1238,24 @@ class PoseGraph {
 
 
 // ---- begin subslam/solver/bundle_adjustment.hpp ----
-// A small Levenberg–Marquardt bundle adjuster for a window of cameras and the points they see.
+// A Levenberg–Marquardt bundle adjuster for cameras and the points they see.
 //
 // The system refines its newest keyframes with it so that the scale carried along the tracking
-// chain rests on every view of a point, not on the one pair that triangulated it. Cameras are
-// few (a window), points many: the points are eliminated by the Schur complement and the
-// reduced camera system is solved densely. Residuals are reprojection errors in normalized
-// image coordinates scaled by `focal` (so thresholds are in pixels), under a Huber kernel.
+// chain rests on every view of a point, not on the one pair that triangulated it, and the whole
+// map at the end of a run. The points are eliminated by the Schur complement; the reduced
+// camera system couples only cameras that share a point: a window of up to 32 free cameras is
+// solved densely, more (a whole map) sparse by CHOLMOD, its pattern analyzed once per call.
+// Residuals are reprojection errors in normalized image coordinates scaled by `focal` (so
+// thresholds are in pixels), under a Huber kernel.
 // Poses are camera-to-world with the right perturbation X·Exp(δ), δ = [υ; ω].
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <vector>
-
-
-namespace subslam {
-
-struct BundleObservation {
-  std::uint32_t camera = 0;
-  std::uint32_t point = 0;
-  Vector2 normalized = Vector2::Zero();  ///< undistorted normalized image coordinates (x/z, y/z)
-};
-
-struct BundleOptions {
-  int max_iterations = 10;
-  double focal = 500.0;     ///< pixels per normalized unit: turns residuals into pixels
-  double huber_px = 2.0;    ///< Huber threshold of the reprojection error
-  double outlier_px = 6.0;  ///< an observation above this after the solve is reported an outlier
-  double min_relative_decrease = 1e-6;
-  double initial_lambda = 1e-4;
-
-  void validate() const {
-    auto require = [](bool ok, const char* what) {
-      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("BundleOptions: ") + what);
-    };
-    require(max_iterations >= 0, "max_iterations must be >= 0");
-    require(focal > 0.0 && std::isfinite(focal), "focal must be positive");
-    require(huber_px > 0.0 && std::isfinite(huber_px), "huber_px must be positive");
-    require(outlier_px > 0.0, "outlier_px must be positive");
-    require(min_relative_decrease >= 0.0, "min_relative_decrease must be >= 0");
-    require(initial_lambda > 0.0, "initial_lambda must be positive");
-  }
-};
-
-struct BundleReport {
-  int iterations = 0;
-  double initial_cost = 0.0;  ///< robust cost, pixels²
-  double final_cost = 0.0;
-  std::size_t outliers = 0;  ///< observations above outlier_px after the solve
-  /// Per observation: within outlier_px and in front of its camera after the solve.
-  std::vector<bool> inlier;
-};
-
-namespace detail {
-
-/// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
-inline void huber(double squared, double threshold, double& weight, double& cost) {
-  const double t2 = threshold * threshold;
-  if (squared <= t2) {
-    weight = 1.0;
-    cost = squared;
-  } else {
-    const double norm = std::sqrt(squared);
-    weight = threshold / norm;
-    cost = 2.0 * threshold * norm - t2;
-  }
-}
-
-}  // namespace detail
-
-/// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
-/// reprojection error of `observations`. Points behind a camera contribute no residual.
-inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
-                                  std::span<Vector3> points,
-                                  std::span<const BundleObservation> observations,
-                                  const BundleOptions& options = {}) {
-  options.validate();
-  if (fixed.size() != poses.size())
-    throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
-  for (const BundleObservation& o : observations)
-    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
-      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
-
-  // Free cameras get consecutive blocks of the reduced system.
-  std::vector<int> block(poses.size(), -1);
-  int free_cameras = 0;
-  for (std::size_t c = 0; c < poses.size(); ++c)
-    if (!fixed[c]) block[c] = free_cameras++;
-  const int dim = 6 * free_cameras;
-
-  using Matrix36 = Eigen::Matrix<double, 3, 6>;
-  using Matrix26 = Eigen::Matrix<double, 2, 6>;
-  using Matrix23 = Eigen::Matrix<double, 2, 3>;
-
-  const double focal = options.focal;
-  auto residual = [&](const SE3& pose, const Vector3& point, const Vector2& measured,
-                      Vector3& in_camera) {
-    in_camera = pose.inverse() * point;
-    return Vector2(focal * (in_camera.x() / in_camera.z() - measured.x()),
-                   focal * (in_camera.y() / in_camera.z() - measured.y()));
-  };
-  constexpr double min_depth = 1e-6;
-  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
-    double cost = 0.0;
-    for (const BundleObservation& o : observations) {
-      Vector3 pc;
-      const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
-      if (!(pc.z() > min_depth)) continue;
-      double w, c;
-      detail::huber(r.squaredNorm(), options.huber_px, w, c);
-      cost += c;
-    }
-    return cost;
-  };
-
-  BundleReport report;
-  report.initial_cost = total_cost(poses, points);
-  double cost = report.initial_cost;
-  double lambda = options.initial_lambda;
-
-  Eigen::MatrixXd h_cc(dim, dim);
-  Eigen::VectorXd b_c(dim);
-  std::vector<Matrix3> h_pp(points.size());
-  std::vector<Vector3> b_p(points.size());
-  // Camera–point coupling blocks, one per observation (points see few cameras).
-  std::vector<Matrix36> h_pc(observations.size());
-  std::vector<SE3> trial_poses(poses.begin(), poses.end());
-  std::vector<Vector3> trial_points(points.begin(), points.end());
-  std::vector<Vector3> point_step(points.size());
-  std::vector<Matrix3> h_pp_inverse(points.size());
-  std::vector<char> point_used(points.size(), 0);
-  // The observations of each point by a free camera, for the Schur complement.
-  std::vector<std::vector<std::size_t>> by_point(points.size());
-  for (std::size_t k = 0; k < observations.size(); ++k)
-    if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
-
-  bool converged = false;
-  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
-    h_cc.setZero();
-    b_c.setZero();
-    for (std::size_t p = 0; p < points.size(); ++p) {
-      h_pp[p].setZero();
-      b_p[p].setZero();
-    }
-    for (std::size_t k = 0; k < observations.size(); ++k) {
-      const BundleObservation& o = observations[k];
-      h_pc[k].setZero();
-      Vector3 pc;
-      const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
-      if (!(pc.z() > min_depth)) continue;
-      double w, c;
-      detail::huber(r.squaredNorm(), options.huber_px, w, c);
-      const double iz = 1.0 / pc.z();
-      Matrix23 d_proj;
-      d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
-      d_proj *= focal;
-      const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
-      h_pp[o.point] += w * j_point.transpose() * j_point;
-      b_p[o.point] -= w * j_point.transpose() * r;
-      const int cb = block[o.camera];
-      if (cb < 0) continue;
-      Matrix36 d_camera;
-      d_camera.leftCols<3>() = -Matrix3::Identity();
-      d_camera.rightCols<3>() = SO3::hat(pc);
-      const Matrix26 j_camera = d_proj * d_camera;
-      h_cc.block<6, 6>(6 * cb, 6 * cb) += w * j_camera.transpose() * j_camera;
-      b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
-      h_pc[k] = w * j_point.transpose() * j_camera;
-    }
-
-    bool improved = false;
-    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
-      // Damped point blocks, inverted once per attempt.
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        Matrix3 damped = h_pp[p];
-        damped.diagonal() *= 1.0 + lambda;
-        damped.diagonal().array() += 1e-12;
-        point_used[p] = 0;
-        if (damped.trace() <= 1e-10) continue;
-        Eigen::LDLT<Matrix3> ldlt(damped);
-        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
-        h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
-        point_used[p] = 1;
-      }
-      Eigen::MatrixXd reduced = h_cc;
-      reduced.diagonal() *= 1.0 + lambda;
-      reduced.diagonal().array() += 1e-9;
-      Eigen::VectorXd rhs = b_c;
-      // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        if (!point_used[p]) continue;
-        for (std::size_t i : by_point[p]) {
-          const int ci = block[observations[i].camera];
-          const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
-          rhs.segment<6>(6 * ci) -= left * b_p[p];
-          for (std::size_t j : by_point[p]) {
-            const int cj = block[observations[j].camera];
-            reduced.block<6, 6>(6 * ci, 6 * cj) -= left * h_pc[j];
-          }
-        }
-      }
-      Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
-      if (dim > 0) {
-        Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
-        if (ldlt.info() != Eigen::Success) {
-          lambda *= 10.0;
-          continue;
-        }
-        camera_step = ldlt.solve(rhs);
-        if (!camera_step.allFinite()) {
-          lambda *= 10.0;
-          continue;
-        }
-      }
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        if (!point_used[p]) {
-          point_step[p].setZero();
-          continue;
-        }
-        Vector3 g = b_p[p];
-        for (std::size_t i : by_point[p])
-          g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
-        point_step[p] = h_pp_inverse[p] * g;
-      }
-      for (std::size_t c = 0; c < poses.size(); ++c)
-        trial_poses[c] = block[c] < 0 ? poses[c]
-                                      : poses[c] * SE3::exp(camera_step.segment<6>(6 * block[c]));
-      for (std::size_t p = 0; p < points.size(); ++p) trial_points[p] = points[p] + point_step[p];
-      const double trial_cost = total_cost(trial_poses, trial_points);
-      if (std::isfinite(trial_cost) && trial_cost < cost) {
-        const double decrease = (cost - trial_cost) / std::max(cost, 1e-300);
-        std::copy(trial_poses.begin(), trial_poses.end(), poses.begin());
-        std::copy(trial_points.begin(), trial_points.end(), points.begin());
-        cost = trial_cost;
-        lambda = std::max(lambda * 0.3, 1e-12);
-        improved = true;
-        converged = decrease < options.min_relative_decrease;
-      } else {
-        lambda *= 10.0;
-      }
-    }
-    ++report.iterations;
-    if (!improved) break;
-  }
-
-  report.final_cost = cost;
-  report.inlier.assign(observations.size(), false);
-  const double outlier2 = options.outlier_px * options.outlier_px;
-  for (std::size_t k = 0; k < observations.size(); ++k) {
-    const BundleObservation& o = observations[k];
-    Vector3 pc;
-    const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
-    report.inlier[k] = pc.z() > min_depth && r.squaredNorm() <= outlier2;
-    report.outliers += report.inlier[k] ? 0 : 1;
-  }
-  return report;
-}
-
-}  // namespace subslam
-// ---- end subslam/solver/bundle_adjustment.hpp ----
-
-// ---- begin subslam/solver/chordal_initialization.hpp ----
-// Chordal-relaxation initialization (Carlone, Tron, Daniilidis & Dellaert, ICRA 2015): first the
-// rotations, by linear least squares on ‖R_j − R_i·Z_R‖²_F without the orthogonality
-// constraint, then projected onto SO(3); then the translations, by linear least squares on
-// t_j − t_i − R_i·t_Z with the rotations held. Gauss–Newton from there avoids the local minima
-// it falls into from odometry (torus3D, sphere_bignoise, cubicle).
-//
-// The rows of the rotations decouple (row k of R_j equals row k of R_i times Z_R), so the
-// rotation problem is one 3n×3n system with three right-hand sides, and the translation problem
-// one n×n Laplacian with three. Weights: the mean diagonal of the rotation (translation) block
-// of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
-// without one keeps the pose of its lowest-id vertex.
-
-#include <Eigen/SparseCore>
-#include <chrono>
-#include <cstddef>
-#include <numeric>
-#include <string>
 #include <vector>
 
 
@@ -1792,6 +1529,342 @@ static_assert(LinearSolver<CholmodSupernodal>);
 
 }  // namespace subslam
 // ---- end subslam/solver/cholmod_supernodal.hpp ----
+
+namespace subslam {
+
+struct BundleObservation {
+  std::uint32_t camera = 0;
+  std::uint32_t point = 0;
+  Vector2 normalized = Vector2::Zero();  ///< undistorted normalized image coordinates (x/z, y/z)
+};
+
+struct BundleOptions {
+  int max_iterations = 10;
+  double focal = 500.0;     ///< pixels per normalized unit: turns residuals into pixels
+  double huber_px = 2.0;    ///< Huber threshold of the reprojection error
+  double outlier_px = 6.0;  ///< an observation above this after the solve is reported an outlier
+  double min_relative_decrease = 1e-6;
+  double initial_lambda = 1e-4;
+
+  void validate() const {
+    auto require = [](bool ok, const char* what) {
+      if (!ok) throw Error(ErrorKind::invalid_argument, std::string("BundleOptions: ") + what);
+    };
+    require(max_iterations >= 0, "max_iterations must be >= 0");
+    require(focal > 0.0 && std::isfinite(focal), "focal must be positive");
+    require(huber_px > 0.0 && std::isfinite(huber_px), "huber_px must be positive");
+    require(outlier_px > 0.0, "outlier_px must be positive");
+    require(min_relative_decrease >= 0.0, "min_relative_decrease must be >= 0");
+    require(initial_lambda > 0.0, "initial_lambda must be positive");
+  }
+};
+
+struct BundleReport {
+  int iterations = 0;
+  double initial_cost = 0.0;  ///< robust cost, pixels²
+  double final_cost = 0.0;
+  std::size_t outliers = 0;  ///< observations above outlier_px after the solve
+  /// Per observation: within outlier_px and in front of its camera after the solve.
+  std::vector<bool> inlier;
+};
+
+namespace detail {
+
+// Free cameras up to which bundle_adjust solves the reduced camera system densely.
+inline constexpr int dense_below_cameras = 32;
+
+/// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
+inline void huber(double squared, double threshold, double& weight, double& cost) {
+  const double t2 = threshold * threshold;
+  if (squared <= t2) {
+    weight = 1.0;
+    cost = squared;
+  } else {
+    const double norm = std::sqrt(squared);
+    weight = threshold / norm;
+    cost = 2.0 * threshold * norm - t2;
+  }
+}
+
+}  // namespace detail
+
+/// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
+/// reprojection error of `observations`. Points behind a camera contribute no residual.
+inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
+                                  std::span<Vector3> points,
+                                  std::span<const BundleObservation> observations,
+                                  const BundleOptions& options = {}) {
+  options.validate();
+  if (fixed.size() != poses.size())
+    throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
+  for (const BundleObservation& o : observations)
+    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
+      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+
+  // Free cameras get consecutive blocks of the reduced system.
+  std::vector<int> block(poses.size(), -1);
+  int free_cameras = 0;
+  for (std::size_t c = 0; c < poses.size(); ++c)
+    if (!fixed[c]) block[c] = free_cameras++;
+  const int dim = 6 * free_cameras;
+
+  using Matrix36 = Eigen::Matrix<double, 3, 6>;
+  using Matrix26 = Eigen::Matrix<double, 2, 6>;
+  using Matrix23 = Eigen::Matrix<double, 2, 3>;
+
+  const double focal = options.focal;
+  auto residual = [&](const SE3& pose, const Vector3& point, const Vector2& measured,
+                      Vector3& in_camera) {
+    in_camera = pose.inverse() * point;
+    return Vector2(focal * (in_camera.x() / in_camera.z() - measured.x()),
+                   focal * (in_camera.y() / in_camera.z() - measured.y()));
+  };
+  constexpr double min_depth = 1e-6;
+  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
+    double cost = 0.0;
+    for (const BundleObservation& o : observations) {
+      Vector3 pc;
+      const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      cost += c;
+    }
+    return cost;
+  };
+
+  BundleReport report;
+  report.initial_cost = total_cost(poses, points);
+  double cost = report.initial_cost;
+  double lambda = options.initial_lambda;
+
+  std::vector<Matrix6> h_cc(static_cast<std::size_t>(free_cameras));
+  Eigen::VectorXd b_c(dim);
+  std::vector<Matrix3> h_pp(points.size());
+  std::vector<Vector3> b_p(points.size());
+  // Camera–point coupling blocks, one per observation (points see few cameras).
+  std::vector<Matrix36> h_pc(observations.size());
+  std::vector<SE3> trial_poses(poses.begin(), poses.end());
+  std::vector<Vector3> trial_points(points.begin(), points.end());
+  std::vector<Vector3> point_step(points.size());
+  std::vector<Matrix3> h_pp_inverse(points.size());
+  std::vector<char> point_used(points.size(), 0);
+  // The observations of each point by a free camera, for the Schur complement.
+  std::vector<std::vector<std::size_t>> by_point(points.size());
+  for (std::size_t k = 0; k < observations.size(); ++k)
+    if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
+  // The reduced system's 6×6 blocks (ci ≥ cj: its lower triangle): the diagonal and every pair
+  // of free cameras that share a point, sorted; per point, the block of each pair of its
+  // observations. Stored for the linear solver as the upper triangle in compressed columns:
+  // block (ci, cj) lands in the columns of ci, the rows of cj (diagonal blocks whole).
+  std::vector<std::pair<int, int>> pairs;
+  for (int c = 0; c < free_cameras; ++c) pairs.emplace_back(c, c);
+  for (const auto& views : by_point)
+    for (std::size_t i : views)
+      for (std::size_t j : views) {
+        const int ci = block[observations[i].camera], cj = block[observations[j].camera];
+        if (ci > cj) pairs.emplace_back(ci, cj);
+      }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  const auto block_of = [&](int ci, int cj) {
+    const std::pair<int, int> key = ci >= cj ? std::pair(ci, cj) : std::pair(cj, ci);
+    return static_cast<std::size_t>(std::lower_bound(pairs.begin(), pairs.end(), key) - pairs.begin());
+  };
+  std::vector<std::vector<std::size_t>> pair_block(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p)
+    for (std::size_t i : by_point[p])
+      for (std::size_t j : by_point[p])
+        pair_block[p].push_back(block_of(block[observations[i].camera], block[observations[j].camera]));
+  std::vector<Matrix6> reduced_blocks(pairs.size());
+  std::vector<std::size_t> diagonal_block(static_cast<std::size_t>(free_cameras));
+  SparseSymmetric reduced;
+  reduced.n = dim;
+  reduced.col_ptr.assign(1, 0);
+  // value_at[b][6r + c]: where entry (r, c) of block b sits among reduced.values.
+  std::vector<std::array<int, 36>> value_at(pairs.size());
+  for (std::size_t first = 0; first < pairs.size();) {
+    std::size_t last = first;
+    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
+    const int ci = pairs[first].first;
+    for (int r = 0; r < 6; ++r) {
+      for (std::size_t b = first; b < last; ++b)
+        for (int c = 0; c < 6; ++c) {
+          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
+          reduced.row_index.push_back(6 * pairs[b].second + c);
+        }
+      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
+    }
+    diagonal_block[static_cast<std::size_t>(ci)] = last - 1;
+    first = last;
+  }
+  reduced.values.assign(reduced.row_index.size(), 0.0);
+  // A window of a few cameras is solved densely (no analysis to pay for), a map sparse.
+  const bool dense = free_cameras > 0 && free_cameras <= detail::dense_below_cameras;
+  CholmodSupernodal linear;
+  if (dim > 0 && !dense) linear.analyze(reduced);
+
+  bool converged = false;
+  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
+    for (Matrix6& h : h_cc) h.setZero();
+    b_c.setZero();
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      h_pp[p].setZero();
+      b_p[p].setZero();
+    }
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      const BundleObservation& o = observations[k];
+      h_pc[k].setZero();
+      Vector3 pc;
+      const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+      if (!(pc.z() > min_depth)) continue;
+      double w, c;
+      detail::huber(r.squaredNorm(), options.huber_px, w, c);
+      const double iz = 1.0 / pc.z();
+      Matrix23 d_proj;
+      d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
+      d_proj *= focal;
+      const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
+      h_pp[o.point] += w * j_point.transpose() * j_point;
+      b_p[o.point] -= w * j_point.transpose() * r;
+      const int cb = block[o.camera];
+      if (cb < 0) continue;
+      Matrix36 d_camera;
+      d_camera.leftCols<3>() = -Matrix3::Identity();
+      d_camera.rightCols<3>() = SO3::hat(pc);
+      const Matrix26 j_camera = d_proj * d_camera;
+      h_cc[static_cast<std::size_t>(cb)] += w * j_camera.transpose() * j_camera;
+      b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
+      h_pc[k] = w * j_point.transpose() * j_camera;
+    }
+
+    bool improved = false;
+    for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+      // Damped point blocks, inverted once per attempt.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        Matrix3 damped = h_pp[p];
+        damped.diagonal() *= 1.0 + lambda;
+        damped.diagonal().array() += 1e-12;
+        point_used[p] = 0;
+        if (damped.trace() <= 1e-10) continue;
+        Eigen::LDLT<Matrix3> ldlt(damped);
+        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
+        h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
+        point_used[p] = 1;
+      }
+      for (Matrix6& m : reduced_blocks) m.setZero();
+      for (std::size_t c = 0; c < h_cc.size(); ++c) {
+        Matrix6& d = reduced_blocks[diagonal_block[c]];
+        d = h_cc[c];
+        d.diagonal() *= 1.0 + lambda;
+        d.diagonal().array() += 1e-9;
+      }
+      Eigen::VectorXd rhs = b_c;
+      // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) continue;
+        std::size_t k = 0;
+        for (std::size_t i : by_point[p]) {
+          const int ci = block[observations[i].camera];
+          const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
+          rhs.segment<6>(6 * ci) -= left * b_p[p];
+          for (std::size_t j : by_point[p]) {
+            const std::size_t b = pair_block[p][k++];
+            if (block[observations[j].camera] <= ci) reduced_blocks[b] -= left * h_pc[j];
+          }
+        }
+      }
+      Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
+      if (dense) {
+        Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(dim, dim);
+        for (std::size_t b = 0; b < pairs.size(); ++b)
+          lower.block<6, 6>(6 * pairs[b].first, 6 * pairs[b].second) = reduced_blocks[b];
+        const Eigen::LDLT<Eigen::MatrixXd> ldlt(lower);  // reads the lower triangle only
+        if (ldlt.info() != Eigen::Success) {
+          lambda *= 10.0;
+          continue;
+        }
+        camera_step = ldlt.solve(rhs);
+      } else if (dim > 0) {
+        for (std::size_t b = 0; b < pairs.size(); ++b)
+          for (int e = 0; e < 36; ++e) reduced.values[static_cast<std::size_t>(value_at[b][e])] = reduced_blocks[b](e / 6, e % 6);
+        if (!linear.factorize(reduced)) {
+          lambda *= 10.0;
+          continue;
+        }
+        linear.solve(rhs, camera_step);
+        if (!camera_step.allFinite()) {
+          lambda *= 10.0;
+          continue;
+        }
+      }
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        if (!point_used[p]) {
+          point_step[p].setZero();
+          continue;
+        }
+        Vector3 g = b_p[p];
+        for (std::size_t i : by_point[p])
+          g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
+        point_step[p] = h_pp_inverse[p] * g;
+      }
+      for (std::size_t c = 0; c < poses.size(); ++c)
+        trial_poses[c] = block[c] < 0 ? poses[c]
+                                      : poses[c] * SE3::exp(camera_step.segment<6>(6 * block[c]));
+      for (std::size_t p = 0; p < points.size(); ++p) trial_points[p] = points[p] + point_step[p];
+      const double trial_cost = total_cost(trial_poses, trial_points);
+      if (std::isfinite(trial_cost) && trial_cost < cost) {
+        const double decrease = (cost - trial_cost) / std::max(cost, 1e-300);
+        std::copy(trial_poses.begin(), trial_poses.end(), poses.begin());
+        std::copy(trial_points.begin(), trial_points.end(), points.begin());
+        cost = trial_cost;
+        lambda = std::max(lambda * 0.3, 1e-12);
+        improved = true;
+        converged = decrease < options.min_relative_decrease;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    ++report.iterations;
+    if (!improved) break;
+  }
+
+  report.final_cost = cost;
+  report.inlier.assign(observations.size(), false);
+  const double outlier2 = options.outlier_px * options.outlier_px;
+  for (std::size_t k = 0; k < observations.size(); ++k) {
+    const BundleObservation& o = observations[k];
+    Vector3 pc;
+    const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+    report.inlier[k] = pc.z() > min_depth && r.squaredNorm() <= outlier2;
+    report.outliers += report.inlier[k] ? 0 : 1;
+  }
+  return report;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/bundle_adjustment.hpp ----
+
+// ---- begin subslam/solver/chordal_initialization.hpp ----
+// Chordal-relaxation initialization (Carlone, Tron, Daniilidis & Dellaert, ICRA 2015): first the
+// rotations, by linear least squares on ‖R_j − R_i·Z_R‖²_F without the orthogonality
+// constraint, then projected onto SO(3); then the translations, by linear least squares on
+// t_j − t_i − R_i·t_Z with the rotations held. Gauss–Newton from there avoids the local minima
+// it falls into from odometry (torus3D, sphere_bignoise, cubicle).
+//
+// The rows of the rotations decouple (row k of R_j equals row k of R_i times Z_R), so the
+// rotation problem is one 3n×3n system with three right-hand sides, and the translation problem
+// one n×n Laplacian with three. Weights: the mean diagonal of the rotation (translation) block
+// of the information, times ψ(s)² of a switch. Fixed vertices keep their poses; a component
+// without one keeps the pose of its lowest-id vertex.
+
+#include <Eigen/SparseCore>
+#include <chrono>
+#include <cstddef>
+#include <numeric>
+#include <string>
+#include <vector>
+
 
 namespace subslam {
 
@@ -13167,6 +13240,14 @@ struct SystemOptions {
   /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
   std::size_t local_refinement_window = 6;
   int local_refinement_iterations = 8;
+  /// EdgeScale::propagated: where a switched-on loop joins landmarks, `finish()` bundle-adjusts
+  /// the whole map (every keyframe, every landmark seen twice, the two sides of each such
+  /// loop's matches as one landmark), twice with this many iterations (0 = off), the second
+  /// time without the first's outliers, and keeps it where the first pass ends consistent
+  /// (mean cost within pnp_reprojection_px²). It takes out the bend the pose graph leaves
+  /// between loops: rendered room median 0.026 → 0.022 m, 1.01° → 0.55° (docs/benchmarks.md,
+  /// "Final refinement").
+  int final_refinement_iterations = 10;
   /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
   /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
   /// than that, the drift is spread over the chain before the loop edges are added
@@ -13246,6 +13327,7 @@ struct SystemOptions {
     require(local_refinement_window == 0 || local_refinement_window >= 3,
             "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
     require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
+    require(final_refinement_iterations >= 0, "final_refinement_iterations must be >= 0");
     require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
     require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
             "scale_drift_loop_weight must be positive");
@@ -13414,13 +13496,13 @@ void check_map_descriptors(const Map& map, const char* who) {
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 4:
+// Layout (little endian), version 5:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
-// Versions 1 to 3 are version 4 without the options added since (see visit_map_options): 2
-// added the scale-drift options, 3 the local map's, 4 keyframe_strict_on_two_view. They are
-// still read, and those options take their defaults, except keyframe_strict_on_two_view, off
-// as in the System that wrote them. Files are always written in the newest version.
+// Versions 1 to 4 are version 5 without the options added since (see visit_map_options): 2
+// added the scale-drift options, 3 the local map's, 4 keyframe_strict_on_two_view, 5
+// final_refinement_iterations. They are still read, and those options take their defaults,
+// except keyframe_strict_on_two_view, off as in the System that wrote them. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -13455,7 +13537,7 @@ void check_map_descriptors(const Map& map, const char* who) {
 namespace subslam {
 
 /// The version save_map writes; load_map reads every version from 1 up to it.
-inline constexpr std::uint32_t map_file_version = 4;
+inline constexpr std::uint32_t map_file_version = 5;
 
 namespace detail {
 
@@ -13509,6 +13591,8 @@ void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.map_cull_found_share);
   if (version < 4) return;
   f(o.keyframe_strict_on_two_view);
+  if (version < 5) return;
+  f(o.final_refinement_iterations);
 }
 
 class MapWriter {
@@ -14146,6 +14230,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("min_scale_points", options.min_scale_points);
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
+  number("final_refinement_iterations", options.final_refinement_iterations);
   number("scale_drift_tolerance", options.scale_drift_tolerance);
   number("local_map_keyframes", options.local_map_keyframes);
   number("map_min_inliers", options.map_min_inliers);
@@ -14597,6 +14682,7 @@ class Relocalizer : public PolicyTypes<Policies> {
 #include <string>
 #include <thread>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -14738,6 +14824,7 @@ struct SystemStatistics {
   std::size_t submap_rescales = 0;
   std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
+  std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -14796,6 +14883,8 @@ class System : public PolicyTypes<Policies> {
     std::lock_guard lock(graph_mutex_);
     optimize_locked(options_.final_iterations);
     discard_locked();
+    if (options_.edge_scale == EdgeScale::propagated && options_.final_refinement_iterations > 0)
+      refine_whole_map_locked();
   }
 
   bool exploration_complete() const {
@@ -15854,8 +15943,161 @@ class System : public PolicyTypes<Policies> {
     }
   }
 
+  /// Final refinement: the whole map's geometry after the last optimization, where a
+  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice, the
+  /// landmarks on both sides of a switched-on loop's matches taken as one (the two keyframes
+  /// see the same point), bundle-adjusted together, then once more without the observations the first pass found beyond
+  /// 2·`pnp_reprojection_px`; the two oldest keyframes of each part that shares landmarks stay
+  /// fixed (gauge and scale). The second pass and the result are kept only when the first
+  /// ends with a mean robust cost within `pnp_reprojection_px`² (a map that is not consistent
+  /// at the system's own tolerance is left as the pose graph made it). Poses, tracking-edge measurements and points take the result.
+  /// Caller holds graph_mutex_.
+  void refine_whole_map_locked() {
+    const std::size_t n_kf = keyframes_.size();
+    std::vector<LandmarkId> parent(next_landmark_);
+    std::iota(parent.begin(), parent.end(), LandmarkId{0});
+    const auto find = [&](LandmarkId v) {
+      while (parent[v] != v) v = parent[v] = parent[parent[v]];
+      return v;
+    };
+    const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
+    // Extra observations: a loop match whose one side has no landmark sees the other's.
+    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(n_kf);
+    std::size_t joined = 0;
+    for (const LoopMatches& m : loop_matches_) {
+      const Edge& e = graph_.edge(m.edge);
+      if (!e.is_on() || !active(m.target) || !active(m.keyframe)) continue;
+      const Keyframe& a = keyframes_[m.target];
+      const Keyframe& b = keyframes_[m.keyframe];
+      for (const auto& [fa, fb] : m.features) {
+        const auto ua = static_cast<std::size_t>(fa), ub = static_cast<std::size_t>(fb);
+        if (ua >= a.landmarks.size() || ub >= b.landmarks.size()) continue;
+        const LandmarkId la = a.landmarks[ua], lb = b.landmarks[ub];
+        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) parent[find(la)] = find(lb);
+        else if (la != invalid_id<LandmarkId>) extra[m.keyframe].emplace_back(ub, la);
+        else if (lb != invalid_id<LandmarkId>) extra[m.target].emplace_back(ua, lb);
+        else continue;
+        ++joined;
+      }
+    }
+    // Without a loop to close, this would be the local refinement over a longer window: on
+    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
+    if (joined == 0) return;
+    std::vector<KeyframeId> cams;
+    std::vector<std::size_t> cam_of(n_kf, static_cast<std::size_t>(-1));
+    for (KeyframeId k = 0; k < n_kf; ++k)
+      if (active(k)) {
+        cam_of[k] = cams.size();
+        cams.push_back(k);
+      }
+    if (cams.size() < 3) return;
+    // Positions: from the newest keyframe holding a point of the landmark.
+    std::unordered_map<LandmarkId, std::size_t> index;
+    std::vector<Vector3> points;
+    for (std::size_t c = cams.size(); c-- > 0;) {
+      const Keyframe& kf = keyframes_[cams[c]];
+      const SE3& pose = graph_.vertex(kf.vertex).pose;
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
+        if (index.emplace(find(kf.landmarks[f]), points.size()).second) points.push_back(pose * kf.points[f]);
+      }
+    }
+    struct View { std::uint32_t cam; std::uint32_t point; std::size_t feature; };
+    std::vector<View> views;
+    std::vector<std::uint32_t> count(points.size(), 0);
+    std::unordered_set<std::uint64_t> seen;
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      const Keyframe& kf = keyframes_[cams[c]];
+      seen.clear();
+      const auto add = [&](std::size_t f, LandmarkId id) {
+        const auto it = index.find(find(id));
+        if (it == index.end() || !seen.insert(it->second).second) return;
+        views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(it->second), f});
+        ++count[it->second];
+      };
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f)
+        if (kf.landmarks[f] != invalid_id<LandmarkId>) add(f, kf.landmarks[f]);
+      for (const auto& [f, id] : extra[cams[c]]) add(f, id);
+    }
+    std::vector<BundleObservation> observations;
+    std::vector<std::size_t> observation_view;
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      if (count[views[k].point] < 2) continue;
+      observations.push_back({views[k].cam, views[k].point, keyframes_[cams[views[k].cam]].features.normalized[views[k].feature]});
+      observation_view.push_back(k);
+    }
+    if (observations.size() < 2 * options_.min_scale_points) return;
+    // Connected parts (keyframes joined by a shared landmark): the two oldest of each are fixed.
+    std::vector<std::size_t> part(cams.size());
+    std::iota(part.begin(), part.end(), std::size_t{0});
+    const auto root = [&](std::size_t v) {
+      while (part[v] != v) v = part[v] = part[part[v]];
+      return v;
+    };
+    std::vector<std::size_t> first_cam(points.size(), static_cast<std::size_t>(-1));
+    for (const BundleObservation& o : observations) {
+      if (first_cam[o.point] == static_cast<std::size_t>(-1)) first_cam[o.point] = o.camera;
+      else part[root(o.camera)] = root(first_cam[o.point]);
+    }
+    std::vector<SE3> poses;
+    for (KeyframeId k : cams) poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
+    std::vector<char> fixed(cams.size(), 0);
+    std::unordered_map<std::size_t, int> fixed_in_part;
+    for (std::size_t c = 0; c < cams.size(); ++c)
+      if (fixed_in_part[root(c)]++ < 2) fixed[c] = 1;
+    BundleOptions bundle;
+    bundle.focal = std::max(camera_.fx(), camera_.fy());
+    bundle.max_iterations = options_.final_refinement_iterations;
+    bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
+    bundle.huber_px = options_.pnp_reprojection_px;
+    const BundleReport first = bundle_adjust(poses, fixed, points, observations, bundle);
+    const double mean_cost = first.final_cost / static_cast<double>(observations.size());
+    if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
+      log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
+                  first.iterations, " iterations");
+      return;
+    }
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < observations.size(); ++k)
+      if (first.inlier[k]) {
+        observations[kept] = observations[k];
+        observation_view[kept++] = observation_view[k];
+      }
+    observations.resize(kept);
+    observation_view.resize(kept);
+    if (observations.size() < 2 * options_.min_scale_points) return;
+    const BundleReport report = bundle_adjust(poses, fixed, points, observations, bundle);
+    for (const SE3& pose : poses)
+      if (!pose.is_finite()) return;
+    ++stats_.final_refinements;
+    log_message(LogLevel::info, "final refinement of ", cams.size(), " keyframes, ", points.size(), " landmarks: cost ",
+                first.initial_cost, " -> ", report.final_cost, " on ", observations.size(), " observations (",
+                first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
+    for (std::size_t c = 0; c < cams.size(); ++c) graph_.set_pose(keyframes_[cams[c]].vertex, poses[c]);
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      const KeyframeId k = cams[c];
+      const EdgeId edge = tracking_edge_[k];
+      const KeyframeId p = tracking_parent_[k];
+      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || cam_of[p] == static_cast<std::size_t>(-1)) continue;
+      graph_.set_measurement(edge, poses[cam_of[p]].between(poses[c]));
+    }
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      if (!report.inlier[k]) continue;
+      const View& v = views[observation_view[k]];
+      Keyframe& kf = keyframes_[cams[v.cam]];
+      if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
+      kf.points[v.feature] = poses[v.cam].inverse() * points[v.point];
+    }
+  }
+
   // ---------------------------------------------------------------------------------------
   // Loop closures
+
+  struct LoopMatches {
+    EdgeId edge;
+    KeyframeId target, keyframe;
+    std::vector<std::pair<int, int>> features;  ///< (target's feature, keyframe's feature)
+  };
 
   struct LoopEstimate {
     KeyframeId candidate;
@@ -15923,8 +16165,13 @@ class System : public PolicyTypes<Policies> {
         }
       }
       std::lock_guard lock(graph_mutex_);
-      graph_.add_edge(EdgeKind::loop, keyframes_[loop.candidate].vertex, kf.vertex, measurement,
+      const EdgeId edge = graph_.add_edge(EdgeKind::loop, keyframes_[loop.candidate].vertex, kf.vertex, measurement,
                       information, Switch{1.0, options_.switch_prior_information});
+      LoopMatches& matches = loop_matches_.emplace_back();
+      matches.edge = edge;
+      matches.target = loop.candidate;
+      matches.keyframe = kf.id;
+      for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
       ++new_edges_;
       ++stats_.loops_accepted;
     }
@@ -16253,6 +16500,7 @@ class System : public PolicyTypes<Policies> {
   std::vector<cv::Point2f> pnp_image_;
   detail::PnpScratch<cv::Point3f, cv::Point2f> pnp_scratch_;
   std::size_t loops_tried_last_ = 0;
+  std::vector<LoopMatches> loop_matches_;
   std::vector<KeyframeId> window_;
   std::unordered_map<LandmarkId, std::size_t> landmark_index_;
   std::vector<Vector3> ba_points_;

@@ -189,6 +189,7 @@ TEST_CASE("Map files store every SystemOptions field: each one set off its defau
   o.min_scale_points = 9;
   o.local_refinement_window = 5;
   o.local_refinement_iterations = 7;
+  o.final_refinement_iterations = 0;
   o.correct_scale_drift = false;
   o.scale_drift_tolerance = 0.2;
   o.scale_drift_loop_weight = 50.0;

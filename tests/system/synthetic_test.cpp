@@ -25,16 +25,22 @@ struct SyntheticRun {
   SystemStatistics statistics;
   double merged_fraction = 0.0;
   AteResult ate;
+  OrientationError orientation;
   PoseGraph graph;
 };
 
 using AfterFrame = std::function<void(System<DefaultPolicies>&, int frame)>;
 
-SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& after_frame = {}) {
-  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
-  const sim::Renderer renderer(sim::make_room());
+SystemOptions synchronous_run() {
   SystemOptions options;
   options.synchronous = true;
+  return options;
+}
+
+SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& after_frame = {},
+                           const SystemOptions& options = synchronous_run()) {
+  const Camera camera(400.0, 400.0, 319.5, 239.5, 640, 480);
+  const sim::Renderer renderer(sim::make_room());
   System<DefaultPolicies> slam(camera, options, BowPlaceRecognizer(test::default_vocabulary()));
   SyntheticRun run;
   std::vector<StampedPose> truth;
@@ -54,6 +60,7 @@ SyntheticRun run_synthetic(const sim::Sequence& sequence, const AfterFrame& afte
   for (const StampedFramePose& p : run.poses)
     if (p.active) estimate.push_back({p.timestamp, p.pose});
   run.ate = compute_ate(estimate, truth, AlignmentKind::sim3);
+  run.orientation = compute_orientation_error(estimate, truth, associate(estimate, truth, 0.01));
   return run;
 }
 
@@ -78,6 +85,22 @@ TEST_CASE("System on a rendered two-lap loop: every frame posed, loops closed, s
                            << run.statistics.keyframes << ", submaps " << run.statistics.submaps
                            << ", loops " << run.statistics.loops_accepted);
   CHECK(run.ate.relative_rmse() < 0.01);  // measured 0.25%
+}
+
+// The pose graph leaves the second lap bent like the first; the final refinement adjusts both
+// laps' keyframes against the landmarks their loops share.
+TEST_CASE("System: the final refinement of the whole map lowers the two-lap loop's orientation error") {
+  SystemOptions off = synchronous_run();
+  off.final_refinement_iterations = 0;
+  const SyntheticRun unrefined = run_synthetic(two_laps(), {}, off);
+  const SyntheticRun refined = run_synthetic(two_laps());
+  CHECK(unrefined.statistics.final_refinements == 0);
+  CHECK(refined.statistics.final_refinements == 1);
+  MESSAGE("two laps, final refinement off / on: orientation RMSE " << unrefined.orientation.rmse_deg << "° / "
+          << refined.orientation.rmse_deg << "°, ATE " << unrefined.ate.rmse << " / " << refined.ate.rmse);
+  // Measured 0.61° / 0.10° and 0.025 / 0.0048 (units of the rendered room).
+  CHECK(refined.orientation.rmse_deg < 0.4 * unrefined.orientation.rmse_deg);
+  CHECK(refined.ate.rmse < 0.4 * unrefined.ate.rmse);
 }
 
 // A camera turning on the spot (yaw over 100°, a pitch wave) sees no parallax: every pair is a
@@ -107,9 +130,10 @@ TEST_CASE("System: a rendered pure rotation is posed by rotations, with no made-
   MESSAGE("pure rotation: orientation RMSE " << orientation.rmse_deg << "°, max " << orientation.max_deg
                                              << "°, farthest position " << farthest << ", keyframes "
                                              << run.statistics.keyframes);
-  // Measured 0.50° (max 1.1°); issue 21 asks for 0.5°. The tracking edges alone give 0.037°:
-  // the loss is three loop edges across 64° of turn (a narrow overlap), verified by two views
-  // with rotations 0.9–2.9° off and kept by their switches (docs/frontend.md).
+  // Measured 0.39° (max 0.91°; 0.50° and 1.1° without the final refinement); issue 21 asks for
+  // 0.5°. The tracking edges alone give 0.037°: the loss is three loop edges across 64° of turn
+  // (a narrow overlap), verified by two views with rotations 0.9–2.9° off and kept by their
+  // switches (docs/frontend.md).
   CHECK(orientation.rmse_deg < 1.0);
   // The submap's unit is the first translation it measures, and a pure rotation has none: a
   // made-up edge length would be of that unit. Measured 0.0009.

@@ -1,14 +1,18 @@
 #pragma once
-// A small Levenberg–Marquardt bundle adjuster for a window of cameras and the points they see.
+// A Levenberg–Marquardt bundle adjuster for cameras and the points they see.
 //
 // The system refines its newest keyframes with it so that the scale carried along the tracking
-// chain rests on every view of a point, not on the one pair that triangulated it. Cameras are
-// few (a window), points many: the points are eliminated by the Schur complement and the
-// reduced camera system is solved densely. Residuals are reprojection errors in normalized
-// image coordinates scaled by `focal` (so thresholds are in pixels), under a Huber kernel.
+// chain rests on every view of a point, not on the one pair that triangulated it, and the whole
+// map at the end of a run. The points are eliminated by the Schur complement; the reduced
+// camera system couples only cameras that share a point: a window of up to 32 free cameras is
+// solved densely, more (a whole map) sparse by CHOLMOD, its pattern analyzed once per call.
+// Residuals are reprojection errors in normalized image coordinates scaled by `focal` (so
+// thresholds are in pixels), under a Huber kernel.
 // Poses are camera-to-world with the right perturbation X·Exp(δ), δ = [υ; ω].
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -18,6 +22,8 @@
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/core/types.hpp"
+#include "subslam/solver/cholmod_supernodal.hpp"
+#include "subslam/solver/linear_solver.hpp"
 
 namespace subslam {
 
@@ -58,6 +64,9 @@ struct BundleReport {
 };
 
 namespace detail {
+
+// Free cameras up to which bundle_adjust solves the reduced camera system densely.
+inline constexpr int dense_below_cameras = 32;
 
 /// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
 inline void huber(double squared, double threshold, double& weight, double& cost) {
@@ -124,7 +133,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
   double cost = report.initial_cost;
   double lambda = options.initial_lambda;
 
-  Eigen::MatrixXd h_cc(dim, dim);
+  std::vector<Matrix6> h_cc(static_cast<std::size_t>(free_cameras));
   Eigen::VectorXd b_c(dim);
   std::vector<Matrix3> h_pp(points.size());
   std::vector<Vector3> b_p(points.size());
@@ -139,10 +148,60 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
   std::vector<std::vector<std::size_t>> by_point(points.size());
   for (std::size_t k = 0; k < observations.size(); ++k)
     if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
+  // The reduced system's 6×6 blocks (ci ≥ cj: its lower triangle): the diagonal and every pair
+  // of free cameras that share a point, sorted; per point, the block of each pair of its
+  // observations. Stored for the linear solver as the upper triangle in compressed columns:
+  // block (ci, cj) lands in the columns of ci, the rows of cj (diagonal blocks whole).
+  std::vector<std::pair<int, int>> pairs;
+  for (int c = 0; c < free_cameras; ++c) pairs.emplace_back(c, c);
+  for (const auto& views : by_point)
+    for (std::size_t i : views)
+      for (std::size_t j : views) {
+        const int ci = block[observations[i].camera], cj = block[observations[j].camera];
+        if (ci > cj) pairs.emplace_back(ci, cj);
+      }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  const auto block_of = [&](int ci, int cj) {
+    const std::pair<int, int> key = ci >= cj ? std::pair(ci, cj) : std::pair(cj, ci);
+    return static_cast<std::size_t>(std::lower_bound(pairs.begin(), pairs.end(), key) - pairs.begin());
+  };
+  std::vector<std::vector<std::size_t>> pair_block(points.size());
+  for (std::size_t p = 0; p < points.size(); ++p)
+    for (std::size_t i : by_point[p])
+      for (std::size_t j : by_point[p])
+        pair_block[p].push_back(block_of(block[observations[i].camera], block[observations[j].camera]));
+  std::vector<Matrix6> reduced_blocks(pairs.size());
+  std::vector<std::size_t> diagonal_block(static_cast<std::size_t>(free_cameras));
+  SparseSymmetric reduced;
+  reduced.n = dim;
+  reduced.col_ptr.assign(1, 0);
+  // value_at[b][6r + c]: where entry (r, c) of block b sits among reduced.values.
+  std::vector<std::array<int, 36>> value_at(pairs.size());
+  for (std::size_t first = 0; first < pairs.size();) {
+    std::size_t last = first;
+    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
+    const int ci = pairs[first].first;
+    for (int r = 0; r < 6; ++r) {
+      for (std::size_t b = first; b < last; ++b)
+        for (int c = 0; c < 6; ++c) {
+          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
+          reduced.row_index.push_back(6 * pairs[b].second + c);
+        }
+      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
+    }
+    diagonal_block[static_cast<std::size_t>(ci)] = last - 1;
+    first = last;
+  }
+  reduced.values.assign(reduced.row_index.size(), 0.0);
+  // A window of a few cameras is solved densely (no analysis to pay for), a map sparse.
+  const bool dense = free_cameras > 0 && free_cameras <= detail::dense_below_cameras;
+  CholmodSupernodal linear;
+  if (dim > 0 && !dense) linear.analyze(reduced);
 
   bool converged = false;
   for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
-    h_cc.setZero();
+    for (Matrix6& h : h_cc) h.setZero();
     b_c.setZero();
     for (std::size_t p = 0; p < points.size(); ++p) {
       h_pp[p].setZero();
@@ -169,7 +228,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
       d_camera.leftCols<3>() = -Matrix3::Identity();
       d_camera.rightCols<3>() = SO3::hat(pc);
       const Matrix26 j_camera = d_proj * d_camera;
-      h_cc.block<6, 6>(6 * cb, 6 * cb) += w * j_camera.transpose() * j_camera;
+      h_cc[static_cast<std::size_t>(cb)] += w * j_camera.transpose() * j_camera;
       b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
       h_pc[k] = w * j_point.transpose() * j_camera;
     }
@@ -188,31 +247,47 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
         h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
         point_used[p] = 1;
       }
-      Eigen::MatrixXd reduced = h_cc;
-      reduced.diagonal() *= 1.0 + lambda;
-      reduced.diagonal().array() += 1e-9;
+      for (Matrix6& m : reduced_blocks) m.setZero();
+      for (std::size_t c = 0; c < h_cc.size(); ++c) {
+        Matrix6& d = reduced_blocks[diagonal_block[c]];
+        d = h_cc[c];
+        d.diagonal() *= 1.0 + lambda;
+        d.diagonal().array() += 1e-9;
+      }
       Eigen::VectorXd rhs = b_c;
       // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
       for (std::size_t p = 0; p < points.size(); ++p) {
         if (!point_used[p]) continue;
+        std::size_t k = 0;
         for (std::size_t i : by_point[p]) {
           const int ci = block[observations[i].camera];
           const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
           rhs.segment<6>(6 * ci) -= left * b_p[p];
           for (std::size_t j : by_point[p]) {
-            const int cj = block[observations[j].camera];
-            reduced.block<6, 6>(6 * ci, 6 * cj) -= left * h_pc[j];
+            const std::size_t b = pair_block[p][k++];
+            if (block[observations[j].camera] <= ci) reduced_blocks[b] -= left * h_pc[j];
           }
         }
       }
       Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
-      if (dim > 0) {
-        Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
+      if (dense) {
+        Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(dim, dim);
+        for (std::size_t b = 0; b < pairs.size(); ++b)
+          lower.block<6, 6>(6 * pairs[b].first, 6 * pairs[b].second) = reduced_blocks[b];
+        const Eigen::LDLT<Eigen::MatrixXd> ldlt(lower);  // reads the lower triangle only
         if (ldlt.info() != Eigen::Success) {
           lambda *= 10.0;
           continue;
         }
         camera_step = ldlt.solve(rhs);
+      } else if (dim > 0) {
+        for (std::size_t b = 0; b < pairs.size(); ++b)
+          for (int e = 0; e < 36; ++e) reduced.values[static_cast<std::size_t>(value_at[b][e])] = reduced_blocks[b](e / 6, e % 6);
+        if (!linear.factorize(reduced)) {
+          lambda *= 10.0;
+          continue;
+        }
+        linear.solve(rhs, camera_step);
         if (!camera_step.allFinite()) {
           lambda *= 10.0;
           continue;

@@ -2,13 +2,13 @@
 // Map files: a versioned binary with a payload checksum, written atomically (temporary file,
 // flush, rename: detail::write_file_atomically), so a crash mid-save leaves the previous map.
 //
-// Layout (little endian), version 4:
+// Layout (little endian), version 5:
 //   "SUBSLMAP" | u32 version | u32 reserved (0) | u64 payload bytes | u64 payload hash
 //   | payload: camera | options | u64 vocabulary checksum | graph | keyframes | frames
-// Versions 1 to 3 are version 4 without the options added since (see visit_map_options): 2
-// added the scale-drift options, 3 the local map's, 4 keyframe_strict_on_two_view. They are
-// still read, and those options take their defaults, except keyframe_strict_on_two_view, off
-// as in the System that wrote them. Files are always written in the newest version.
+// Versions 1 to 4 are version 5 without the options added since (see visit_map_options): 2
+// added the scale-drift options, 3 the local map's, 4 keyframe_strict_on_two_view, 5
+// final_refinement_iterations. They are still read, and those options take their defaults,
+// except keyframe_strict_on_two_view, off as in the System that wrote them. Files are always written in the newest version.
 // The hash is detail::content_hash (the vocabulary's). Every count in the payload is checked
 // against the bytes that remain before anything is allocated for it, so arbitrary bytes give an
 // Error(corrupt_data), never a crash or an unbounded allocation; `load_map_from_bytes` is the
@@ -49,7 +49,7 @@
 namespace subslam {
 
 /// The version save_map writes; load_map reads every version from 1 up to it.
-inline constexpr std::uint32_t map_file_version = 4;
+inline constexpr std::uint32_t map_file_version = 5;
 
 namespace detail {
 
@@ -103,6 +103,8 @@ void visit_map_options(Options& o, std::uint32_t version, F&& f) {
   f(o.map_cull_found_share);
   if (version < 4) return;
   f(o.keyframe_strict_on_two_view);
+  if (version < 5) return;
+  f(o.final_refinement_iterations);
 }
 
 class MapWriter {

@@ -69,6 +69,14 @@ struct SystemOptions {
   /// scale rests on all views of a point. The oldest two keyframes of the window stay fixed.
   std::size_t local_refinement_window = 6;
   int local_refinement_iterations = 8;
+  /// EdgeScale::propagated: where a switched-on loop joins landmarks, `finish()` bundle-adjusts
+  /// the whole map (every keyframe, every landmark seen twice, the two sides of each such
+  /// loop's matches as one landmark), twice with this many iterations (0 = off), the second
+  /// time without the first's outliers, and keeps it where the first pass ends consistent
+  /// (mean cost within pnp_reprojection_px²). It takes out the bend the pose graph leaves
+  /// between loops: rendered room median 0.026 → 0.022 m, 1.01° → 0.55° (docs/benchmarks.md,
+  /// "Final refinement").
+  int final_refinement_iterations = 10;
   /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
   /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
   /// than that, the drift is spread over the chain before the loop edges are added
@@ -148,6 +156,7 @@ struct SystemOptions {
     require(local_refinement_window == 0 || local_refinement_window >= 3,
             "local_refinement_window must be 0 (off) or >= 3 (two fixed keyframes and one free)");
     require(local_refinement_iterations >= 1, "local_refinement_iterations must be >= 1");
+    require(final_refinement_iterations >= 0, "final_refinement_iterations must be >= 0");
     require(finite_nonnegative(scale_drift_tolerance), "scale_drift_tolerance must be >= 0");
     require(std::isfinite(scale_drift_loop_weight) && scale_drift_loop_weight > 0.0,
             "scale_drift_loop_weight must be positive");

@@ -61,6 +61,7 @@ inline void load_system_options(const std::filesystem::path& path, SystemOptions
   number("min_scale_points", options.min_scale_points);
   number("local_refinement_window", options.local_refinement_window);
   number("local_refinement_iterations", options.local_refinement_iterations);
+  number("final_refinement_iterations", options.final_refinement_iterations);
   number("scale_drift_tolerance", options.scale_drift_tolerance);
   number("local_map_keyframes", options.local_map_keyframes);
   number("map_min_inliers", options.map_min_inliers);

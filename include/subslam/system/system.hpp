@@ -28,6 +28,7 @@
 #include <string>
 #include <thread>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -88,6 +89,7 @@ struct SystemStatistics {
   std::size_t submap_rescales = 0;
   std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
+  std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -146,6 +148,8 @@ class System : public PolicyTypes<Policies> {
     std::lock_guard lock(graph_mutex_);
     optimize_locked(options_.final_iterations);
     discard_locked();
+    if (options_.edge_scale == EdgeScale::propagated && options_.final_refinement_iterations > 0)
+      refine_whole_map_locked();
   }
 
   bool exploration_complete() const {
@@ -1204,8 +1208,161 @@ class System : public PolicyTypes<Policies> {
     }
   }
 
+  /// Final refinement: the whole map's geometry after the last optimization, where a
+  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice, the
+  /// landmarks on both sides of a switched-on loop's matches taken as one (the two keyframes
+  /// see the same point), bundle-adjusted together, then once more without the observations the first pass found beyond
+  /// 2·`pnp_reprojection_px`; the two oldest keyframes of each part that shares landmarks stay
+  /// fixed (gauge and scale). The second pass and the result are kept only when the first
+  /// ends with a mean robust cost within `pnp_reprojection_px`² (a map that is not consistent
+  /// at the system's own tolerance is left as the pose graph made it). Poses, tracking-edge measurements and points take the result.
+  /// Caller holds graph_mutex_.
+  void refine_whole_map_locked() {
+    const std::size_t n_kf = keyframes_.size();
+    std::vector<LandmarkId> parent(next_landmark_);
+    std::iota(parent.begin(), parent.end(), LandmarkId{0});
+    const auto find = [&](LandmarkId v) {
+      while (parent[v] != v) v = parent[v] = parent[parent[v]];
+      return v;
+    };
+    const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
+    // Extra observations: a loop match whose one side has no landmark sees the other's.
+    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(n_kf);
+    std::size_t joined = 0;
+    for (const LoopMatches& m : loop_matches_) {
+      const Edge& e = graph_.edge(m.edge);
+      if (!e.is_on() || !active(m.target) || !active(m.keyframe)) continue;
+      const Keyframe& a = keyframes_[m.target];
+      const Keyframe& b = keyframes_[m.keyframe];
+      for (const auto& [fa, fb] : m.features) {
+        const auto ua = static_cast<std::size_t>(fa), ub = static_cast<std::size_t>(fb);
+        if (ua >= a.landmarks.size() || ub >= b.landmarks.size()) continue;
+        const LandmarkId la = a.landmarks[ua], lb = b.landmarks[ub];
+        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) parent[find(la)] = find(lb);
+        else if (la != invalid_id<LandmarkId>) extra[m.keyframe].emplace_back(ub, la);
+        else if (lb != invalid_id<LandmarkId>) extra[m.target].emplace_back(ua, lb);
+        else continue;
+        ++joined;
+      }
+    }
+    // Without a loop to close, this would be the local refinement over a longer window: on
+    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
+    if (joined == 0) return;
+    std::vector<KeyframeId> cams;
+    std::vector<std::size_t> cam_of(n_kf, static_cast<std::size_t>(-1));
+    for (KeyframeId k = 0; k < n_kf; ++k)
+      if (active(k)) {
+        cam_of[k] = cams.size();
+        cams.push_back(k);
+      }
+    if (cams.size() < 3) return;
+    // Positions: from the newest keyframe holding a point of the landmark.
+    std::unordered_map<LandmarkId, std::size_t> index;
+    std::vector<Vector3> points;
+    for (std::size_t c = cams.size(); c-- > 0;) {
+      const Keyframe& kf = keyframes_[cams[c]];
+      const SE3& pose = graph_.vertex(kf.vertex).pose;
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
+        if (index.emplace(find(kf.landmarks[f]), points.size()).second) points.push_back(pose * kf.points[f]);
+      }
+    }
+    struct View { std::uint32_t cam; std::uint32_t point; std::size_t feature; };
+    std::vector<View> views;
+    std::vector<std::uint32_t> count(points.size(), 0);
+    std::unordered_set<std::uint64_t> seen;
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      const Keyframe& kf = keyframes_[cams[c]];
+      seen.clear();
+      const auto add = [&](std::size_t f, LandmarkId id) {
+        const auto it = index.find(find(id));
+        if (it == index.end() || !seen.insert(it->second).second) return;
+        views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(it->second), f});
+        ++count[it->second];
+      };
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f)
+        if (kf.landmarks[f] != invalid_id<LandmarkId>) add(f, kf.landmarks[f]);
+      for (const auto& [f, id] : extra[cams[c]]) add(f, id);
+    }
+    std::vector<BundleObservation> observations;
+    std::vector<std::size_t> observation_view;
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      if (count[views[k].point] < 2) continue;
+      observations.push_back({views[k].cam, views[k].point, keyframes_[cams[views[k].cam]].features.normalized[views[k].feature]});
+      observation_view.push_back(k);
+    }
+    if (observations.size() < 2 * options_.min_scale_points) return;
+    // Connected parts (keyframes joined by a shared landmark): the two oldest of each are fixed.
+    std::vector<std::size_t> part(cams.size());
+    std::iota(part.begin(), part.end(), std::size_t{0});
+    const auto root = [&](std::size_t v) {
+      while (part[v] != v) v = part[v] = part[part[v]];
+      return v;
+    };
+    std::vector<std::size_t> first_cam(points.size(), static_cast<std::size_t>(-1));
+    for (const BundleObservation& o : observations) {
+      if (first_cam[o.point] == static_cast<std::size_t>(-1)) first_cam[o.point] = o.camera;
+      else part[root(o.camera)] = root(first_cam[o.point]);
+    }
+    std::vector<SE3> poses;
+    for (KeyframeId k : cams) poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
+    std::vector<char> fixed(cams.size(), 0);
+    std::unordered_map<std::size_t, int> fixed_in_part;
+    for (std::size_t c = 0; c < cams.size(); ++c)
+      if (fixed_in_part[root(c)]++ < 2) fixed[c] = 1;
+    BundleOptions bundle;
+    bundle.focal = std::max(camera_.fx(), camera_.fy());
+    bundle.max_iterations = options_.final_refinement_iterations;
+    bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
+    bundle.huber_px = options_.pnp_reprojection_px;
+    const BundleReport first = bundle_adjust(poses, fixed, points, observations, bundle);
+    const double mean_cost = first.final_cost / static_cast<double>(observations.size());
+    if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
+      log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
+                  first.iterations, " iterations");
+      return;
+    }
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < observations.size(); ++k)
+      if (first.inlier[k]) {
+        observations[kept] = observations[k];
+        observation_view[kept++] = observation_view[k];
+      }
+    observations.resize(kept);
+    observation_view.resize(kept);
+    if (observations.size() < 2 * options_.min_scale_points) return;
+    const BundleReport report = bundle_adjust(poses, fixed, points, observations, bundle);
+    for (const SE3& pose : poses)
+      if (!pose.is_finite()) return;
+    ++stats_.final_refinements;
+    log_message(LogLevel::info, "final refinement of ", cams.size(), " keyframes, ", points.size(), " landmarks: cost ",
+                first.initial_cost, " -> ", report.final_cost, " on ", observations.size(), " observations (",
+                first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
+    for (std::size_t c = 0; c < cams.size(); ++c) graph_.set_pose(keyframes_[cams[c]].vertex, poses[c]);
+    for (std::size_t c = 0; c < cams.size(); ++c) {
+      const KeyframeId k = cams[c];
+      const EdgeId edge = tracking_edge_[k];
+      const KeyframeId p = tracking_parent_[k];
+      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || cam_of[p] == static_cast<std::size_t>(-1)) continue;
+      graph_.set_measurement(edge, poses[cam_of[p]].between(poses[c]));
+    }
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      if (!report.inlier[k]) continue;
+      const View& v = views[observation_view[k]];
+      Keyframe& kf = keyframes_[cams[v.cam]];
+      if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
+      kf.points[v.feature] = poses[v.cam].inverse() * points[v.point];
+    }
+  }
+
   // ---------------------------------------------------------------------------------------
   // Loop closures
+
+  struct LoopMatches {
+    EdgeId edge;
+    KeyframeId target, keyframe;
+    std::vector<std::pair<int, int>> features;  ///< (target's feature, keyframe's feature)
+  };
 
   struct LoopEstimate {
     KeyframeId candidate;
@@ -1273,8 +1430,13 @@ class System : public PolicyTypes<Policies> {
         }
       }
       std::lock_guard lock(graph_mutex_);
-      graph_.add_edge(EdgeKind::loop, keyframes_[loop.candidate].vertex, kf.vertex, measurement,
+      const EdgeId edge = graph_.add_edge(EdgeKind::loop, keyframes_[loop.candidate].vertex, kf.vertex, measurement,
                       information, Switch{1.0, options_.switch_prior_information});
+      LoopMatches& matches = loop_matches_.emplace_back();
+      matches.edge = edge;
+      matches.target = loop.candidate;
+      matches.keyframe = kf.id;
+      for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
       ++new_edges_;
       ++stats_.loops_accepted;
     }
@@ -1603,6 +1765,7 @@ class System : public PolicyTypes<Policies> {
   std::vector<cv::Point2f> pnp_image_;
   detail::PnpScratch<cv::Point3f, cv::Point2f> pnp_scratch_;
   std::size_t loops_tried_last_ = 0;
+  std::vector<LoopMatches> loop_matches_;
   std::vector<KeyframeId> window_;
   std::unordered_map<LandmarkId, std::size_t> landmark_index_;
   std::vector<Vector3> ba_points_;
