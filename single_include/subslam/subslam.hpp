@@ -13244,9 +13244,9 @@ struct SystemOptions {
   /// the whole map (every keyframe, every landmark seen twice, the two sides of each such
   /// loop's matches as one landmark), twice with this many iterations (0 = off), the second
   /// time without the first's outliers, and keeps it where the first pass ends consistent
-  /// (mean cost within pnp_reprojection_px²). It takes out the bend the pose graph leaves
-  /// between loops: rendered room median 0.026 → 0.022 m, 1.01° → 0.55° (docs/benchmarks.md,
-  /// "Final refinement").
+  /// (mean cost within pnp_reprojection_px²); the frames between keyframes are then posed
+  /// again on the refined landmarks. It takes out the bend the pose graph leaves between loops:
+  /// rendered room median 0.026 → 0.015 m, 1.01° → 0.42° (docs/benchmarks.md, "Final refinement").
   int final_refinement_iterations = 10;
   /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
   /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
@@ -14825,6 +14825,7 @@ struct SystemStatistics {
   std::size_t scale_drift_corrections = 0;  ///< loops inside a component that rescaled its chain
   std::size_t local_refinements = 0;
   std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
+  std::size_t final_reposed_frames = 0;  ///< frames between keyframes posed again on its landmarks
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -15654,6 +15655,7 @@ class System : public PolicyTypes<Policies> {
     // but too close to the keyframe for PnP or two views) does not displace a kept one that
     // has it: when the view then breaks off, the newest posed frame is still there to hand on.
     const bool has_pose = !tracking.low_parallax || tracking.from_pnp;
+    if (has_pose && !record.interpolated) remember_frame_track(record, tracking);
     if (!has_pose && last_tracked_.valid) return result;
     last_tracked_.valid = has_pose;
     last_tracked_.record_index = frames_.size();
@@ -15946,12 +15948,13 @@ class System : public PolicyTypes<Policies> {
   /// Final refinement: the whole map's geometry after the last optimization, where a
   /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice, the
   /// landmarks on both sides of a switched-on loop's matches taken as one (the two keyframes
-  /// see the same point), bundle-adjusted together, then once more without the observations the first pass found beyond
-  /// 2·`pnp_reprojection_px`; the two oldest keyframes of each part that shares landmarks stay
-  /// fixed (gauge and scale). The second pass and the result are kept only when the first
-  /// ends with a mean robust cost within `pnp_reprojection_px`² (a map that is not consistent
-  /// at the system's own tolerance is left as the pose graph made it). Poses, tracking-edge measurements and points take the result.
-  /// Caller holds graph_mutex_.
+  /// see the same point), bundle-adjusted together, then once more without the observations
+  /// the first pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part
+  /// that shares landmarks stay fixed (gauge and scale). The second pass and the result are
+  /// kept only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
+  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
+  /// Poses, tracking-edge measurements and points take the result, and the frames between
+  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
   void refine_whole_map_locked() {
     const std::size_t n_kf = keyframes_.size();
     std::vector<LandmarkId> parent(next_landmark_);
@@ -16087,6 +16090,56 @@ class System : public PolicyTypes<Policies> {
       Keyframe& kf = keyframes_[cams[v.cam]];
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
       kf.points[v.feature] = poses[v.cam].inverse() * points[v.point];
+    }
+    // The frames between keyframes kept the pose they were tracked with, relative to their
+    // keyframe: pose each again on the refined landmarks it matched.
+    PoseRefinementOptions refine;
+    refine.focal = bundle.focal;
+    refine.huber_px = options_.pnp_reprojection_px / 1.5;
+    refine.outlier_px = options_.pnp_reprojection_px;
+    std::vector<Vector3> world;
+    std::vector<Vector2> observed;
+    for (std::size_t f = 0; f < frame_tracks_.size() && f < frames_.size(); ++f) {
+      const FrameTrack& track = frame_tracks_[f];
+      FrameRecord& record = frames_[f];
+      // A frame promoted to a keyframe since has another reference.
+      if (track.matches.empty() || record.reference != track.reference) continue;
+      const std::size_t cam = cam_of[track.reference];
+      if (cam == static_cast<std::size_t>(-1)) continue;
+      const Keyframe& kf = keyframes_[track.reference];
+      world.clear();
+      observed.clear();
+      for (const FrameMatch& m : track.matches) {
+        const LandmarkId id = kf.landmarks[m.keyframe_feature];
+        if (id == invalid_id<LandmarkId>) continue;
+        const auto it = index.find(find(id));
+        if (it == index.end()) continue;
+        world.push_back(points[it->second]);
+        observed.emplace_back(m.normalized.x(), m.normalized.y());
+      }
+      if (world.size() < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
+      const PoseRefinementReport posed =
+          refine_camera_pose(poses[cam] * record.reference_to_frame, world, observed, {}, refine);
+      if (!posed.ok || posed.inlier_count < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
+      record.reference_to_frame = poses[cam].inverse() * posed.camera_to_world;
+      ++stats_.final_reposed_frames;
+    }
+  }
+
+  /// What a frame between keyframes matched of its reference keyframe's points, for the final
+  /// refinement to pose it again (kept only while that refinement is on).
+  void remember_frame_track(const FrameRecord& record, const PairEstimate& tracking) {
+    if (options_.final_refinement_iterations <= 0 || tracking.points_b.empty()) return;
+    if (frame_tracks_.size() <= record.id) frame_tracks_.resize(record.id + 1);
+    FrameTrack& track = frame_tracks_[record.id];
+    track.reference = record.reference;
+    track.matches.clear();
+    for (const PairPoint& p : tracking.points_b) {
+      const auto fb = static_cast<std::size_t>(p.feature_b);
+      if (fb >= current_.normalized.size()) continue;
+      const Vector2& uv = current_.normalized[fb];
+      track.matches.push_back({static_cast<std::uint32_t>(p.feature_a),
+                               Eigen::Vector2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()))});
     }
   }
 
@@ -16501,6 +16554,15 @@ class System : public PolicyTypes<Policies> {
   detail::PnpScratch<cv::Point3f, cv::Point2f> pnp_scratch_;
   std::size_t loops_tried_last_ = 0;
   std::vector<LoopMatches> loop_matches_;
+  struct FrameMatch {
+    std::uint32_t keyframe_feature;
+    Eigen::Vector2f normalized;  ///< the frame's feature
+  };
+  struct FrameTrack {
+    KeyframeId reference = invalid_id<KeyframeId>;
+    std::vector<FrameMatch> matches;
+  };
+  std::vector<FrameTrack> frame_tracks_;  ///< per frame id; empty for keyframes and frames without points
   std::vector<KeyframeId> window_;
   std::unordered_map<LandmarkId, std::size_t> landmark_index_;
   std::vector<Vector3> ba_points_;

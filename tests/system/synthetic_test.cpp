@@ -88,7 +88,8 @@ TEST_CASE("System on a rendered two-lap loop: every frame posed, loops closed, s
 }
 
 // The pose graph leaves the second lap bent like the first; the final refinement adjusts both
-// laps' keyframes against the landmarks their loops share.
+// laps' keyframes against the landmarks their loops share. (Every frame here is a keyframe, so
+// no frame is posed again: tests/system/system_test.cpp's rendered room covers that.)
 TEST_CASE("System: the final refinement of the whole map lowers the two-lap loop's orientation error") {
   SystemOptions off = synchronous_run();
   off.final_refinement_iterations = 0;

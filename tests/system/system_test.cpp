@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "subslam/eval/ate.hpp"
+#include "subslam/eval/orientation.hpp"
 #include "subslam/io/sequence.hpp"
 #include "subslam/place/default_vocabulary.hpp"
 #include "subslam/system.hpp"
@@ -177,11 +178,24 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   MESSAGE("rendered room: ATE " << result.ate->rmse << " m over " << result.ate->ground_truth_length
                                 << " m, submaps " << result.statistics.submaps << ", loops "
                                 << result.statistics.loops_accepted);
-  // Measured 0.15% (0.022 m over 14.65 m); 0.65% (0.095 m) with the former keyframe rule, which
-  // let no frame posed by PnP on fewer than the strict s become a keyframe (docs/benchmarks.md,
-  // "Keyframes while PnP thins out"); 2.7% without the local refinement.
-  CHECK(result.ate->relative_rmse() < 0.005);
+  // Measured 0.10% (0.015 m over 14.65 m); 0.15% (0.022 m) without the final refinement, 0.65%
+  // (0.095 m) with the former keyframe rule, which let no frame posed by PnP on fewer than the
+  // strict s become a keyframe (docs/benchmarks.md, "Keyframes while PnP thins out"); 2.7%
+  // without the local refinement.
+  CHECK(result.ate->relative_rmse() < 0.002);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
+  // The final refinement is kept, and the frames between keyframes are posed again on its
+  // landmarks: orientation measured 0.42° (1.01° without the refinement, 0.55° with it but
+  // without posing the frames again; docs/benchmarks.md, "Final refinement").
+  CHECK(result.statistics.final_refinements == 1);
+  CHECK(result.statistics.final_reposed_frames > 50);
+  std::vector<StampedPose> estimate;
+  for (const StampedFramePose& p : result.poses) estimate.push_back({p.timestamp, p.pose});
+  const OrientationError orientation = compute_orientation_error(
+      estimate, sequence.ground_truth(), associate(estimate, sequence.ground_truth(), 0.01));
+  MESSAGE("rendered room: orientation RMSE " << orientation.rmse_deg << "°, frames posed again "
+                                             << result.statistics.final_reposed_frames);
+  CHECK(orientation.rmse_deg < 0.6);
 }
 
 TEST_CASE("System: the rendered room at other frame rates keeps one scale around the loop") {

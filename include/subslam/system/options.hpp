@@ -73,9 +73,9 @@ struct SystemOptions {
   /// the whole map (every keyframe, every landmark seen twice, the two sides of each such
   /// loop's matches as one landmark), twice with this many iterations (0 = off), the second
   /// time without the first's outliers, and keeps it where the first pass ends consistent
-  /// (mean cost within pnp_reprojection_px²). It takes out the bend the pose graph leaves
-  /// between loops: rendered room median 0.026 → 0.022 m, 1.01° → 0.55° (docs/benchmarks.md,
-  /// "Final refinement").
+  /// (mean cost within pnp_reprojection_px²); the frames between keyframes are then posed
+  /// again on the refined landmarks. It takes out the bend the pose graph leaves between loops:
+  /// rendered room median 0.026 → 0.015 m, 1.01° → 0.42° (docs/benchmarks.md, "Final refinement").
   int final_refinement_iterations = 10;
   /// EdgeScale::propagated: when two or more loops of a new keyframe inside its own component
   /// agree (within `scale_drift_tolerance`, a share) that the chain's scale has drifted by more
