@@ -16110,6 +16110,7 @@ class System : public PolicyTypes<Policies> {
       world.clear();
       observed.clear();
       for (const FrameMatch& m : track.matches) {
+        if (m.keyframe_feature >= kf.landmarks.size()) continue;
         const LandmarkId id = kf.landmarks[m.keyframe_feature];
         if (id == invalid_id<LandmarkId>) continue;
         const auto it = index.find(find(id));
