@@ -860,13 +860,60 @@ inline constexpr const char* version_string = "0.1.0";
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <numeric>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 
+
+// ---- begin subslam/core/disjoint_sets.hpp ----
+// Disjoint sets over the integers [0, n) (union-find with path halving). Every set is named by
+// its smallest member, so labels are reproducible and a component's root is the first of its
+// members met in ascending order (the pose graph's gauge and submap labels rely on that).
+
+#include <cstddef>
+#include <numeric>
+#include <vector>
+
+namespace subslam {
+
+template <typename Index = std::size_t>
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), Index{0}); }
+
+  std::size_t size() const { return parent_.size(); }
+
+  /// The smallest member of x's set.
+  Index find(Index x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+
+  /// Joins the sets of a and b; true when they were apart.
+  bool unite(Index a, Index b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return false;
+    if (a < b) parent_[b] = a;
+    else parent_[a] = b;
+    return true;
+  }
+
+  /// find() of every member, in order.
+  std::vector<Index> labels() {
+    std::vector<Index> out(parent_.size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = find(static_cast<Index>(i));
+    return out;
+  }
+
+ private:
+  std::vector<Index> parent_;
+};
+
+}  // namespace subslam
+// ---- end subslam/core/disjoint_sets.hpp ----
 
 // ---- begin subslam/core/small_cholesky.hpp ----
 // Cholesky factorization L·Lᵀ of a small symmetric positive definite matrix, with solve and
@@ -1179,21 +1226,11 @@ class PoseGraph {
   /// are on (tracking edges, loop edges without a switch, and switched loops with value ≥
   /// `threshold`) between active vertices. Submaps A and B are merged iff labels agree.
   std::vector<SubmapId> component_labels(double threshold = 0.5) const {
-    std::vector<SubmapId> parent(submap_first_.size());
-    std::iota(parent.begin(), parent.end(), SubmapId{0});
-    const auto find = [&](SubmapId s) {
-      while (parent[s] != s) s = parent[s] = parent[parent[s]];
-      return s;
-    };
-    for (const Edge& e : edges_) {
-      if (!e.is_on(threshold) || !vertices_[e.from].active || !vertices_[e.to].active) continue;
-      const SubmapId a = find(vertices_[e.from].submap);
-      const SubmapId b = find(vertices_[e.to].submap);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-    std::vector<SubmapId> label(parent.size());
-    for (SubmapId s = 0; s < parent.size(); ++s) label[s] = find(s);
-    return label;
+    DisjointSets<SubmapId> sets(submap_first_.size());
+    for (const Edge& e : edges_)
+      if (e.is_on(threshold) && vertices_[e.from].active && vertices_[e.to].active)
+        sets.unite(vertices_[e.from].submap, vertices_[e.to].submap);
+    return sets.labels();
   }
 
   /// The merged components as lists of submap ids, each list ascending, the lists ordered by
@@ -1256,6 +1293,7 @@ class PoseGraph {
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 
@@ -1586,6 +1624,32 @@ inline void huber(double squared, double threshold, double& weight, double& cost
   }
 }
 
+/// The reduced camera system's pattern for the linear solver: the upper triangle in compressed
+/// columns, block (ci, cj) of `pairs` (sorted, ci ≥ cj) in the columns of ci and the rows of cj.
+/// value_at[b][6r + c] is where entry (r, c) of block b sits among the values.
+inline SparseSymmetric reduced_pattern(const std::vector<std::pair<int, int>>& pairs, int dim,
+                                       std::vector<std::array<int, 36>>& value_at) {
+  SparseSymmetric reduced;
+  reduced.n = dim;
+  reduced.col_ptr.assign(1, 0);
+  value_at.assign(pairs.size(), {});
+  for (std::size_t first = 0; first < pairs.size();) {
+    std::size_t last = first;
+    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
+    for (int r = 0; r < 6; ++r) {
+      for (std::size_t b = first; b < last; ++b)
+        for (int c = 0; c < 6; ++c) {
+          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
+          reduced.row_index.push_back(6 * pairs[b].second + c);
+        }
+      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
+    }
+    first = last;
+  }
+  reduced.values.assign(reduced.row_index.size(), 0.0);
+  return reduced;
+}
+
 }  // namespace detail
 
 /// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
@@ -1655,8 +1719,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
     if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
   // The reduced system's 6×6 blocks (ci ≥ cj: its lower triangle): the diagonal and every pair
   // of free cameras that share a point, sorted; per point, the block of each pair of its
-  // observations. Stored for the linear solver as the upper triangle in compressed columns:
-  // block (ci, cj) lands in the columns of ci, the rows of cj (diagonal blocks whole).
+  // observations.
   std::vector<std::pair<int, int>> pairs;
   for (int c = 0; c < free_cameras; ++c) pairs.emplace_back(c, c);
   for (const auto& views : by_point)
@@ -1677,32 +1740,19 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
       for (std::size_t j : by_point[p])
         pair_block[p].push_back(block_of(block[observations[i].camera], block[observations[j].camera]));
   std::vector<Matrix6> reduced_blocks(pairs.size());
+  // (c, c) sorts last among the pairs of column block c.
   std::vector<std::size_t> diagonal_block(static_cast<std::size_t>(free_cameras));
-  SparseSymmetric reduced;
-  reduced.n = dim;
-  reduced.col_ptr.assign(1, 0);
-  // value_at[b][6r + c]: where entry (r, c) of block b sits among reduced.values.
-  std::vector<std::array<int, 36>> value_at(pairs.size());
-  for (std::size_t first = 0; first < pairs.size();) {
-    std::size_t last = first;
-    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
-    const int ci = pairs[first].first;
-    for (int r = 0; r < 6; ++r) {
-      for (std::size_t b = first; b < last; ++b)
-        for (int c = 0; c < 6; ++c) {
-          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
-          reduced.row_index.push_back(6 * pairs[b].second + c);
-        }
-      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
-    }
-    diagonal_block[static_cast<std::size_t>(ci)] = last - 1;
-    first = last;
-  }
-  reduced.values.assign(reduced.row_index.size(), 0.0);
-  // A window of a few cameras is solved densely (no analysis to pay for), a map sparse.
+  for (std::size_t b = 0; b < pairs.size(); ++b)
+    if (pairs[b].first == pairs[b].second) diagonal_block[static_cast<std::size_t>(pairs[b].first)] = b;
+  // A window of a few cameras is solved densely (no pattern, no analysis to pay for), a map sparse.
   const bool dense = free_cameras > 0 && free_cameras <= detail::dense_below_cameras;
+  SparseSymmetric reduced;
+  std::vector<std::array<int, 36>> value_at;
   CholmodSupernodal linear;
-  if (dim > 0 && !dense) linear.analyze(reduced);
+  if (dim > 0 && !dense) {
+    reduced = detail::reduced_pattern(pairs, dim, value_at);
+    linear.analyze(reduced);
+  }
 
   bool converged = false;
   for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
@@ -1861,7 +1911,6 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cstddef>
-#include <numeric>
 #include <string>
 #include <vector>
 
@@ -1927,28 +1976,21 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
 
   // Anchors: fixed vertices, and the lowest-id vertex of every component without one; components
   // over the edges of non-zero weight (a loop switched to 0 joins nothing).
-  std::vector<VertexId> parent(n_all);
-  std::iota(parent.begin(), parent.end(), VertexId{0});
-  const auto find = [&](VertexId v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
+  DisjointSets<VertexId> sets(n_all);
   std::vector<char> used(n_all, 0);
   for (const Edge& e : edges) {
     if (!vertices[e.from].active || !vertices[e.to].active) continue;
     used[e.from] = used[e.to] = 1;
-    if (!(e.weight() > 0.0)) continue;
-    const VertexId a = find(e.from), b = find(e.to);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    if (e.weight() > 0.0) sets.unite(e.from, e.to);
   }
   std::vector<char> anchored(n_all, 0), known(n_all, 0);
   for (const Vertex& v : vertices)
-    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
+    if (used[v.id] && v.fixed) anchored[sets.find(v.id)] = known[v.id] = 1;
   std::vector<int> index(n_all, -1);
   int n = 0;
   for (const Vertex& v : vertices) {
     if (!used[v.id] || known[v.id]) continue;
-    const VertexId root = find(v.id);
+    const VertexId root = sets.find(v.id);
     if (!anchored[root]) {
       anchored[root] = known[v.id] = 1;
       continue;
@@ -2208,7 +2250,6 @@ static_assert(LinearSolver<EigenLDLT>);
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <numeric>
 #include <vector>
 
 #include <Eigen/Core>
@@ -3083,22 +3124,14 @@ class GaussNewtonSolver {
     vertex_count_ = nv;
 
     // Gauge: components over the edges without a switch.
-    std::vector<VertexId> parent(vertices.size());
-    std::iota(parent.begin(), parent.end(), VertexId{0});
-    const auto find = [&](VertexId v) {
-      while (parent[v] != v) v = parent[v] = parent[parent[v]];
-      return v;
-    };
-    for (const Term& t : terms_) {
-      if (edges[t.edge].switch_) continue;
-      const VertexId a = find(t.from), b = find(t.to);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+    DisjointSets<VertexId> sets(vertices.size());
+    for (const Term& t : terms_)
+      if (!edges[t.edge].switch_) sets.unite(t.from, t.to);
     std::vector<char> anchored(vertices.size(), 0);
     for (const Vertex& v : vertices)
-      if (used[v.id] && v.fixed) anchored[find(v.id)] = 1;
+      if (used[v.id] && v.fixed) anchored[sets.find(v.id)] = 1;
     for (VertexId v : free_vertices_) {
-      const VertexId root = find(v);
+      const VertexId root = sets.find(v);
       if (!anchored[root]) {
         anchored[root] = 1;  // the root is the lowest id of its component, met first here
         Prior p;
@@ -14679,6 +14712,7 @@ class Relocalizer : public PolicyTypes<Policies> {
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -15945,27 +15979,39 @@ class System : public PolicyTypes<Policies> {
     }
   }
 
-  /// Final refinement: the whole map's geometry after the last optimization, where a
-  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice, the
-  /// landmarks on both sides of a switched-on loop's matches taken as one (the two keyframes
-  /// see the same point), bundle-adjusted together, then once more without the observations
-  /// the first pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part
-  /// that shares landmarks stay fixed (gauge and scale). The second pass and the result are
-  /// kept only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
-  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
-  /// Poses, tracking-edge measurements and points take the result, and the frames between
-  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
-  void refine_whole_map_locked() {
-    const std::size_t n_kf = keyframes_.size();
-    std::vector<LandmarkId> parent(next_landmark_);
-    std::iota(parent.begin(), parent.end(), LandmarkId{0});
-    const auto find = [&](LandmarkId v) {
-      while (parent[v] != v) v = parent[v] = parent[parent[v]];
-      return v;
+  /// The whole map as one bundle-adjustment problem: every active keyframe a camera, every
+  /// landmark seen by two of them a point (landmarks joined by a loop's matches are one).
+  struct MapBundle {
+    struct View {
+      std::uint32_t cam;
+      std::uint32_t point;
+      std::size_t feature;
     };
+    explicit MapBundle(std::size_t landmark_count) : landmarks(landmark_count) {}
+    DisjointSets<LandmarkId> landmarks;
+    std::vector<KeyframeId> cams;
+    std::vector<std::size_t> cam_of;  ///< per keyframe id; npos when not a camera
+    std::unordered_map<LandmarkId, std::size_t> point_of;  ///< per joined landmark (root)
+    std::vector<Vector3> points;
+    std::vector<SE3> poses;
+    std::vector<View> views;
+    std::vector<BundleObservation> observations;
+    std::vector<std::size_t> observation_view;  ///< per observation, its view
+    static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+
+    /// The point a landmark of the map stands for, or npos.
+    std::size_t point(LandmarkId id) {
+      const auto it = point_of.find(landmarks.find(id));
+      return it == point_of.end() ? npos : it->second;
+    }
+  };
+
+  /// Joins the landmarks on the two sides of every switched-on loop's matches; a match with a
+  /// landmark on one side only becomes an extra observation of it (per keyframe id: feature,
+  /// landmark). Returns how many matches joined or added something.
+  std::size_t join_loop_landmarks_locked(MapBundle& map,
+                                         std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
     const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
-    // Extra observations: a loop match whose one side has no landmark sees the other's.
-    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(n_kf);
     std::size_t joined = 0;
     for (const LoopMatches& m : loop_matches_) {
       const Edge& e = graph_.edge(m.edge);
@@ -15976,125 +16022,143 @@ class System : public PolicyTypes<Policies> {
         const auto ua = static_cast<std::size_t>(fa), ub = static_cast<std::size_t>(fb);
         if (ua >= a.landmarks.size() || ub >= b.landmarks.size()) continue;
         const LandmarkId la = a.landmarks[ua], lb = b.landmarks[ub];
-        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) parent[find(la)] = find(lb);
+        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) map.landmarks.unite(la, lb);
         else if (la != invalid_id<LandmarkId>) extra[m.keyframe].emplace_back(ub, la);
         else if (lb != invalid_id<LandmarkId>) extra[m.target].emplace_back(ua, lb);
         else continue;
         ++joined;
       }
     }
-    // Without a loop to close, this would be the local refinement over a longer window: on
-    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
-    if (joined == 0) return;
-    std::vector<KeyframeId> cams;
-    std::vector<std::size_t> cam_of(n_kf, static_cast<std::size_t>(-1));
-    for (KeyframeId k = 0; k < n_kf; ++k)
-      if (active(k)) {
-        cam_of[k] = cams.size();
-        cams.push_back(k);
+    return joined;
+  }
+
+  /// Cameras, points (positions from the newest keyframe holding one) and the observations of
+  /// every point seen by two cameras.
+  void collect_map_bundle_locked(MapBundle& map,
+                                 const std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
+    map.cam_of.assign(keyframes_.size(), MapBundle::npos);
+    for (KeyframeId k = 0; k < keyframes_.size(); ++k)
+      if (graph_.vertex(keyframes_[k].vertex).active) {
+        map.cam_of[k] = map.cams.size();
+        map.cams.push_back(k);
+        map.poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
       }
-    if (cams.size() < 3) return;
-    // Positions: from the newest keyframe holding a point of the landmark.
-    std::unordered_map<LandmarkId, std::size_t> index;
-    std::vector<Vector3> points;
-    for (std::size_t c = cams.size(); c-- > 0;) {
-      const Keyframe& kf = keyframes_[cams[c]];
-      const SE3& pose = graph_.vertex(kf.vertex).pose;
+    for (std::size_t c = map.cams.size(); c-- > 0;) {
+      const Keyframe& kf = keyframes_[map.cams[c]];
       for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
         if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
-        if (index.emplace(find(kf.landmarks[f]), points.size()).second) points.push_back(pose * kf.points[f]);
+        if (map.point_of.emplace(map.landmarks.find(kf.landmarks[f]), map.points.size()).second)
+          map.points.push_back(map.poses[c] * kf.points[f]);
       }
     }
-    struct View { std::uint32_t cam; std::uint32_t point; std::size_t feature; };
-    std::vector<View> views;
-    std::vector<std::uint32_t> count(points.size(), 0);
-    std::unordered_set<std::uint64_t> seen;
-    for (std::size_t c = 0; c < cams.size(); ++c) {
-      const Keyframe& kf = keyframes_[cams[c]];
+    std::vector<std::uint32_t> count(map.points.size(), 0);
+    std::unordered_set<std::size_t> seen;
+    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+      const Keyframe& kf = keyframes_[map.cams[c]];
       seen.clear();
       const auto add = [&](std::size_t f, LandmarkId id) {
-        const auto it = index.find(find(id));
-        if (it == index.end() || !seen.insert(it->second).second) return;
-        views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(it->second), f});
-        ++count[it->second];
+        const std::size_t point = map.point(id);
+        if (point == MapBundle::npos || !seen.insert(point).second) return;
+        map.views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(point), f});
+        ++count[point];
       };
       for (std::size_t f = 0; f < kf.landmarks.size(); ++f)
         if (kf.landmarks[f] != invalid_id<LandmarkId>) add(f, kf.landmarks[f]);
-      for (const auto& [f, id] : extra[cams[c]]) add(f, id);
+      for (const auto& [f, id] : extra[map.cams[c]]) add(f, id);
     }
-    std::vector<BundleObservation> observations;
-    std::vector<std::size_t> observation_view;
-    for (std::size_t k = 0; k < views.size(); ++k) {
-      if (count[views[k].point] < 2) continue;
-      observations.push_back({views[k].cam, views[k].point, keyframes_[cams[views[k].cam]].features.normalized[views[k].feature]});
-      observation_view.push_back(k);
+    for (std::size_t k = 0; k < map.views.size(); ++k) {
+      const auto& v = map.views[k];
+      if (count[v.point] < 2) continue;
+      map.observations.push_back({v.cam, v.point, keyframes_[map.cams[v.cam]].features.normalized[v.feature]});
+      map.observation_view.push_back(k);
     }
-    if (observations.size() < 2 * options_.min_scale_points) return;
-    // Connected parts (keyframes joined by a shared landmark): the two oldest of each are fixed.
-    std::vector<std::size_t> part(cams.size());
-    std::iota(part.begin(), part.end(), std::size_t{0});
-    const auto root = [&](std::size_t v) {
-      while (part[v] != v) v = part[v] = part[part[v]];
-      return v;
-    };
-    std::vector<std::size_t> first_cam(points.size(), static_cast<std::size_t>(-1));
-    for (const BundleObservation& o : observations) {
-      if (first_cam[o.point] == static_cast<std::size_t>(-1)) first_cam[o.point] = o.camera;
-      else part[root(o.camera)] = root(first_cam[o.point]);
-    }
-    std::vector<SE3> poses;
-    for (KeyframeId k : cams) poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
-    std::vector<char> fixed(cams.size(), 0);
-    std::unordered_map<std::size_t, int> fixed_in_part;
-    for (std::size_t c = 0; c < cams.size(); ++c)
-      if (fixed_in_part[root(c)]++ < 2) fixed[c] = 1;
+  }
+
+  /// Final refinement: the whole map's geometry after the last optimization, where a
+  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice
+  /// (MapBundle) bundle-adjusted together, then once more without the observations the first
+  /// pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part that
+  /// shares landmarks stay fixed (gauge and scale). The second pass and the result are kept
+  /// only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
+  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
+  /// Poses, tracking-edge measurements and points take the result, and the frames between
+  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
+  void refine_whole_map_locked() {
+    MapBundle map(next_landmark_);
+    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
+    // Without a loop to close, this would be the local refinement over a longer window: on
+    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
+    if (join_loop_landmarks_locked(map, extra) == 0) return;
+    collect_map_bundle_locked(map, extra);
+    if (map.cams.size() < 3 || map.observations.size() < 2 * options_.min_scale_points) return;
+    const std::vector<char> fixed = fix_oldest_of_each_part(map.cams.size(), map.points.size(), map.observations);
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
     bundle.max_iterations = options_.final_refinement_iterations;
     bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
     bundle.huber_px = options_.pnp_reprojection_px;
-    const BundleReport first = bundle_adjust(poses, fixed, points, observations, bundle);
-    const double mean_cost = first.final_cost / static_cast<double>(observations.size());
+    const BundleReport first = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
+    const double mean_cost = first.final_cost / static_cast<double>(map.observations.size());
     if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
       log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
                   first.iterations, " iterations");
       return;
     }
     std::size_t kept = 0;
-    for (std::size_t k = 0; k < observations.size(); ++k)
+    for (std::size_t k = 0; k < map.observations.size(); ++k)
       if (first.inlier[k]) {
-        observations[kept] = observations[k];
-        observation_view[kept++] = observation_view[k];
+        map.observations[kept] = map.observations[k];
+        map.observation_view[kept++] = map.observation_view[k];
       }
-    observations.resize(kept);
-    observation_view.resize(kept);
-    if (observations.size() < 2 * options_.min_scale_points) return;
-    const BundleReport report = bundle_adjust(poses, fixed, points, observations, bundle);
-    for (const SE3& pose : poses)
+    map.observations.resize(kept);
+    map.observation_view.resize(kept);
+    if (map.observations.size() < 2 * options_.min_scale_points) return;
+    const BundleReport report = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
+    for (const SE3& pose : map.poses)
       if (!pose.is_finite()) return;
     ++stats_.final_refinements;
-    log_message(LogLevel::info, "final refinement of ", cams.size(), " keyframes, ", points.size(), " landmarks: cost ",
-                first.initial_cost, " -> ", report.final_cost, " on ", observations.size(), " observations (",
-                first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
-    for (std::size_t c = 0; c < cams.size(); ++c) graph_.set_pose(keyframes_[cams[c]].vertex, poses[c]);
-    for (std::size_t c = 0; c < cams.size(); ++c) {
-      const KeyframeId k = cams[c];
+    log_message(LogLevel::info, "final refinement of ", map.cams.size(), " keyframes, ", map.points.size(),
+                " landmarks: cost ", first.initial_cost, " -> ", report.final_cost, " on ", map.observations.size(),
+                " observations (", first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
+    for (std::size_t c = 0; c < map.cams.size(); ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
+    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+      const KeyframeId k = map.cams[c];
       const EdgeId edge = tracking_edge_[k];
       const KeyframeId p = tracking_parent_[k];
-      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || cam_of[p] == static_cast<std::size_t>(-1)) continue;
-      graph_.set_measurement(edge, poses[cam_of[p]].between(poses[c]));
+      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || map.cam_of[p] == MapBundle::npos) continue;
+      graph_.set_measurement(edge, map.poses[map.cam_of[p]].between(map.poses[c]));
     }
-    for (std::size_t k = 0; k < observations.size(); ++k) {
+    for (std::size_t k = 0; k < map.observations.size(); ++k) {
       if (!report.inlier[k]) continue;
-      const View& v = views[observation_view[k]];
-      Keyframe& kf = keyframes_[cams[v.cam]];
+      const auto& v = map.views[map.observation_view[k]];
+      Keyframe& kf = keyframes_[map.cams[v.cam]];
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
-      kf.points[v.feature] = poses[v.cam].inverse() * points[v.point];
+      kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
     }
-    // The frames between keyframes kept the pose they were tracked with, relative to their
-    // keyframe: pose each again on the refined landmarks it matched.
+    repose_frames_locked(map);
+  }
+
+  /// The two oldest cameras of each part of a bundle joined by shared points are fixed.
+  static std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
+                                                   std::span<const BundleObservation> observations) {
+    DisjointSets<std::size_t> parts(cameras);
+    std::vector<std::size_t> first_cam(points, MapBundle::npos);
+    for (const BundleObservation& o : observations) {
+      if (first_cam[o.point] == MapBundle::npos) first_cam[o.point] = o.camera;
+      else parts.unite(o.camera, first_cam[o.point]);
+    }
+    std::vector<char> fixed(cameras, 0);
+    std::unordered_map<std::size_t, int> fixed_in_part;
+    for (std::size_t c = 0; c < cameras; ++c)
+      if (fixed_in_part[parts.find(c)]++ < 2) fixed[c] = 1;
+    return fixed;
+  }
+
+  /// The frames between keyframes kept the pose they were tracked with, relative to their
+  /// keyframe: each is posed again on the refined landmarks it matched.
+  void repose_frames_locked(MapBundle& map) {
     PoseRefinementOptions refine;
-    refine.focal = bundle.focal;
+    refine.focal = std::max(camera_.fx(), camera_.fy());
     refine.huber_px = options_.pnp_reprojection_px / 1.5;
     refine.outlier_px = options_.pnp_reprojection_px;
     std::vector<Vector3> world;
@@ -16104,8 +16168,8 @@ class System : public PolicyTypes<Policies> {
       FrameRecord& record = frames_[f];
       // A frame promoted to a keyframe since has another reference.
       if (track.matches.empty() || record.reference != track.reference) continue;
-      const std::size_t cam = cam_of[track.reference];
-      if (cam == static_cast<std::size_t>(-1)) continue;
+      const std::size_t cam = map.cam_of[track.reference];
+      if (cam == MapBundle::npos) continue;
       const Keyframe& kf = keyframes_[track.reference];
       world.clear();
       observed.clear();
@@ -16113,16 +16177,16 @@ class System : public PolicyTypes<Policies> {
         if (m.keyframe_feature >= kf.landmarks.size()) continue;
         const LandmarkId id = kf.landmarks[m.keyframe_feature];
         if (id == invalid_id<LandmarkId>) continue;
-        const auto it = index.find(find(id));
-        if (it == index.end()) continue;
-        world.push_back(points[it->second]);
+        const std::size_t point = map.point(id);
+        if (point == MapBundle::npos) continue;
+        world.push_back(map.points[point]);
         observed.emplace_back(m.normalized.x(), m.normalized.y());
       }
       if (world.size() < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
       const PoseRefinementReport posed =
-          refine_camera_pose(poses[cam] * record.reference_to_frame, world, observed, {}, refine);
+          refine_camera_pose(map.poses[cam] * record.reference_to_frame, world, observed, {}, refine);
       if (!posed.ok || posed.inlier_count < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
-      record.reference_to_frame = poses[cam].inverse() * posed.camera_to_world;
+      record.reference_to_frame = map.poses[cam].inverse() * posed.camera_to_world;
       ++stats_.final_reposed_frames;
     }
   }
@@ -16342,21 +16406,11 @@ class System : public PolicyTypes<Policies> {
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
   std::vector<std::size_t> vertex_components_locked() const {
-    std::vector<std::size_t> parent(graph_.vertex_count());
-    std::iota(parent.begin(), parent.end(), std::size_t{0});
-    auto find = [&](std::size_t x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
-    for (const Edge& e : graph_.edges()) {
-      if (e.kind == EdgeKind::loop && e.switch_ &&
-          e.switch_->value < options_.switch_off_threshold)
-        continue;
-      const std::size_t a = find(e.from), b = find(e.to);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = find(i);
-    return parent;
+    DisjointSets<std::size_t> sets(graph_.vertex_count());
+    for (const Edge& e : graph_.edges())
+      if (!(e.kind == EdgeKind::loop && e.switch_ && e.switch_->value < options_.switch_off_threshold))
+        sets.unite(e.from, e.to);
+    return sets.labels();
   }
 
   // ---------------------------------------------------------------------------------------

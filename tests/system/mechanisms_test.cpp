@@ -40,6 +40,12 @@ TEST_CASE("SystemOptions::validate names what is wrong") {
     bad_weight.scale_drift_loop_weight = weight;
     CHECK_THROWS_WITH_AS(bad_weight.validate(), doctest::Contains("scale_drift_loop_weight"), Error);
   }
+  SystemOptions negative_refinement;
+  negative_refinement.final_refinement_iterations = -1;
+  CHECK_THROWS_WITH_AS(negative_refinement.validate(), doctest::Contains("final_refinement_iterations"), Error);
+  SystemOptions no_refinement;
+  no_refinement.final_refinement_iterations = 0;
+  CHECK_NOTHROW(no_refinement.validate());
 }
 
 TEST_CASE("SystemOptions::validate refuses bad local-map options by name") {

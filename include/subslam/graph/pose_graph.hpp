@@ -18,13 +18,13 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <numeric>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 
+#include "subslam/core/disjoint_sets.hpp"
 #include "subslam/core/error.hpp"
 #include "subslam/core/ids.hpp"
 #include "subslam/core/se3.hpp"
@@ -264,21 +264,11 @@ class PoseGraph {
   /// are on (tracking edges, loop edges without a switch, and switched loops with value ≥
   /// `threshold`) between active vertices. Submaps A and B are merged iff labels agree.
   std::vector<SubmapId> component_labels(double threshold = 0.5) const {
-    std::vector<SubmapId> parent(submap_first_.size());
-    std::iota(parent.begin(), parent.end(), SubmapId{0});
-    const auto find = [&](SubmapId s) {
-      while (parent[s] != s) s = parent[s] = parent[parent[s]];
-      return s;
-    };
-    for (const Edge& e : edges_) {
-      if (!e.is_on(threshold) || !vertices_[e.from].active || !vertices_[e.to].active) continue;
-      const SubmapId a = find(vertices_[e.from].submap);
-      const SubmapId b = find(vertices_[e.to].submap);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-    std::vector<SubmapId> label(parent.size());
-    for (SubmapId s = 0; s < parent.size(); ++s) label[s] = find(s);
-    return label;
+    DisjointSets<SubmapId> sets(submap_first_.size());
+    for (const Edge& e : edges_)
+      if (e.is_on(threshold) && vertices_[e.from].active && vertices_[e.to].active)
+        sets.unite(vertices_[e.from].submap, vertices_[e.to].submap);
+    return sets.labels();
   }
 
   /// The merged components as lists of submap ids, each list ascending, the lists ordered by

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "subslam/core/error.hpp"
@@ -79,6 +80,32 @@ inline void huber(double squared, double threshold, double& weight, double& cost
     weight = threshold / norm;
     cost = 2.0 * threshold * norm - t2;
   }
+}
+
+/// The reduced camera system's pattern for the linear solver: the upper triangle in compressed
+/// columns, block (ci, cj) of `pairs` (sorted, ci ≥ cj) in the columns of ci and the rows of cj.
+/// value_at[b][6r + c] is where entry (r, c) of block b sits among the values.
+inline SparseSymmetric reduced_pattern(const std::vector<std::pair<int, int>>& pairs, int dim,
+                                       std::vector<std::array<int, 36>>& value_at) {
+  SparseSymmetric reduced;
+  reduced.n = dim;
+  reduced.col_ptr.assign(1, 0);
+  value_at.assign(pairs.size(), {});
+  for (std::size_t first = 0; first < pairs.size();) {
+    std::size_t last = first;
+    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
+    for (int r = 0; r < 6; ++r) {
+      for (std::size_t b = first; b < last; ++b)
+        for (int c = 0; c < 6; ++c) {
+          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
+          reduced.row_index.push_back(6 * pairs[b].second + c);
+        }
+      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
+    }
+    first = last;
+  }
+  reduced.values.assign(reduced.row_index.size(), 0.0);
+  return reduced;
 }
 
 }  // namespace detail
@@ -150,8 +177,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
     if (block[observations[k].camera] >= 0) by_point[observations[k].point].push_back(k);
   // The reduced system's 6×6 blocks (ci ≥ cj: its lower triangle): the diagonal and every pair
   // of free cameras that share a point, sorted; per point, the block of each pair of its
-  // observations. Stored for the linear solver as the upper triangle in compressed columns:
-  // block (ci, cj) lands in the columns of ci, the rows of cj (diagonal blocks whole).
+  // observations.
   std::vector<std::pair<int, int>> pairs;
   for (int c = 0; c < free_cameras; ++c) pairs.emplace_back(c, c);
   for (const auto& views : by_point)
@@ -172,32 +198,19 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
       for (std::size_t j : by_point[p])
         pair_block[p].push_back(block_of(block[observations[i].camera], block[observations[j].camera]));
   std::vector<Matrix6> reduced_blocks(pairs.size());
+  // (c, c) sorts last among the pairs of column block c.
   std::vector<std::size_t> diagonal_block(static_cast<std::size_t>(free_cameras));
-  SparseSymmetric reduced;
-  reduced.n = dim;
-  reduced.col_ptr.assign(1, 0);
-  // value_at[b][6r + c]: where entry (r, c) of block b sits among reduced.values.
-  std::vector<std::array<int, 36>> value_at(pairs.size());
-  for (std::size_t first = 0; first < pairs.size();) {
-    std::size_t last = first;
-    while (last < pairs.size() && pairs[last].first == pairs[first].first) ++last;
-    const int ci = pairs[first].first;
-    for (int r = 0; r < 6; ++r) {
-      for (std::size_t b = first; b < last; ++b)
-        for (int c = 0; c < 6; ++c) {
-          value_at[b][6 * r + c] = static_cast<int>(reduced.row_index.size());
-          reduced.row_index.push_back(6 * pairs[b].second + c);
-        }
-      reduced.col_ptr.push_back(static_cast<int>(reduced.row_index.size()));
-    }
-    diagonal_block[static_cast<std::size_t>(ci)] = last - 1;
-    first = last;
-  }
-  reduced.values.assign(reduced.row_index.size(), 0.0);
-  // A window of a few cameras is solved densely (no analysis to pay for), a map sparse.
+  for (std::size_t b = 0; b < pairs.size(); ++b)
+    if (pairs[b].first == pairs[b].second) diagonal_block[static_cast<std::size_t>(pairs[b].first)] = b;
+  // A window of a few cameras is solved densely (no pattern, no analysis to pay for), a map sparse.
   const bool dense = free_cameras > 0 && free_cameras <= detail::dense_below_cameras;
+  SparseSymmetric reduced;
+  std::vector<std::array<int, 36>> value_at;
   CholmodSupernodal linear;
-  if (dim > 0 && !dense) linear.analyze(reduced);
+  if (dim > 0 && !dense) {
+    reduced = detail::reduced_pattern(pairs, dim, value_at);
+    linear.analyze(reduced);
+  }
 
   bool converged = false;
   for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {

@@ -14,10 +14,10 @@
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cstddef>
-#include <numeric>
 #include <string>
 #include <vector>
 
+#include "subslam/core/disjoint_sets.hpp"
 #include "subslam/core/error.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/core/so3.hpp"
@@ -86,28 +86,21 @@ ChordalReport chordal_initialization(PoseGraph& graph, const ChordalOptions& opt
 
   // Anchors: fixed vertices, and the lowest-id vertex of every component without one; components
   // over the edges of non-zero weight (a loop switched to 0 joins nothing).
-  std::vector<VertexId> parent(n_all);
-  std::iota(parent.begin(), parent.end(), VertexId{0});
-  const auto find = [&](VertexId v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
+  DisjointSets<VertexId> sets(n_all);
   std::vector<char> used(n_all, 0);
   for (const Edge& e : edges) {
     if (!vertices[e.from].active || !vertices[e.to].active) continue;
     used[e.from] = used[e.to] = 1;
-    if (!(e.weight() > 0.0)) continue;
-    const VertexId a = find(e.from), b = find(e.to);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    if (e.weight() > 0.0) sets.unite(e.from, e.to);
   }
   std::vector<char> anchored(n_all, 0), known(n_all, 0);
   for (const Vertex& v : vertices)
-    if (used[v.id] && v.fixed) anchored[find(v.id)] = known[v.id] = 1;
+    if (used[v.id] && v.fixed) anchored[sets.find(v.id)] = known[v.id] = 1;
   std::vector<int> index(n_all, -1);
   int n = 0;
   for (const Vertex& v : vertices) {
     if (!used[v.id] || known[v.id]) continue;
-    const VertexId root = find(v.id);
+    const VertexId root = sets.find(v.id);
     if (!anchored[root]) {
       anchored[root] = known[v.id] = 1;
       continue;

@@ -30,11 +30,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
-#include <numeric>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "subslam/core/disjoint_sets.hpp"
 #include "subslam/core/se3.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/solver/chordal_initialization.hpp"
@@ -471,22 +471,14 @@ class GaussNewtonSolver {
     vertex_count_ = nv;
 
     // Gauge: components over the edges without a switch.
-    std::vector<VertexId> parent(vertices.size());
-    std::iota(parent.begin(), parent.end(), VertexId{0});
-    const auto find = [&](VertexId v) {
-      while (parent[v] != v) v = parent[v] = parent[parent[v]];
-      return v;
-    };
-    for (const Term& t : terms_) {
-      if (edges[t.edge].switch_) continue;
-      const VertexId a = find(t.from), b = find(t.to);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+    DisjointSets<VertexId> sets(vertices.size());
+    for (const Term& t : terms_)
+      if (!edges[t.edge].switch_) sets.unite(t.from, t.to);
     std::vector<char> anchored(vertices.size(), 0);
     for (const Vertex& v : vertices)
-      if (used[v.id] && v.fixed) anchored[find(v.id)] = 1;
+      if (used[v.id] && v.fixed) anchored[sets.find(v.id)] = 1;
     for (VertexId v : free_vertices_) {
-      const VertexId root = find(v);
+      const VertexId root = sets.find(v);
       if (!anchored[root]) {
         anchored[root] = 1;  // the root is the lowest id of its component, met first here
         Prior p;

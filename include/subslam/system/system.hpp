@@ -25,6 +25,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -33,6 +34,7 @@
 #include <vector>
 
 #include "subslam/core/camera.hpp"
+#include "subslam/core/disjoint_sets.hpp"
 #include "subslam/core/error.hpp"
 #include "subslam/core/log.hpp"
 #include "subslam/core/se3.hpp"
@@ -1210,27 +1212,39 @@ class System : public PolicyTypes<Policies> {
     }
   }
 
-  /// Final refinement: the whole map's geometry after the last optimization, where a
-  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice, the
-  /// landmarks on both sides of a switched-on loop's matches taken as one (the two keyframes
-  /// see the same point), bundle-adjusted together, then once more without the observations
-  /// the first pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part
-  /// that shares landmarks stay fixed (gauge and scale). The second pass and the result are
-  /// kept only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
-  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
-  /// Poses, tracking-edge measurements and points take the result, and the frames between
-  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
-  void refine_whole_map_locked() {
-    const std::size_t n_kf = keyframes_.size();
-    std::vector<LandmarkId> parent(next_landmark_);
-    std::iota(parent.begin(), parent.end(), LandmarkId{0});
-    const auto find = [&](LandmarkId v) {
-      while (parent[v] != v) v = parent[v] = parent[parent[v]];
-      return v;
+  /// The whole map as one bundle-adjustment problem: every active keyframe a camera, every
+  /// landmark seen by two of them a point (landmarks joined by a loop's matches are one).
+  struct MapBundle {
+    struct View {
+      std::uint32_t cam;
+      std::uint32_t point;
+      std::size_t feature;
     };
+    explicit MapBundle(std::size_t landmark_count) : landmarks(landmark_count) {}
+    DisjointSets<LandmarkId> landmarks;
+    std::vector<KeyframeId> cams;
+    std::vector<std::size_t> cam_of;  ///< per keyframe id; npos when not a camera
+    std::unordered_map<LandmarkId, std::size_t> point_of;  ///< per joined landmark (root)
+    std::vector<Vector3> points;
+    std::vector<SE3> poses;
+    std::vector<View> views;
+    std::vector<BundleObservation> observations;
+    std::vector<std::size_t> observation_view;  ///< per observation, its view
+    static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+
+    /// The point a landmark of the map stands for, or npos.
+    std::size_t point(LandmarkId id) {
+      const auto it = point_of.find(landmarks.find(id));
+      return it == point_of.end() ? npos : it->second;
+    }
+  };
+
+  /// Joins the landmarks on the two sides of every switched-on loop's matches; a match with a
+  /// landmark on one side only becomes an extra observation of it (per keyframe id: feature,
+  /// landmark). Returns how many matches joined or added something.
+  std::size_t join_loop_landmarks_locked(MapBundle& map,
+                                         std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
     const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
-    // Extra observations: a loop match whose one side has no landmark sees the other's.
-    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(n_kf);
     std::size_t joined = 0;
     for (const LoopMatches& m : loop_matches_) {
       const Edge& e = graph_.edge(m.edge);
@@ -1241,125 +1255,143 @@ class System : public PolicyTypes<Policies> {
         const auto ua = static_cast<std::size_t>(fa), ub = static_cast<std::size_t>(fb);
         if (ua >= a.landmarks.size() || ub >= b.landmarks.size()) continue;
         const LandmarkId la = a.landmarks[ua], lb = b.landmarks[ub];
-        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) parent[find(la)] = find(lb);
+        if (la != invalid_id<LandmarkId> && lb != invalid_id<LandmarkId>) map.landmarks.unite(la, lb);
         else if (la != invalid_id<LandmarkId>) extra[m.keyframe].emplace_back(ub, la);
         else if (lb != invalid_id<LandmarkId>) extra[m.target].emplace_back(ua, lb);
         else continue;
         ++joined;
       }
     }
-    // Without a loop to close, this would be the local refinement over a longer window: on
-    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
-    if (joined == 0) return;
-    std::vector<KeyframeId> cams;
-    std::vector<std::size_t> cam_of(n_kf, static_cast<std::size_t>(-1));
-    for (KeyframeId k = 0; k < n_kf; ++k)
-      if (active(k)) {
-        cam_of[k] = cams.size();
-        cams.push_back(k);
+    return joined;
+  }
+
+  /// Cameras, points (positions from the newest keyframe holding one) and the observations of
+  /// every point seen by two cameras.
+  void collect_map_bundle_locked(MapBundle& map,
+                                 const std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
+    map.cam_of.assign(keyframes_.size(), MapBundle::npos);
+    for (KeyframeId k = 0; k < keyframes_.size(); ++k)
+      if (graph_.vertex(keyframes_[k].vertex).active) {
+        map.cam_of[k] = map.cams.size();
+        map.cams.push_back(k);
+        map.poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
       }
-    if (cams.size() < 3) return;
-    // Positions: from the newest keyframe holding a point of the landmark.
-    std::unordered_map<LandmarkId, std::size_t> index;
-    std::vector<Vector3> points;
-    for (std::size_t c = cams.size(); c-- > 0;) {
-      const Keyframe& kf = keyframes_[cams[c]];
-      const SE3& pose = graph_.vertex(kf.vertex).pose;
+    for (std::size_t c = map.cams.size(); c-- > 0;) {
+      const Keyframe& kf = keyframes_[map.cams[c]];
       for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
         if (kf.landmarks[f] == invalid_id<LandmarkId> || !kf.has_point(f)) continue;
-        if (index.emplace(find(kf.landmarks[f]), points.size()).second) points.push_back(pose * kf.points[f]);
+        if (map.point_of.emplace(map.landmarks.find(kf.landmarks[f]), map.points.size()).second)
+          map.points.push_back(map.poses[c] * kf.points[f]);
       }
     }
-    struct View { std::uint32_t cam; std::uint32_t point; std::size_t feature; };
-    std::vector<View> views;
-    std::vector<std::uint32_t> count(points.size(), 0);
-    std::unordered_set<std::uint64_t> seen;
-    for (std::size_t c = 0; c < cams.size(); ++c) {
-      const Keyframe& kf = keyframes_[cams[c]];
+    std::vector<std::uint32_t> count(map.points.size(), 0);
+    std::unordered_set<std::size_t> seen;
+    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+      const Keyframe& kf = keyframes_[map.cams[c]];
       seen.clear();
       const auto add = [&](std::size_t f, LandmarkId id) {
-        const auto it = index.find(find(id));
-        if (it == index.end() || !seen.insert(it->second).second) return;
-        views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(it->second), f});
-        ++count[it->second];
+        const std::size_t point = map.point(id);
+        if (point == MapBundle::npos || !seen.insert(point).second) return;
+        map.views.push_back({static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(point), f});
+        ++count[point];
       };
       for (std::size_t f = 0; f < kf.landmarks.size(); ++f)
         if (kf.landmarks[f] != invalid_id<LandmarkId>) add(f, kf.landmarks[f]);
-      for (const auto& [f, id] : extra[cams[c]]) add(f, id);
+      for (const auto& [f, id] : extra[map.cams[c]]) add(f, id);
     }
-    std::vector<BundleObservation> observations;
-    std::vector<std::size_t> observation_view;
-    for (std::size_t k = 0; k < views.size(); ++k) {
-      if (count[views[k].point] < 2) continue;
-      observations.push_back({views[k].cam, views[k].point, keyframes_[cams[views[k].cam]].features.normalized[views[k].feature]});
-      observation_view.push_back(k);
+    for (std::size_t k = 0; k < map.views.size(); ++k) {
+      const auto& v = map.views[k];
+      if (count[v.point] < 2) continue;
+      map.observations.push_back({v.cam, v.point, keyframes_[map.cams[v.cam]].features.normalized[v.feature]});
+      map.observation_view.push_back(k);
     }
-    if (observations.size() < 2 * options_.min_scale_points) return;
-    // Connected parts (keyframes joined by a shared landmark): the two oldest of each are fixed.
-    std::vector<std::size_t> part(cams.size());
-    std::iota(part.begin(), part.end(), std::size_t{0});
-    const auto root = [&](std::size_t v) {
-      while (part[v] != v) v = part[v] = part[part[v]];
-      return v;
-    };
-    std::vector<std::size_t> first_cam(points.size(), static_cast<std::size_t>(-1));
-    for (const BundleObservation& o : observations) {
-      if (first_cam[o.point] == static_cast<std::size_t>(-1)) first_cam[o.point] = o.camera;
-      else part[root(o.camera)] = root(first_cam[o.point]);
-    }
-    std::vector<SE3> poses;
-    for (KeyframeId k : cams) poses.push_back(graph_.vertex(keyframes_[k].vertex).pose);
-    std::vector<char> fixed(cams.size(), 0);
-    std::unordered_map<std::size_t, int> fixed_in_part;
-    for (std::size_t c = 0; c < cams.size(); ++c)
-      if (fixed_in_part[root(c)]++ < 2) fixed[c] = 1;
+  }
+
+  /// Final refinement: the whole map's geometry after the last optimization, where a
+  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice
+  /// (MapBundle) bundle-adjusted together, then once more without the observations the first
+  /// pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part that
+  /// shares landmarks stay fixed (gauge and scale). The second pass and the result are kept
+  /// only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
+  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
+  /// Poses, tracking-edge measurements and points take the result, and the frames between
+  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
+  void refine_whole_map_locked() {
+    MapBundle map(next_landmark_);
+    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
+    // Without a loop to close, this would be the local refinement over a longer window: on
+    // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
+    if (join_loop_landmarks_locked(map, extra) == 0) return;
+    collect_map_bundle_locked(map, extra);
+    if (map.cams.size() < 3 || map.observations.size() < 2 * options_.min_scale_points) return;
+    const std::vector<char> fixed = fix_oldest_of_each_part(map.cams.size(), map.points.size(), map.observations);
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
     bundle.max_iterations = options_.final_refinement_iterations;
     bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
     bundle.huber_px = options_.pnp_reprojection_px;
-    const BundleReport first = bundle_adjust(poses, fixed, points, observations, bundle);
-    const double mean_cost = first.final_cost / static_cast<double>(observations.size());
+    const BundleReport first = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
+    const double mean_cost = first.final_cost / static_cast<double>(map.observations.size());
     if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
       log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
                   first.iterations, " iterations");
       return;
     }
     std::size_t kept = 0;
-    for (std::size_t k = 0; k < observations.size(); ++k)
+    for (std::size_t k = 0; k < map.observations.size(); ++k)
       if (first.inlier[k]) {
-        observations[kept] = observations[k];
-        observation_view[kept++] = observation_view[k];
+        map.observations[kept] = map.observations[k];
+        map.observation_view[kept++] = map.observation_view[k];
       }
-    observations.resize(kept);
-    observation_view.resize(kept);
-    if (observations.size() < 2 * options_.min_scale_points) return;
-    const BundleReport report = bundle_adjust(poses, fixed, points, observations, bundle);
-    for (const SE3& pose : poses)
+    map.observations.resize(kept);
+    map.observation_view.resize(kept);
+    if (map.observations.size() < 2 * options_.min_scale_points) return;
+    const BundleReport report = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
+    for (const SE3& pose : map.poses)
       if (!pose.is_finite()) return;
     ++stats_.final_refinements;
-    log_message(LogLevel::info, "final refinement of ", cams.size(), " keyframes, ", points.size(), " landmarks: cost ",
-                first.initial_cost, " -> ", report.final_cost, " on ", observations.size(), " observations (",
-                first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
-    for (std::size_t c = 0; c < cams.size(); ++c) graph_.set_pose(keyframes_[cams[c]].vertex, poses[c]);
-    for (std::size_t c = 0; c < cams.size(); ++c) {
-      const KeyframeId k = cams[c];
+    log_message(LogLevel::info, "final refinement of ", map.cams.size(), " keyframes, ", map.points.size(),
+                " landmarks: cost ", first.initial_cost, " -> ", report.final_cost, " on ", map.observations.size(),
+                " observations (", first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
+    for (std::size_t c = 0; c < map.cams.size(); ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
+    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+      const KeyframeId k = map.cams[c];
       const EdgeId edge = tracking_edge_[k];
       const KeyframeId p = tracking_parent_[k];
-      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || cam_of[p] == static_cast<std::size_t>(-1)) continue;
-      graph_.set_measurement(edge, poses[cam_of[p]].between(poses[c]));
+      if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || map.cam_of[p] == MapBundle::npos) continue;
+      graph_.set_measurement(edge, map.poses[map.cam_of[p]].between(map.poses[c]));
     }
-    for (std::size_t k = 0; k < observations.size(); ++k) {
+    for (std::size_t k = 0; k < map.observations.size(); ++k) {
       if (!report.inlier[k]) continue;
-      const View& v = views[observation_view[k]];
-      Keyframe& kf = keyframes_[cams[v.cam]];
+      const auto& v = map.views[map.observation_view[k]];
+      Keyframe& kf = keyframes_[map.cams[v.cam]];
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
-      kf.points[v.feature] = poses[v.cam].inverse() * points[v.point];
+      kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
     }
-    // The frames between keyframes kept the pose they were tracked with, relative to their
-    // keyframe: pose each again on the refined landmarks it matched.
+    repose_frames_locked(map);
+  }
+
+  /// The two oldest cameras of each part of a bundle joined by shared points are fixed.
+  static std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
+                                                   std::span<const BundleObservation> observations) {
+    DisjointSets<std::size_t> parts(cameras);
+    std::vector<std::size_t> first_cam(points, MapBundle::npos);
+    for (const BundleObservation& o : observations) {
+      if (first_cam[o.point] == MapBundle::npos) first_cam[o.point] = o.camera;
+      else parts.unite(o.camera, first_cam[o.point]);
+    }
+    std::vector<char> fixed(cameras, 0);
+    std::unordered_map<std::size_t, int> fixed_in_part;
+    for (std::size_t c = 0; c < cameras; ++c)
+      if (fixed_in_part[parts.find(c)]++ < 2) fixed[c] = 1;
+    return fixed;
+  }
+
+  /// The frames between keyframes kept the pose they were tracked with, relative to their
+  /// keyframe: each is posed again on the refined landmarks it matched.
+  void repose_frames_locked(MapBundle& map) {
     PoseRefinementOptions refine;
-    refine.focal = bundle.focal;
+    refine.focal = std::max(camera_.fx(), camera_.fy());
     refine.huber_px = options_.pnp_reprojection_px / 1.5;
     refine.outlier_px = options_.pnp_reprojection_px;
     std::vector<Vector3> world;
@@ -1369,8 +1401,8 @@ class System : public PolicyTypes<Policies> {
       FrameRecord& record = frames_[f];
       // A frame promoted to a keyframe since has another reference.
       if (track.matches.empty() || record.reference != track.reference) continue;
-      const std::size_t cam = cam_of[track.reference];
-      if (cam == static_cast<std::size_t>(-1)) continue;
+      const std::size_t cam = map.cam_of[track.reference];
+      if (cam == MapBundle::npos) continue;
       const Keyframe& kf = keyframes_[track.reference];
       world.clear();
       observed.clear();
@@ -1378,16 +1410,16 @@ class System : public PolicyTypes<Policies> {
         if (m.keyframe_feature >= kf.landmarks.size()) continue;
         const LandmarkId id = kf.landmarks[m.keyframe_feature];
         if (id == invalid_id<LandmarkId>) continue;
-        const auto it = index.find(find(id));
-        if (it == index.end()) continue;
-        world.push_back(points[it->second]);
+        const std::size_t point = map.point(id);
+        if (point == MapBundle::npos) continue;
+        world.push_back(map.points[point]);
         observed.emplace_back(m.normalized.x(), m.normalized.y());
       }
       if (world.size() < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
       const PoseRefinementReport posed =
-          refine_camera_pose(poses[cam] * record.reference_to_frame, world, observed, {}, refine);
+          refine_camera_pose(map.poses[cam] * record.reference_to_frame, world, observed, {}, refine);
       if (!posed.ok || posed.inlier_count < static_cast<std::size_t>(options_.pnp_min_inliers)) continue;
-      record.reference_to_frame = poses[cam].inverse() * posed.camera_to_world;
+      record.reference_to_frame = map.poses[cam].inverse() * posed.camera_to_world;
       ++stats_.final_reposed_frames;
     }
   }
@@ -1607,21 +1639,11 @@ class System : public PolicyTypes<Policies> {
 
   /// Union-find over tracking edges and switched-on loop edges, labels indexed by vertex id.
   std::vector<std::size_t> vertex_components_locked() const {
-    std::vector<std::size_t> parent(graph_.vertex_count());
-    std::iota(parent.begin(), parent.end(), std::size_t{0});
-    auto find = [&](std::size_t x) {
-      while (parent[x] != x) x = parent[x] = parent[parent[x]];
-      return x;
-    };
-    for (const Edge& e : graph_.edges()) {
-      if (e.kind == EdgeKind::loop && e.switch_ &&
-          e.switch_->value < options_.switch_off_threshold)
-        continue;
-      const std::size_t a = find(e.from), b = find(e.to);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = find(i);
-    return parent;
+    DisjointSets<std::size_t> sets(graph_.vertex_count());
+    for (const Edge& e : graph_.edges())
+      if (!(e.kind == EdgeKind::loop && e.switch_ && e.switch_->value < options_.switch_off_threshold))
+        sets.unite(e.from, e.to);
+    return sets.labels();
   }
 
   // ---------------------------------------------------------------------------------------
