@@ -14721,6 +14721,128 @@ class Relocalizer : public PolicyTypes<Policies> {
 #include <vector>
 
 
+// ---- begin subslam/solver/consistent_bundle_adjustment.hpp ----
+// Bundle adjustment of the part of a map that agrees with itself.
+//
+// A whole map handed to bundle_adjust may hold a few cameras whose poses are wrong beyond what
+// the robust kernel absorbs (on real handheld sequences: keyframes posed with a wrong length):
+// they drag their neighbours and the points they share, and the solve ends far from the noise
+// level. This refinement judges a first pass by its mean robust cost per observation
+// (consistent when within huber_px², the tolerance the kernel itself stands for); when it is
+// not, the cameras most of whose observations it found beyond outlier_px are left out, and
+// the rest is solved again from the input, without the outliers. Either way a last pass runs
+// without the outliers of the pass before. The two oldest cameras of every part joined by
+// shared points stay fixed (gauge and scale of a monocular map).
+
+#include <algorithm>
+#include <cstddef>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+
+namespace subslam {
+
+/// The two oldest (lowest-index) cameras of each part of a bundle joined by shared points.
+inline std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
+                                                 std::span<const BundleObservation> observations) {
+  DisjointSets<std::size_t> parts(cameras);
+  constexpr auto none = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> first_camera(points, none);
+  for (const BundleObservation& o : observations) {
+    if (first_camera[o.point] == none) first_camera[o.point] = o.camera;
+    else parts.unite(o.camera, first_camera[o.point]);
+  }
+  std::vector<char> fixed(cameras, 0);
+  std::unordered_map<std::size_t, int> fixed_in_part;
+  for (std::size_t c = 0; c < cameras; ++c)
+    if (fixed_in_part[parts.find(c)]++ < 2) fixed[c] = 1;
+  return fixed;
+}
+
+struct ConsistentBundleReport {
+  bool ok = false;            ///< a consistent part was found and refined (else nothing changed)
+  BundleReport first;         ///< the pass that was judged consistent (or the last one tried)
+  BundleReport last;          ///< the pass without its outliers
+  std::vector<char> left_out;  ///< per camera: left out, its pose unchanged
+  /// Per observation of the last pass: its index among the input observations.
+  std::vector<std::size_t> kept;
+  /// Per camera: fixed in the passes (left-out cameras are fixed too).
+  std::vector<char> fixed;
+};
+
+/// Refines `poses` and `points` as described at the top; on return `observations` holds those
+/// of the last pass (their input indices in `kept`). Nothing changes when no consistent part
+/// with at least `min_observations` observations is found.
+inline ConsistentBundleReport bundle_adjust_consistent_part(std::span<SE3> poses, std::span<Vector3> points,
+                                                            std::vector<BundleObservation>& observations,
+                                                            const BundleOptions& options,
+                                                            std::size_t min_observations) {
+  ConsistentBundleReport result;
+  const std::size_t cameras = poses.size();
+  result.left_out.assign(cameras, 0);
+  result.kept.resize(observations.size());
+  for (std::size_t k = 0; k < observations.size(); ++k) result.kept[k] = k;
+  if (observations.size() < min_observations) return result;
+  const std::vector<SE3> input_poses(poses.begin(), poses.end());
+  const std::vector<Vector3> input_points(points.begin(), points.end());
+  const auto restore = [&] {
+    std::copy(input_poses.begin(), input_poses.end(), poses.begin());
+    std::copy(input_points.begin(), input_points.end(), points.begin());
+  };
+  const auto keep_only = [&](const auto& keep) {
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < observations.size(); ++k)
+      if (keep(k)) {
+        observations[n] = observations[k];
+        result.kept[n++] = result.kept[k];
+      }
+    observations.resize(n);
+    result.kept.resize(n);
+  };
+  const auto consistent = [&](const BundleReport& r) {
+    return r.final_cost <= options.huber_px * options.huber_px * static_cast<double>(observations.size());
+  };
+  result.fixed = fix_oldest_of_each_part(cameras, points.size(), observations);
+  result.first = bundle_adjust(poses, result.fixed, points, observations, options);
+  if (!consistent(result.first)) {
+    std::vector<std::size_t> seen(cameras, 0), wrong(cameras, 0);
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      ++seen[observations[k].camera];
+      if (!result.first.inlier[k]) ++wrong[observations[k].camera];
+    }
+    for (std::size_t c = 0; c < cameras; ++c) result.left_out[c] = 2 * wrong[c] > seen[c];
+    const std::vector<bool> inlier = result.first.inlier;
+    keep_only([&](std::size_t k) { return inlier[k] && !result.left_out[observations[k].camera]; });
+    restore();
+    if (observations.size() < min_observations) return result;
+    result.fixed = fix_oldest_of_each_part(cameras, points.size(), observations);
+    for (std::size_t c = 0; c < cameras; ++c) result.fixed[c] |= result.left_out[c];
+    result.first = bundle_adjust(poses, result.fixed, points, observations, options);
+    if (!consistent(result.first)) {
+      restore();
+      return result;
+    }
+  }
+  const std::vector<bool> inlier = result.first.inlier;
+  keep_only([&](std::size_t k) { return static_cast<bool>(inlier[k]); });
+  if (observations.size() < min_observations) {
+    restore();
+    return result;
+  }
+  result.last = bundle_adjust(poses, result.fixed, points, observations, options);
+  for (const SE3& pose : poses)
+    if (!pose.is_finite()) {
+      restore();
+      return result;
+    }
+  result.ok = true;
+  return result;
+}
+
+}  // namespace subslam
+// ---- end subslam/solver/consistent_bundle_adjustment.hpp ----
+
 // ---- begin subslam/system/scale_drift.hpp ----
 // Scale drift along monocular tracking chains, measured by loop closures and spread over the
 // chain.
@@ -14860,6 +14982,7 @@ struct SystemStatistics {
   std::size_t local_refinements = 0;
   std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
   std::size_t final_reposed_frames = 0;  ///< frames between keyframes posed again on its landmarks
+  std::size_t final_refinement_left_out = 0;  ///< keyframes left out of it: mostly outliers
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -16076,13 +16199,12 @@ class System : public PolicyTypes<Policies> {
 
   /// Final refinement: the whole map's geometry after the last optimization, where a
   /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice
-  /// (MapBundle) bundle-adjusted together, then once more without the observations the first
-  /// pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part that
-  /// shares landmarks stay fixed (gauge and scale). The second pass and the result are kept
-  /// only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
-  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
-  /// Poses, tracking-edge measurements and points take the result, and the frames between
-  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
+  /// (MapBundle) refined by bundle_adjust_consistent_part, its outlier bound
+  /// 2·`pnp_reprojection_px` and its consistency bound `pnp_reprojection_px`² per observation:
+  /// keyframes it leaves out keep their pose relative to their tracking parent, and a map with
+  /// no consistent part is left as the pose graph made it. Poses, tracking-edge measurements
+  /// and points take the result, and the frames between keyframes are posed again on the
+  /// landmarks they matched. Caller holds graph_mutex_.
   void refine_whole_map_locked() {
     MapBundle map(next_landmark_);
     std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
@@ -16090,38 +16212,39 @@ class System : public PolicyTypes<Policies> {
     // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
     if (join_loop_landmarks_locked(map, extra) == 0) return;
     collect_map_bundle_locked(map, extra);
-    if (map.cams.size() < 3 || map.observations.size() < 2 * options_.min_scale_points) return;
-    const std::vector<char> fixed = fix_oldest_of_each_part(map.cams.size(), map.points.size(), map.observations);
+    const std::size_t cameras = map.cams.size();
+    if (cameras < 3) return;
+    const std::vector<SE3> graph_poses = map.poses;
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
     bundle.max_iterations = options_.final_refinement_iterations;
     bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
     bundle.huber_px = options_.pnp_reprojection_px;
-    const BundleReport first = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
-    const double mean_cost = first.final_cost / static_cast<double>(map.observations.size());
-    if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
-      log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
-                  first.iterations, " iterations");
+    const std::size_t observations = map.observations.size();
+    const ConsistentBundleReport refined = bundle_adjust_consistent_part(
+        map.poses, map.points, map.observations, bundle, 2 * options_.min_scale_points);
+    const auto left_out = static_cast<std::size_t>(std::count(refined.left_out.begin(), refined.left_out.end(), 1));
+    if (!refined.ok) {
+      log_message(LogLevel::info, "final refinement not kept: mean cost ",
+                  refined.first.final_cost / static_cast<double>(std::max<std::size_t>(map.observations.size(), 1)),
+                  " px², ", left_out, " keyframes left out");
       return;
     }
-    std::size_t kept = 0;
-    for (std::size_t k = 0; k < map.observations.size(); ++k)
-      if (first.inlier[k]) {
-        map.observations[kept] = map.observations[k];
-        map.observation_view[kept++] = map.observation_view[k];
-      }
-    map.observations.resize(kept);
-    map.observation_view.resize(kept);
-    if (map.observations.size() < 2 * options_.min_scale_points) return;
-    const BundleReport report = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
-    for (const SE3& pose : map.poses)
-      if (!pose.is_finite()) return;
+    for (std::size_t c = 0; c < cameras; ++c) {
+      if (!refined.left_out[c]) continue;
+      const KeyframeId p = tracking_parent_[map.cams[c]];
+      if (p == invalid_id<KeyframeId> || map.cam_of[p] == MapBundle::npos) continue;
+      // Parents are older, so already moved.
+      const std::size_t pc = map.cam_of[p];
+      map.poses[c] = map.poses[pc] * graph_poses[pc].between(graph_poses[c]);
+    }
     ++stats_.final_refinements;
-    log_message(LogLevel::info, "final refinement of ", map.cams.size(), " keyframes, ", map.points.size(),
-                " landmarks: cost ", first.initial_cost, " -> ", report.final_cost, " on ", map.observations.size(),
-                " observations (", first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
-    for (std::size_t c = 0; c < map.cams.size(); ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
-    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+    stats_.final_refinement_left_out += left_out;
+    log_message(LogLevel::info, "final refinement of ", cameras, " keyframes (", left_out, " left out), ",
+                map.points.size(), " landmarks: cost ", refined.first.initial_cost, " -> ", refined.last.final_cost,
+                " on ", map.observations.size(), " of ", observations, " observations");
+    for (std::size_t c = 0; c < cameras; ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
+    for (std::size_t c = 0; c < cameras; ++c) {
       const KeyframeId k = map.cams[c];
       const EdgeId edge = tracking_edge_[k];
       const KeyframeId p = tracking_parent_[k];
@@ -16129,29 +16252,13 @@ class System : public PolicyTypes<Policies> {
       graph_.set_measurement(edge, map.poses[map.cam_of[p]].between(map.poses[c]));
     }
     for (std::size_t k = 0; k < map.observations.size(); ++k) {
-      if (!report.inlier[k]) continue;
-      const auto& v = map.views[map.observation_view[k]];
+      if (!refined.last.inlier[k]) continue;
+      const auto& v = map.views[map.observation_view[refined.kept[k]]];
       Keyframe& kf = keyframes_[map.cams[v.cam]];
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
       kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
     }
     repose_frames_locked(map);
-  }
-
-  /// The two oldest cameras of each part of a bundle joined by shared points are fixed.
-  static std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
-                                                   std::span<const BundleObservation> observations) {
-    DisjointSets<std::size_t> parts(cameras);
-    std::vector<std::size_t> first_cam(points, MapBundle::npos);
-    for (const BundleObservation& o : observations) {
-      if (first_cam[o.point] == MapBundle::npos) first_cam[o.point] = o.camera;
-      else parts.unite(o.camera, first_cam[o.point]);
-    }
-    std::vector<char> fixed(cameras, 0);
-    std::unordered_map<std::size_t, int> fixed_in_part;
-    for (std::size_t c = 0; c < cameras; ++c)
-      if (fixed_in_part[parts.find(c)]++ < 2) fixed[c] = 1;
-    return fixed;
   }
 
   /// The frames between keyframes kept the pose they were tracked with, relative to their

@@ -44,6 +44,7 @@
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/policies.hpp"
 #include "subslam/solver/bundle_adjustment.hpp"
+#include "subslam/solver/consistent_bundle_adjustment.hpp"
 #include "subslam/solver/pose_refinement.hpp"
 #include "subslam/system/end_condition.hpp"
 #include "subslam/system/frame_result.hpp"
@@ -93,6 +94,7 @@ struct SystemStatistics {
   std::size_t local_refinements = 0;
   std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
   std::size_t final_reposed_frames = 0;  ///< frames between keyframes posed again on its landmarks
+  std::size_t final_refinement_left_out = 0;  ///< keyframes left out of it: mostly outliers
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -1309,13 +1311,12 @@ class System : public PolicyTypes<Policies> {
 
   /// Final refinement: the whole map's geometry after the last optimization, where a
   /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice
-  /// (MapBundle) bundle-adjusted together, then once more without the observations the first
-  /// pass found beyond 2·`pnp_reprojection_px`; the two oldest keyframes of each part that
-  /// shares landmarks stay fixed (gauge and scale). The second pass and the result are kept
-  /// only when the first ends with a mean robust cost within `pnp_reprojection_px`² (a map
-  /// that is not consistent at the system's own tolerance is left as the pose graph made it).
-  /// Poses, tracking-edge measurements and points take the result, and the frames between
-  /// keyframes are posed again on the landmarks they matched. Caller holds graph_mutex_.
+  /// (MapBundle) refined by bundle_adjust_consistent_part, its outlier bound
+  /// 2·`pnp_reprojection_px` and its consistency bound `pnp_reprojection_px`² per observation:
+  /// keyframes it leaves out keep their pose relative to their tracking parent, and a map with
+  /// no consistent part is left as the pose graph made it. Poses, tracking-edge measurements
+  /// and points take the result, and the frames between keyframes are posed again on the
+  /// landmarks they matched. Caller holds graph_mutex_.
   void refine_whole_map_locked() {
     MapBundle map(next_landmark_);
     std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
@@ -1323,38 +1324,39 @@ class System : public PolicyTypes<Policies> {
     // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
     if (join_loop_landmarks_locked(map, extra) == 0) return;
     collect_map_bundle_locked(map, extra);
-    if (map.cams.size() < 3 || map.observations.size() < 2 * options_.min_scale_points) return;
-    const std::vector<char> fixed = fix_oldest_of_each_part(map.cams.size(), map.points.size(), map.observations);
+    const std::size_t cameras = map.cams.size();
+    if (cameras < 3) return;
+    const std::vector<SE3> graph_poses = map.poses;
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
     bundle.max_iterations = options_.final_refinement_iterations;
     bundle.outlier_px = 2.0 * options_.pnp_reprojection_px;
     bundle.huber_px = options_.pnp_reprojection_px;
-    const BundleReport first = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
-    const double mean_cost = first.final_cost / static_cast<double>(map.observations.size());
-    if (!(mean_cost <= bundle.huber_px * bundle.huber_px)) {
-      log_message(LogLevel::info, "final refinement not kept: mean cost ", mean_cost, " px² after ",
-                  first.iterations, " iterations");
+    const std::size_t observations = map.observations.size();
+    const ConsistentBundleReport refined = bundle_adjust_consistent_part(
+        map.poses, map.points, map.observations, bundle, 2 * options_.min_scale_points);
+    const auto left_out = static_cast<std::size_t>(std::count(refined.left_out.begin(), refined.left_out.end(), 1));
+    if (!refined.ok) {
+      log_message(LogLevel::info, "final refinement not kept: mean cost ",
+                  refined.first.final_cost / static_cast<double>(std::max<std::size_t>(map.observations.size(), 1)),
+                  " px², ", left_out, " keyframes left out");
       return;
     }
-    std::size_t kept = 0;
-    for (std::size_t k = 0; k < map.observations.size(); ++k)
-      if (first.inlier[k]) {
-        map.observations[kept] = map.observations[k];
-        map.observation_view[kept++] = map.observation_view[k];
-      }
-    map.observations.resize(kept);
-    map.observation_view.resize(kept);
-    if (map.observations.size() < 2 * options_.min_scale_points) return;
-    const BundleReport report = bundle_adjust(map.poses, fixed, map.points, map.observations, bundle);
-    for (const SE3& pose : map.poses)
-      if (!pose.is_finite()) return;
+    for (std::size_t c = 0; c < cameras; ++c) {
+      if (!refined.left_out[c]) continue;
+      const KeyframeId p = tracking_parent_[map.cams[c]];
+      if (p == invalid_id<KeyframeId> || map.cam_of[p] == MapBundle::npos) continue;
+      // Parents are older, so already moved.
+      const std::size_t pc = map.cam_of[p];
+      map.poses[c] = map.poses[pc] * graph_poses[pc].between(graph_poses[c]);
+    }
     ++stats_.final_refinements;
-    log_message(LogLevel::info, "final refinement of ", map.cams.size(), " keyframes, ", map.points.size(),
-                " landmarks: cost ", first.initial_cost, " -> ", report.final_cost, " on ", map.observations.size(),
-                " observations (", first.outliers, " dropped), ", first.iterations + report.iterations, " iterations");
-    for (std::size_t c = 0; c < map.cams.size(); ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
-    for (std::size_t c = 0; c < map.cams.size(); ++c) {
+    stats_.final_refinement_left_out += left_out;
+    log_message(LogLevel::info, "final refinement of ", cameras, " keyframes (", left_out, " left out), ",
+                map.points.size(), " landmarks: cost ", refined.first.initial_cost, " -> ", refined.last.final_cost,
+                " on ", map.observations.size(), " of ", observations, " observations");
+    for (std::size_t c = 0; c < cameras; ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
+    for (std::size_t c = 0; c < cameras; ++c) {
       const KeyframeId k = map.cams[c];
       const EdgeId edge = tracking_edge_[k];
       const KeyframeId p = tracking_parent_[k];
@@ -1362,29 +1364,13 @@ class System : public PolicyTypes<Policies> {
       graph_.set_measurement(edge, map.poses[map.cam_of[p]].between(map.poses[c]));
     }
     for (std::size_t k = 0; k < map.observations.size(); ++k) {
-      if (!report.inlier[k]) continue;
-      const auto& v = map.views[map.observation_view[k]];
+      if (!refined.last.inlier[k]) continue;
+      const auto& v = map.views[map.observation_view[refined.kept[k]]];
       Keyframe& kf = keyframes_[map.cams[v.cam]];
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
       kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
     }
     repose_frames_locked(map);
-  }
-
-  /// The two oldest cameras of each part of a bundle joined by shared points are fixed.
-  static std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
-                                                   std::span<const BundleObservation> observations) {
-    DisjointSets<std::size_t> parts(cameras);
-    std::vector<std::size_t> first_cam(points, MapBundle::npos);
-    for (const BundleObservation& o : observations) {
-      if (first_cam[o.point] == MapBundle::npos) first_cam[o.point] = o.camera;
-      else parts.unite(o.camera, first_cam[o.point]);
-    }
-    std::vector<char> fixed(cameras, 0);
-    std::unordered_map<std::size_t, int> fixed_in_part;
-    for (std::size_t c = 0; c < cameras; ++c)
-      if (fixed_in_part[parts.find(c)]++ < 2) fixed[c] = 1;
-    return fixed;
   }
 
   /// The frames between keyframes kept the pose they were tracked with, relative to their
