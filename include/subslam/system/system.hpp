@@ -945,6 +945,8 @@ class System : public PolicyTypes<Policies> {
     insert_keyframe(record, std::move(features), estimate, last_tracked_.image,
                     keyframes_[reference_].submap);
     record.status = FrameStatus::keyframe;
+    // A keyframe is refined as a camera of the map, not posed again as a frame.
+    if (record.id < frame_tracks_.size()) frame_tracks_[record.id] = FrameTrack{};
     ++stats_.promoted_frames;
   }
 
