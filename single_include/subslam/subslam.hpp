@@ -1652,6 +1652,15 @@ inline SparseSymmetric reduced_pattern(const std::vector<std::pair<int, int>>& p
 
 }  // namespace detail
 
+/// Throws invalid_argument unless every observation names an existing camera and point and
+/// its normalized coordinates are finite.
+inline void check_bundle_observations(std::size_t cameras, std::size_t points,
+                                      std::span<const BundleObservation> observations) {
+  for (const BundleObservation& o : observations)
+    if (o.camera >= cameras || o.point >= points || !o.normalized.allFinite())
+      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+}
+
 /// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
 /// reprojection error of `observations`. Points behind a camera contribute no residual.
 inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
@@ -1661,9 +1670,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
   options.validate();
   if (fixed.size() != poses.size())
     throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
-  for (const BundleObservation& o : observations)
-    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
-      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+  check_bundle_observations(poses.size(), points.size(), observations);
 
   // Free cameras get consecutive blocks of the reduced system.
   std::vector<int> block(poses.size(), -1);
@@ -14746,6 +14753,7 @@ namespace subslam {
 /// The two oldest (lowest-index) cameras of each part of a bundle joined by shared points.
 inline std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
                                                  std::span<const BundleObservation> observations) {
+  check_bundle_observations(cameras, points, observations);
   DisjointSets<std::size_t> parts(cameras);
   constexpr auto none = static_cast<std::size_t>(-1);
   std::vector<std::size_t> first_camera(points, none);
@@ -14778,6 +14786,8 @@ inline ConsistentBundleReport bundle_adjust_consistent_part(std::span<SE3> poses
                                                             std::vector<BundleObservation>& observations,
                                                             const BundleOptions& options,
                                                             std::size_t min_observations) {
+  options.validate();
+  check_bundle_observations(poses.size(), points.size(), observations);
   ConsistentBundleReport result;
   const std::size_t cameras = poses.size();
   result.left_out.assign(cameras, 0);

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -158,4 +159,21 @@ TEST_CASE("bundle_adjust_consistent_part: a consistent map is refined whole, a h
   std::vector<SE3> few_poses = scene.poses;
   std::vector<Vector3> few_points = scene.points;
   CHECK_FALSE(bundle_adjust_consistent_part(few_poses, few_points, few, corridor_options(), 100).ok);
+}
+
+TEST_CASE("bundle_adjust_consistent_part refuses observations naming no camera or point, or not finite") {
+  std::mt19937 rng(13);
+  const CorridorScene scene = corridor_scene(rng);
+  const auto refused = [&](const auto& spoil) {
+    std::vector<SE3> poses = scene.poses;
+    std::vector<Vector3> points = scene.points;
+    std::vector<BundleObservation> observations = scene.observations;
+    spoil(observations.back());
+    CHECK_THROWS_AS(bundle_adjust_consistent_part(poses, points, observations, corridor_options(), 100), Error);
+    CHECK_THROWS_AS(fix_oldest_of_each_part(poses.size(), points.size(), observations), Error);
+    CHECK(poses.front().translation() == scene.poses.front().translation());
+  };
+  refused([](BundleObservation& o) { o.camera = 12; });
+  refused([](BundleObservation& o) { o.point = 400; });
+  refused([](BundleObservation& o) { o.normalized.x() = std::numeric_limits<double>::quiet_NaN(); });
 }

@@ -110,6 +110,15 @@ inline SparseSymmetric reduced_pattern(const std::vector<std::pair<int, int>>& p
 
 }  // namespace detail
 
+/// Throws invalid_argument unless every observation names an existing camera and point and
+/// its normalized coordinates are finite.
+inline void check_bundle_observations(std::size_t cameras, std::size_t points,
+                                      std::span<const BundleObservation> observations) {
+  for (const BundleObservation& o : observations)
+    if (o.camera >= cameras || o.point >= points || !o.normalized.allFinite())
+      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+}
+
 /// Refines `poses` (those not `fixed`) and `points` (world frame) to minimize the robust
 /// reprojection error of `observations`. Points behind a camera contribute no residual.
 inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fixed,
@@ -119,9 +128,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
   options.validate();
   if (fixed.size() != poses.size())
     throw Error(ErrorKind::invalid_argument, "bundle_adjust: one fixed flag per pose");
-  for (const BundleObservation& o : observations)
-    if (o.camera >= poses.size() || o.point >= points.size() || !o.normalized.allFinite())
-      throw Error(ErrorKind::invalid_argument, "bundle_adjust: observation out of range or not finite");
+  check_bundle_observations(poses.size(), points.size(), observations);
 
   // Free cameras get consecutive blocks of the reduced system.
   std::vector<int> block(poses.size(), -1);

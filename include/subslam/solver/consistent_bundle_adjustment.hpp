@@ -27,6 +27,7 @@ namespace subslam {
 /// The two oldest (lowest-index) cameras of each part of a bundle joined by shared points.
 inline std::vector<char> fix_oldest_of_each_part(std::size_t cameras, std::size_t points,
                                                  std::span<const BundleObservation> observations) {
+  check_bundle_observations(cameras, points, observations);
   DisjointSets<std::size_t> parts(cameras);
   constexpr auto none = static_cast<std::size_t>(-1);
   std::vector<std::size_t> first_camera(points, none);
@@ -59,6 +60,8 @@ inline ConsistentBundleReport bundle_adjust_consistent_part(std::span<SE3> poses
                                                             std::vector<BundleObservation>& observations,
                                                             const BundleOptions& options,
                                                             std::size_t min_observations) {
+  options.validate();
+  check_bundle_observations(poses.size(), points.size(), observations);
   ConsistentBundleReport result;
   const std::size_t cameras = poses.size();
   result.left_out.assign(cameras, 0);
