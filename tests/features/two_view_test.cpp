@@ -181,6 +181,28 @@ TEST_CASE("TwoView: a rotation with a tiny baseline that F wins is a rotation by
   CHECK(plain.relative.rotation_inliers >= 0.9 * plain.relative.inlier_count);
 }
 
+// A fast turn with a 1 cm baseline and 1 px of noise: F is found, but none of its poses puts most
+// inliers in front of both views (any epipole fits a turn). The pair fails as degenerate and
+// still tells the turn and how many inliers it explains, as for want of parallax.
+TEST_CASE("TwoView: a degenerate F on a fast turn still reports the turn") {
+  const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);
+  const SyntheticPair pair =
+      synthetic_pair(camera, motion(2.0, -9.0, 1.0, 0.01, 0.002, 0.003), 300, 1.0, 0.2, 0.0, 17);
+  TwoViewOptions f_wins;
+  f_wins.homography_ratio = 1.0;
+  f_wins.homography_inlier_share = 1.0;
+  TwoView two_view(f_wins);
+  const TwoViewResult result = two_view.estimate(pair.a, pair.b, pair.matches, camera);
+  MESSAGE("F inliers " << result.fundamental_inliers << ", reason " << to_string(result.reason) << ", turn explains "
+                       << result.relative.rotation_inliers << " of " << result.relative.inlier_count);
+  CHECK_FALSE(result.ok);
+  REQUIRE(result.reason == TwoViewFailure::degenerate);
+  CHECK(result.relative.pose.translation().norm() == 0.0);
+  CHECK(rotation_error_deg(result.relative.pose, pair.T_ab) < 0.3);
+  CHECK(result.relative.rotation_inliers >= 0.8 * result.relative.inlier_count);
+  CHECK(result.relative.points.empty());
+}
+
 // With parallax the general motion must keep winning even where a rotation is the larger part.
 TEST_CASE("TwoView: GRIC keeps the general motion when the baseline is visible") {
   const Camera camera(500.0, 500.0, 319.5, 239.5, 640, 480);

@@ -147,10 +147,12 @@ TEST_CASE("System: KITTI 07, first 160 frames (shared data)") {
 }
 
 // With the detection pyramid built as the descriptors' (slightly different keypoints), KITTI
-// keyframe 6 gets only 38 points: the next frames are tracked from it first by PnP, then only
-// without a pose (too close for two views, too few points for PnP), then one is lost to every
-// keyframe. The PnP-posed frame kept before must still be there to become the keyframe that
-// tracks on; before, the pose-less frame displaced it and a second submap began.
+// keyframe 6 gets only 38 points: the next frames are tracked from it first by PnP, then too
+// close for two views with too few points for PnP. Those frames once kept the keyframe's pose
+// and a later one was lost to every keyframe (two submaps, 2.4 m); then the PnP-posed frame kept
+// before became the keyframe that tracked on (0.76 m). A pair that neither parallax nor a turn
+// explains is now not posed from two views at all: measured 0.076 m over these 40 frames
+// (9.7 m of path).
 TEST_CASE("System: KITTI 07 with other keypoints keeps one submap (shared data)") {
   const auto path = test::shared_data("sequences/kitti_07_first160");
   if (!path) return;
@@ -163,9 +165,32 @@ TEST_CASE("System: KITTI 07 with other keypoints keeps one submap (shared data)"
                                                   << result.statistics.keyframes << ", promoted "
                                                   << result.statistics.promoted_frames);
   CHECK(result.statistics.submaps == 1);
+  CHECK(result.ate->rmse < 0.3);
+}
+
+// fr1_rpy starts with a fast hand-held turn: the first pairs' F puts most points behind a view
+// (degenerate) while a rotation explains them, and later pairs neither parallax nor a turn
+// explains. Each of the first five frames once began a submap of its own (60 frames: 5 submaps,
+// 93 % tracked). Now the start is posed by the turn until a pair triangulates, and a frame no
+// pair explains hands over to the last tracked one: measured 1 submap, every frame tracked,
+// 6 frames promoted, orientation RMSE 1.84°.
+TEST_CASE("System: the fast turn at the start of TUM fr1_rpy is tracked in one submap (shared data)") {
+  const auto path = test::shared_data("sequences/tum_fr1_rpy");
+  if (!path) return;
+  const Sequence sequence = Sequence::open(DatasetKind::tum, *path);
+  const RunResult result = run(sequence, synchronous(), 60);
+  REQUIRE(result.ate.has_value());
+  std::vector<StampedPose> estimate;
+  for (const StampedFramePose& p : result.poses) estimate.push_back({p.timestamp, p.pose});
+  const OrientationError orientation = compute_orientation_error(
+      estimate, sequence.ground_truth(), associate(estimate, sequence.ground_truth(), 0.02));
+  MESSAGE("fr1_rpy/60: submaps " << result.statistics.submaps << ", promoted " << result.statistics.promoted_frames
+                                 << ", ATE " << result.ate->rmse << " m, orientation RMSE " << orientation.rmse_deg
+                                 << "°");
+  CHECK(result.poses.size() == 60);
+  CHECK(result.statistics.submaps == 1);
   CHECK(result.statistics.promoted_frames >= 1);
-  // Measured 0.76 m over these 40 frames (9.7 m of path); split into two submaps it was 2.4 m.
-  CHECK(result.ate->rmse < 1.0);
+  CHECK(orientation.rmse_deg < 3.0);
 }
 
 TEST_CASE("System: rendered room, two laps (shared data)") {

@@ -82,9 +82,12 @@ struct RelativePose {
   int feature_count = 0;       ///< n: min(|a|, |b|), the features the information Ω = s/n·100 weighs
   TwoViewModel model = TwoViewModel::fundamental;
   bool rotation_only = false;  ///< pure rotation: translation unobservable, set to zero
-  /// On a `no_parallax` failure: the inliers that the rotation in `pose` (the turn fitted to
-  /// them, zero translation) transfers within 3σ. A pair without parallax may still have turned
-  /// far (F wins the race on a hand-held turn); 0 when no rotation explains them.
+  /// On a `no_parallax` failure, and on a `degenerate` one where a model was found but no
+  /// decomposition of it triangulates enough inliers: the inliers that the rotation in `pose`
+  /// (the turn fitted to them, zero translation) transfers within 3σ. A pair without parallax
+  /// may still have turned far (F wins the race on a hand-held turn), and an F fitted to a fast
+  /// turn with little translation puts its points anywhere (any epipole fits); 0 when no
+  /// rotation explains them.
   int rotation_inliers = 0;
   double median_parallax_deg = 0.0;  ///< over the triangulated points
   /// First-order standard deviations of the rotation and of the translation direction, from
@@ -278,7 +281,7 @@ class TwoView {
       return no_parallax(result);
     }
     if (best_good < options_.min_good_ratio * rel.inlier_count)
-      return fail(result, TwoViewFailure::degenerate);
+      return with_turn(result, TwoViewFailure::degenerate);
     const double ambiguity =
         use_h ? options_.homography_ambiguity_ratio : options_.ambiguity_ratio;
     if (second_good > ambiguity * best_good) return fail(result, TwoViewFailure::ambiguous);
@@ -878,9 +881,9 @@ class TwoView {
     return result;
   }
 
-  // No parallax, so no translation: the pose is the turn that best explains the inliers, with
-  // the count it explains, and the caller decides whether that is enough to use it.
-  TwoViewResult& no_parallax(TwoViewResult& result) const {
+  // No translation this pair can show: the pose is the turn that best explains the inliers,
+  // with the count it explains, and the caller decides whether that is enough to use it.
+  TwoViewResult& with_turn(TwoViewResult& result, TwoViewFailure reason) const {
     RelativePose& rel = result.relative;
     rel.pose = SE3();
     rel.rotation_inliers = 0;
@@ -892,7 +895,11 @@ class TwoView {
       for (int i : rel.inliers) rel.rotation_inliers += rotation_error2(r, i) <= gate ? 1 : 0;
       rel.pose = SE3(SO3::from_matrix(r), Vector3::Zero());
     }
-    return fail(result, TwoViewFailure::no_parallax);
+    return fail(result, reason);
+  }
+
+  TwoViewResult& no_parallax(TwoViewResult& result) const {
+    return with_turn(result, TwoViewFailure::no_parallax);
   }
 
   static Matrix3 kabsch(const Matrix3& correlation) {

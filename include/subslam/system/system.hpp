@@ -388,8 +388,12 @@ class System : public PolicyTypes<Policies> {
     std::vector<MapPoint> map_points;
   };
 
+  /// Which edge a pair would become: a loop is not taken from a degenerate F's turn (a view
+  /// far back in time that F cannot explain is more often another place than a fast turn).
+  enum class PairRole { tracking, loop };
+
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
-                             double fallback_scale) {
+                             double fallback_scale, PairRole role) {
     PairEstimate estimate;
     matcher_.match(a.features, b, matches_);
     if (!matches_.empty()) {
@@ -408,13 +412,23 @@ class System : public PolicyTypes<Policies> {
       log_message(LogLevel::debug, "pair ", a.id, " -> new: ", matches_.size(), " matches, two-view ",
                   to_string(result.reason), " (s ", result.relative.inlier_count, ", turn explains ",
                   result.relative.rotation_inliers, ")");
-      if (result.reason == TwoViewFailure::no_parallax) {
-        // Close to the keyframe: tracked (not lost), but not a keyframe. The view may still have
-        // turned far (a hand-held turn): keep the turn that explains the matches, if one does.
+      // Close to the keyframe: tracked (not lost), but not a keyframe. The view may still have
+      // turned far (a hand-held turn): keep the turn that explains the matches, if one does. A
+      // fast turn's F triangulates nothing in front (degenerate): where the keyframe has too
+      // few points for PnP (a submap's start) nothing else can pose the frame, so it is tracked
+      // by that turn.
+      const bool turn_explains = result.relative.rotation_inliers >= min_inliers;
+      const bool turned = role == PairRole::tracking && result.reason == TwoViewFailure::degenerate &&
+                          a.point_count() < static_cast<std::size_t>(options_.pnp_min_inliers) && turn_explains;
+      // A frame that neither parallax nor a turn explains is not posed from the two views (PnP or
+      // the local map may still pose it): the keyframe's pose would stand for a frame that turned,
+      // and the next frames would pair with a keyframe ever further away.
+      if (role == PairRole::tracking && !turn_explains) return estimate;
+      if (result.reason == TwoViewFailure::no_parallax || turned) {
         estimate.ok = true;
         estimate.low_parallax = true;
         estimate.turn_inliers = result.relative.rotation_inliers;
-        if (estimate.turn_inliers >= min_inliers) estimate.turn = result.relative.pose.so3();
+        if (turn_explains) estimate.turn = result.relative.pose.so3();
         estimate.inliers = static_cast<int>(matches_.size());
         estimate.features = static_cast<int>(b.size());
       }
@@ -643,7 +657,7 @@ class System : public PolicyTypes<Policies> {
   PairEstimate track_from_reference() {
     const Keyframe& ref = keyframes_[reference_];
     PairEstimate tracking =
-        estimate_pair(ref, current_, options_.tracking_min_inliers, expected_length_from(ref.id));
+        estimate_pair(ref, current_, options_.tracking_min_inliers, expected_length_from(ref.id), PairRole::tracking);
     if (options_.edge_scale == EdgeScale::propagated &&
         static_cast<int>(matches_.size()) >= options_.pnp_min_inliers &&
         ref.point_count() >= static_cast<std::size_t>(options_.pnp_min_inliers))
@@ -948,6 +962,7 @@ class System : public PolicyTypes<Policies> {
     // A keyframe is refined as a camera of the map, not posed again as a frame.
     if (record.id < frame_tracks_.size()) frame_tracks_[record.id] = FrameTrack{};
     ++stats_.promoted_frames;
+    log_message(LogLevel::debug, "frame ", record.id, " promoted to keyframe ", keyframes_.size() - 1);
   }
 
   FrameResult add_tracked_keyframe(FrameRecord& record, const PairEstimate& tracking,
@@ -1456,7 +1471,7 @@ class System : public PolicyTypes<Policies> {
       ++loops_tried_last_;
       const Keyframe& target = keyframes_[candidate.id];
       PairEstimate estimate = estimate_pair(target, kf.features, options_.loop_min_inliers,
-                                            reference_scale_of(target.id));
+                                            reference_scale_of(target.id), PairRole::loop);
       if (!estimate.ok) continue;
       if (estimate.low_parallax && !pose_same_place_loop(target, kf, estimate)) continue;
       loops.push_back({candidate.id, std::move(estimate)});
@@ -1513,6 +1528,11 @@ class System : public PolicyTypes<Policies> {
       for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
       ++new_edges_;
       ++stats_.loops_accepted;
+      log_message(LogLevel::debug, "loop edge ", loop.candidate, " -> ", kf.id, ": s ", loop.estimate.inliers,
+                  loop.estimate.low_parallax ? " low-parallax" : "", loop.estimate.from_pnp ? " pnp" : "",
+                  loop.estimate.scale_known ? "" : " rotation only", ", turn ",
+                  measurement.so3().log().norm() * 180.0 / 3.14159265358979323846, " deg, submaps ",
+                  keyframes_[loop.candidate].submap, " and ", kf.submap);
     }
   }
 
