@@ -173,7 +173,8 @@ TEST_CASE("System: KITTI 07 with other keypoints keeps one submap (shared data)"
 // explains. Each of the first five frames once began a submap of its own (60 frames: 5 submaps,
 // 93 % tracked). Now the start is posed by the turn until a pair triangulates, and a frame no
 // pair explains hands over to the last tracked one: measured 1 submap, every frame tracked,
-// 6 frames promoted, orientation RMSE 1.84°.
+// 6 frames promoted, orientation RMSE 1.54° (1.84° with the frames posed by a turn given a
+// rotation interpolated between keyframes instead of their turn).
 TEST_CASE("System: the fast turn at the start of TUM fr1_rpy is tracked in one submap (shared data)") {
   const auto path = test::shared_data("sequences/tum_fr1_rpy");
   if (!path) return;
@@ -190,7 +191,7 @@ TEST_CASE("System: the fast turn at the start of TUM fr1_rpy is tracked in one s
   CHECK(result.poses.size() == 60);
   CHECK(result.statistics.submaps == 1);
   CHECK(result.statistics.promoted_frames >= 1);
-  CHECK(orientation.rmse_deg < 3.0);
+  CHECK(orientation.rmse_deg < 2.0);
 }
 
 TEST_CASE("System: rendered room, two laps (shared data)") {

@@ -66,8 +66,9 @@ struct FrameRecord {
   FrameStatus status = FrameStatus::invalid_input;
   KeyframeId reference = invalid_id<KeyframeId>;
   SE3 reference_to_frame;  ///< T_ref_frame
-  /// No pose estimate of its own (too little parallax from a keyframe without points): its pose
-  /// is interpolated by time between its keyframe and the next one tracked from it.
+  /// No translation of its own (too little parallax from a keyframe without points): its
+  /// position is interpolated by time between its keyframe and the next one tracked from it;
+  /// its rotation is `reference_to_frame`'s (the turn that explains its matches).
   bool interpolated = false;
 };
 
@@ -428,7 +429,10 @@ class System : public PolicyTypes<Policies> {
         estimate.ok = true;
         estimate.low_parallax = true;
         estimate.turn_inliers = result.relative.rotation_inliers;
-        if (turn_explains) estimate.turn = result.relative.pose.so3();
+        if (turn_explains) {
+          estimate.turn = result.relative.pose.so3();
+          estimate.relative = SE3(*estimate.turn, Vector3::Zero());
+        }
         estimate.inliers = static_cast<int>(matches_.size());
         estimate.features = static_cast<int>(b.size());
       }
@@ -1668,7 +1672,9 @@ class System : public PolicyTypes<Policies> {
     const double span = after.timestamp - kf.timestamp;
     const double alpha = span > 0.0 ? (record.timestamp - kf.timestamp) / span : 0.0;
     const SE3 step = reference_pose.between(graph_.vertex(after.vertex).pose);
-    return reference_pose * SE3::exp(std::clamp(alpha, 0.0, 1.0) * step.log());
+    // The rotation was measured (the turn, or the two views' rotation): only the length was not.
+    const SE3 interpolated = SE3::exp(std::clamp(alpha, 0.0, 1.0) * step.log());
+    return reference_pose * SE3(record.reference_to_frame.so3(), interpolated.translation());
   }
 
   SE3 vertex_pose_unlocked(VertexId id) const {
