@@ -383,6 +383,9 @@ class System : public PolicyTypes<Policies> {
     /// (TwoView's pure-rotation fit), and how many it explains.
     std::optional<SO3> turn;
     int turn_inliers = 0;
+    /// A low-parallax loop pair's two-view inliers, (a's feature, b's feature): a loop posed by
+    /// its turn has no points of its own, and these tie its landmarks for the final refinement.
+    std::vector<std::pair<int, int>> turn_matches;
     /// The points of b at a's scale (propagated mode only).
     std::vector<PairPoint> points_b;
     /// The local map's landmarks b observes, when the pose came from the local map.
@@ -432,6 +435,11 @@ class System : public PolicyTypes<Policies> {
         if (turn_explains) {
           estimate.turn = result.relative.pose.so3();
           estimate.relative = SE3(*estimate.turn, Vector3::Zero());
+          if (role == PairRole::loop)
+            for (int i : result.relative.inliers) {
+              const Match& m = matches_[static_cast<std::size_t>(i)];
+              estimate.turn_matches.emplace_back(m.query, m.train);
+            }
         }
         estimate.inliers = static_cast<int>(matches_.size());
         estimate.features = static_cast<int>(b.size());
@@ -1530,6 +1538,9 @@ class System : public PolicyTypes<Policies> {
       matches.target = loop.candidate;
       matches.keyframe = kf.id;
       for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
+      // A loop posed by its turn carries no points: its matches themselves say which features
+      // see the same landmarks.
+      if (!loop.estimate.from_pnp && loop.estimate.low_parallax) matches.features = loop.estimate.turn_matches;
       ++new_edges_;
       ++stats_.loops_accepted;
       log_message(LogLevel::debug, "loop edge ", loop.candidate, " -> ", kf.id, ": s ", loop.estimate.inliers,
