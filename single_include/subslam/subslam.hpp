@@ -15297,8 +15297,11 @@ class System : public PolicyTypes<Policies> {
     std::vector<MapPoint> map_points;
   };
 
-  /// Which edge a pair would become: a loop is not taken from a degenerate F's turn (a view
-  /// far back in time that F cannot explain is more often another place than a fast turn).
+  /// Which edge a pair would become. A failed two-view check is read differently for each: a
+  /// tracking pair is posed by its turn only where the turn explains the strict s (else PnP or
+  /// the local map must pose it), and by a degenerate F's turn at a submap's start; a loop is
+  /// never taken from a degenerate F's turn (a view far back in time that F cannot explain is
+  /// more often another place than a fast turn), and a loop without parallax may have no turn.
   enum class PairRole { tracking, loop };
 
   PairEstimate estimate_pair(const Keyframe& a, const Features& b, int min_inliers,
@@ -15327,12 +15330,12 @@ class System : public PolicyTypes<Policies> {
       // few points for PnP (a submap's start) nothing else can pose the frame, so it is tracked
       // by that turn.
       const bool turn_explains = result.relative.rotation_inliers >= min_inliers;
-      const bool turned = role == PairRole::tracking && result.reason == TwoViewFailure::degenerate &&
-                          a.point_count() < static_cast<std::size_t>(options_.pnp_min_inliers) && turn_explains;
       // A frame that neither parallax nor a turn explains is not posed from the two views (PnP or
       // the local map may still pose it): the keyframe's pose would stand for a frame that turned,
       // and the next frames would pair with a keyframe ever further away.
       if (role == PairRole::tracking && !turn_explains) return estimate;
+      const bool turned = role == PairRole::tracking && result.reason == TwoViewFailure::degenerate &&
+                          a.point_count() < static_cast<std::size_t>(options_.pnp_min_inliers);
       if (result.reason == TwoViewFailure::no_parallax || turned) {
         estimate.ok = true;
         estimate.low_parallax = true;
@@ -16442,17 +16445,21 @@ class System : public PolicyTypes<Policies> {
       matches.edge = edge;
       matches.target = loop.candidate;
       matches.keyframe = kf.id;
-      for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
-      // A loop posed by its turn carries no points: its matches themselves say which features
-      // see the same landmarks.
-      if (!loop.estimate.from_pnp && loop.estimate.low_parallax) matches.features = loop.estimate.turn_matches;
+      if (!loop.estimate.from_pnp && loop.estimate.low_parallax) {
+        // A loop posed by its turn carries no points: its matches themselves say which features
+        // see the same landmarks.
+        matches.features = loop.estimate.turn_matches;
+      } else {
+        for (const PairPoint& p : loop.estimate.points_b) matches.features.emplace_back(p.feature_a, p.feature_b);
+      }
       ++new_edges_;
       ++stats_.loops_accepted;
-      log_message(LogLevel::debug, "loop edge ", loop.candidate, " -> ", kf.id, ": s ", loop.estimate.inliers,
-                  loop.estimate.low_parallax ? " low-parallax" : "", loop.estimate.from_pnp ? " pnp" : "",
-                  loop.estimate.scale_known ? "" : " rotation only", ", turn ",
-                  measurement.so3().log().norm() * 180.0 / 3.14159265358979323846, " deg, submaps ",
-                  keyframes_[loop.candidate].submap, " and ", kf.submap);
+      if (log_enabled(LogLevel::debug))
+        log_message(LogLevel::debug, "loop edge ", loop.candidate, " -> ", kf.id, ": s ", loop.estimate.inliers,
+                    loop.estimate.low_parallax ? " low-parallax" : "", loop.estimate.from_pnp ? " pnp" : "",
+                    loop.estimate.scale_known ? "" : " rotation only", ", turn ",
+                    measurement.so3().log().norm() * 180.0 / 3.14159265358979323846, " deg, submaps ",
+                    keyframes_[loop.candidate].submap, " and ", kf.submap);
     }
   }
 
