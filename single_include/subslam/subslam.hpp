@@ -15001,6 +15001,7 @@ struct SystemStatistics {
   std::size_t final_refinements = 0;  ///< finish()'s whole-map refinement kept (0 or 1 per finish)
   std::size_t final_reposed_frames = 0;  ///< frames between keyframes posed again on its landmarks
   std::size_t final_refinement_left_out = 0;  ///< keyframes left out of it: mostly outliers
+  std::size_t final_projected_observations = 0;  ///< its second pass's observations found by projection
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -16204,6 +16205,95 @@ class System : public PolicyTypes<Policies> {
     return joined;
   }
 
+  /// Observations found by projection, for the final refinement's second pass: each active
+  /// keyframe's features without a landmark are searched (search_by_projection) for the
+  /// landmarks of every keyframe it shares at least `min_scale_points` landmarks with,
+  /// projected with the graph's poses, within the refinement's outlier bound
+  /// 2·`pnp_reprojection_px`, by the local map's descriptor rules (`map_distance_factor`,
+  /// `map_ratio`). Adds them to `extra` (per keyframe id: feature, landmark); returns how many.
+  std::size_t fuse_by_projection_locked(MapBundle& map,
+                                        std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
+    const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
+    std::unordered_map<LandmarkId, std::vector<KeyframeId>> seen_by;  // per joined landmark
+    for (KeyframeId k = 0; k < keyframes_.size(); ++k) {
+      if (!active(k)) continue;
+      for (LandmarkId id : keyframes_[k].landmarks)
+        if (id != invalid_id<LandmarkId>) seen_by[map.landmarks.find(id)].push_back(k);
+      for (const auto& [f, id] : extra[k]) seen_by[map.landmarks.find(id)].push_back(k);
+    }
+    std::vector<std::unordered_map<KeyframeId, std::size_t>> shared(keyframes_.size());
+    for (auto& [root, seers] : seen_by) {
+      std::sort(seers.begin(), seers.end());
+      seers.erase(std::unique(seers.begin(), seers.end()), seers.end());
+      for (KeyframeId a : seers)
+        for (KeyframeId b : seers)
+          if (a != b) ++shared[b][a];
+    }
+    ProjectionSearchOptions search;
+    search.radius_px = 2.0 * options_.pnp_reprojection_px;
+    search.max_distance = descriptor_ceiling_ * options_.map_distance_factor;
+    search.ratio = options_.map_ratio;
+    FeatureGrid grid;
+    std::vector<Vector2> predicted;
+    std::vector<std::size_t> rows;
+    std::vector<Match> found;
+    std::vector<char> taken;
+    std::unordered_set<LandmarkId> sees;
+    std::vector<std::pair<KeyframeId, std::size_t>> neighbours;
+    std::size_t added = 0;
+    for (KeyframeId b = 0; b < keyframes_.size(); ++b) {
+      if (!active(b) || shared[b].empty()) continue;
+      const Keyframe& kb = keyframes_[b];
+      grid.build(kb.features);
+      taken.assign(kb.features.size(), 0);
+      sees.clear();
+      for (std::size_t f = 0; f < kb.landmarks.size(); ++f)
+        if (kb.landmarks[f] != invalid_id<LandmarkId>) {
+          taken[f] = 1;
+          sees.insert(map.landmarks.find(kb.landmarks[f]));
+        }
+      for (const auto& [f, id] : extra[b]) {
+        taken[f] = 1;
+        sees.insert(map.landmarks.find(id));
+      }
+      const SE3 world_to_b = graph_.vertex(kb.vertex).pose.inverse();
+      neighbours.assign(shared[b].begin(), shared[b].end());
+      std::sort(neighbours.begin(), neighbours.end());  // the same order on every run
+      for (const auto& [a, count] : neighbours) {
+        if (count < options_.min_scale_points) continue;
+        const Keyframe& ka = keyframes_[a];
+        const SE3 a_to_b = world_to_b * graph_.vertex(ka.vertex).pose;
+        predicted.clear();
+        rows.clear();
+        for (std::size_t f = 0; f < ka.landmarks.size(); ++f) {
+          if (ka.landmarks[f] == invalid_id<LandmarkId> || !ka.has_point(f) ||
+              sees.count(map.landmarks.find(ka.landmarks[f])))
+            continue;
+          const Vector3 p = a_to_b * ka.points[f];
+          if (!(p.z() > 0.0)) continue;
+          const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(), camera_.fy() * p.y() / p.z() + camera_.cy());
+          if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height()) continue;
+          predicted.push_back(uv);
+          rows.push_back(f);
+        }
+        if (rows.empty()) continue;
+        cv::Mat descriptors(static_cast<int>(rows.size()), ka.features.descriptors.cols, ka.features.descriptors.type());
+        for (std::size_t i = 0; i < rows.size(); ++i)
+          ka.features.descriptors.row(static_cast<int>(rows[i])).copyTo(descriptors.row(static_cast<int>(i)));
+        search_by_projection(predicted, descriptors, {}, kb.features, grid, search, found);
+        for (const Match& m : found) {
+          const auto f = static_cast<std::size_t>(m.train);
+          const LandmarkId id = ka.landmarks[rows[static_cast<std::size_t>(m.query)]];
+          if (taken[f] || !sees.insert(map.landmarks.find(id)).second) continue;
+          taken[f] = 1;
+          extra[b].emplace_back(f, id);
+          ++added;
+        }
+      }
+    }
+    return added;
+  }
+
   /// Cameras, points (positions from the newest keyframe holding one) and the observations of
   /// every point seen by two cameras.
   void collect_map_bundle_locked(MapBundle& map,
@@ -16247,22 +16337,34 @@ class System : public PolicyTypes<Policies> {
   }
 
   /// Final refinement: the whole map's geometry after the last optimization, where a
-  /// switched-on loop joins landmarks. Every active keyframe and every landmark seen twice
-  /// (MapBundle) refined by bundle_adjust_consistent_part, its outlier bound
-  /// 2·`pnp_reprojection_px` and its consistency bound `pnp_reprojection_px`² per observation:
-  /// keyframes it leaves out keep their pose relative to their tracking parent, and a map with
-  /// no consistent part is left as the pose graph made it. Poses, tracking-edge measurements
-  /// and points take the result, and the frames between keyframes are posed again on the
+  /// switched-on loop joins landmarks. A first pass on the landmarks as the front-end made them;
+  /// where it is kept, a second on those and on the observations found by projection with the
+  /// refined poses (fuse_by_projection_locked): the front-end's landmarks are mostly seen by two
+  /// keyframes, though more saw them. Then the frames between keyframes are posed again on the
   /// landmarks they matched. Caller holds graph_mutex_.
   void refine_whole_map_locked() {
-    MapBundle map(next_landmark_);
+    MapBundle first(next_landmark_);
+    if (!refine_map_pass_locked(first, false)) return;
+    ++stats_.final_refinements;
+    MapBundle second(next_landmark_);
+    repose_frames_locked(refine_map_pass_locked(second, true) ? second : first);
+  }
+
+  /// One pass of the final refinement: every active keyframe and every landmark seen twice
+  /// (MapBundle, with the observations found by projection where `search_by_projection`)
+  /// refined by bundle_adjust_consistent_part, its outlier bound 2·`pnp_reprojection_px` and
+  /// its consistency bound `pnp_reprojection_px`² per observation: keyframes it leaves out keep
+  /// their pose relative to their tracking parent, and a map with no consistent part is left as
+  /// it was. Kept, poses, tracking-edge measurements and points take the result.
+  bool refine_map_pass_locked(MapBundle& map, bool search_by_projection) {
     std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
     // Without a loop to close, this would be the local refinement over a longer window: on
     // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
-    if (join_loop_landmarks_locked(map, extra) == 0) return;
+    if (join_loop_landmarks_locked(map, extra) == 0) return false;
+    const std::size_t found = search_by_projection ? fuse_by_projection_locked(map, extra) : 0;
     collect_map_bundle_locked(map, extra);
     const std::size_t cameras = map.cams.size();
-    if (cameras < 3) return;
+    if (cameras < 3) return false;
     const std::vector<SE3> graph_poses = map.poses;
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
@@ -16276,8 +16378,8 @@ class System : public PolicyTypes<Policies> {
     if (!refined.ok) {
       log_message(LogLevel::info, "final refinement not kept: mean cost ",
                   refined.first.final_cost / static_cast<double>(std::max<std::size_t>(map.observations.size(), 1)),
-                  " px², ", left_out, " keyframes left out");
-      return;
+                  " px², ", left_out, " keyframes left out, ", found, " observations found by projection");
+      return false;
     }
     for (std::size_t c = 0; c < cameras; ++c) {
       if (!refined.left_out[c]) continue;
@@ -16287,11 +16389,12 @@ class System : public PolicyTypes<Policies> {
       const std::size_t pc = map.cam_of[p];
       map.poses[c] = map.poses[pc] * graph_poses[pc].between(graph_poses[c]);
     }
-    ++stats_.final_refinements;
     stats_.final_refinement_left_out += left_out;
+    stats_.final_projected_observations += found;
     log_message(LogLevel::info, "final refinement of ", cameras, " keyframes (", left_out, " left out), ",
                 map.points.size(), " landmarks: cost ", refined.first.initial_cost, " -> ", refined.last.final_cost,
-                " on ", map.observations.size(), " of ", observations, " observations");
+                " on ", map.observations.size(), " of ", observations, " observations (", found,
+                " found by projection)");
     for (std::size_t c = 0; c < cameras; ++c) graph_.set_pose(keyframes_[map.cams[c]].vertex, map.poses[c]);
     for (std::size_t c = 0; c < cameras; ++c) {
       const KeyframeId k = map.cams[c];
@@ -16307,7 +16410,7 @@ class System : public PolicyTypes<Policies> {
       if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
       kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
     }
-    repose_frames_locked(map);
+    return true;
   }
 
   /// The frames between keyframes kept the pose they were tracked with, relative to their

@@ -204,24 +204,29 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   MESSAGE("rendered room: ATE " << result.ate->rmse << " m over " << result.ate->ground_truth_length
                                 << " m, submaps " << result.statistics.submaps << ", loops "
                                 << result.statistics.loops_accepted);
-  // Measured 0.10% (0.015 m over 14.65 m); 0.15% (0.022 m) without the final refinement, 0.65%
+  // Measured 0.09% (0.0133 m over 14.65 m); 0.10% (0.015 m) with the final refinement's first
+  // pass alone, 0.15% (0.022 m) without the final refinement, 0.65%
   // (0.095 m) with the former keyframe rule, which let no frame posed by PnP on fewer than the
   // strict s become a keyframe (docs/benchmarks.md, "Keyframes while PnP thins out"); 2.7%
   // without the local refinement.
   CHECK(result.ate->relative_rmse() < 0.002);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
-  // The final refinement is kept, and the frames between keyframes are posed again on its
-  // landmarks: orientation measured 0.42° (1.01° without the refinement, 0.55° with it but
-  // without posing the frames again; docs/benchmarks.md, "Final refinement").
+  // The final refinement is kept, its second pass finds landmarks by projection in the keyframes
+  // that saw them without matching them (5874 observations measured), and the frames between
+  // keyframes are posed again on its landmarks: orientation measured 0.29° (0.42° with the first
+  // pass alone, 1.01° without the refinement, 0.55° with it but without posing the frames again;
+  // docs/benchmarks.md, "Final refinement" and "Landmarks found by projection").
   CHECK(result.statistics.final_refinements == 1);
+  CHECK(result.statistics.final_projected_observations > 2000);
   CHECK(result.statistics.final_reposed_frames > 50);
   std::vector<StampedPose> estimate;
   for (const StampedFramePose& p : result.poses) estimate.push_back({p.timestamp, p.pose});
   const OrientationError orientation = compute_orientation_error(
       estimate, sequence.ground_truth(), associate(estimate, sequence.ground_truth(), 0.01));
   MESSAGE("rendered room: orientation RMSE " << orientation.rmse_deg << "°, frames posed again "
-                                             << result.statistics.final_reposed_frames);
-  CHECK(orientation.rmse_deg < 0.6);
+                                             << result.statistics.final_reposed_frames << ", observations found by projection "
+                                             << result.statistics.final_projected_observations);
+  CHECK(orientation.rmse_deg < 0.4);
 }
 
 TEST_CASE("System: the rendered room at other frame rates keeps one scale around the loop") {
@@ -231,8 +236,8 @@ TEST_CASE("System: the rendered room at other frame rates keeps one scale around
   // Every 2nd frame (5 Hz): keyframes come at uneven times, so a pair that cannot measure its
   // scale must assume the speed, not the length, of the last edge. Every 5th frame dropped: lap 1
   // drifts in scale by about 1.4 and the loops of lap 2 must correct it, not be switched off.
-  // Measured 0.63% and 0.79% (0.092 m and 0.116 m over 14.65 m); 3.7% and 3.1% before the
-  // speed-based guess and the drift correction.
+  // Measured 0.12% and 0.11% (0.0175 m and 0.0163 m over 14.65 m; 0.63% and 0.79% before the
+  // final refinement); 3.7% and 3.1% before the speed-based guess and the drift correction.
   for (const std::size_t drop_every : {std::size_t{2}, std::size_t{5}}) {
     CAPTURE(drop_every);
     const RunResult result = run(sequence, synchronous(), 100000, drop_every);
