@@ -15705,15 +15705,18 @@ class System : public PolicyTypes<Policies> {
     const SE3 world_to_camera = camera_to_world.inverse();
     const double nan = std::numeric_limits<double>::quiet_NaN();
     map_pixels_.assign(local_map_.size(), Vector2(nan, nan));
-    for (std::size_t i = 0; i < local_map_.size(); ++i) {
-      const Vector3 p = world_to_camera * local_map_.positions[i];
-      if (!(p.z() > 0.0)) continue;
-      const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(),
-                       camera_.fy() * p.y() / p.z() + camera_.cy());
-      if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height())
-        continue;
-      map_pixels_[i] = uv;
-    }
+    for (std::size_t i = 0; i < local_map_.size(); ++i)
+      if (const auto uv = undistorted_pixel_in_image(world_to_camera * local_map_.positions[i])) map_pixels_[i] = *uv;
+  }
+
+  /// The undistorted pixel of a point in the camera frame, when it lies in front and inside the
+  /// image (the coordinates the features are searched in).
+  std::optional<Vector2> undistorted_pixel_in_image(const Vector3& p) const {
+    if (!(p.z() > 0.0)) return std::nullopt;
+    const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(), camera_.fy() * p.y() / p.z() + camera_.cy());
+    if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height())
+      return std::nullopt;
+    return uv;
   }
 
   /// Counts, for every landmark the final pose sees, that it was expected and whether it was
@@ -16269,11 +16272,9 @@ class System : public PolicyTypes<Policies> {
           if (ka.landmarks[f] == invalid_id<LandmarkId> || !ka.has_point(f) ||
               sees.count(map.landmarks.find(ka.landmarks[f])))
             continue;
-          const Vector3 p = a_to_b * ka.points[f];
-          if (!(p.z() > 0.0)) continue;
-          const Vector2 uv(camera_.fx() * p.x() / p.z() + camera_.cx(), camera_.fy() * p.y() / p.z() + camera_.cy());
-          if (uv.x() < 0.0 || uv.y() < 0.0 || uv.x() >= camera_.width() || uv.y() >= camera_.height()) continue;
-          predicted.push_back(uv);
+          const auto uv = undistorted_pixel_in_image(a_to_b * ka.points[f]);
+          if (!uv) continue;
+          predicted.push_back(*uv);
           rows.push_back(f);
         }
         if (rows.empty()) continue;
