@@ -96,6 +96,7 @@ py::dict statistics_dict(const SystemStatistics& s) {
   SUBSLAM_PY_STAT(scale_drift_corrections) SUBSLAM_PY_STAT(local_refinements)
   SUBSLAM_PY_STAT(final_refinements) SUBSLAM_PY_STAT(final_reposed_frames)
   SUBSLAM_PY_STAT(final_refinement_left_out) SUBSLAM_PY_STAT(final_projected_observations)
+  SUBSLAM_PY_STAT(final_fused_observations)
   SUBSLAM_PY_STAT(recovered_frames) SUBSLAM_PY_STAT(map_tracked_frames)
   SUBSLAM_PY_STAT(culled_landmarks) SUBSLAM_PY_STAT(regular_optimizations)
   SUBSLAM_PY_STAT(free_time_optimizations) SUBSLAM_PY_STAT(frontend_seconds)

@@ -15002,6 +15002,7 @@ struct SystemStatistics {
   std::size_t final_reposed_frames = 0;  ///< frames between keyframes posed again on its landmarks
   std::size_t final_refinement_left_out = 0;  ///< keyframes left out of it: mostly outliers
   std::size_t final_projected_observations = 0;  ///< its second pass's observations found by projection
+  std::size_t final_fused_observations = 0;  ///< features its kept passes gave a landmark (found across loops and by projection)
   std::size_t recovered_frames = 0;  ///< tracked from an older keyframe after the last one failed
   std::size_t map_tracked_frames = 0;  ///< posed against the local map (SystemOptions::local_map_keyframes)
   std::size_t culled_landmarks = 0;    ///< left the map: rarely found where they should be
@@ -16404,12 +16405,44 @@ class System : public PolicyTypes<Policies> {
       if (edge == invalid_id<EdgeId> || p == invalid_id<KeyframeId> || map.cam_of[p] == MapBundle::npos) continue;
       graph_.set_measurement(edge, map.poses[map.cam_of[p]].between(map.poses[c]));
     }
+    // The pass's consistent associations become the keyframes' own: a feature it found on a
+    // landmark (across a loop, or by projection) observes that landmark from now on, and the
+    // landmarks a loop joined carry one id, so the saved map and a continued run hold the map
+    // the refinement made, not the front-end's pairs. Points stay with the features that
+    // triangulated them (a found feature observes its landmark without a point of its own, as
+    // Keyframe::landmarks allows): the relocalizer pools the keyframes' points and measured
+    // worse with found ones among them (docs/benchmarks.md). Only associations within
+    // `pnp_reprojection_px` of the refined map are taken (the refinement itself tolerates twice
+    // that); the others keep what the front-end gave them, except that a keyframe sees a
+    // landmark once: another of its features on a landmark it now observes (two of the
+    // front-end's landmarks a loop joined) gives that landmark up.
+    std::vector<LandmarkId> landmark_of(map.points.size(), invalid_id<LandmarkId>);
+    for (const auto& [root, point] : map.point_of) landmark_of[point] = root;
+    std::vector<std::unordered_map<LandmarkId, std::size_t>> observed(cameras);  // root -> feature
     for (std::size_t k = 0; k < map.observations.size(); ++k) {
       if (!refined.last.inlier[k]) continue;
       const auto& v = map.views[map.observation_view[refined.kept[k]]];
       Keyframe& kf = keyframes_[map.cams[v.cam]];
-      if (kf.landmarks[v.feature] == invalid_id<LandmarkId>) continue;
-      kf.points[v.feature] = map.poses[v.cam].inverse() * map.points[v.point];
+      LandmarkId& id = kf.landmarks[v.feature];
+      const Vector3 point = map.poses[v.cam].inverse() * map.points[v.point];
+      const bool gained = id == invalid_id<LandmarkId>;
+      if (!gained) kf.points[v.feature] = point;
+      const Vector2 error = point.head<2>() / point.z() - kf.features.normalized[v.feature];
+      if (!(point.z() > 0.0) || bundle.focal * error.norm() > options_.pnp_reprojection_px) continue;
+      if (gained) ++stats_.final_fused_observations;
+      id = landmark_of[v.point];
+      observed[v.cam].emplace(id, v.feature);
+    }
+    for (std::size_t c = 0; c < cameras; ++c) {
+      if (observed[c].empty()) continue;
+      Keyframe& kf = keyframes_[map.cams[c]];
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId>) continue;
+        const auto it = observed[c].find(map.landmarks.find(kf.landmarks[f]));
+        if (it == observed[c].end() || it->second == f) continue;
+        kf.landmarks[f] = invalid_id<LandmarkId>;
+        kf.points[f] = Vector3::Constant(std::numeric_limits<double>::quiet_NaN());
+      }
     }
     return true;
   }

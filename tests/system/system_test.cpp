@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <memory>
+#include <unordered_map>
 
 #include "subslam/eval/ate.hpp"
 #include "subslam/eval/orientation.hpp"
@@ -21,6 +22,11 @@ struct RunResult {
   SystemStatistics statistics;
   double merged_fraction = 0.0;
   std::optional<AteResult> ate;
+  // The exported map's active keyframes: distinct landmarks, the features observing one, and
+  // the landmarks that three keyframes or more observe.
+  std::size_t map_landmarks = 0;
+  std::size_t map_observations = 0;
+  std::size_t landmarks_seen_thrice = 0;
 };
 
 /// Runs the frames of `sequence` (the first `max_frames`; with `drop_every` k > 0, all but every
@@ -40,6 +46,18 @@ RunResult run(const Sequence& sequence, SystemOptions options, std::size_t max_f
   out.poses = slam.frame_poses();
   out.statistics = slam.statistics();
   out.merged_fraction = slam.merged_fraction();
+  const Map map = slam.export_map();
+  std::unordered_map<LandmarkId, std::size_t> seers;
+  for (const Keyframe& kf : map.keyframes) {
+    if (!map.graph.vertex(kf.vertex).active) continue;
+    for (LandmarkId id : kf.landmarks)
+      if (id != invalid_id<LandmarkId>) {
+        ++seers[id];
+        ++out.map_observations;
+      }
+  }
+  out.map_landmarks = seers.size();
+  for (const auto& [id, n] : seers) out.landmarks_seen_thrice += n >= 3 ? 1 : 0;
   std::vector<StampedPose> estimate;
   for (const StampedFramePose& p : out.poses)
     if (p.active) estimate.push_back({p.timestamp, p.pose});
@@ -204,7 +222,7 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   MESSAGE("rendered room: ATE " << result.ate->rmse << " m over " << result.ate->ground_truth_length
                                 << " m, submaps " << result.statistics.submaps << ", loops "
                                 << result.statistics.loops_accepted);
-  // Measured 0.09% (0.0133 m over 14.65 m); 0.10% (0.015 m) with the final refinement's first
+  // Measured 0.08% (0.0123 m over 14.65 m); 0.10% (0.015 m) with the final refinement's first
   // pass alone, 0.15% (0.022 m) without the final refinement, 0.65%
   // (0.095 m) with the former keyframe rule, which let no frame posed by PnP on fewer than the
   // strict s become a keyframe (docs/benchmarks.md, "Keyframes while PnP thins out"); 2.7%
@@ -212,8 +230,8 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
   CHECK(result.ate->relative_rmse() < 0.002);
   CHECK(result.merged_fraction == doctest::Approx(1.0));
   // The final refinement is kept, its second pass finds landmarks by projection in the keyframes
-  // that saw them without matching them (5874 observations measured), and the frames between
-  // keyframes are posed again on its landmarks: orientation measured 0.29° (0.42° with the first
+  // that saw them without matching them (5939 observations measured), and the frames between
+  // keyframes are posed again on its landmarks: orientation measured 0.28° (0.42° with the first
   // pass alone, 1.01° without the refinement, 0.55° with it but without posing the frames again;
   // docs/benchmarks.md, "Final refinement" and "Landmarks found by projection").
   CHECK(result.statistics.final_refinements == 1);
@@ -227,6 +245,15 @@ TEST_CASE("System: rendered room, two laps (shared data)") {
                                              << result.statistics.final_reposed_frames << ", observations found by projection "
                                              << result.statistics.final_projected_observations);
   CHECK(orientation.rmse_deg < 0.4);
+  // What the refinement found stays in the keyframes: a feature matched to a landmark across a
+  // loop or by projection observes it in the exported map, and landmarks a loop joined are one.
+  // Measured 26119 observations of 4707 landmarks (5.5 each), 4109 seen by three keyframes or
+  // more; 19478 of 7497 (2.6), 2533, when the keyframes kept only the front-end's landmarks.
+  MESSAGE("rendered room: map " << result.map_observations << " observations of " << result.map_landmarks
+                                << " landmarks, " << result.landmarks_seen_thrice << " seen thrice or more");
+  CHECK(result.statistics.final_fused_observations > 5000);
+  CHECK(result.map_observations > 4 * result.map_landmarks);
+  CHECK(result.landmarks_seen_thrice > 3500);
 }
 
 TEST_CASE("System: the rendered room at other frame rates keeps one scale around the loop") {
