@@ -1522,8 +1522,9 @@ class System : public PolicyTypes<Policies> {
       const Vector3 point = map.poses[v.cam].inverse() * map.points[v.point];
       const bool gained = id == invalid_id<LandmarkId>;
       if (!gained) kf.points[v.feature] = point;
+      if (!(point.z() > 0.0)) continue;
       const Vector2 error = point.head<2>() / point.z() - kf.features.normalized[v.feature];
-      if (!(point.z() > 0.0) || bundle.focal * error.norm() > options_.pnp_reprojection_px) continue;
+      if (bundle.focal * error.norm() > options_.pnp_reprojection_px) continue;
       if (gained) ++stats_.final_fused_observations;
       id = landmark_of[v.point];
       observed[v.cam].emplace(id, v.feature);
