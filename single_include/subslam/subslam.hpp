@@ -16218,20 +16218,31 @@ class System : public PolicyTypes<Policies> {
   std::size_t fuse_by_projection_locked(MapBundle& map,
                                         std::vector<std::vector<std::pair<std::size_t, LandmarkId>>>& extra) const {
     const auto active = [&](KeyframeId k) { return graph_.vertex(keyframes_[k].vertex).active; };
-    std::unordered_map<LandmarkId, std::vector<KeyframeId>> seen_by;  // per joined landmark
+    // Per keyframe, the joined landmarks it observes (each once), and the features with a point
+    // that the others may find; per joined landmark, the keyframes observing it. Dense over
+    // keyframe and landmark ids: every pass of the final refinement runs this over the whole
+    // map, whose landmarks gain views with each pass.
+    std::vector<std::vector<LandmarkId>> roots_of(keyframes_.size());
+    std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> projectable(keyframes_.size());
+    std::vector<std::vector<KeyframeId>> seen_by(map.landmarks.size());
+    std::vector<char> sees(map.landmarks.size(), 0);
+    const auto observe = [&](KeyframeId k, LandmarkId id) {
+      const LandmarkId root = map.landmarks.find(id);
+      if (sees[root]) return;
+      sees[root] = 1;
+      roots_of[k].push_back(root);
+      seen_by[root].push_back(k);
+    };
     for (KeyframeId k = 0; k < keyframes_.size(); ++k) {
       if (!active(k)) continue;
-      for (LandmarkId id : keyframes_[k].landmarks)
-        if (id != invalid_id<LandmarkId>) seen_by[map.landmarks.find(id)].push_back(k);
-      for (const auto& [f, id] : extra[k]) seen_by[map.landmarks.find(id)].push_back(k);
-    }
-    std::vector<std::unordered_map<KeyframeId, std::size_t>> shared(keyframes_.size());
-    for (auto& [root, seers] : seen_by) {
-      std::sort(seers.begin(), seers.end());
-      seers.erase(std::unique(seers.begin(), seers.end()), seers.end());
-      for (KeyframeId a : seers)
-        for (KeyframeId b : seers)
-          if (a != b) ++shared[b][a];
+      const Keyframe& kf = keyframes_[k];
+      for (std::size_t f = 0; f < kf.landmarks.size(); ++f) {
+        if (kf.landmarks[f] == invalid_id<LandmarkId>) continue;
+        observe(k, kf.landmarks[f]);
+        if (kf.has_point(f)) projectable[k].emplace_back(f, map.landmarks.find(kf.landmarks[f]));
+      }
+      for (const auto& [f, id] : extra[k]) observe(k, id);
+      for (LandmarkId root : roots_of[k]) sees[root] = 0;
     }
     ProjectionSearchOptions search;
     search.radius_px = 2.0 * options_.pnp_reprojection_px;
@@ -16242,37 +16253,37 @@ class System : public PolicyTypes<Policies> {
     std::vector<std::size_t> rows;
     std::vector<Match> found;
     std::vector<char> taken;
-    std::unordered_set<LandmarkId> sees;
-    std::vector<std::pair<KeyframeId, std::size_t>> neighbours;
+    std::vector<std::uint32_t> shared(keyframes_.size(), 0);
+    std::vector<KeyframeId> neighbours;
     std::size_t added = 0;
     for (KeyframeId b = 0; b < keyframes_.size(); ++b) {
-      if (!active(b) || shared[b].empty()) continue;
+      if (!active(b)) continue;
+      neighbours.clear();
+      for (LandmarkId root : roots_of[b])
+        for (KeyframeId a : seen_by[root])
+          if (a != b && shared[a]++ == 0) neighbours.push_back(a);
+      std::sort(neighbours.begin(), neighbours.end());  // the same order on every run
+      std::erase_if(neighbours, [&](KeyframeId a) {
+        const bool few = shared[a] < static_cast<std::uint32_t>(options_.min_scale_points);
+        shared[a] = 0;
+        return few;
+      });
+      if (neighbours.empty()) continue;
       const Keyframe& kb = keyframes_[b];
       grid.build(kb.features);
       taken.assign(kb.features.size(), 0);
-      sees.clear();
       for (std::size_t f = 0; f < kb.landmarks.size(); ++f)
-        if (kb.landmarks[f] != invalid_id<LandmarkId>) {
-          taken[f] = 1;
-          sees.insert(map.landmarks.find(kb.landmarks[f]));
-        }
-      for (const auto& [f, id] : extra[b]) {
-        taken[f] = 1;
-        sees.insert(map.landmarks.find(id));
-      }
+        if (kb.landmarks[f] != invalid_id<LandmarkId>) taken[f] = 1;
+      for (const auto& [f, id] : extra[b]) taken[f] = 1;
+      for (LandmarkId root : roots_of[b]) sees[root] = 1;
       const SE3 world_to_b = graph_.vertex(kb.vertex).pose.inverse();
-      neighbours.assign(shared[b].begin(), shared[b].end());
-      std::sort(neighbours.begin(), neighbours.end());  // the same order on every run
-      for (const auto& [a, count] : neighbours) {
-        if (count < options_.min_scale_points) continue;
+      for (KeyframeId a : neighbours) {
         const Keyframe& ka = keyframes_[a];
         const SE3 a_to_b = world_to_b * graph_.vertex(ka.vertex).pose;
         predicted.clear();
         rows.clear();
-        for (std::size_t f = 0; f < ka.landmarks.size(); ++f) {
-          if (ka.landmarks[f] == invalid_id<LandmarkId> || !ka.has_point(f) ||
-              sees.count(map.landmarks.find(ka.landmarks[f])))
-            continue;
+        for (const auto& [f, root] : projectable[a]) {
+          if (sees[root]) continue;
           const auto uv = undistorted_pixel_in_image(a_to_b * ka.points[f]);
           if (!uv) continue;
           predicted.push_back(*uv);
@@ -16285,13 +16296,16 @@ class System : public PolicyTypes<Policies> {
         search_by_projection(predicted, descriptors, {}, kb.features, grid, search, found);
         for (const Match& m : found) {
           const auto f = static_cast<std::size_t>(m.train);
-          const LandmarkId id = ka.landmarks[rows[static_cast<std::size_t>(m.query)]];
-          if (taken[f] || !sees.insert(map.landmarks.find(id)).second) continue;
+          const LandmarkId root = map.landmarks.find(ka.landmarks[rows[static_cast<std::size_t>(m.query)]]);
+          if (taken[f] || sees[root]) continue;
           taken[f] = 1;
-          extra[b].emplace_back(f, id);
+          sees[root] = 1;
+          roots_of[b].push_back(root);
+          extra[b].emplace_back(f, ka.landmarks[rows[static_cast<std::size_t>(m.query)]]);
           ++added;
         }
       }
+      for (LandmarkId root : roots_of[b]) sees[root] = 0;
     }
     return added;
   }
@@ -16338,18 +16352,30 @@ class System : public PolicyTypes<Policies> {
     }
   }
 
+  /// Projection passes of the final refinement after its first: each searches with the poses
+  /// the pass before refined and starts from the associations it kept, so the map gains views
+  /// and the poses follow. The gain grows with the passes (fr1_rpy's 11-variant median ATE
+  /// 0.031 m with one, 0.025 with three, 0.021 with four, 0.021 with eight; docs/benchmarks.md,
+  /// "Repeated projection passes"), and so does the time: each is a whole-map bundle adjustment.
+  static constexpr int final_projection_passes = 4;
+
   /// Final refinement: the whole map's geometry after the last optimization, where a
   /// switched-on loop joins landmarks. A first pass on the landmarks as the front-end made them;
-  /// where it is kept, a second on those and on the observations found by projection with the
-  /// refined poses (fuse_by_projection_locked): the front-end's landmarks are mostly seen by two
-  /// keyframes, though more saw them. Then the frames between keyframes are posed again on the
-  /// landmarks they matched. Caller holds graph_mutex_.
+  /// where it is kept, up to final_projection_passes more on those and on the observations found
+  /// by projection with the refined poses (fuse_by_projection_locked), until one is not kept:
+  /// the front-end's landmarks are mostly seen by two keyframes, though more saw them. Then the
+  /// frames between keyframes are posed again on the landmarks they matched (with the last kept
+  /// pass's map). Caller holds graph_mutex_.
   void refine_whole_map_locked() {
-    MapBundle first(next_landmark_);
-    if (!refine_map_pass_locked(first, false)) return;
+    MapBundle kept(next_landmark_);
+    if (!refine_map_pass_locked(kept, false)) return;
     ++stats_.final_refinements;
-    MapBundle second(next_landmark_);
-    repose_frames_locked(refine_map_pass_locked(second, true) ? second : first);
+    for (int pass = 0; pass < final_projection_passes; ++pass) {
+      MapBundle next(next_landmark_);
+      if (!refine_map_pass_locked(next, true)) break;
+      kept = std::move(next);
+    }
+    repose_frames_locked(kept);
   }
 
   /// One pass of the final refinement: every active keyframe and every landmark seen twice
