@@ -16354,10 +16354,12 @@ class System : public PolicyTypes<Policies> {
 
   /// Projection passes of the final refinement after its first: each searches with the poses
   /// the pass before refined and starts from the associations it kept, so the map gains views
-  /// and the poses follow. The gain grows with the passes (fr1_rpy's 11-variant median ATE
-  /// 0.031 m with one, 0.025 with three, 0.021 with four, 0.021 with eight; docs/benchmarks.md,
-  /// "Repeated projection passes"), and so does the time: each is a whole-map bundle adjustment.
+  /// and the poses follow (docs/benchmarks.md, "Repeated projection passes"). Each is a
+  /// whole-map bundle adjustment, so a pass after the first projection pass runs only while the
+  /// search still finds a share of the map's observations: below it the associations have
+  /// settled (the rendered room's second search finds 3 %, fr1_rpy's 15-25 %).
   static constexpr int final_projection_passes = 4;
+  static constexpr double final_pass_min_found_share = 0.1;
 
   /// Final refinement: the whole map's geometry after the last optimization, where a
   /// switched-on loop joins landmarks. A first pass on the landmarks as the front-end made them;
@@ -16372,7 +16374,7 @@ class System : public PolicyTypes<Policies> {
     ++stats_.final_refinements;
     for (int pass = 0; pass < final_projection_passes; ++pass) {
       MapBundle next(next_landmark_);
-      if (!refine_map_pass_locked(next, true)) break;
+      if (!refine_map_pass_locked(next, true, pass == 0 ? 0.0 : final_pass_min_found_share)) break;
       kept = std::move(next);
     }
     repose_frames_locked(kept);
@@ -16383,8 +16385,9 @@ class System : public PolicyTypes<Policies> {
   /// refined by bundle_adjust_consistent_part, its outlier bound 2·`pnp_reprojection_px` and
   /// its consistency bound `pnp_reprojection_px`² per observation: keyframes it leaves out keep
   /// their pose relative to their tracking parent, and a map with no consistent part is left as
-  /// it was. Kept, poses, tracking-edge measurements and points take the result.
-  bool refine_map_pass_locked(MapBundle& map, bool search_by_projection) {
+  /// it was. Kept, poses, tracking-edge measurements and points take the result. A pass whose
+  /// search finds fewer than `min_found_share` of its observations is not run (false).
+  bool refine_map_pass_locked(MapBundle& map, bool search_by_projection, double min_found_share = 0.0) {
     std::vector<std::vector<std::pair<std::size_t, LandmarkId>>> extra(keyframes_.size());
     // Without a loop to close, this would be the local refinement over a longer window: on
     // KITTI 07 (no loop) that drifts the scale further (docs/benchmarks.md, "Final refinement").
@@ -16393,6 +16396,7 @@ class System : public PolicyTypes<Policies> {
     collect_map_bundle_locked(map, extra);
     const std::size_t cameras = map.cams.size();
     if (cameras < 3) return false;
+    if (static_cast<double>(found) < min_found_share * static_cast<double>(map.observations.size())) return false;
     const std::vector<SE3> graph_poses = map.poses;
     BundleOptions bundle;
     bundle.focal = std::max(camera_.fx(), camera_.fy());
