@@ -3,18 +3,15 @@
 set -euo pipefail
 # clang and its runtime libraries build the fuzz targets of tests/fuzz (short CTest runs);
 # ninja builds the sanitizer targets of tools/sanitize.sh in parallel (make serializes them).
-# libopenblas0-serial is not a dependency of the library: it is an optimized BLAS that Debian's
-# alternatives hand to CHOLMOD at run time in place of the reference libblas3 (~3x slower
-# supernodal factorizations) and of ATLAS, which Debian builds for a generic x86-64 (OpenBLAS
-# picks its kernels for the processor at load time: the whole-map bundle adjustment factorizes
-# 2.5x faster than on ATLAS, docs/benchmarks.md). The serial build: CHOLMOD calls it from the
-# System's back-end thread, beside the front-end, where BLAS threads of its own would compete.
+# libatlas3-base is not a dependency of the library: it is an optimized BLAS that Debian's
+# alternatives hand to CHOLMOD at run time in place of the reference libblas3, which makes
+# supernodal factorizations of large graphs ~3x slower (docs/benchmarks.md).
 # pybind11-dev, python3-dev, python3-numpy and python3-pytest build and test the Python module
 # (python/, docs/python.md).
 # chromium loads the map viewer's page in a real browser for its CTest entry (headless, WebGL on
 # SwiftShader: docs/viewer.md); without it that test is skipped.
 packages=(build-essential cmake python3 libeigen3-dev libopencv-dev libsuitesparse-dev doctest-dev
-          clang libclang-rt-14-dev ninja-build libopenblas0-serial chromium
+          clang libclang-rt-14-dev ninja-build libatlas3-base chromium
           pybind11-dev python3-dev python3-numpy python3-pytest)
 missing=()
 for p in "${packages[@]}"; do
