@@ -44,7 +44,7 @@ TEST_CASE("TUM reader skips comments and blank lines, normalizes rounded quatern
 }
 
 TEST_CASE("Malformed trajectory files name the file and the line") {
-  const auto dir = test::scratch_dir("io_tum_bad");
+  const auto dir = test::scratch_dir("io_trajectory_bad");
   const auto check = [&](const std::string& text, std::size_t line, const std::string& words) {
     write_text(dir / "bad.txt", text);
     const Error e = error_of([&] { (void)read_tum_trajectory(dir / "bad.txt"); });
