@@ -43,7 +43,7 @@ set_tests_properties(examples/flow_odometry_missing_dataset PROPERTIES
 # (fixture room_video) with its camera and ground truth; frames come as the stream gives them.
 # Without the unit tests (SUBSLAM_UNIT_TESTS off) there is no such video: the entries go with them.
 if(SUBSLAM_UNIT_TESTS)
-  set(room_video_dir "${PROJECT_BINARY_DIR}/tests/tmp/video")
+  set(room_video_dir "${PROJECT_BINARY_DIR}/tests/tmp/video_source_test/video")
   add_test(NAME examples/run_video
     COMMAND $<TARGET_FILE:subslam_run> --dataset video "${room_video_dir}/room.avi"
       --config "${room_video_dir}/room_camera.yaml" --gt "${room_video_dir}/room_groundtruth.txt"

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <optional>
+#include <source_location>
 #include <string>
 #include <vector>
 
@@ -39,9 +40,13 @@ inline std::filesystem::path repo_data(const std::string& relative) {
   return std::filesystem::path(SUBSLAM_REPO_DATA_DIR) / relative;
 }
 
-/// A fresh scratch folder for one test, under the build tree.
-inline std::filesystem::path scratch_dir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(SUBSLAM_TEST_TMP_DIR) / name;
+/// A fresh scratch folder for one test, under the build tree in a folder of the calling test
+/// file's own (tmp/<file stem>/<name>): CTest runs each file as its own entry, two at once, so
+/// two files that pick the same name must not share (and remove) each other's folder.
+inline std::filesystem::path scratch_dir(const std::string& name,
+                                         const std::source_location caller = std::source_location::current()) {
+  const std::filesystem::path dir =
+      std::filesystem::path(SUBSLAM_TEST_TMP_DIR) / std::filesystem::path(caller.file_name()).stem() / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
