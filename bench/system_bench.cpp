@@ -216,6 +216,7 @@ std::vector<Configuration> sensitivity_configurations(const SystemOptions& base)
 }  // namespace
 
 int main(int argc, char** argv) {
+  subslam::use_single_threaded_blas_unless_set();
   fs::path shared = SUBSLAM_SHARED_DATA_DIR;
   int repeat = 3;
   std::string only;

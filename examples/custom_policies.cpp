@@ -355,6 +355,7 @@ int run(const examples::Args& args, const std::string& variant, examples::RunSet
 }  // namespace
 
 int main(int argc, char** argv) {
+  subslam::use_single_threaded_blas_unless_set();
   std::set<std::string> options = examples::run_options();
   options.insert({"--variant", "--training-images", "--training-every", "--save-vocabulary"});
   examples::Args args(argc, argv, usage, options, examples::run_flags());

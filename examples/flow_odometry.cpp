@@ -31,6 +31,7 @@ const std::string usage =
 }  // namespace
 
 int main(int argc, char** argv) {
+  subslam::use_single_threaded_blas_unless_set();
   examples::Args args(argc, argv, usage,
                       {"--dataset", "--config", "--output", "--plot", "--fps", "--max-frames", "--progress"},
                       {"--quiet", "--json"});

@@ -43,6 +43,7 @@
 #include <string>
 #include <subslam/graph/pose_graph.hpp>
 #include <subslam/io/g2o.hpp>
+#include <subslam/solver/blas_threads.hpp>
 #include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/eigen_ldlt.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
@@ -204,6 +205,7 @@ int main(int argc, char** argv) {
   if (const auto set_dynamic = reinterpret_cast<SetDynamic>(dlsym(RTLD_DEFAULT, "omp_set_dynamic")))
     set_dynamic(1);
 #endif
+  subslam::use_single_threaded_blas_unless_set();
   const auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   };

@@ -42,6 +42,7 @@ std::vector<StampedPose> map_trajectory(const Map& map) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  subslam::use_single_threaded_blas_unless_set();
   examples::Args args(argc, argv, usage,
                       {"--map", "--dataset", "--config", "--vocabulary", "--split", "--holdout-every",
                        "--candidates", "--save-map", "--output", "--plot", "--viewer", "--fps", "--edge-scale",

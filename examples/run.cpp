@@ -32,6 +32,7 @@ const std::string usage =
 }  // namespace
 
 int main(int argc, char** argv) {
+  subslam::use_single_threaded_blas_unless_set();
   std::set<std::string> options = examples::run_options();
   options.insert({"--save-map", "--load-map"});
   examples::Args args(argc, argv, usage, options, examples::run_flags());

@@ -6,6 +6,7 @@
 #include "bindings.hpp"
 #include "subslam/graph/pose_graph.hpp"
 #include "subslam/io/g2o.hpp"
+#include "subslam/solver/blas_threads.hpp"
 #include "subslam/solver/chordal_initialization.hpp"
 #include "subslam/solver/gauss_newton_solver.hpp"
 #include "subslam/solver/switch_prior.hpp"
@@ -255,6 +256,10 @@ void bind_solve(py::module_& m) {
       py::arg("fix_first") = true, "As above on a PoseGraph; `options` None: SolveOptions().");
   m.def("chi2_switch_prior", &chi2_switch_prior, py::arg("dof"),
         "Switch-prior information from the 99.9 % χ² quantile of `dof` degrees of freedom.");
+  m.def("set_blas_threads", &set_blas_threads, py::arg("threads"),
+        "Threads of the BLAS under CHOLMOD (OpenBLAS's openblas_set_num_threads), for the whole\n"
+        "process, numpy's BLAS included when it is the same library; False when that BLAS has no\n"
+        "such setter (ATLAS, the reference BLAS). One thread suits small machines best.");
 }
 
 }  // namespace

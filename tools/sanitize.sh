@@ -15,6 +15,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/step.sh
+# One BLAS thread per process unless chosen, as in tools/test.sh.
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 mode=${1:-all}
 jobs=${SUBSLAM_JOBS:-2}
 shared=${SUBSLAM_SHARED_DATA_DIR:-$(pwd)/../shared/data}

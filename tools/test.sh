@@ -8,6 +8,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/step.sh
+# One BLAS thread per process unless the caller chose otherwise: CTest runs two tests at once on
+# two cores, and OpenBLAS's threaded build would start a thread per core in each of them
+# (subslam/solver/blas_threads.hpp; the tools set the same count themselves).
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 step dependencies tools/install-deps.sh
 # The unit tests run once: under ASan + UBSan when the sanitizer steps run (the normal build
 # then compiles everything else: header checks, examples, benchmarks, fuzzers, and runs their

@@ -2,6 +2,7 @@
 // solver/: the PoseGraphSolver concept, Gauss–Newton / Levenberg–Marquardt with switchable
 // constraints or Dynamic Covariance Scaling, linear-solver policies, chordal initialization.
 
+#include "subslam/solver/blas_threads.hpp"
 #include "subslam/solver/bundle_adjustment.hpp"
 #include "subslam/solver/chordal_initialization.hpp"
 #include "subslam/solver/cholmod_supernodal.hpp"

@@ -109,3 +109,17 @@ def test_bad_solver_input(tmp_path):
         subslam.optimize(graph, options)
     with pytest.raises(subslam.Error, match="no vertices"):
         subslam.optimize(subslam.PoseGraph())
+
+
+def test_set_blas_threads_reaches_the_loaded_openblas():
+    import ctypes
+
+    try:  # the same library CHOLMOD loaded, when it is OpenBLAS (already loaded: no new copy)
+        openblas = ctypes.CDLL("libopenblas.so.0", mode=getattr(ctypes, "RTLD_NOLOAD", 0) | ctypes.RTLD_LOCAL)
+    except OSError:
+        assert not subslam.set_blas_threads(1)
+        pytest.skip("CHOLMOD's BLAS is not OpenBLAS here: no thread setter to reach")
+    assert subslam.set_blas_threads(2)
+    assert openblas.openblas_get_num_threads() == 2
+    assert subslam.set_blas_threads(1)
+    assert openblas.openblas_get_num_threads() == 1
