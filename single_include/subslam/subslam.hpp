@@ -1373,10 +1373,12 @@ inline bool use_single_threaded_blas_unless_set() {
 //
 // Supernodal or simplicial is CHOLMOD's own choice (CHOLMOD_AUTO: simplicial when the flops per
 // nonzero of L are below `Options::simplicial_below_flops_per_nonzero`), with the threshold moved
-// from CHOLMOD's 40 to where the two met on this project's graphs: the supernodal path calls BLAS
-// per supernode, and with ATLAS each call costs a block copy, so on small graphs (smallGrid3D,
-// 100 flops per nonzero, 744 unknowns) the simplicial LL' factorizes 2.9× faster, while at 260
-// (sphere2500) the supernodal one is 1.5× faster (docs/benchmarks.md has the figures).
+// from CHOLMOD's 40 to where the two met on this project's graphs with OpenBLAS (the BLAS
+// tools/install-deps.sh installs): the supernodal path calls BLAS per supernode, which pays on
+// smallGrid3D (100 flops per nonzero, 744 unknowns: whole solve 0.67-0.77x at 80), while the
+// staged rule's decoupled 2D patterns of manhattan with 1000 wrong loops run 1.4x slower at 40
+// and the same at 60-90. (On ATLAS, whose calls copy each block, the two met at 150.)
+// docs/benchmarks.md, "OpenBLAS's threaded build with one thread", has the figures.
 // Ordering (`Options::ordering`, automatic by default): AMD; on large factorizations CHOLMOD's
 // nested dissection (NESDIS) is tried as well and kept when it needs clearly fewer flops, then
 // used alone for later patterns of the same size while their factors stay of the same kind
@@ -1453,7 +1455,7 @@ class CholmodSupernodal {
   struct Options {
     /// Simplicial factorization below this many flops per nonzero of L, supernodal above;
     /// 0: always supernodal.
-    double simplicial_below_flops_per_nonzero = 150.0;
+    double simplicial_below_flops_per_nonzero = 80.0;
     /// `automatic`: AMD, and nested dissection (NESDIS) tried as well when AMD's factorization
     /// needs at least `nested_dissection_above_flops`; it is kept when it needs at most
     /// `nested_dissection_gain` times AMD's flops (its supernodes are smaller, so a few percent
