@@ -7,9 +7,8 @@
 // 2-core machine OpenBLAS's default two threads made a pose-graph solve (sphere2500, 100 wrong
 // loops) take 1.26x the wall and 2.2x the CPU time of one thread, and a synchronous tum_fr1_rpy
 // run 1.36x the CPU (9 s spinning) for 0.92x the wall time (docs/benchmarks.md, "OpenBLAS's
-// threaded build with one thread"). The setter is
-// looked up at run time: the library links no BLAS itself, and ATLAS or the reference BLAS,
-// both single-threaded, offer none.
+// threaded build with one thread"). The setter is looked up at run time: the library links no
+// BLAS itself, and ATLAS or the reference BLAS, both single-threaded, offer none.
 
 #include <cstdlib>
 #include <initializer_list>
