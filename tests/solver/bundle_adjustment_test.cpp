@@ -112,6 +112,47 @@ TEST_CASE("bundle_adjust refines a whole map of 60 cameras (the sparse reduced s
   CHECK(max_position_error(poses, truth.poses) < 0.005 * 60.0);
 }
 
+// The split over threads sums everything in the order of one thread: the same bits, not only
+// the same optimum, whatever the thread count (and gross outliers under the Huber kernel too).
+TEST_CASE("bundle_adjust on many threads gives the bits of one thread") {
+  std::mt19937 rng(11);
+  const double focal = 600.0;
+  const Scene truth = make_scene(rng, 0.5 / focal, 0.05, 40, 2500);
+  REQUIRE(truth.observations.size() >= detail::parallel_min_observations);
+  std::vector<SE3> start = truth.poses;
+  std::vector<Vector3> start_points = truth.points;
+  perturb(rng, start, start_points, 0.05, 0.005, 0.02);
+  std::vector<char> fixed(start.size(), 0);
+  fixed[0] = fixed[1] = 1;
+  BundleOptions options;
+  options.focal = focal;
+  options.max_iterations = 8;
+  const auto solve = [&](int threads, std::vector<SE3>& poses, std::vector<Vector3>& points) {
+    poses = start;
+    points = start_points;
+    BundleOptions o = options;
+    o.threads = threads;
+    return bundle_adjust(poses, fixed, points, truth.observations, o);
+  };
+  std::vector<SE3> one_poses, many_poses;
+  std::vector<Vector3> one_points, many_points;
+  const BundleReport one = solve(1, one_poses, one_points);
+  CHECK(one.final_cost < 0.1 * one.initial_cost);
+  for (int threads : {2, 3, 7}) {
+    const BundleReport many = solve(threads, many_poses, many_points);
+    CAPTURE(threads);
+    CHECK(many.final_cost == one.final_cost);
+    CHECK(many.iterations == one.iterations);
+    CHECK(many.inlier == one.inlier);
+    bool same = true;
+    for (std::size_t c = 0; c < one_poses.size(); ++c)
+      same = same && one_poses[c].translation() == many_poses[c].translation() &&
+             one_poses[c].quaternion().coeffs() == many_poses[c].quaternion().coeffs();
+    for (std::size_t p = 0; p < one_points.size(); ++p) same = same && one_points[p] == many_points[p];
+    CHECK(same);
+  }
+}
+
 TEST_CASE("bundle_adjust keeps gross outliers from pulling the cameras and reports them") {
   std::mt19937 rng(11);
   const double focal = 700.0;
@@ -147,4 +188,7 @@ TEST_CASE("bundle_adjust refuses inconsistent input") {
   bad.focal = -1.0;
   observations[1].normalized.x() = 0.0;
   CHECK_THROWS_AS(bundle_adjust(poses, fixed, points, observations, bad), Error);
+  BundleOptions bad_threads;
+  bad_threads.threads = -1;
+  CHECK_THROWS_AS(bundle_adjust(poses, fixed, points, observations, bad_threads), Error);
 }
