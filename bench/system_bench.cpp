@@ -5,8 +5,10 @@
 //   synchronous      the same in the caller's thread (deterministic)
 //   no_refinement    propagated scale without the local bundle adjustment
 //   unit             the paper's unit-translation edges
-// One JSON line per (sequence, configuration): fps, per-frame latency quantiles, keyframes,
-// submaps, merged share, tracking percentage and, when there is ground truth, the ATE (Sim3)
+// One JSON line per (sequence, configuration): fps (whole run), frame_fps (while the frames
+// came), finish_seconds (finish()'s final optimization and refinement), per-frame latency
+// quantiles, keyframes, submaps, merged share, tracking percentage and, when there is ground
+// truth, the ATE (Sim3)
 // with the figures it takes to read it (TrajectoryReport: scale, collapse ratio, extent,
 // orientation RMSE, RPE; docs/benchmarks.md, "Reading the figures").
 // Then one "flow_odometry" line per sequence: FlowOdometry alone (no keyframes, no loops),
@@ -94,7 +96,7 @@ struct RunFigures {
 std::optional<RunFigures> run(const LoadedSequence& sequence, const Configuration& configuration,
                           const std::shared_ptr<const Vocabulary>& vocabulary, int repeat) {
   std::optional<RunFigures> figures;
-  std::vector<double> fps_runs;
+  std::vector<double> fps_runs, frame_fps_runs, finish_runs;
   std::vector<double> frame_ms;
   std::string tail;
   for (int r = 0; r < repeat; ++r) {
@@ -107,10 +109,14 @@ std::optional<RunFigures> run(const LoadedSequence& sequence, const Configuratio
       frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
                                                                    frame_started).count());
     }
+    const auto finishing = std::chrono::steady_clock::now();
     slam.finish();
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    const auto finished = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(finished - started).count();
+    const double streaming = std::chrono::duration<double>(finishing - started).count();
     fps_runs.push_back(static_cast<double>(sequence.images.size()) / seconds);
+    frame_fps_runs.push_back(static_cast<double>(sequence.images.size()) / streaming);
+    finish_runs.push_back(std::chrono::duration<double>(finished - finishing).count());
     if (r + 1 < repeat) continue;
 
     const std::vector<StampedFramePose> poses = slam.frame_poses();
@@ -144,7 +150,8 @@ std::optional<RunFigures> run(const LoadedSequence& sequence, const Configuratio
   std::cout.precision(6);
   std::cout << "{\"name\":\"system\",\"sequence\":\"" << sequence.name << "\",\"config\":\""
             << configuration.name << "\",\"repeat\":" << repeat
-            << ",\"fps\":" << quantile(fps_runs, 0.5) << ",\"median_ms\":" << quantile(frame_ms, 0.5)
+            << ",\"fps\":" << quantile(fps_runs, 0.5) << ",\"frame_fps\":" << quantile(frame_fps_runs, 0.5)
+            << ",\"finish_seconds\":" << quantile(finish_runs, 0.5) << ",\"median_ms\":" << quantile(frame_ms, 0.5)
             << ",\"p95_ms\":" << quantile(frame_ms, 0.95) << ",\"max_ms\":" << quantile(frame_ms, 1.0)
             << tail << "}" << std::endl;
   return figures;

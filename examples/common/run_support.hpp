@@ -185,6 +185,7 @@ struct RunCounts {
   std::size_t frames = 0;      ///< frames fed (readable or not)
   std::size_t unreadable = 0;  ///< skipped with a warning
   double seconds = 0.0;        ///< processing and the final optimization
+  double finish_seconds = 0.0; ///< of `seconds`, the final optimization and refinement (finish())
 };
 
 /// Feeds the source's frames (up to --max-frames) to `slam` with progress lines, then finishes
@@ -218,8 +219,11 @@ RunCounts run_sequence(const Args& args, SystemType& slam, RunSource& source) {
   }
   if (interrupt_requested())
     std::cerr << "interrupted after " << counts.frames << " frames: finishing the run\n";
+  const auto finishing = std::chrono::steady_clock::now();
   slam.finish();
-  counts.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const auto finished = std::chrono::steady_clock::now();
+  counts.seconds = std::chrono::duration<double>(finished - started).count();
+  counts.finish_seconds = std::chrono::duration<double>(finished - finishing).count();
   return counts;
 }
 
@@ -325,6 +329,10 @@ void report_run(const Args& args, const SystemType& slam, const RunSource& sourc
     write_run_viewer(*html, run_viewer_input(slam.export_map(), truth, ate, source.name()), args.flag("--quiet"));
 
   const double fps = seconds > 0 ? static_cast<double>(frames_fed) / seconds : 0.0;
+  // The rate the frames were taken at while they came (a live camera's view), beside the
+  // whole run's, which also holds finish()'s final optimization and refinement.
+  const double streaming = seconds - counts.finish_seconds;
+  const double frame_fps = streaming > 0 ? static_cast<double>(frames_fed) / streaming : 0.0;
   std::ostringstream json;
   json.precision(6);
   json << "{\"dataset\":\"" << source.name() << "\",\"frames\":" << frames_fed
@@ -332,8 +340,8 @@ void report_run(const Args& args, const SystemType& slam, const RunSource& sourc
        << ",\"submaps\":" << stats.submaps << ",\"merged_fraction\":" << slam.merged_fraction()
        << ",\"tracking_percentage\":" << tracking_percentage << ",\"posed_percentage\":" << posed_percentage
        << ",\"loops_accepted\":" << stats.loops_accepted << ",\"loops_tried\":" << stats.loops_tried
-       << ",\"fps\":" << fps
-       << ",\"seconds\":" << seconds;
+       << ",\"fps\":" << fps << ",\"frame_fps\":" << frame_fps
+       << ",\"seconds\":" << seconds << ",\"finish_seconds\":" << counts.finish_seconds;
   if (ate) json << ",\"ate_rmse\":" << ate->rmse << ",\"ate_count\":" << ate->count << report->json_fields();
   json << ",\"edge_scale\":\""
        << (slam.options().edge_scale == EdgeScale::unit ? "unit" : "propagated") << '"'
@@ -343,7 +351,8 @@ void report_run(const Args& args, const SystemType& slam, const RunSource& sourc
   } else {
     std::cout << "frames " << frames_fed << ", keyframes " << stats.keyframes << ", submaps "
               << stats.submaps << ", merged " << 100.0 * slam.merged_fraction() << "%, tracking "
-              << tracking_percentage << "%, " << fps << " fps\n";
+              << tracking_percentage << "%, " << fps << " fps (" << frame_fps << " while the frames came, "
+              << counts.finish_seconds << " s to finish)\n";
     if (report) std::cout << report->summary() << '\n';
     std::cout << json.str() << '\n';
   }

@@ -1352,6 +1352,10 @@ inline bool use_single_threaded_blas_unless_set() {
 // solved densely, more (a whole map) sparse by CHOLMOD, its pattern analyzed once per call.
 // Residuals are reprojection errors in normalized image coordinates scaled by `focal` (so
 // thresholds are in pixels), under a Huber kernel.
+// A problem of many observations (a whole map) is split over threads (BundleOptions::threads):
+// by points for the linearization, the point blocks and the cost, by cameras of the reduced
+// system for the Schur complement, each sum taken in the same order as on one thread, so the
+// result is the same to the last bit whatever the thread count.
 // Poses are camera-to-world with the right perturbation X·Exp(δ), δ = [υ; ω].
 
 #include <Eigen/Cholesky>
@@ -1364,6 +1368,83 @@ inline bool use_single_threaded_blas_unless_set() {
 #include <utility>
 #include <vector>
 
+
+// ---- begin subslam/core/parallel_for.hpp ----
+// Splitting a loop over contiguous ranges of indices across threads.
+//
+// For work whose result must not depend on the thread count: each index belongs to exactly one
+// range, so a body that writes only what its indices own (and sums in index order within them)
+// gives the same bits on one thread as on many. Threads are started per call: meant for loops
+// of milliseconds, not microseconds.
+
+#include <algorithm>
+#include <cstddef>
+#include <exception>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+namespace subslam {
+
+/// Threads a call to parallel_for may use: `requested` when positive, else every hardware
+/// thread (at least 1).
+inline int resolve_thread_count(int requested) {
+  if (requested > 0) return requested;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+/// Calls body(begin, end) on consecutive ranges covering [0, count), at most `threads` of them
+/// at once, one range per thread (the calling thread takes the first). `weight_prefix`, when
+/// not empty, holds count + 1 running sums of the indices' costs and places the range
+/// boundaries at equal shares of the total; else the ranges have equal lengths. The first
+/// exception a body throws is rethrown after every range has ended.
+template <class Body>
+void parallel_for(std::size_t count, int threads, Body&& body,
+                  const std::vector<std::size_t>& weight_prefix = {}) {
+  const std::size_t parts = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), count);
+  if (parts <= 1) {
+    if (count > 0) body(std::size_t{0}, count);
+    return;
+  }
+  const bool weighted = !weight_prefix.empty() && weight_prefix.size() - 1 == count;
+  const std::size_t total = weighted ? weight_prefix.back() : 0;
+  std::vector<std::size_t> bounds(parts + 1, count);
+  bounds[0] = 0;
+  for (std::size_t t = 1; t < parts; ++t) {
+    if (weighted) {
+      const std::size_t target = total / parts * t;
+      bounds[t] = static_cast<std::size_t>(
+          std::lower_bound(weight_prefix.begin(), weight_prefix.end(), target) - weight_prefix.begin());
+    } else {
+      bounds[t] = count / parts * t;
+    }
+    bounds[t] = std::clamp(bounds[t], bounds[t - 1], count);
+  }
+  std::vector<std::exception_ptr> failures(parts);
+  const auto run = [&](std::size_t t) {
+    try {
+      if (bounds[t] < bounds[t + 1]) body(bounds[t], bounds[t + 1]);
+    } catch (...) {
+      failures[t] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> workers;
+  workers.reserve(parts - 1);
+  for (std::size_t t = 1; t < parts; ++t) {
+    try {
+      workers.emplace_back(run, t);
+    } catch (const std::system_error&) {
+      run(t);  // no thread to be had: this range runs here
+    }
+  }
+  run(0);
+  for (std::thread& w : workers) w.join();
+  for (const std::exception_ptr& failure : failures)
+    if (failure) std::rethrow_exception(failure);
+}
+
+}  // namespace subslam
+// ---- end subslam/core/parallel_for.hpp ----
 
 // ---- begin subslam/solver/cholmod_supernodal.hpp ----
 // CHOLMOD's Cholesky factorization as a `LinearSolver` (the default policy): ordering and symbolic
@@ -1653,6 +1734,9 @@ struct BundleOptions {
   double outlier_px = 6.0;  ///< an observation above this after the solve is reported an outlier
   double min_relative_decrease = 1e-6;
   double initial_lambda = 1e-4;
+  /// Threads for a problem of at least detail::parallel_min_observations observations; 0: every
+  /// hardware thread. The result does not depend on it.
+  int threads = 0;
 
   void validate() const {
     auto require = [](bool ok, const char* what) {
@@ -1664,6 +1748,7 @@ struct BundleOptions {
     require(outlier_px > 0.0, "outlier_px must be positive");
     require(min_relative_decrease >= 0.0, "min_relative_decrease must be >= 0");
     require(initial_lambda > 0.0, "initial_lambda must be positive");
+    require(threads >= 0, "threads must be >= 0");
   }
 };
 
@@ -1680,6 +1765,9 @@ namespace detail {
 
 // Free cameras up to which bundle_adjust solves the reduced camera system densely.
 inline constexpr int dense_below_cameras = 32;
+// Observations from which bundle_adjust splits its work over threads: a local window (a few
+// hundred to a thousand) would spend more on starting threads than it saves.
+inline constexpr std::size_t parallel_min_observations = 8192;
 
 /// Huber weight for a squared residual norm (pixels²) and the robust cost it contributes.
 inline void huber(double squared, double threshold, double& weight, double& cost) {
@@ -1761,16 +1849,50 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
                    focal * (in_camera.y() / in_camera.z() - measured.y()));
   };
   constexpr double min_depth = 1e-6;
-  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
-    double cost = 0.0;
-    for (const BundleObservation& o : observations) {
-      Vector3 pc;
-      const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
-      if (!(pc.z() > min_depth)) continue;
-      double w, c;
-      detail::huber(r.squaredNorm(), options.huber_px, w, c);
-      cost += c;
+  const int threads = observations.size() >= detail::parallel_min_observations
+                          ? resolve_thread_count(options.threads)
+                          : 1;
+  // Every observation of each point (fixed cameras too), in input order; and of each free
+  // camera. Sums over either follow that order, so they do not depend on the split.
+  std::vector<std::size_t> point_start(points.size() + 1, 0), camera_start(static_cast<std::size_t>(free_cameras) + 1, 0);
+  for (const BundleObservation& o : observations) {
+    ++point_start[o.point + 1];
+    if (block[o.camera] >= 0) ++camera_start[static_cast<std::size_t>(block[o.camera]) + 1];
+  }
+  for (std::size_t p = 0; p < points.size(); ++p) point_start[p + 1] += point_start[p];
+  for (std::size_t c = 0; c < static_cast<std::size_t>(free_cameras); ++c) camera_start[c + 1] += camera_start[c];
+  std::vector<std::size_t> of_point(observations.size()), of_camera(camera_start.back());
+  {
+    std::vector<std::size_t> next_p(point_start.begin(), point_start.end() - 1);
+    std::vector<std::size_t> next_c(camera_start.begin(), camera_start.end() - 1);
+    for (std::size_t k = 0; k < observations.size(); ++k) {
+      of_point[next_p[observations[k].point]++] = k;
+      const int cb = block[observations[k].camera];
+      if (cb >= 0) of_camera[next_c[static_cast<std::size_t>(cb)]++] = k;
     }
+  }
+  // Points in ranges of about equal observation counts.
+  const std::vector<std::size_t>& point_weight = point_start;
+
+  std::vector<double> observation_cost(observations.size());
+  auto total_cost = [&](std::span<const SE3> xs, std::span<const Vector3> ps) {
+    parallel_for(
+        points.size(), threads,
+        [&](std::size_t begin, std::size_t end) {
+          for (std::size_t p = begin; p < end; ++p)
+            for (std::size_t at = point_start[p]; at < point_start[p + 1]; ++at) {
+              const std::size_t k = of_point[at];
+              const BundleObservation& o = observations[k];
+              Vector3 pc;
+              const Vector2 r = residual(xs[o.camera], ps[o.point], o.normalized, pc);
+              double w = 0.0, c = 0.0;
+              if (pc.z() > min_depth) detail::huber(r.squaredNorm(), options.huber_px, w, c);
+              observation_cost[k] = c;
+            }
+        },
+        point_weight);
+    double cost = 0.0;
+    for (double c : observation_cost) cost += c;
     return cost;
   };
 
@@ -1783,8 +1905,12 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
   Eigen::VectorXd b_c(dim);
   std::vector<Matrix3> h_pp(points.size());
   std::vector<Vector3> b_p(points.size());
-  // Camera–point coupling blocks, one per observation (points see few cameras).
+  // Camera–point coupling blocks, one per observation (points see few cameras), and each
+  // observation's camera Jacobian, weight and residual for its camera's blocks.
   std::vector<Matrix36> h_pc(observations.size());
+  std::vector<Matrix26> j_camera_of(observations.size());
+  std::vector<Vector2> residual_of(observations.size());
+  std::vector<double> weight_of(observations.size());
   std::vector<SE3> trial_poses(poses.begin(), poses.end());
   std::vector<Vector3> trial_points(points.begin(), points.end());
   std::vector<Vector3> point_step(points.size());
@@ -1812,10 +1938,18 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
     return static_cast<std::size_t>(std::lower_bound(pairs.begin(), pairs.end(), key) - pairs.begin());
   };
   std::vector<std::vector<std::size_t>> pair_block(points.size());
+  // Schur work per free camera (the blocks its observations update), to split cameras evenly.
+  std::vector<std::size_t> schur_weight(static_cast<std::size_t>(free_cameras) + 1, 0);
   for (std::size_t p = 0; p < points.size(); ++p)
-    for (std::size_t i : by_point[p])
-      for (std::size_t j : by_point[p])
-        pair_block[p].push_back(block_of(block[observations[i].camera], block[observations[j].camera]));
+    for (std::size_t i : by_point[p]) {
+      const int ci = block[observations[i].camera];
+      for (std::size_t j : by_point[p]) {
+        const int cj = block[observations[j].camera];
+        pair_block[p].push_back(block_of(ci, cj));
+        if (cj <= ci) ++schur_weight[static_cast<std::size_t>(ci) + 1];
+      }
+    }
+  for (std::size_t c = 0; c < static_cast<std::size_t>(free_cameras); ++c) schur_weight[c + 1] += schur_weight[c];
   std::vector<Matrix6> reduced_blocks(pairs.size());
   // (c, c) sorts last among the pairs of column block c.
   std::vector<std::size_t> diagonal_block(static_cast<std::size_t>(free_cameras));
@@ -1831,54 +1965,113 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
     linear.analyze(reduced);
   }
 
-  bool converged = false;
-  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
-    for (Matrix6& h : h_cc) h.setZero();
-    b_c.setZero();
-    for (std::size_t p = 0; p < points.size(); ++p) {
+  // Per point: its blocks and each observation's Jacobian products, in observation order.
+  const auto linearize_points = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
       h_pp[p].setZero();
       b_p[p].setZero();
+      for (std::size_t at = point_start[p]; at < point_start[p + 1]; ++at) {
+        const std::size_t k = of_point[at];
+        const BundleObservation& o = observations[k];
+        h_pc[k].setZero();
+        weight_of[k] = 0.0;
+        Vector3 pc;
+        const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
+        if (!(pc.z() > min_depth)) continue;
+        double w, c;
+        detail::huber(r.squaredNorm(), options.huber_px, w, c);
+        const double iz = 1.0 / pc.z();
+        Matrix23 d_proj;
+        d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
+        d_proj *= focal;
+        const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
+        h_pp[p] += w * j_point.transpose() * j_point;
+        b_p[p] -= w * j_point.transpose() * r;
+        if (block[o.camera] < 0) continue;
+        Matrix36 d_camera;
+        d_camera.leftCols<3>() = -Matrix3::Identity();
+        d_camera.rightCols<3>() = SO3::hat(pc);
+        const Matrix26 j_camera = d_proj * d_camera;
+        j_camera_of[k] = j_camera;
+        residual_of[k] = r;
+        weight_of[k] = w;
+        h_pc[k] = w * j_point.transpose() * j_camera;
+      }
     }
-    for (std::size_t k = 0; k < observations.size(); ++k) {
-      const BundleObservation& o = observations[k];
-      h_pc[k].setZero();
-      Vector3 pc;
-      const Vector2 r = residual(poses[o.camera], points[o.point], o.normalized, pc);
-      if (!(pc.z() > min_depth)) continue;
-      double w, c;
-      detail::huber(r.squaredNorm(), options.huber_px, w, c);
-      const double iz = 1.0 / pc.z();
-      Matrix23 d_proj;
-      d_proj << iz, 0.0, -pc.x() * iz * iz, 0.0, iz, -pc.y() * iz * iz;
-      d_proj *= focal;
-      const Matrix23 j_point = d_proj * poses[o.camera].rotation_matrix().transpose();
-      h_pp[o.point] += w * j_point.transpose() * j_point;
-      b_p[o.point] -= w * j_point.transpose() * r;
-      const int cb = block[o.camera];
-      if (cb < 0) continue;
-      Matrix36 d_camera;
-      d_camera.leftCols<3>() = -Matrix3::Identity();
-      d_camera.rightCols<3>() = SO3::hat(pc);
-      const Matrix26 j_camera = d_proj * d_camera;
-      h_cc[static_cast<std::size_t>(cb)] += w * j_camera.transpose() * j_camera;
-      b_c.segment<6>(6 * cb) -= w * j_camera.transpose() * r;
-      h_pc[k] = w * j_point.transpose() * j_camera;
+  };
+  const auto accumulate_cameras = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      h_cc[c].setZero();
+      auto g = b_c.segment<6>(6 * static_cast<Eigen::Index>(c));
+      g.setZero();
+      for (std::size_t at = camera_start[c]; at < camera_start[c + 1]; ++at) {
+        const std::size_t k = of_camera[at];
+        if (weight_of[k] == 0.0) continue;  // behind the camera
+        const double w = weight_of[k];
+        h_cc[c] += w * j_camera_of[k].transpose() * j_camera_of[k];
+        g -= w * j_camera_of[k].transpose() * residual_of[k];
+      }
     }
+  };
+  // Damped point blocks, inverted once per attempt.
+  const auto invert_points = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      Matrix3 damped = h_pp[p];
+      damped.diagonal() *= 1.0 + lambda;
+      damped.diagonal().array() += 1e-12;
+      point_used[p] = 0;
+      if (damped.trace() <= 1e-10) continue;
+      Eigen::LDLT<Matrix3> ldlt(damped);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
+      h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
+      point_used[p] = 1;
+    }
+  };
+  Eigen::VectorXd rhs(dim);
+  // Σ over points of H_cp H_pp⁻¹ H_pc, pairing the observations of each point, for the
+  // free cameras in [begin, end): each block (ci, cj ≤ ci) and rhs segment ci is summed over
+  // the points in order by the one range that holds ci.
+  const auto schur_cameras = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      if (!point_used[p]) continue;
+      std::size_t k = 0;
+      for (std::size_t i : by_point[p]) {
+        const int ci = block[observations[i].camera];
+        if (static_cast<std::size_t>(ci) < begin || static_cast<std::size_t>(ci) >= end) {
+          k += by_point[p].size();
+          continue;
+        }
+        const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
+        rhs.segment<6>(6 * ci) -= left * b_p[p];
+        for (std::size_t j : by_point[p]) {
+          const std::size_t b = pair_block[p][k++];
+          if (block[observations[j].camera] <= ci) reduced_blocks[b] -= left * h_pc[j];
+        }
+      }
+    }
+  };
+  Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
+  const auto step_points = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      if (!point_used[p]) {
+        point_step[p].setZero();
+        continue;
+      }
+      Vector3 g = b_p[p];
+      for (std::size_t i : by_point[p])
+        g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
+      point_step[p] = h_pp_inverse[p] * g;
+    }
+  };
+
+  bool converged = false;
+  for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
+    parallel_for(points.size(), threads, linearize_points, point_weight);
+    parallel_for(static_cast<std::size_t>(free_cameras), threads, accumulate_cameras);
 
     bool improved = false;
     for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
-      // Damped point blocks, inverted once per attempt.
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        Matrix3 damped = h_pp[p];
-        damped.diagonal() *= 1.0 + lambda;
-        damped.diagonal().array() += 1e-12;
-        point_used[p] = 0;
-        if (damped.trace() <= 1e-10) continue;
-        Eigen::LDLT<Matrix3> ldlt(damped);
-        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) continue;
-        h_pp_inverse[p] = ldlt.solve(Matrix3::Identity());
-        point_used[p] = 1;
-      }
+      parallel_for(points.size(), threads, invert_points, point_weight);
       for (Matrix6& m : reduced_blocks) m.setZero();
       for (std::size_t c = 0; c < h_cc.size(); ++c) {
         Matrix6& d = reduced_blocks[diagonal_block[c]];
@@ -1886,22 +2079,9 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
         d.diagonal() *= 1.0 + lambda;
         d.diagonal().array() += 1e-9;
       }
-      Eigen::VectorXd rhs = b_c;
-      // Σ over points of H_cp H_pp⁻¹ H_pc: pair the observations of each point.
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        if (!point_used[p]) continue;
-        std::size_t k = 0;
-        for (std::size_t i : by_point[p]) {
-          const int ci = block[observations[i].camera];
-          const Eigen::Matrix<double, 6, 3> left = h_pc[i].transpose() * h_pp_inverse[p];
-          rhs.segment<6>(6 * ci) -= left * b_p[p];
-          for (std::size_t j : by_point[p]) {
-            const std::size_t b = pair_block[p][k++];
-            if (block[observations[j].camera] <= ci) reduced_blocks[b] -= left * h_pc[j];
-          }
-        }
-      }
-      Eigen::VectorXd camera_step = Eigen::VectorXd::Zero(dim);
+      rhs = b_c;
+      parallel_for(static_cast<std::size_t>(free_cameras), threads, schur_cameras, schur_weight);
+      camera_step.setZero();
       if (dense) {
         Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(dim, dim);
         for (std::size_t b = 0; b < pairs.size(); ++b)
@@ -1925,16 +2105,7 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
           continue;
         }
       }
-      for (std::size_t p = 0; p < points.size(); ++p) {
-        if (!point_used[p]) {
-          point_step[p].setZero();
-          continue;
-        }
-        Vector3 g = b_p[p];
-        for (std::size_t i : by_point[p])
-          g -= h_pc[i] * camera_step.segment<6>(6 * block[observations[i].camera]);
-        point_step[p] = h_pp_inverse[p] * g;
-      }
+      parallel_for(points.size(), threads, step_points, point_weight);
       for (std::size_t c = 0; c < poses.size(); ++c)
         trial_poses[c] = block[c] < 0 ? poses[c]
                                       : poses[c] * SE3::exp(camera_step.segment<6>(6 * block[c]));
@@ -1955,7 +2126,6 @@ inline BundleReport bundle_adjust(std::span<SE3> poses, std::span<const char> fi
     ++report.iterations;
     if (!improved) break;
   }
-
   report.final_cost = cost;
   report.inlier.assign(observations.size(), false);
   const double outlier2 = options.outlier_px * options.outlier_px;
@@ -11219,6 +11389,36 @@ struct PlotInput {
 
 namespace detail {
 
+/// The title above the plot from x = `left` to 10 px short of the right edge: one line, its
+/// font shrunk down to 0.4 to fit; longer ones in two lines, broken at the space nearest the
+/// middle, each shrunk to fit (a run's title carries the figures it takes to read its ATE, and
+/// they must not run off the image).
+inline void draw_title(cv::Mat& image, const std::string& title, int left, int font, const cv::Scalar& color) {
+  const double available = std::max(1, image.cols - left - 10);
+  const auto width_at = [&](const std::string& text, double scale) {
+    int base = 0;
+    return static_cast<double>(cv::getTextSize(text, font, scale, 1, &base).width);
+  };
+  const auto fitting = [&](const std::string& text, double largest) {
+    const double width = width_at(text, largest);
+    return width <= available ? largest : largest * available / width;
+  };
+  const double one_line = fitting(title, 0.6);
+  const std::size_t middle = title.size() / 2;
+  const std::size_t before = title.rfind(' ', middle), after = title.find(' ', middle);
+  std::size_t cut = std::string::npos;
+  if (before != std::string::npos) cut = before;
+  if (after != std::string::npos && (cut == std::string::npos || after - middle < middle - cut)) cut = after;
+  if (one_line >= 0.4 || cut == std::string::npos) {
+    cv::putText(image, title, cv::Point(left, 28), font, one_line, color, 1, cv::LINE_AA);
+    return;
+  }
+  const std::string first = title.substr(0, cut), second = title.substr(cut + 1);
+  const double scale = std::min(fitting(first, 0.5), fitting(second, 0.5));
+  cv::putText(image, first, cv::Point(left, 18), font, scale, color, 1, cv::LINE_AA);
+  cv::putText(image, second, cv::Point(left, 36), font, scale, color, 1, cv::LINE_AA);
+}
+
 // Colors (BGR) that stay apart from each other and from the gray of the ground truth.
 inline constexpr std::array<std::array<unsigned char, 3>, 9> plot_palette{{
     {{180, 119, 31}}, {{14, 127, 255}}, {{44, 160, 44}}, {{40, 39, 214}}, {{189, 103, 148}},
@@ -11326,7 +11526,7 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
   const char* axis_names[] = {"x [m]", "y [m]", "z [m]"};
   cv::putText(image, axis_names[ax], cv::Point2d(left + 0.5 * pw - 20, top + ph + 40), font, 0.5, black, 1, cv::LINE_AA);
   cv::putText(image, axis_names[ay], cv::Point2d(8, top - 8), font, 0.5, black, 1, cv::LINE_AA);
-  cv::putText(image, input.title, cv::Point(left, 28), font, 0.6, black, 1, cv::LINE_AA);
+  detail::draw_title(image, input.title, left, font, black);
 
   for (std::size_t i = 1; i < input.ground_truth.size(); ++i)
     cv::line(image, pixel(input.ground_truth[i - 1]), pixel(input.ground_truth[i]), gray, 4, cv::LINE_AA);  // wider: stays visible under the estimate

@@ -5,6 +5,7 @@
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "io/test_files.hpp"
 #include "subslam/eval/graph_dot.hpp"
@@ -54,6 +55,26 @@ TEST_CASE("Plot: colors per submap, gray ground truth, written as PNG") {
   CHECK(back.size() == image.size());
   CHECK(cv::norm(back, image, cv::NORM_INF) == 0.0);
   CHECK(std::distance(std::filesystem::directory_iterator(dir), {}) == 1);  // no temporary left
+}
+
+TEST_CASE("Plot: a long title stays inside the image") {
+  PlotInput in = loop_plot();
+  const auto dark_in = [](const cv::Mat& image, cv::Rect band) {
+    cv::Mat gray;
+    cv::cvtColor(image(band), gray, cv::COLOR_BGR2GRAY);
+    return cv::countNonZero(gray < 128);
+  };
+  const cv::Rect title_band(0, 0, 1000, 44), right_edge(1000 - 8, 0, 8, 44);
+  for (const std::string& title :
+       {std::string("tum_fr1_rpy  ATE (Sim3) 0.0211, 0.345 of collapse, scale 0.0198, orientation 1.6 deg"),
+        std::string(300, 'x'),
+        "a much longer title " + std::string(40, 'y') + " with words " + std::string(40, 'z') + " to wrap"}) {
+    CAPTURE(title);
+    in.title = title;
+    const cv::Mat image = render_trajectories(in);
+    CHECK(dark_in(image, title_band) > 200);
+    CHECK(dark_in(image, right_edge) == 0);
+  }
 }
 
 TEST_CASE("Plot: bad input and unwritable files") {

@@ -51,6 +51,36 @@ struct PlotInput {
 
 namespace detail {
 
+/// The title above the plot from x = `left` to 10 px short of the right edge: one line, its
+/// font shrunk down to 0.4 to fit; longer ones in two lines, broken at the space nearest the
+/// middle, each shrunk to fit (a run's title carries the figures it takes to read its ATE, and
+/// they must not run off the image).
+inline void draw_title(cv::Mat& image, const std::string& title, int left, int font, const cv::Scalar& color) {
+  const double available = std::max(1, image.cols - left - 10);
+  const auto width_at = [&](const std::string& text, double scale) {
+    int base = 0;
+    return static_cast<double>(cv::getTextSize(text, font, scale, 1, &base).width);
+  };
+  const auto fitting = [&](const std::string& text, double largest) {
+    const double width = width_at(text, largest);
+    return width <= available ? largest : largest * available / width;
+  };
+  const double one_line = fitting(title, 0.6);
+  const std::size_t middle = title.size() / 2;
+  const std::size_t before = title.rfind(' ', middle), after = title.find(' ', middle);
+  std::size_t cut = std::string::npos;
+  if (before != std::string::npos) cut = before;
+  if (after != std::string::npos && (cut == std::string::npos || after - middle < middle - cut)) cut = after;
+  if (one_line >= 0.4 || cut == std::string::npos) {
+    cv::putText(image, title, cv::Point(left, 28), font, one_line, color, 1, cv::LINE_AA);
+    return;
+  }
+  const std::string first = title.substr(0, cut), second = title.substr(cut + 1);
+  const double scale = std::min(fitting(first, 0.5), fitting(second, 0.5));
+  cv::putText(image, first, cv::Point(left, 18), font, scale, color, 1, cv::LINE_AA);
+  cv::putText(image, second, cv::Point(left, 36), font, scale, color, 1, cv::LINE_AA);
+}
+
 // Colors (BGR) that stay apart from each other and from the gray of the ground truth.
 inline constexpr std::array<std::array<unsigned char, 3>, 9> plot_palette{{
     {{180, 119, 31}}, {{14, 127, 255}}, {{44, 160, 44}}, {{40, 39, 214}}, {{189, 103, 148}},
@@ -158,7 +188,7 @@ inline cv::Mat render_trajectories(const PlotInput& input) {
   const char* axis_names[] = {"x [m]", "y [m]", "z [m]"};
   cv::putText(image, axis_names[ax], cv::Point2d(left + 0.5 * pw - 20, top + ph + 40), font, 0.5, black, 1, cv::LINE_AA);
   cv::putText(image, axis_names[ay], cv::Point2d(8, top - 8), font, 0.5, black, 1, cv::LINE_AA);
-  cv::putText(image, input.title, cv::Point(left, 28), font, 0.6, black, 1, cv::LINE_AA);
+  detail::draw_title(image, input.title, left, font, black);
 
   for (std::size_t i = 1; i < input.ground_truth.size(); ++i)
     cv::line(image, pixel(input.ground_truth[i - 1]), pixel(input.ground_truth[i]), gray, 4, cv::LINE_AA);  // wider: stays visible under the estimate
