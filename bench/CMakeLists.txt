@@ -12,6 +12,10 @@ foreach(source IN LISTS bench_sources)
   else()
     target_link_libraries(subslam_${stem} PRIVATE subslam::subslam subslam_warnings)
   endif()
+  if(stem STREQUAL "solver_bench")
+    # The process settings of subslam_optimize (examples/common/solver_process.hpp).
+    target_include_directories(subslam_${stem} PRIVATE "${PROJECT_SOURCE_DIR}/examples")
+  endif()
   if(stem STREQUAL "system_bench")
     target_link_libraries(subslam_${stem} PRIVATE subslam_default_system)  # System<DefaultPolicies>
   endif()

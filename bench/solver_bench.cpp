@@ -29,11 +29,12 @@
 #include <subslam/graph/outliers.hpp>
 #include <subslam/graph/synthetic.hpp>
 #include <subslam/io/g2o.hpp>
-#include <subslam/solver/blas_threads.hpp>
 #include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
 #include <vector>
+
+#include "common/solver_process.hpp"
 
 #ifdef SUBSLAM_BENCH_HAVE_CERES
 #include <ceres/ceres.h>
@@ -673,7 +674,7 @@ void bench_scaling(std::size_t max_vertices, const std::string& ordering) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  subslam::use_single_threaded_blas_unless_set();
+  subslam::examples::configure_solver_process();
   fs::path root = fs::path(SUBSLAM_SHARED_DATA_DIR) / "posegraph";
   int repeat = 1;
   bool datasets = false, outliers = false, scaling = false, shared_outliers = false;

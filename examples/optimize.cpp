@@ -43,15 +43,12 @@
 #include <string>
 #include <subslam/graph/pose_graph.hpp>
 #include <subslam/io/g2o.hpp>
-#include <subslam/solver/blas_threads.hpp>
 #include <subslam/solver/chordal_initialization.hpp>
 #include <subslam/solver/eigen_ldlt.hpp>
 #include <subslam/solver/gauss_newton_solver.hpp>
 #include <subslam/solver/switch_prior.hpp>
-#if defined(__GLIBC__)  // defined by the headers above
-#include <dlfcn.h>
-#include <malloc.h>
-#endif
+
+#include "common/solver_process.hpp"
 
 namespace {
 
@@ -189,23 +186,7 @@ subslam::SolveReport run(Solver& solver, subslam::PoseGraph& graph, const subsla
 
 int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
-#if defined(__GLIBC__)
-  // A one-shot tool: keep freed memory in the heap rather than returning it to the kernel.
-  // CHOLMOD allocates and frees its work arrays per factorization; with glibc's defaults the
-  // ones above 128 KB are fresh mmaps, and every page of them faults again (10% of the process
-  // on smallGrid3D, where page faults are a large share of a 30 ms run).
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 128 << 20);
-  // CHOLMOD built with OpenMP (Debian's) runs loops of its supernodal factorization on a
-  // compile-time 4 threads, whatever OMP_NUM_THREADS says; on a machine with fewer idle cores
-  // the extra threads mostly spin (a fifth of the CPU time of sphere2500 random100 here).
-  // Dynamic adjustment lets the OpenMP runtime use only the cores the load leaves free. Looked
-  // up at run time: the tool does not link OpenMP itself, CHOLMOD may or may not bring it.
-  using SetDynamic = void (*)(int);
-  if (const auto set_dynamic = reinterpret_cast<SetDynamic>(dlsym(RTLD_DEFAULT, "omp_set_dynamic")))
-    set_dynamic(1);
-#endif
-  subslam::use_single_threaded_blas_unless_set();
+  subslam::examples::configure_solver_process();
   const auto since = [](std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   };
